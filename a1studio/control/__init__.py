@@ -1,0 +1,1 @@
+"""The force-based controllers: pure functions and small stateful pieces, no I/O."""

@@ -1,0 +1,78 @@
+"""A1 leg kinematics in the trunk frame (x forward, y left, z up), metres.
+
+Each leg: abduction joint about x at the hip, thigh joint about y offset
+sideways by `side * 0.08505` m, calf joint about y 0.2 m below the thigh joint,
+foot centre 0.2 m below the calf joint. `side` is +1 for left legs, -1 for right.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from a1studio.robot import LEG_NAMES
+
+HIP_OFFSETS_M = np.array([[0.183, -0.047, 0.0], [0.183, 0.047, 0.0], [-0.183, -0.047, 0.0], [-0.183, 0.047, 0.0]])
+LEG_SIDE = np.array([-1.0, 1.0, -1.0, 1.0])
+HIP_LENGTH_M = 0.08505
+THIGH_LENGTH_M = 0.2
+CALF_LENGTH_M = 0.2
+FOOT_RADIUS_M = 0.02
+assert len(LEG_NAMES) == 4
+
+
+def foot_position(leg: int, q: np.ndarray) -> np.ndarray:
+    """Foot centre of `leg` in the trunk frame for its joint angles q (3,)."""
+    q0, q1, q2 = q
+    side_y = LEG_SIDE[leg] * HIP_LENGTH_M
+    x = -THIGH_LENGTH_M * np.sin(q1) - CALF_LENGTH_M * np.sin(q1 + q2)
+    z = -THIGH_LENGTH_M * np.cos(q1) - CALF_LENGTH_M * np.cos(q1 + q2)
+    c0, s0 = np.cos(q0), np.sin(q0)
+    return HIP_OFFSETS_M[leg] + np.array([x, side_y * c0 - z * s0, side_y * s0 + z * c0])
+
+
+def foot_jacobian(leg: int, q: np.ndarray) -> np.ndarray:
+    """d(foot_position)/dq (3x3), trunk frame."""
+    q0, q1, q2 = q
+    side_y = LEG_SIDE[leg] * HIP_LENGTH_M
+    s1, c1, s12, c12 = np.sin(q1), np.cos(q1), np.sin(q1 + q2), np.cos(q1 + q2)
+    x = -THIGH_LENGTH_M * s1 - CALF_LENGTH_M * s12
+    z = -THIGH_LENGTH_M * c1 - CALF_LENGTH_M * c12
+    dx_dq1 = -THIGH_LENGTH_M * c1 - CALF_LENGTH_M * c12
+    dx_dq2 = -CALF_LENGTH_M * c12
+    dz_dq1 = THIGH_LENGTH_M * s1 + CALF_LENGTH_M * s12
+    dz_dq2 = CALF_LENGTH_M * s12
+    c0, s0 = np.cos(q0), np.sin(q0)
+    return np.array([
+        [0.0, dx_dq1, dx_dq2],
+        [-side_y * s0 - z * c0, -dz_dq1 * s0, -dz_dq2 * s0],
+        [side_y * c0 - z * s0, dz_dq1 * c0, dz_dq2 * c0],
+    ])
+
+
+def foot_inverse(leg: int, p: np.ndarray) -> np.ndarray:
+    """Joint angles (knee backward, q2 < 0) that put the foot at p (trunk frame).
+
+    Unreachable targets are pulled onto the workspace boundary.
+    """
+    rel = np.asarray(p, dtype=float) - HIP_OFFSETS_M[leg]
+    side_y = LEG_SIDE[leg] * HIP_LENGTH_M
+    yz_sq = rel[1] ** 2 + rel[2] ** 2
+    leg_in_plane = np.sqrt(max(yz_sq - HIP_LENGTH_M**2, 1e-8))
+    q0 = np.arctan2(rel[2], rel[1]) - np.arctan2(-leg_in_plane, side_y)
+    q0 = (q0 + np.pi) % (2 * np.pi) - np.pi
+    l1, l2 = THIGH_LENGTH_M, CALF_LENGTH_M
+    reach_sq = rel[0] ** 2 + leg_in_plane**2
+    cos_knee = np.clip((reach_sq - l1 * l1 - l2 * l2) / (2 * l1 * l2), -1.0, 0.9999)
+    q2 = -np.arccos(cos_knee)
+    q1 = np.arctan2(-rel[0], leg_in_plane) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
+    return np.array([q0, q1, q2])
+
+
+def all_foot_positions(q12: np.ndarray) -> np.ndarray:
+    """(4, 3) foot centres in the trunk frame."""
+    return np.array([foot_position(leg, q12[3 * leg: 3 * leg + 3]) for leg in range(4)])
+
+
+def all_foot_jacobians(q12: np.ndarray) -> np.ndarray:
+    """(4, 3, 3) leg Jacobians in the trunk frame."""
+    return np.array([foot_jacobian(leg, q12[3 * leg: 3 * leg + 3]) for leg in range(4)])

@@ -1,0 +1,330 @@
+"""The one parameter registry: every tunable value has exactly one definition.
+
+A parameter is named `group.key` (for example `pd.kp_z`); presets are TOML
+files with one table per group. Sliders, presets, the CLI and telemetry all
+read ranges, units and defaults from `REGISTRY`; nothing else repeats them.
+
+Two ways in:
+- `ParamStore.set` (live UI input) clamps a number into its range and reports
+  that it did;
+- `load_preset` / `validate` (files, CLI) reject anything unknown, mistyped or
+  out of range with a message that names the key and the allowed range.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import threading
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Mapping
+
+import tomli_w
+
+Value = float | bool | str
+
+
+class ParamError(ValueError):
+    """A parameter value or preset that cannot be accepted."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One tunable value. `kind` is "float", "bool" or "choice"."""
+
+    name: str
+    default: Value
+    unit: str = ""
+    lo: float = -math.inf
+    hi: float = math.inf
+    label: str = ""
+    doc: str = ""
+    kind: str = "float"
+    choices: tuple[str, ...] = ()
+    step: float = 0.0
+    persist: bool = True  # saved in presets (operator commands are not)
+
+    @property
+    def group(self) -> str:
+        return self.name.split(".", 1)[0]
+
+    @property
+    def key(self) -> str:
+        return self.name.split(".", 1)[1]
+
+    def range_text(self) -> str:
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "choice":
+            return "one of " + ", ".join(self.choices)
+        return f"[{self.lo:g}, {self.hi:g}] {self.unit}".rstrip()
+
+    def check(self, value: object) -> Value:
+        """Return `value` as this parameter's type, or raise ParamError."""
+        if self.kind == "bool":
+            if not isinstance(value, bool):
+                raise ParamError(f"{self.name}: expected true or false, got {value!r}")
+            return value
+        if self.kind == "choice":
+            if value not in self.choices:
+                raise ParamError(f"{self.name}: expected {self.range_text()}, got {value!r}")
+            return str(value)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParamError(f"{self.name}: expected a number in {self.range_text()}, got {value!r}")
+        number = float(value)
+        if not math.isfinite(number) or not (self.lo <= number <= self.hi):
+            raise ParamError(f"{self.name}: {number:g} is outside the allowed range {self.range_text()}")
+        return number
+
+    def clamp(self, value: object) -> Value:
+        """Like `check`, but a finite number outside the range is clamped."""
+        if self.kind == "float" and isinstance(value, (int, float)) and not isinstance(value, bool):
+            if math.isfinite(float(value)):
+                return min(max(float(value), self.lo), self.hi)
+        return self.check(value)
+
+
+def _axes(prefix: str, defaults: Iterable[float], unit_lin: str, unit_ang: str, lo: float, hi: float,
+          label: str, doc: str, step: float) -> list[ParamSpec]:
+    specs = []
+    for axis, default in zip(("x", "y", "z", "roll", "pitch", "yaw"), defaults):
+        unit = unit_lin if axis in ("x", "y", "z") else unit_ang
+        specs.append(ParamSpec(f"{prefix}_{axis}", default, unit, lo, hi, f"{label} {axis}", doc, step=step))
+    return specs
+
+
+REGISTRY: tuple[ParamSpec, ...] = tuple(
+    # PD law on the error state: u = -K_P e - K_D de (accelerations).
+    _axes("pd.kp", (30, 30, 50, 80, 80, 80), "1/s^2", "1/s^2", 0.0, 500.0, "K_P",
+          "Proportional gain of the trunk error, acceleration per unit error.", 1.0)
+    + _axes("pd.kd", (10, 10, 10, 50, 50, 50), "1/s", "1/s", 0.0, 200.0, "K_D",
+            "Derivative gain of the trunk error rate.", 0.5)
+    # Balance QP.
+    + _axes("qp.s", (5, 5, 10, 50, 25, 20), "", "", 0.0, 1000.0, "S",
+            "Weight of the wrench tracking error in the balance QP.", 0.5)
+    + [
+        ParamSpec("qp.gamma1", 0.01, "", 0.0, 1.0, "gamma_1", "Weight on the force magnitude.", step=0.001),
+        ParamSpec("qp.gamma2", 0.001, "", 0.0, 1.0, "gamma_2", "Weight on the change of force from the last tick.",
+                  step=0.0005),
+        ParamSpec("qp.mu", 0.6, "", 0.1, 1.5, "Friction mu", "Friction coefficient of the pyramid constraint.",
+                  step=0.05),
+        ParamSpec("qp.fz_min_n", 5.0, "N", 0.0, 50.0, "F_z min", "Least vertical force of a stance foot.", step=1.0),
+        ParamSpec("qp.fz_max_n", 250.0, "N", 50.0, 500.0, "F_z max", "Largest vertical force of a stance foot.",
+                  step=5.0),
+        # Nominal model (what the controller believes).
+        ParamSpec("model.mass_kg", 12.45, "kg", 5.0, 40.0, "Nominal mass", "Mass the controller assumes.",
+                  step=0.05),
+        ParamSpec("model.ixx_kgm2", 0.025, "kg m^2", 0.001, 2.0, "Nominal Ixx",
+                  "Trunk + abduction links inertia about x, body frame.", step=0.001),
+        ParamSpec("model.iyy_kgm2", 0.13, "kg m^2", 0.001, 2.0, "Nominal Iyy", "Nominal inertia about y.",
+                  step=0.001),
+        ParamSpec("model.izz_kgm2", 0.15, "kg m^2", 0.001, 2.0, "Nominal Izz", "Nominal inertia about z.",
+                  step=0.001),
+        # L1 adaptation.
+        ParamSpec("l1.adaptive", False, label="Adaptive (L1)", kind="bool",
+                  doc="Add the L1 compensation u2 to the baseline QP controller."),
+        ParamSpec("l1.reference_qp", True, label="Predictor through reference QP", kind="bool",
+                  doc="Drive the state predictor through its own QP (paper) instead of the plain PD law."),
+    ]
+    + _axes("l1.gamma", (1000, 1000, 5000, 2000, 5000, 1000), "", "", 0.0, 20000.0, "Gamma",
+            "Adaptation gain per axis.", 50.0)
+    + [
+        ParamSpec("l1.omega_n_radps", 400.0, "rad/s", 1.0, 1500.0, "omega_n",
+                  "Natural frequency of the low-pass filter C(s).", step=5.0),
+        ParamSpec("l1.zeta", 0.7, "", 0.1, 2.0, "zeta", "Damping ratio of the low-pass filter C(s).", step=0.05),
+        ParamSpec("l1.q_scale", 1.0, "", 0.01, 100.0, "Q scale", "Q = q_scale I in A_m^T P + P A_m = -Q.",
+                  step=0.01),
+        ParamSpec("l1.alpha_bound", 20.0, "", 0.0, 200.0, "alpha bound", "Projection bound |alpha_i|.", step=0.5),
+        ParamSpec("l1.beta_bound", 30.0, "m/s^2 | rad/s^2", 0.0, 200.0, "beta bound",
+                  "Projection bound |beta_i|.", step=0.5),
+        # Gait and swing legs.
+        ParamSpec("gait.walk_period_s", 1.2, "s", 0.4, 4.0, "Walk cycle",
+                  "Quasi-static walk cycle; each leg swings a quarter of it.", step=0.05),
+        ParamSpec("gait.trot_period_s", 0.36, "s", 0.2, 1.0, "Trot cycle", "Trot cycle; each pair swings half.",
+                  step=0.01),
+        ParamSpec("gait.swing_height_m", 0.08, "m", 0.02, 0.15, "Swing height", "Foot lift during swing.",
+                  step=0.005),
+        ParamSpec("gait.com_shift", 0.5, "", 0.0, 1.0, "COM shift",
+                  "Walk: how far the trunk moves toward the safe region of the support triangle (0 none, 1 full)."),
+        ParamSpec("gait.raibert_k_s", 0.03, "s", 0.0, 0.2, "Raibert gain",
+                  "Foothold correction per unit velocity error.", step=0.005),
+        ParamSpec("swing.kp_nm_per_rad", 40.0, "N m/rad", 0.0, 150.0, "Swing K_p", "Joint stiffness of swing legs.",
+                  step=1.0),
+        ParamSpec("swing.kd_nms_per_rad", 1.0, "N m s/rad", 0.0, 10.0, "Swing K_d", "Joint damping of swing legs.",
+                  step=0.1),
+        ParamSpec("swing.stance_kd_nms_per_rad", 0.5, "N m s/rad", 0.0, 5.0, "Stance K_d",
+                  "Joint damping added on stance legs.", step=0.1),
+        # Operator command (live input, not saved in presets).
+        ParamSpec("command.vx_mps", 0.0, "m/s", -0.6, 0.6, "Forward speed", persist=False, step=0.01),
+        ParamSpec("command.vy_mps", 0.0, "m/s", -0.3, 0.3, "Lateral speed", persist=False, step=0.01),
+        ParamSpec("command.wz_radps", 0.0, "rad/s", -1.0, 1.0, "Yaw rate", persist=False, step=0.01),
+        ParamSpec("command.height_m", 0.28, "m", 0.15, 0.34, "Body height", "Desired trunk height above the feet.",
+                  step=0.005),
+        ParamSpec("command.gait", "stand", kind="choice", choices=("stand", "walk", "trot"), label="Gait",
+                  persist=False),
+        # Simulation-only: payload and pushes (the controller is never told).
+        ParamSpec("payload.mass_kg", 0.0, "kg", 0.0, 15.0, "Payload", "Mass of the load on the back.", step=0.1),
+        ParamSpec("payload.offset_x_m", 0.0, "m", -0.12, 0.12, "Payload offset x", "From the default spot, trunk frame.",
+                  step=0.005),
+        ParamSpec("payload.offset_y_m", 0.0, "m", -0.08, 0.08, "Payload offset y", step=0.005),
+        ParamSpec("payload.offset_z_m", 0.0, "m", -0.03, 0.15, "Payload offset z", step=0.005),
+        ParamSpec("push.force_n", 60.0, "N", 0.0, 400.0, "Push force", step=1.0),
+        ParamSpec("push.duration_s", 0.1, "s", 0.01, 2.0, "Push duration", step=0.01),
+        ParamSpec("push.direction", "left", kind="choice", choices=("front", "back", "left", "right", "down"),
+                  label="Push direction"),
+        ParamSpec("push.point", "center", kind="choice", choices=("center", "front", "back", "left", "right", "top"),
+                  label="Push point"),
+    ]
+)
+
+SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in REGISTRY}
+
+
+def spec(name: str) -> ParamSpec:
+    try:
+        return SPECS[name]
+    except KeyError:
+        raise ParamError(f"unknown parameter {name!r}") from None
+
+
+def defaults() -> dict[str, Value]:
+    return {s.name: s.default for s in REGISTRY}
+
+
+def validate(values: Mapping[str, object]) -> dict[str, Value]:
+    """Check a flat mapping of `group.key` values; every error names its key."""
+    return {name: spec(name).check(value) for name, value in values.items()}
+
+
+PRESET_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_\-]{0,63}$")
+PRESETS_DIR = Path(__file__).resolve().parent.parent / "presets"
+
+
+def flatten_preset(document: Mapping[str, object], source: str = "preset") -> dict[str, object]:
+    """Turn `{group: {key: value}}` into `{"group.key": value}`, rejecting stray keys."""
+    flat: dict[str, object] = {}
+    for group, table in document.items():
+        if group == "meta":
+            continue
+        if not isinstance(table, dict):
+            raise ParamError(f"{source}: top-level key {group!r} must be a table like [{group}]")
+        for key, value in table.items():
+            name = f"{group}.{key}"
+            if name not in SPECS:
+                raise ParamError(f"{source}: unknown parameter {name!r}")
+            if not SPECS[name].persist:
+                raise ParamError(f"{source}: {name!r} is an operator command and cannot be set by a preset")
+            flat[name] = value
+    return flat
+
+
+def resolve_preset(name_or_path: str) -> Path:
+    """A preset name (file in presets/) or a path to a TOML file."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        candidate = path
+    else:
+        candidate = PRESETS_DIR / f"{name_or_path}.toml"
+    if not candidate.is_file():
+        known = ", ".join(sorted(p.stem for p in PRESETS_DIR.glob("*.toml")))
+        raise ParamError(f"preset {name_or_path!r} not found (known presets: {known})")
+    return candidate
+
+
+def load_preset(name_or_path: str) -> dict[str, Value]:
+    """Read and validate a preset; return the flat values it sets."""
+    path = resolve_preset(name_or_path)
+    try:
+        document = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ParamError(f"{path.name}: not valid TOML ({err})") from None
+    flat = flatten_preset(document, path.name)
+    try:
+        return validate(flat)
+    except ParamError as err:
+        raise ParamError(f"{path.name}: {err}") from None
+
+
+def preset_document(values: Mapping[str, Value], description: str = "") -> dict[str, dict[str, Value]]:
+    document: dict[str, dict[str, Value]] = {}
+    if description:
+        document["meta"] = {"description": description}
+    for s in REGISTRY:
+        if s.persist and s.name in values:
+            document.setdefault(s.group, {})[s.key] = values[s.name]
+    return document
+
+
+def save_preset(name: str, values: Mapping[str, Value], directory: Path = PRESETS_DIR,
+                description: str = "", overwrite: bool = False) -> Path:
+    """Write the persisted values as `directory/name.toml`."""
+    if not PRESET_NAME.match(name):
+        raise ParamError(f"preset name {name!r}: use 1-64 letters, digits, '_' or '-', starting with a letter or digit")
+    path = Path(directory) / f"{name}.toml"
+    if path.exists() and not overwrite:
+        raise ParamError(f"preset {name!r} already exists")
+    validate(values)
+    path.write_text(tomli_w.dumps(preset_document(values, description)))
+    return path
+
+
+class ParamStore:
+    """Thread-safe current values with a change counter.
+
+    Writers (UI callbacks, CLI) call `set`/`update`; the control loop calls
+    `snapshot_if_changed` at a tick boundary and applies all changes at once.
+    """
+
+    def __init__(self, values: Mapping[str, Value] | None = None):
+        self._values: dict[str, Value] = defaults()
+        self._lock = threading.Lock()
+        self._version = 0
+        if values:
+            self.update(validate(values))
+
+    def __getitem__(self, name: str) -> Value:
+        with self._lock:
+            return self._values[spec(name).name]
+
+    @property
+    def version(self) -> int:
+        return self._version
+
+    def set(self, name: str, value: object) -> tuple[Value, bool]:
+        """Set one value, clamping numbers into range. Returns (value set, was clamped)."""
+        s = spec(name)
+        accepted = s.clamp(value)
+        clamped = s.kind == "float" and accepted != float(value)  # type: ignore[arg-type]
+        with self._lock:
+            self._values[name] = accepted
+            self._version += 1
+        return accepted, clamped
+
+    def update(self, values: Mapping[str, object]) -> None:
+        """Set several validated values atomically (one version step)."""
+        checked = validate(values)
+        with self._lock:
+            self._values.update(checked)
+            self._version += 1
+
+    def snapshot(self) -> dict[str, Value]:
+        with self._lock:
+            return dict(self._values)
+
+    def snapshot_if_changed(self, seen_version: int) -> tuple[int, dict[str, Value] | None]:
+        with self._lock:
+            if self._version == seen_version:
+                return seen_version, None
+            return self._version, dict(self._values)
+
+    def differences(self, reference: Mapping[str, Value]) -> dict[str, tuple[Value, Value]]:
+        """Persisted values that differ from `reference`: {name: (reference, current)}."""
+        current = self.snapshot()
+        base = defaults() | dict(reference)
+        return {
+            s.name: (base[s.name], current[s.name])
+            for s in REGISTRY
+            if s.persist and base[s.name] != current[s.name]
+        }

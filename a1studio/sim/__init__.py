@@ -1,0 +1,1 @@
+"""The embedded MuJoCo simulation of the A1: physics, payload, pushes, terrain."""

@@ -1,0 +1,149 @@
+"""The A1 simulated in MuJoCo, behind the one robot interface.
+
+One `exchange` = one control tick of `dt_s` (1 ms): the motor law is applied
+to the latest command, physics advances, and the sensors are read (IMU
+orientation, gyro and accelerometer in the body frame, joint encoders, motor
+torque, foot touch force). Sim-only extras live here too: the payload,
+pushes, and ground truth (`true_pose`) for measuring errors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from a1studio.robot import JOINT_NAMES, LEG_NAMES, JointCommand, RobotState, motor_torque
+from a1studio.sim.payload import Payload, PayloadSlot
+from a1studio.sim.push import PUSH_POINTS, Push, wrench_at_com
+
+MODELS_DIR = Path(__file__).resolve().parent.parent.parent / "models"
+TERRAINS = {"flat": "scene_flat.xml", "slope": "scene_slope.xml"}
+
+
+def scene_path(terrain: str) -> Path:
+    if terrain not in TERRAINS:
+        raise ValueError(f"unknown terrain {terrain!r} (choose from {', '.join(TERRAINS)})")
+    return MODELS_DIR / TERRAINS[terrain]
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    terrain: str = "flat"
+    seed: int = 0
+    gyro_noise_radps: float = 0.002  # std of white noise on each gyro axis
+    acc_noise_mps2: float = 0.02
+    encoder_noise_rad: float = 0.0
+
+
+@dataclass(frozen=True)
+class TruePose:
+    """Ground truth of the trunk frame, world: position [m], quaternion wxyz,
+    linear velocity [m/s], angular velocity [rad/s]."""
+
+    pos_m: np.ndarray
+    quat_wxyz: np.ndarray
+    linvel_mps: np.ndarray
+    angvel_radps: np.ndarray
+
+
+class MujocoRobot:
+    """An in-process simulated A1."""
+
+    kind = "sim"
+
+    def __init__(self, config: SimConfig = SimConfig()):
+        self.config = config
+        self.model = mujoco.MjModel.from_xml_path(str(scene_path(config.terrain)))
+        self.data = mujoco.MjData(self.model)
+        self.dt_s = float(self.model.opt.timestep)
+        self.payload = PayloadSlot(self.model)
+        self.trunk_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
+        self._push_sites = {
+            point: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "imu" if point == "center" else f"push_{point}")
+            for point in PUSH_POINTS
+        }
+        self._sensor = {name: self._sensor_slice(name) for name in ("imu_quat", "imu_gyro", "imu_acc")}
+        self._touch = [self._sensor_slice(f"{leg}_touch") for leg in LEG_NAMES]
+        self._tau = [self._sensor_slice(f"{joint}_tau") for joint in JOINT_NAMES]
+        self.pushes: list[Push] = []
+        self.command = JointCommand()
+        self.reset()
+
+    def _sensor_slice(self, name: str) -> slice:
+        sensor = self.model.sensor(name)
+        return slice(int(sensor.adr[0]), int(sensor.adr[0] + sensor.dim[0]))
+
+    # -- the robot interface -------------------------------------------------
+    def reset(self, keyframe: str = "stand") -> RobotState:
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(keyframe).id)
+        self.payload.apply(self.data, self.payload.current)
+        mujoco.mj_forward(self.model, self.data)
+        self.rng = np.random.default_rng(self.config.seed)
+        self.pushes = []
+        self.command = JointCommand.damping(self.data.qpos[7:19])
+        self.tick = 0
+        return self.read_state()
+
+    def read_state(self) -> RobotState:
+        d, c = self.data, self.config
+        sd = d.sensordata
+        gyro = sd[self._sensor["imu_gyro"]] + c.gyro_noise_radps * self.rng.standard_normal(3)
+        acc = sd[self._sensor["imu_acc"]] + c.acc_noise_mps2 * self.rng.standard_normal(3)
+        q = d.qpos[7:19].copy()
+        if c.encoder_noise_rad:
+            q += c.encoder_noise_rad * self.rng.standard_normal(12)
+        return RobotState(
+            time_s=float(d.time),
+            tick=self.tick,
+            q_rad=q,
+            dq_radps=d.qvel[6:18].copy(),
+            tau_est_nm=np.array([sd[s][0] for s in self._tau]),
+            quat_wxyz=sd[self._sensor["imu_quat"]].copy(),
+            gyro_radps=gyro,
+            acc_mps2=acc,
+            foot_force_n=np.array([sd[s][0] for s in self._touch]),
+        )
+
+    def exchange(self, cmd: JointCommand) -> RobotState:
+        self.command = cmd
+        self.step_physics()
+        return self.read_state()
+
+    def step_physics(self) -> None:
+        d = self.data
+        d.ctrl[:] = motor_torque(self.command, d.qpos[7:19], d.qvel[6:18])
+        self._apply_pushes(float(d.time))
+        mujoco.mj_step(self.model, d)
+        self.tick += 1
+
+    def close(self) -> None:
+        pass
+
+    # -- sim-only extras -------------------------------------------------------
+    def set_payload(self, payload: Payload) -> None:
+        self.payload.apply(self.data, payload)
+
+    def add_push(self, push: Push) -> None:
+        if push.point not in self._push_sites:
+            raise ValueError(f"unknown push point {push.point!r} (choose from {', '.join(PUSH_POINTS)})")
+        self.pushes.append(push)
+
+    def active_push_force_n(self) -> np.ndarray:
+        t = float(self.data.time)
+        return sum((p.force_at(t) for p in self.pushes), np.zeros(3))
+
+    def _apply_pushes(self, time_s: float) -> None:
+        wrench = np.zeros(6)
+        for push in self.pushes:
+            if push.active(time_s):
+                wrench += wrench_at_com(self.data, self.trunk_id, self._push_sites[push.point], push.force_at(time_s))
+        self.data.xfrc_applied[self.trunk_id] = wrench
+        self.pushes = [p for p in self.pushes if time_s < p.start_s + p.duration_s]
+
+    def true_pose(self) -> TruePose:
+        d = self.data
+        return TruePose(d.qpos[0:3].copy(), d.qpos[3:7].copy(), d.qvel[0:3].copy(),
+                        d.xmat[self.trunk_id].reshape(3, 3) @ d.qvel[3:6])
