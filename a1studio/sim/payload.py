@@ -3,7 +3,8 @@
 The payload is a body welded to the trunk (see models/a1.xml). Its mass,
 position and box inertia are written into the MjModel and `mj_setConst`
 recomputes the derived quantities (subtree masses, ...), without which they
-stay stale (MuJoCo issues #609, #764). Offsets are in the trunk frame, from
+stay stale (MuJoCo issues #609, #764); mj_setConst also moves MjData to
+qpos0, so the live state is saved and restored around it. Offsets are in the trunk frame, from
 the default spot on the back, in metres.
 """
 
@@ -56,5 +57,9 @@ class PayloadSlot:
         m.geom_size[self.geom_id] = np.asarray(payload.size_m) / 2
         self._rgba[3] = 1.0 if payload.mass_kg > 0 else 0.0
         m.geom_rgba[self.geom_id] = self._rgba
+        # mj_setConst works from qpos0 and leaves MjData there: keep the live state.
+        saved = (data.time, data.qpos.copy(), data.qvel.copy(), data.act.copy(), data.ctrl.copy())
         mujoco.mj_setConst(m, data)
+        data.time, data.qpos[:], data.qvel[:], data.act[:], data.ctrl[:] = saved
+        mujoco.mj_forward(m, data)
         self.current = payload

@@ -1,0 +1,80 @@
+"""Typed controller configuration, built from the parameter registry's values."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from a1studio.control.qp import QPWeights
+from a1studio.params import Value, defaults
+
+AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+def _axes(values: Mapping[str, Value], prefix: str) -> np.ndarray:
+    return np.array([float(values[f"{prefix}_{axis}"]) for axis in AXES])
+
+
+@dataclass(frozen=True)
+class L1Config:
+    """L1 adaptation: gamma (6,) per axis, C(s) with omega_n [rad/s] and zeta,
+    Q = q_scale I, projection bounds |alpha_i| <= alpha_bound, |beta_i| <= beta_bound."""
+
+    gamma: np.ndarray
+    omega_n_radps: float
+    zeta: float
+    q_scale: float
+    alpha_bound: float
+    beta_bound: float
+    reference_qp: bool
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Everything the controller reads. Gains are accelerations per unit error
+    (kp [1/s^2], kd [1/s]) on [x, y, z, roll, pitch, yaw]."""
+
+    kp: np.ndarray
+    kd: np.ndarray
+    qp: QPWeights
+    mass_kg: float
+    inertia_body_kgm2: np.ndarray  # (3, 3), trunk frame
+    com_body_m: np.ndarray  # (3,) whole-robot COM in the trunk frame; the QP's lever arms start here
+    walk_period_s: float
+    trot_period_s: float
+    swing_height_m: float
+    com_shift: float
+    raibert_k_s: float
+    swing_kp_nm_per_rad: float
+    swing_kd_nms_per_rad: float
+    stance_kd_nms_per_rad: float
+    adaptive: bool
+    l1: L1Config
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Value] | None = None) -> "ControllerConfig":
+        v = defaults() | dict(values or {})
+        return cls(
+            kp=_axes(v, "pd.kp"),
+            kd=_axes(v, "pd.kd"),
+            qp=QPWeights(_axes(v, "qp.s"), float(v["qp.gamma1"]), float(v["qp.gamma2"]), float(v["qp.mu"]),
+                         float(v["qp.fz_min_n"]), float(v["qp.fz_max_n"])),
+            mass_kg=float(v["model.mass_kg"]),
+            inertia_body_kgm2=np.diag([float(v["model.ixx_kgm2"]), float(v["model.iyy_kgm2"]),
+                                       float(v["model.izz_kgm2"])]),
+            com_body_m=np.array([float(v["model.com_x_m"]), float(v["model.com_y_m"]), float(v["model.com_z_m"])]),
+            walk_period_s=float(v["gait.walk_period_s"]),
+            trot_period_s=float(v["gait.trot_period_s"]),
+            swing_height_m=float(v["gait.swing_height_m"]),
+            com_shift=float(v["gait.com_shift"]),
+            raibert_k_s=float(v["gait.raibert_k_s"]),
+            swing_kp_nm_per_rad=float(v["swing.kp_nm_per_rad"]),
+            swing_kd_nms_per_rad=float(v["swing.kd_nms_per_rad"]),
+            stance_kd_nms_per_rad=float(v["swing.stance_kd_nms_per_rad"]),
+            adaptive=bool(v["l1.adaptive"]),
+            l1=L1Config(_axes(v, "l1.gamma"), float(v["l1.omega_n_radps"]), float(v["l1.zeta"]),
+                        float(v["l1.q_scale"]), float(v["l1.alpha_bound"]), float(v["l1.beta_bound"]),
+                        bool(v["l1.reference_qp"])),
+        )

@@ -1,0 +1,102 @@
+"""State estimation from the robot's own sensors (no ground truth).
+
+Frames: the estimate lives in an odometry frame aligned with gravity, its z
+measured like the world's (the robot starts with its feet on z = 0 plus the
+foot radius). Orientation R (body -> world) and the angular velocity come
+from the IMU. Linear velocity: accelerometer integration corrected toward
+leg odometry (stance feet assumed still) with time constant `velocity_tau_s`.
+Horizontal position integrates the velocity. Height comes from leg
+kinematics: each stance foot is pinned at the world point where it landed.
+A foot counts as landed when it is scheduled in stance and its force sensor
+reads at least `contact_force_n` (a foot scheduled down but still in the air
+would otherwise be pinned too high, and the height would drift).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from a1studio.control.kinematics import FOOT_RADIUS_M, all_foot_jacobians, all_foot_positions
+from a1studio.control.rotation import quat_to_rot
+from a1studio.robot import GRAVITY_MPS2, RobotState
+
+GRAVITY_VECTOR = np.array([0.0, 0.0, -GRAVITY_MPS2])
+
+
+@dataclass
+class Estimate:
+    """Trunk state in the odometry frame and leg quantities of one tick.
+
+    pos_m, vel_mps: trunk origin; rot: body -> world; omega_radps: world
+    frame; feet_body_m (4,3): feet in the trunk frame; feet_rel_m (4,3): the
+    same rotated into the world (p_i - p_c); jacobians (4,3,3) trunk frame.
+    """
+
+    pos_m: np.ndarray
+    vel_mps: np.ndarray
+    rot: np.ndarray
+    omega_radps: np.ndarray
+    feet_body_m: np.ndarray
+    feet_rel_m: np.ndarray
+    jacobians: np.ndarray
+    foot_anchor_m: np.ndarray = field(default_factory=lambda: np.zeros((4, 3)))
+
+    @property
+    def feet_world_m(self) -> np.ndarray:
+        return self.pos_m + self.feet_rel_m
+
+
+class StateEstimator:
+    def __init__(self, velocity_tau_s: float = 0.02, contact_force_n: float = 5.0):
+        self.velocity_tau_s = velocity_tau_s
+        self.contact_force_n = contact_force_n
+        self.pos_m = np.zeros(3)
+        self.vel_mps = np.zeros(3)
+        self.anchor_m = np.zeros((4, 3))
+        self._was_contact = np.ones(4, bool)
+        self._initialised = False
+
+    def reset(self) -> None:
+        self._initialised = False
+
+    def update(self, state: RobotState, contact: np.ndarray, dt_s: float) -> Estimate:
+        rot = quat_to_rot(state.quat_wxyz)
+        omega_body = state.gyro_radps
+        feet_body = all_foot_positions(state.q_rad)
+        jacobians = all_foot_jacobians(state.q_rad)
+        feet_rel = feet_body @ rot.T
+        if not self._initialised:
+            self.pos_m = np.array([0.0, 0.0, FOOT_RADIUS_M - feet_rel[:, 2].mean()])
+            self.vel_mps = np.zeros(3)
+            self.anchor_m = self.pos_m + feet_rel
+            self._was_contact = np.ones(4, bool)
+            self._initialised = True
+
+        # Velocity: accelerometer prediction, corrected by leg odometry.
+        self.vel_mps = self.vel_mps + (rot @ state.acc_mps2 + GRAVITY_VECTOR) * dt_s
+        stance = np.asarray(contact, bool)
+        if stance.any():
+            leg_dq = state.dq_radps.reshape(4, 3)
+            foot_vel_body = np.einsum("lij,lj->li", jacobians, leg_dq) + np.cross(omega_body, feet_body)
+            trunk_vel = -(foot_vel_body[stance] @ rot.T).mean(axis=0)
+            gain = min(dt_s / self.velocity_tau_s, 1.0)
+            self.vel_mps = self.vel_mps + gain * (trunk_vel - self.vel_mps)
+        self.pos_m = self.pos_m + self.vel_mps * dt_s
+
+        # Feet that just landed are pinned where they are; height from the pinned feet.
+        touching = stance & (state.foot_force_n >= self.contact_force_n)
+        if not touching.any():
+            touching = stance
+        landed = touching & ~self._was_contact
+        self.anchor_m[landed] = self.pos_m + feet_rel[landed]
+        self._was_contact = touching.copy()
+        if touching.any():
+            self.pos_m[2] = (self.anchor_m[touching, 2] - feet_rel[touching, 2]).mean()
+        return Estimate(self.pos_m.copy(), self.vel_mps.copy(), rot, rot @ omega_body,
+                        feet_body, feet_rel, jacobians, self.anchor_m.copy())
+
+    def ground_height_m(self) -> float:
+        """Mean height of the ground under the pinned feet (foot centre minus radius)."""
+        return float(self.anchor_m[:, 2].mean() - FOOT_RADIUS_M)

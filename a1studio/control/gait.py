@@ -1,0 +1,182 @@
+"""Gait scheduler: a cycle phase, per-leg offsets and the contact schedule.
+
+Each leg's phase is (cycle phase - offset) mod 1; a leg swings while its
+phase is below the swing fraction and stands for the rest of the cycle.
+
+- stand: all legs in stance.
+- walk: quasi-static, exactly one leg swings at any time, in the order
+  FR, FL, RL, RR (around the body, so consecutive swing legs are neighbours).
+  Between two swings the trunk must be over the intersection of the two
+  support triangles, which for neighbouring swing legs is the triangle of the
+  two other feet and the body centre. The trunk moves, during each swing,
+  in a straight line between the incentres of those intersections (scaled by
+  `com_shift`), which stays inside the current support triangle.
+- trot: diagonal pairs (FR+RL, FL+RR) swing alternately.
+
+Gait changes wait for the next swing boundary, so no foot is dropped
+mid-swing. Entering the walk, the trunk first shifts over the first
+intersection with all four feet down (a lead-in of a quarter cycle).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from a1studio.control.kinematics import HIP_LENGTH_M, HIP_OFFSETS_M, LEG_SIDE
+
+GAITS = ("stand", "walk", "trot")
+WALK_ORDER = (0, 1, 3, 2)  # FR, FL, RL, RR
+NOMINAL_FEET_XY_M = HIP_OFFSETS_M[:, :2] + np.outer(LEG_SIDE, [0.0, HIP_LENGTH_M])
+
+
+@dataclass(frozen=True)
+class GaitPattern:
+    name: str
+    offsets: np.ndarray  # (4,) phase offset of each leg
+    swing_fraction: float  # 0 for stand
+
+    @property
+    def boundaries(self) -> int:
+        """Number of swing boundaries per cycle."""
+        return 1 if self.swing_fraction <= 0 else int(round(1.0 / self.swing_fraction))
+
+
+def pattern(name: str) -> GaitPattern:
+    if name == "stand":
+        return GaitPattern("stand", np.zeros(4), 0.0)
+    if name == "walk":
+        offsets = np.zeros(4)
+        for slot, leg in enumerate(WALK_ORDER):
+            offsets[leg] = slot / 4.0
+        return GaitPattern("walk", offsets, 0.25)
+    if name == "trot":
+        return GaitPattern("trot", np.array([0.0, 0.5, 0.5, 0.0]), 0.5)
+    raise ValueError(f"unknown gait {name!r} (choose from {', '.join(GAITS)})")
+
+
+def _incentre(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    la, lb, lc = np.linalg.norm(b - c), np.linalg.norm(a - c), np.linalg.norm(a - b)
+    return (la * a + lb * b + lc * c) / (la + lb + lc)
+
+
+def walk_transition_points(feet_xy_m: np.ndarray = NOMINAL_FEET_XY_M) -> np.ndarray:
+    """(4, 2) trunk offsets at the start of each walk slot (body frame, m).
+
+    Slot k starts when leg WALK_ORDER[k-1] lands and WALK_ORDER[k] lifts; the
+    safe region is the triangle of the two other feet and the body centre.
+    """
+    points = np.zeros((4, 2))
+    for slot in range(4):
+        leaving, lifting = WALK_ORDER[slot - 1], WALK_ORDER[slot]
+        others = [leg for leg in range(4) if leg not in (leaving, lifting)]
+        points[slot] = _incentre(feet_xy_m[others[0]], feet_xy_m[others[1]], np.zeros(2))
+    return points
+
+
+def smoothstep(u: float) -> float:
+    """0 -> 1 with zero slope at both ends, for u in [0, 1]."""
+    u = min(max(u, 0.0), 1.0)
+    return 0.5 - 0.5 * np.cos(np.pi * u)
+
+
+@dataclass
+class GaitState:
+    """The schedule at one tick: contact (4,) bool, swing_progress (4,) in [0, 1]
+    for swinging legs, swing_duration_s and stance_duration_s of the gait, and
+    the trunk offset (2,) [m, body frame] the walk asks for."""
+
+    contact: np.ndarray
+    swing_progress: np.ndarray
+    swing_duration_s: float
+    stance_duration_s: float
+    com_offset_m: np.ndarray
+    gait: str
+    lead_in: bool = False  # walk lead-in: all four feet down while the trunk shifts
+
+
+class GaitScheduler:
+    def __init__(self, walk_period_s: float = 1.2, trot_period_s: float = 0.36):
+        self.walk_period_s = walk_period_s
+        self.trot_period_s = trot_period_s
+        self.current = pattern("stand")
+        self.requested = "stand"
+        self.phase = 0.0
+        self._lead_in_s = 0.0  # time left in the walk lead-in
+        self._offset_from = np.zeros(2)
+        self._offset = np.zeros(2)
+        self._ramp_s = 0.0  # time left in a return-to-centre ramp
+        self._ramp_total_s = 0.0
+        self._transitions = walk_transition_points()
+        self.com_shift = 0.5
+
+    def period_s(self) -> float:
+        return self.walk_period_s if self.current.name == "walk" else self.trot_period_s
+
+    def request(self, gait: str) -> None:
+        pattern(gait)  # validates the name
+        self.requested = gait
+
+    def reset(self) -> None:
+        self.current, self.requested, self.phase = pattern("stand"), "stand", 0.0
+        self._lead_in_s = self._ramp_s = 0.0
+        self._offset = np.zeros(2)
+
+    def _switch(self, gait: str) -> None:
+        previous = self.current.name
+        self.current = pattern(gait)
+        self.phase = 0.0
+        if gait == "walk":
+            self._lead_in_s = self.walk_period_s / 4.0
+            self._offset_from = self._offset.copy()
+        elif previous == "walk" or np.any(self._offset != 0):
+            self._ramp_total_s = self._ramp_s = self.walk_period_s / 4.0
+            self._offset_from = self._offset.copy()
+
+    def step(self, dt_s: float) -> GaitState:
+        """Advance by dt_s and return the schedule for the new tick."""
+        if self.requested != self.current.name:
+            if self.current.name == "stand" or self._at_boundary(dt_s):
+                self._switch(self.requested)
+        if self._lead_in_s > 0:
+            self._lead_in_s = max(self._lead_in_s - dt_s, 0.0)
+            blend = smoothstep(1.0 - self._lead_in_s / (self.walk_period_s / 4.0))
+            target = self.com_shift * self._transitions[0]
+            self._offset = (1 - blend) * self._offset_from + blend * target
+            return self._state(np.ones(4, bool), np.zeros(4), lead_in=True)
+        if self.current.swing_fraction > 0:
+            self.phase = (self.phase + dt_s / self.period_s()) % 1.0
+        leg_phase = (self.phase - self.current.offsets) % 1.0
+        swing_fraction = self.current.swing_fraction
+        contact = leg_phase >= swing_fraction if swing_fraction > 0 else np.ones(4, bool)
+        progress = np.where(contact, 0.0, leg_phase / swing_fraction if swing_fraction > 0 else 0.0)
+        if self.current.name == "walk":
+            slot = int(self.phase * 4) % 4
+            u = smoothstep(self.phase * 4 - slot)
+            start, end = self._transitions[slot], self._transitions[(slot + 1) % 4]
+            self._offset = self.com_shift * ((1 - u) * start + u * end)
+        elif self._ramp_s > 0:
+            self._ramp_s = max(self._ramp_s - dt_s, 0.0)
+            self._offset = (1 - smoothstep(1 - self._ramp_s / self._ramp_total_s)) * self._offset_from
+        else:
+            self._offset = np.zeros(2)
+        return self._state(contact, progress)
+
+    def _at_boundary(self, dt_s: float) -> bool:
+        """True when the next step would cross a swing boundary (all swings landing)."""
+        n = self.current.boundaries
+        return int((self.phase + dt_s / self.period_s()) * n) != int(self.phase * n) or self.phase == 0.0
+
+    def _state(self, contact: np.ndarray, progress: np.ndarray, lead_in: bool = False) -> GaitState:
+        fraction = self.current.swing_fraction
+        period = self.period_s()
+        return GaitState(
+            contact=contact,
+            swing_progress=progress,
+            swing_duration_s=fraction * period,
+            stance_duration_s=(1 - fraction) * period if fraction > 0 else period,
+            com_offset_m=self._offset.copy(),
+            gait=self.current.name,
+            lead_in=lead_in,
+        )

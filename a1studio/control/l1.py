@@ -1,0 +1,174 @@
+"""L1 adaptive compensation u2 for the force-based controller (paper, section III).
+
+Convention, written once and tested:
+- The true closed loop is eta' = D eta + H (u + theta): theta [m/s^2, rad/s^2]
+  is the acceleration the nominal model fails to predict. A load heavier than
+  the nominal model makes the trunk fall short of the commanded acceleration,
+  so under an extra load theta_z < 0, theta_hat_z settles negative and
+  u2_z = -C(s) theta_hat_z settles positive (more vertical force).
+- theta_hat = alpha_hat |eta| + beta_hat (6,).
+- Predictor: eta_hat' = D eta_hat + H a_hat, with a_hat = u1_hat + u2 + theta_hat,
+  u1_hat = -K_P e_hat - K_D de_hat. With `reference_qp` the predictor's
+  acceleration is what its own balance QP (same constraints) can deliver:
+  a_hat = M_bar^-1 (A F_hat - G_bar), so force limits shape eta_hat as they
+  shape eta. The predictor is discretised exactly for an input held over the
+  tick (double integrator: Phi = I + D T, Gd = (T I + D T^2 / 2) H).
+- eta_tilde = eta_hat - eta; y_alpha = -H^T P eta_tilde |eta|, y_beta = -H^T P eta_tilde,
+  alpha_hat' = Gamma Proj(alpha_hat, y_alpha), beta_hat' = Gamma Proj(beta_hat, y_beta),
+  integrated with explicit Euler: the adaptation loop's fastest discrete
+  eigenvalue is checked by `adaptation_stiffness` (Gamma lambda_max(H^T P H) T).
+- P solves A_m^T P + P A_m = -Q, A_m = [0 I; -K_P -K_D], Q = q_scale I;
+  recomputed when K_P, K_D or Q change and checked symmetric positive definite.
+- u2 = -C(s) theta_hat, C(s) = omega_n^2 / (s^2 + 2 zeta omega_n s + omega_n^2),
+  discretised by zero-order hold (matrix exponential) at the control period.
+- Projection: each element is kept in the convex set |x_i| <= bound; the
+  update is shrunk smoothly over the outer band of relative width eps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from a1studio.control.config import ControllerConfig
+from a1studio.control.qp import BalanceQP, wrench_matrix
+
+PROJECTION_EPS = 0.1
+
+
+def lyapunov_p(kp: np.ndarray, kd: np.ndarray, q_scale: float) -> np.ndarray:
+    """P (12x12) with A_m^T P + P A_m = -Q; raises if P is not positive definite."""
+    a_m = closed_loop_matrix(kp, kd)
+    q = q_scale * np.eye(12)
+    # scipy solves a X + X a^H = q: pass a = A_m^T and q = -Q.
+    p = scipy.linalg.solve_continuous_lyapunov(a_m.T, -q)
+    p = 0.5 * (p + p.T)
+    if np.min(np.linalg.eigvalsh(p)) <= 0:
+        raise ValueError("Lyapunov P is not positive definite: K_P and K_D must be positive")
+    return p
+
+
+def closed_loop_matrix(kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
+    """A_m = [0 I6; -K_P -K_D]."""
+    a = np.zeros((12, 12))
+    a[:6, 6:] = np.eye(6)
+    a[6:, :6] = -np.diag(kp)
+    a[6:, 6:] = -np.diag(kd)
+    return a
+
+
+def lowpass_zoh(omega_n_radps: float, zeta: float, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact ZOH discretisation (Ad 2x2, Bd 2,) of C(s) in the state x = [y, y']."""
+    a = np.array([[0.0, 1.0], [-omega_n_radps**2, -2.0 * zeta * omega_n_radps]])
+    b = np.array([0.0, omega_n_radps**2])
+    block = np.zeros((3, 3))
+    block[:2, :2], block[:2, 2] = a, b
+    e = scipy.linalg.expm(block * dt_s)
+    return e[:2, :2], e[:2, 2]
+
+
+def projection(estimate: np.ndarray, direction: np.ndarray, bound: float, eps: float = PROJECTION_EPS) -> np.ndarray:
+    """Proj(x, y) elementwise for the convex set |x_i| <= bound.
+
+    f(x) = ((1 + eps) x^2 - bound^2) / (eps bound^2) is <= 0 well inside and 1 on
+    the bound; where f > 0 and y points outward the update is scaled by 1 - f.
+    """
+    if bound <= 0:
+        return np.zeros_like(direction)
+    f = ((1.0 + eps) * estimate**2 - bound**2) / (eps * bound**2)
+    outward = (f > 0) & (direction * estimate > 0)
+    return np.where(outward, direction * (1.0 - np.minimum(f, 1.0)), direction)
+
+
+def adaptation_stiffness(p: np.ndarray, gamma: np.ndarray, dt_s: float) -> float:
+    """Gamma lambda_max(H^T P H) T: must be well below 1 for explicit Euler."""
+    return float(np.max(gamma) * np.max(np.linalg.eigvalsh(p[6:, 6:])) * dt_s)
+
+
+@dataclass
+class L1State:
+    eta_hat: np.ndarray = field(default_factory=lambda: np.zeros(12))
+    alpha_hat: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    beta_hat: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    filter_x: np.ndarray = field(default_factory=lambda: np.zeros((2, 6)))  # [y; y'] per axis
+    theta_hat: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    eta_tilde: np.ndarray = field(default_factory=lambda: np.zeros(12))
+    u2: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    u1_hat: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    forces_hat_n: np.ndarray = field(default_factory=lambda: np.zeros(12))
+    qp_status: str = ""
+
+
+class L1Adaptation:
+    """The state predictor, adaptation law and filter of the L1 controller."""
+
+    def __init__(self, config: ControllerConfig):
+        self.state = L1State()
+        self.reference_qp = BalanceQP()
+        self._gains_key: tuple | None = None
+        self._filter_key: tuple | None = None
+        self.configure(config)
+
+    def configure(self, config: ControllerConfig) -> None:
+        self.config = config
+        key = (tuple(config.kp), tuple(config.kd), config.l1.q_scale)
+        if key != self._gains_key:
+            self.p = lyapunov_p(config.kp, config.kd, config.l1.q_scale)
+            self._pt_h = self.p[:, 6:].T  # H^T P (6x12)
+            self._gains_key = key
+
+    def _filter(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+        key = (self.config.l1.omega_n_radps, self.config.l1.zeta, dt_s)
+        if key != self._filter_key:
+            self._ad, self._bd = lowpass_zoh(*key)
+            self._filter_key = key
+        return self._ad, self._bd
+
+    def reseed(self, eta: np.ndarray) -> None:
+        """Start the predictor at the measured state (on switching adaptive on)."""
+        self.state.eta_hat = np.array(eta, dtype=float)
+        self.reference_qp.reset()
+
+    def reset(self, eta: np.ndarray | None = None) -> None:
+        """Forget the adaptation: theta_hat = 0, filter at rest, predictor at eta."""
+        self.state = L1State()
+        if eta is not None:
+            self.state.eta_hat = np.array(eta, dtype=float)
+        self.reference_qp.reset()
+
+    def step(self, eta: np.ndarray, feet_rel_m: np.ndarray, contact: np.ndarray, mass_matrix: np.ndarray,
+             gravity_wrench: np.ndarray, dt_s: float) -> np.ndarray:
+        """One tick: returns u2 (6,) and advances predictor, adaptation and filter."""
+        cfg, s = self.config, self.state
+        eta_norm = float(np.linalg.norm(eta))
+        theta_hat = s.alpha_hat * eta_norm + s.beta_hat
+        ad, bd = self._filter(dt_s)
+        u2 = -s.filter_x[0].copy()
+
+        u1_hat = -cfg.kp * s.eta_hat[:6] - cfg.kd * s.eta_hat[6:]
+        acceleration_hat = u1_hat + u2 + theta_hat
+        if cfg.l1.reference_qp:
+            b_hat = mass_matrix @ acceleration_hat + gravity_wrench
+            result = self.reference_qp.solve(feet_rel_m, contact, b_hat, cfg.qp)
+            wrench = wrench_matrix(feet_rel_m) @ result.forces_n
+            acceleration_hat = np.linalg.solve(mass_matrix, wrench - gravity_wrench)
+            s.forces_hat_n, s.qp_status = result.forces_n, result.status
+
+        eta_tilde = s.eta_hat - eta
+        y_beta = -(self._pt_h @ eta_tilde)
+        gamma = cfg.l1.gamma
+        s.alpha_hat = s.alpha_hat + dt_s * gamma * projection(s.alpha_hat, y_beta * eta_norm, cfg.l1.alpha_bound)
+        s.beta_hat = s.beta_hat + dt_s * gamma * projection(s.beta_hat, y_beta, cfg.l1.beta_bound)
+        np.clip(s.alpha_hat, -cfg.l1.alpha_bound, cfg.l1.alpha_bound, out=s.alpha_hat)
+        np.clip(s.beta_hat, -cfg.l1.beta_bound, cfg.l1.beta_bound, out=s.beta_hat)
+
+        # Exact ZOH step of the predictor (double integrator per axis).
+        e_hat, de_hat = s.eta_hat[:6], s.eta_hat[6:]
+        s.eta_hat = np.concatenate([e_hat + dt_s * de_hat + 0.5 * dt_s**2 * acceleration_hat,
+                                    de_hat + dt_s * acceleration_hat])
+        s.filter_x = ad @ s.filter_x + np.outer(bd, theta_hat)
+
+        s.theta_hat, s.eta_tilde, s.u2, s.u1_hat = theta_hat, eta_tilde, u2, u1_hat
+        return u2

@@ -1,0 +1,182 @@
+"""Headless closed-loop scenarios: the same path the studio, tests and benchmarks use.
+
+A scenario runs the controller against a robot backend as fast as it can and
+measures the result from MuJoCo's true trunk pose against the controller's
+desired trajectory, over t >= `settle_s` (1 s). All errors are absolute values.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import mujoco
+import numpy as np
+
+from a1studio.control.config import ControllerConfig
+from a1studio.control.controller import Command, Controller
+from a1studio.control.rotation import quat_to_rot, rpy_from_rot
+from a1studio.params import Value, defaults, load_preset
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+from a1studio.sim.payload import Payload
+from a1studio.sim.push import Push
+
+CONTROLLERS = ("baseline", "adaptive")
+FALL_HEIGHT_M = 0.12
+FALL_TILT_DEG = 60.0
+SETTLE_S = 1.0
+FINAL_WINDOW_S = 2.0
+
+
+@dataclass
+class Scenario:
+    controller: str = "baseline"
+    gait: str = "stand"
+    vx_mps: float = 0.0
+    vy_mps: float = 0.0
+    wz_radps: float = 0.0
+    height_m: float = 0.28
+    duration_s: float = 5.0
+    payload_kg: float = 0.0
+    payload_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    payload_at_s: float = 0.0
+    pushes: list[Push] = field(default_factory=list)
+    terrain: str = "flat"
+    preset: str = "iros2021"
+    seed: int = 0
+    adaptive_at_s: float | None = None  # switch the adaptive controller on at this time
+    overrides: dict[str, Value] = field(default_factory=dict)  # parameter values on top of the preset
+
+    def validate(self) -> None:
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"--controller: expected one of {', '.join(CONTROLLERS)}, got {self.controller!r}")
+        if not (0.0 < self.duration_s <= 600.0):
+            raise ValueError(f"--duration: expected 0 < seconds <= 600, got {self.duration_s}")
+        if not (0.0 <= self.payload_kg <= 15.0):
+            raise ValueError(f"--payload: expected 0 to 15 kg, got {self.payload_kg}")
+        if self.payload_at_s < 0:
+            raise ValueError(f"--payload-at: expected seconds >= 0, got {self.payload_at_s}")
+
+
+@dataclass
+class Trace:
+    """Time series of a run, sampled every `every` ticks (for plots and reports)."""
+
+    every: int = 10
+    rows: list[list[float]] = field(default_factory=list)
+    columns: tuple[str, ...] = ("t", "z_err", "pitch_err_deg", "roll_err_deg", "fz_total",
+                                "theta_z", "theta_roll", "theta_pitch", "u2_z", "u2_roll", "u2_pitch")
+
+    def array(self) -> np.ndarray:
+        return np.array(self.rows) if self.rows else np.zeros((0, len(self.columns)))
+
+
+def parameter_values(scenario: Scenario) -> dict[str, Value]:
+    values = defaults() | load_preset(scenario.preset) | dict(scenario.overrides)
+    values["l1.adaptive"] = scenario.controller == "adaptive" and scenario.adaptive_at_s is None
+    return values
+
+
+def _ground_below(robot: MujocoRobot, point: np.ndarray) -> float:
+    """Height of the terrain (geom group 0) below a point, by a ray cast down."""
+    geomid = np.zeros(1, dtype=np.int32)
+    groups = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
+    distance = mujoco.mj_ray(robot.model, robot.data, point, np.array([0.0, 0.0, -1.0]), groups, 1, -1, geomid)
+    return float(point[2] - distance) if distance >= 0 else 0.0
+
+
+def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = None,
+                 trace: Trace | None = None) -> dict:
+    """Run one scenario in the embedded simulation and return the JSON metrics."""
+    scenario.validate()
+    values = parameter_values(scenario)
+    robot = MujocoRobot(SimConfig(terrain=scenario.terrain, seed=scenario.seed))
+    controller = Controller(ControllerConfig.from_values(values))
+    command = Command(scenario.vx_mps, scenario.vy_mps, scenario.wz_radps, scenario.height_m, scenario.gait)
+    for push in scenario.pushes:
+        robot.add_push(push)
+    payload = Payload(scenario.payload_kg, tuple(scenario.payload_offset_m))
+    payload_on = False
+
+    dt = robot.dt_s
+    ticks = int(round(scenario.duration_s / dt))
+    state = robot.read_state()
+    start_pose = robot.true_pose()
+    start_rot = quat_to_rot(start_pose.quat_wxyz)
+    start_yaw = float(rpy_from_rot(start_rot)[2])
+    heading_x, heading_y = start_rot[:, 0].copy(), start_rot[:, 1].copy()
+    heading_x[2] = heading_y[2] = 0.0
+    heading_x /= np.linalg.norm(heading_x)
+    heading_y /= np.linalg.norm(heading_y)
+
+    z_errors, pitch_errors, roll_errors, tick_s = [], [], [], np.zeros(ticks)
+    saturated_ticks, fell, ground_z, ticks_done = 0, False, 0.0, 0
+    wall_start = time.perf_counter()
+    for k in range(ticks):
+        t = k * dt
+        if not payload_on and scenario.payload_kg > 0 and t >= scenario.payload_at_s:
+            robot.set_payload(payload)
+            payload_on = True
+        if scenario.adaptive_at_s is not None and t >= scenario.adaptive_at_s and not controller.adaptive:
+            controller.set_adaptive(True)
+        t0 = time.perf_counter()
+        joint_command = controller.step(state, command, dt)
+        tick_s[k] = time.perf_counter() - t0
+        state = robot.exchange(joint_command)
+        ticks_done = k + 1
+        out = controller.output
+        saturated_ticks += out.saturated_joints > 0
+
+        pose = robot.true_pose()
+        rpy = rpy_from_rot(quat_to_rot(pose.quat_wxyz))
+        if k % 20 == 0:
+            ground_z = _ground_below(robot, pose.pos_m) if scenario.terrain != "flat" else 0.0
+        if pose.pos_m[2] - ground_z < FALL_HEIGHT_M or np.degrees(max(abs(rpy[0]), abs(rpy[1]))) > FALL_TILT_DEG:
+            fell = True
+            break
+        z_error = pose.pos_m[2] - out.desired_pos_m[2]
+        if t + dt >= SETTLE_S:
+            z_errors.append(abs(z_error))
+            pitch_errors.append(abs(np.degrees(rpy[1])))
+            roll_errors.append(abs(np.degrees(rpy[0])))
+        if trace is not None and k % trace.every == 0:
+            l1 = controller.l1.state
+            trace.rows.append([t, z_error, np.degrees(rpy[1]), np.degrees(rpy[0]), float(out.forces_n[2::3].sum()),
+                               l1.theta_hat[2], l1.theta_hat[3], l1.theta_hat[4], out.u2[2], out.u2[3], out.u2[4]])
+        if progress is not None and k % 500 == 0:
+            progress(t / scenario.duration_s)
+    wall_s = time.perf_counter() - wall_start
+    if progress is not None:
+        progress(1.0)
+
+    end_pose = robot.true_pose()
+    displacement = end_pose.pos_m - start_pose.pos_m
+    end_yaw = float(rpy_from_rot(quat_to_rot(end_pose.quat_wxyz))[2])
+    z_arr = np.array(z_errors) if z_errors else np.zeros(1)
+    final_n = max(1, int(FINAL_WINDOW_S / dt))
+    ticks_measured = tick_s[:ticks_done]
+    l1_state = controller.l1.state
+    return {
+        "controller": scenario.controller,
+        "gait": scenario.gait,
+        "terrain": scenario.terrain,
+        "payload_kg": scenario.payload_kg,
+        "duration_s": scenario.duration_s,
+        "simulated_s": round(ticks_done * dt, 4),
+        "fell": fell,
+        "z_err_rms_m": float(np.sqrt(np.mean(z_arr**2))),
+        "z_err_max_m": float(np.max(z_arr)),
+        "z_err_final_m": float(np.mean(z_arr[-final_n:])),
+        "pitch_err_max_deg": float(max(pitch_errors, default=0.0)),
+        "roll_err_max_deg": float(max(roll_errors, default=0.0)),
+        "forward_m": float(displacement @ heading_x),
+        "lateral_m": float(displacement @ heading_y),
+        "yaw_change_deg": float(np.degrees((end_yaw - start_yaw + np.pi) % (2 * np.pi) - np.pi)),
+        "torque_saturation_frac": saturated_ticks / max(ticks_done, 1),
+        "tick_us_p50": float(np.percentile(ticks_measured, 50) * 1e6),
+        "tick_us_p99": float(np.percentile(ticks_measured, 99) * 1e6),
+        "real_time_factor": ticks_done * dt / wall_s if wall_s > 0 else 0.0,
+        "theta_hat_final": [float(x) for x in l1_state.theta_hat],
+        "u2_final": [float(x) for x in controller.output.u2],
+    }
