@@ -3,6 +3,8 @@
 A scenario runs the controller against a robot backend as fast as it can and
 measures the result from MuJoCo's true trunk pose against the controller's
 desired trajectory, over t >= `settle_s` (1 s). All errors are absolute values.
+The height error is the true height of the trunk above the terrain below it
+(a ray cast) minus the desired height; roll and pitch are desired level.
 """
 
 from __future__ import annotations
@@ -11,18 +13,33 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable
 
-import mujoco
+from typing import Protocol
+
 import numpy as np
 
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.params import Value, defaults, load_preset
-from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+from a1studio.robot import JointCommand, RobotState
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig, TruePose
 from a1studio.sim.payload import Payload
 from a1studio.sim.push import Push
 
 CONTROLLERS = ("baseline", "adaptive")
+
+
+class SimulatedRobot(Protocol):
+    """A robot backend with the simulation-only extras a scenario needs."""
+
+    dt_s: float
+
+    def read_state(self) -> RobotState: ...
+    def exchange(self, cmd: JointCommand) -> RobotState: ...
+    def set_payload(self, payload: Payload) -> None: ...
+    def add_push(self, push: Push) -> None: ...
+    def true_pose(self) -> TruePose: ...
+    def ground_height_m(self, point_m: np.ndarray) -> float: ...
 FALL_HEIGHT_M = 0.12
 FALL_TILT_DEG = 60.0
 SETTLE_S = 1.0
@@ -78,20 +95,18 @@ def parameter_values(scenario: Scenario) -> dict[str, Value]:
     return values
 
 
-def _ground_below(robot: MujocoRobot, point: np.ndarray) -> float:
-    """Height of the terrain (geom group 0) below a point, by a ray cast down."""
-    geomid = np.zeros(1, dtype=np.int32)
-    groups = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
-    distance = mujoco.mj_ray(robot.model, robot.data, point, np.array([0.0, 0.0, -1.0]), groups, 1, -1, geomid)
-    return float(point[2] - distance) if distance >= 0 else 0.0
-
-
 def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = None,
-                 trace: Trace | None = None) -> dict:
-    """Run one scenario in the embedded simulation and return the JSON metrics."""
+                 trace: Trace | None = None, robot: SimulatedRobot | None = None) -> dict:
+    """Run one scenario and return the JSON metrics.
+
+    `robot` defaults to the embedded MuJoCo simulation; any backend with the
+    sim extras (payload, pushes, ground truth) can stand in, e.g. a zenoh link
+    to a simulated bridge.
+    """
     scenario.validate()
     values = parameter_values(scenario)
-    robot = MujocoRobot(SimConfig(terrain=scenario.terrain, seed=scenario.seed))
+    if robot is None:
+        robot = MujocoRobot(SimConfig(terrain=scenario.terrain, seed=scenario.seed))
     controller = Controller(ControllerConfig.from_values(values))
     command = Command(scenario.vx_mps, scenario.vy_mps, scenario.wz_radps, scenario.height_m, scenario.gait)
     for push in scenario.pushes:
@@ -131,11 +146,11 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         pose = robot.true_pose()
         rpy = rpy_from_rot(quat_to_rot(pose.quat_wxyz))
         if k % 20 == 0:
-            ground_z = _ground_below(robot, pose.pos_m) if scenario.terrain != "flat" else 0.0
+            ground_z = robot.ground_height_m(pose.pos_m) if scenario.terrain != "flat" else 0.0
         if pose.pos_m[2] - ground_z < FALL_HEIGHT_M or np.degrees(max(abs(rpy[0]), abs(rpy[1]))) > FALL_TILT_DEG:
             fell = True
             break
-        z_error = pose.pos_m[2] - out.desired_pos_m[2]
+        z_error = pose.pos_m[2] - ground_z - out.desired_height_m
         if t + dt >= SETTLE_S:
             z_errors.append(abs(z_error))
             pitch_errors.append(abs(np.degrees(rpy[1])))

@@ -30,7 +30,7 @@ from a1studio.control.kinematics import FOOT_RADIUS_M, foot_inverse
 from a1studio.control.l1 import L1Adaptation
 from a1studio.control.leg_gravity import leg_gravity_compensation
 from a1studio.control.qp import BalanceQP, QPResult
-from a1studio.control.rotation import log_so3, rot_z, yaw_of
+from a1studio.control.rotation import cross, log_so3, rot_z, yaw_of
 from a1studio.control.swing import raibert_foothold, swing_point
 from a1studio.control.trajectory import Desired, DesiredTrajectory
 from a1studio.robot import GRAVITY_MPS2, TORQUE_LIMIT_NM, JointCommand, RobotState
@@ -63,6 +63,7 @@ class ControlOutput:
     contact: np.ndarray = field(default_factory=lambda: np.ones(4, bool))
     desired_pos_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
     desired_yaw_rad: float = 0.0
+    desired_height_m: float = 0.0  # above the ground under the feet
     tau_requested_nm: np.ndarray = field(default_factory=lambda: np.zeros(12))
     saturated_joints: int = 0
     adaptive: bool = False
@@ -173,25 +174,26 @@ class Controller:
         heading = rot_z(desired.yaw_rad)
         vel_xy_desired = heading[:2, :2] @ np.array([command.vx_mps, command.vy_mps])
         gravity_body = est.rot.T @ np.array([0.0, 0.0, -GRAVITY_MPS2])
+        out.tau_ff_nm[:] = leg_gravity_compensation(state.q_rad, gravity_body)
         for leg in range(4):
             joints = slice(3 * leg, 3 * leg + 3)
             jacobian = est.jacobians[leg]
-            out.tau_ff_nm[joints] = leg_gravity_compensation(leg, state.q_rad[joints], gravity_body)
             if gait.contact[leg]:
                 out.tau_ff_nm[joints] -= jacobian.T @ (est.rot.T @ forces[leg])
                 out.kd_nms_per_rad[joints] = cfg.stance_kd_nms_per_rad
                 out.q_des_rad[joints] = state.q_rad[joints]
                 continue
             remaining_s = (1.0 - gait.swing_progress[leg]) * gait.swing_duration_s
-            nominal = NOMINAL_FEET_XY_M[leg]
+            # Footholds are laid out around the COM, so support lines pass under it.
+            nominal = NOMINAL_FEET_XY_M[leg] + cfg.com_body_m[:2]
             hip_xy = desired.base_pos_m[:2] + heading[:2, :2] @ nominal + vel_xy_desired * remaining_s
             target_xy = raibert_foothold(hip_xy, est.vel_mps[:2], vel_xy_desired, gait.stance_duration_s,
                                          cfg.raibert_k_s, command.wz_radps, heading[:2, :2] @ nominal)
-            target = np.array([target_xy[0], target_xy[1], self._ground_z(est, target_xy) + FOOT_RADIUS_M])
+            target = np.array([target_xy[0], target_xy[1], est.ground_z(target_xy[0], target_xy[1]) + FOOT_RADIUS_M])
             pos_w, vel_w = swing_point(self._swing_start[leg], target, gait.swing_progress[leg],
                                        cfg.swing_height_m, gait.swing_duration_s)
             pos_b = est.rot.T @ (pos_w - est.pos_m)
-            vel_b = est.rot.T @ (vel_w - est.vel_mps) - np.cross(state.gyro_radps, pos_b)
+            vel_b = est.rot.T @ (vel_w - est.vel_mps) - cross(state.gyro_radps, pos_b)
             out.q_des_rad[joints] = foot_inverse(leg, pos_b)
             try:
                 out.dq_des_radps[joints] = np.linalg.solve(jacobian, vel_b)
@@ -206,16 +208,10 @@ class Controller:
         np.clip(out.tau_ff_nm, -TORQUE_LIMIT_NM, TORQUE_LIMIT_NM, out=out.tau_ff_nm)
         return out
 
-    def _ground_z(self, est: Estimate, xy: np.ndarray) -> float:
-        """Height of the ground at xy from the plane through the pinned feet."""
-        anchors = est.foot_anchor_m
-        design = np.column_stack([np.ones(4), anchors[:, 0], anchors[:, 1]])
-        coef, *_ = np.linalg.lstsq(design, anchors[:, 2] - FOOT_RADIUS_M, rcond=None)
-        return float(coef[0] + coef[1] * xy[0] + coef[2] * xy[1])
-
     def _record(self, eta, u1, u2, b_desired, result: QPResult, gait: GaitState, desired: Desired) -> None:
         o = self.output
         o.eta, o.u1, o.u2, o.b_desired = eta, u1, u2, b_desired
         o.forces_n, o.qp_status, o.qp_solved = result.forces_n, result.status, result.solved
         o.contact, o.desired_pos_m, o.desired_yaw_rad = gait.contact, desired.pos_m, desired.yaw_rad
+        o.desired_height_m = desired.height_m
         o.adaptive = self.adaptive

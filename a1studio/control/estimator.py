@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from a1studio.control.kinematics import FOOT_RADIUS_M, all_foot_jacobians, all_foot_positions
-from a1studio.control.rotation import quat_to_rot
+from a1studio.control.kinematics import FOOT_RADIUS_M, leg_kinematics
+from a1studio.control.rotation import cross, quat_to_rot
 from a1studio.robot import GRAVITY_MPS2, RobotState
 
 GRAVITY_VECTOR = np.array([0.0, 0.0, -GRAVITY_MPS2])
@@ -42,10 +42,23 @@ class Estimate:
     feet_rel_m: np.ndarray
     jacobians: np.ndarray
     foot_anchor_m: np.ndarray = field(default_factory=lambda: np.zeros((4, 3)))
+    ground_plane: np.ndarray = field(default_factory=lambda: np.zeros(3))  # z = a + b x + c y
+
+    def ground_z(self, x_m: float, y_m: float) -> float:
+        """Ground height [m] at (x, y) from the plane through the pinned feet."""
+        a, b, c = self.ground_plane
+        return float(a + b * x_m + c * y_m)
 
     @property
     def feet_world_m(self) -> np.ndarray:
         return self.pos_m + self.feet_rel_m
+
+
+def fit_ground_plane(anchors_m: np.ndarray) -> np.ndarray:
+    """Least-squares plane z = a + b x + c y through the foot contact points (4, 3), minus the foot radius."""
+    design = np.column_stack([np.ones(len(anchors_m)), anchors_m[:, 0], anchors_m[:, 1]])
+    normal = design.T @ design + 1e-9 * np.eye(3)
+    return np.linalg.solve(normal, design.T @ (anchors_m[:, 2] - FOOT_RADIUS_M))
 
 
 class StateEstimator:
@@ -57,15 +70,17 @@ class StateEstimator:
         self.anchor_m = np.zeros((4, 3))
         self._was_contact = np.ones(4, bool)
         self._initialised = False
+        self._plane_ready = False
+        self.ground_plane = np.zeros(3)
 
     def reset(self) -> None:
         self._initialised = False
+        self._plane_ready = False
 
     def update(self, state: RobotState, contact: np.ndarray, dt_s: float) -> Estimate:
         rot = quat_to_rot(state.quat_wxyz)
         omega_body = state.gyro_radps
-        feet_body = all_foot_positions(state.q_rad)
-        jacobians = all_foot_jacobians(state.q_rad)
+        feet_body, jacobians = leg_kinematics(state.q_rad)
         feet_rel = feet_body @ rot.T
         if not self._initialised:
             self.pos_m = np.array([0.0, 0.0, FOOT_RADIUS_M - feet_rel[:, 2].mean()])
@@ -79,7 +94,7 @@ class StateEstimator:
         stance = np.asarray(contact, bool)
         if stance.any():
             leg_dq = state.dq_radps.reshape(4, 3)
-            foot_vel_body = np.einsum("lij,lj->li", jacobians, leg_dq) + np.cross(omega_body, feet_body)
+            foot_vel_body = (jacobians @ leg_dq[:, :, None])[:, :, 0] + cross(omega_body, feet_body)
             trunk_vel = -(foot_vel_body[stance] @ rot.T).mean(axis=0)
             gain = min(dt_s / self.velocity_tau_s, 1.0)
             self.vel_mps = self.vel_mps + gain * (trunk_vel - self.vel_mps)
@@ -91,11 +106,14 @@ class StateEstimator:
             touching = stance
         landed = touching & ~self._was_contact
         self.anchor_m[landed] = self.pos_m + feet_rel[landed]
+        if landed.any() or not self._plane_ready:
+            self.ground_plane = fit_ground_plane(self.anchor_m)
+            self._plane_ready = True
         self._was_contact = touching.copy()
         if touching.any():
             self.pos_m[2] = (self.anchor_m[touching, 2] - feet_rel[touching, 2]).mean()
         return Estimate(self.pos_m.copy(), self.vel_mps.copy(), rot, rot @ omega_body,
-                        feet_body, feet_rel, jacobians, self.anchor_m.copy())
+                        feet_body, feet_rel, jacobians, self.anchor_m.copy(), self.ground_plane)
 
     def ground_height_m(self) -> float:
         """Mean height of the ground under the pinned feet (foot centre minus radius)."""

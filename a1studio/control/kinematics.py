@@ -7,6 +7,8 @@ foot centre 0.2 m below the calf joint. `side` is +1 for left legs, -1 for right
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from a1studio.robot import LEG_NAMES
@@ -20,33 +22,46 @@ FOOT_RADIUS_M = 0.02
 assert len(LEG_NAMES) == 4
 
 
+def _leg(leg: int, q0: float, q1: float, q2: float) -> tuple[list[float], list[float]]:
+    """Foot position (3) and row-major Jacobian (9) in the trunk frame, plain floats."""
+    side_y = LEG_SIDE[leg] * HIP_LENGTH_M
+    s1, c1, s12, c12 = math.sin(q1), math.cos(q1), math.sin(q1 + q2), math.cos(q1 + q2)
+    c0, s0 = math.cos(q0), math.sin(q0)
+    x = -THIGH_LENGTH_M * s1 - CALF_LENGTH_M * s12
+    z = -THIGH_LENGTH_M * c1 - CALF_LENGTH_M * c12
+    dz1 = THIGH_LENGTH_M * s1 + CALF_LENGTH_M * s12
+    dz2 = CALF_LENGTH_M * s12
+    hx, hy, hz = _HIP[leg]
+    position = [hx + x, hy + side_y * c0 - z * s0, hz + side_y * s0 + z * c0]
+    jacobian = [0.0, z, -CALF_LENGTH_M * c12,
+                -side_y * s0 - z * c0, -dz1 * s0, -dz2 * s0,
+                side_y * c0 - z * s0, dz1 * c0, dz2 * c0]
+    return position, jacobian
+
+
+_HIP = [tuple(row) for row in HIP_OFFSETS_M.tolist()]
+
+
 def foot_position(leg: int, q: np.ndarray) -> np.ndarray:
     """Foot centre of `leg` in the trunk frame for its joint angles q (3,)."""
-    q0, q1, q2 = q
-    side_y = LEG_SIDE[leg] * HIP_LENGTH_M
-    x = -THIGH_LENGTH_M * np.sin(q1) - CALF_LENGTH_M * np.sin(q1 + q2)
-    z = -THIGH_LENGTH_M * np.cos(q1) - CALF_LENGTH_M * np.cos(q1 + q2)
-    c0, s0 = np.cos(q0), np.sin(q0)
-    return HIP_OFFSETS_M[leg] + np.array([x, side_y * c0 - z * s0, side_y * s0 + z * c0])
+    return np.array(_leg(leg, float(q[0]), float(q[1]), float(q[2]))[0])
 
 
 def foot_jacobian(leg: int, q: np.ndarray) -> np.ndarray:
     """d(foot_position)/dq (3x3), trunk frame."""
-    q0, q1, q2 = q
-    side_y = LEG_SIDE[leg] * HIP_LENGTH_M
-    s1, c1, s12, c12 = np.sin(q1), np.cos(q1), np.sin(q1 + q2), np.cos(q1 + q2)
-    x = -THIGH_LENGTH_M * s1 - CALF_LENGTH_M * s12
-    z = -THIGH_LENGTH_M * c1 - CALF_LENGTH_M * c12
-    dx_dq1 = -THIGH_LENGTH_M * c1 - CALF_LENGTH_M * c12
-    dx_dq2 = -CALF_LENGTH_M * c12
-    dz_dq1 = THIGH_LENGTH_M * s1 + CALF_LENGTH_M * s12
-    dz_dq2 = CALF_LENGTH_M * s12
-    c0, s0 = np.cos(q0), np.sin(q0)
-    return np.array([
-        [0.0, dx_dq1, dx_dq2],
-        [-side_y * s0 - z * c0, -dz_dq1 * s0, -dz_dq2 * s0],
-        [side_y * c0 - z * s0, dz_dq1 * c0, dz_dq2 * c0],
-    ])
+    return np.array(_leg(leg, float(q[0]), float(q[1]), float(q[2]))[1]).reshape(3, 3)
+
+
+def leg_kinematics(q12: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Feet (4, 3) and leg Jacobians (4, 3, 3), trunk frame, for all legs at once."""
+    q = q12.tolist()
+    positions: list[float] = []
+    jacobians: list[float] = []
+    for leg in range(4):
+        p, j = _leg(leg, q[3 * leg], q[3 * leg + 1], q[3 * leg + 2])
+        positions.extend(p)
+        jacobians.extend(j)
+    return np.array(positions).reshape(4, 3), np.array(jacobians).reshape(4, 3, 3)
 
 
 def foot_inverse(leg: int, p: np.ndarray) -> np.ndarray:
@@ -66,13 +81,3 @@ def foot_inverse(leg: int, p: np.ndarray) -> np.ndarray:
     q2 = -np.arccos(cos_knee)
     q1 = np.arctan2(-rel[0], leg_in_plane) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
     return np.array([q0, q1, q2])
-
-
-def all_foot_positions(q12: np.ndarray) -> np.ndarray:
-    """(4, 3) foot centres in the trunk frame."""
-    return np.array([foot_position(leg, q12[3 * leg: 3 * leg + 3]) for leg in range(4)])
-
-
-def all_foot_jacobians(q12: np.ndarray) -> np.ndarray:
-    """(4, 3, 3) leg Jacobians in the trunk frame."""
-    return np.array([foot_jacobian(leg, q12[3 * leg: 3 * leg + 3]) for leg in range(4)])

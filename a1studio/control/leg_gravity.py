@@ -3,55 +3,59 @@
 The balance QP treats the legs as massless, but each A1 leg weighs about
 1.9 kg. Adding tau_g = -sum_l m_l J_l^T g_body to every joint (J_l the
 Jacobian of link l's centre of mass) makes the commanded foot forces the ones
-the ground really applies. Link masses and centres of mass are the A1's
-published figures (see models/a1.xml).
+the ground really applies. For joint j with axis a_j at o_j, the column of
+J_l is a_j x (c_l - o_j), so tau_j = -a_j . (S_j x g) with
+S_j = sum_{l >= j} m_l (c_l - o_j). Everything is evaluated in the frame
+after the abduction rotation, where the thigh and calf axes are y and the
+abduction axis is still x. Link masses and centres of mass are the A1's
+published figures (see models/a1.xml). Plain floats: this runs every tick.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from a1studio.control.kinematics import HIP_LENGTH_M, HIP_OFFSETS_M, LEG_SIDE, THIGH_LENGTH_M
+from a1studio.control.kinematics import HIP_LENGTH_M, LEG_SIDE, THIGH_LENGTH_M
 
 HIP_MASS_KG, THIGH_MASS_KG, CALF_MASS_KG = 0.696, 1.013, 0.226
-FRONT = np.array([1.0, 1.0, -1.0, -1.0])
+HIP_COM_X_M = (-0.0033, -0.0033, 0.0033, 0.0033)  # front legs' hip COM sits behind the joint
+HIP_COM_Y_M, THIGH_COM_M, CALF_COM_M = 0.0006, (-0.0032, 0.0223, -0.0273), (0.0047, 0.0, -0.132)
 
 
-def _rot_x(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _rot_y(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def link_coms(leg: int, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Centres of mass (3, 3), joint origins (3, 3) and joint axes (3, 3), trunk frame."""
+def _leg(leg: int, q0: float, q1: float, q2: float, gx: float, gy: float, gz: float) -> tuple[float, float, float]:
     side = LEG_SIDE[leg]
-    r0 = _rot_x(q[0])
-    r1 = r0 @ _rot_y(q[1])
-    r2 = r1 @ _rot_y(q[2])
-    o0 = HIP_OFFSETS_M[leg]
-    o1 = o0 + r0 @ np.array([0.0, side * HIP_LENGTH_M, 0.0])
-    o2 = o1 + r1 @ np.array([0.0, 0.0, -THIGH_LENGTH_M])
-    coms = np.array([
-        o0 + r0 @ np.array([-0.0033 * FRONT[leg], 0.0006 * side, 0.0]),
-        o1 + r1 @ np.array([-0.0032, 0.0223 * side, -0.0273]),
-        o2 + r2 @ np.array([0.0047, 0.0, -0.132]),
-    ])
-    axes = np.array([[1.0, 0.0, 0.0], r0[:, 1], r0[:, 1]])
-    return coms, np.array([o0, o1, o2]), axes
+    c0, s0 = math.cos(q0), math.sin(q0)
+    c1, s1 = math.cos(q1), math.sin(q1)
+    c12, s12 = math.cos(q1 + q2), math.sin(q1 + q2)
+    # Gravity in the abducted frame A = Rx(q0)^T g.
+    ax, ay, az = gx, c0 * gy + s0 * gz, -s0 * gy + c0 * gz
+    # Link centres of mass relative to the thigh joint o1, frame A (y of o1 is side * hip length).
+    tx, tz = c1 * THIGH_COM_M[0] + s1 * THIGH_COM_M[2], -s1 * THIGH_COM_M[0] + c1 * THIGH_COM_M[2]
+    ty = side * THIGH_COM_M[1]
+    kx, kz = -THIGH_LENGTH_M * s1, -THIGH_LENGTH_M * c1  # calf joint o2
+    cx = kx + c12 * CALF_COM_M[0] + s12 * CALF_COM_M[2]
+    cz = kz - s12 * CALF_COM_M[0] + c12 * CALF_COM_M[2]
+    # Calf: S2 = m_c (c_calf - o2); thigh: S1 = m_t (c_thigh - o1) + m_c (c_calf - o1).
+    s2x, s2z = CALF_MASS_KG * (cx - kx), CALF_MASS_KG * (cz - kz)
+    s1x = THIGH_MASS_KG * tx + CALF_MASS_KG * cx
+    s1z = THIGH_MASS_KG * tz + CALF_MASS_KG * cz
+    tau_calf = -(s2z * ax - s2x * az)
+    tau_thigh = -(s1z * ax - s1x * az)
+    # Abduction about x through o0: S0 in A, with o1 - o0 = (0, side * hip length, 0).
+    oy = side * HIP_LENGTH_M
+    s0y = HIP_MASS_KG * side * HIP_COM_Y_M + THIGH_MASS_KG * (oy + ty) + CALF_MASS_KG * oy
+    s0z = s1z
+    tau_hip = -(s0y * az - s0z * ay)
+    return tau_hip, tau_thigh, tau_calf
 
 
-def leg_gravity_compensation(leg: int, q: np.ndarray, gravity_body_mps2: np.ndarray) -> np.ndarray:
-    """Joint torques (3,) that hold the leg's own weight: -sum_l m_l J_l^T g."""
-    coms, origins, axes = link_coms(leg, q)
-    masses = (HIP_MASS_KG, THIGH_MASS_KG, CALF_MASS_KG)
-    torque = np.zeros(3)
-    for link, mass in enumerate(masses):
-        for joint in range(link + 1):
-            column = np.cross(axes[joint], coms[link] - origins[joint])
-            torque[joint] -= mass * column @ gravity_body_mps2
-    return torque
+def leg_gravity_compensation(q12: np.ndarray, gravity_body_mps2: np.ndarray) -> np.ndarray:
+    """Joint torques (12,) that hold every leg's own weight: -sum_l m_l J_l^T g."""
+    q = q12.tolist()
+    gx, gy, gz = gravity_body_mps2.tolist()
+    torques: list[float] = []
+    for leg in range(4):
+        torques.extend(_leg(leg, q[3 * leg], q[3 * leg + 1], q[3 * leg + 2], gx, gy, gz))
+    return np.array(torques)

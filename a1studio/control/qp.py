@@ -51,6 +51,8 @@ class QPResult:
 
 
 _FORCE_ROWS = np.tile(np.eye(3), (1, 4))
+_IDENTITY = np.eye(NUM_FORCES)
+_SOLVED = (osqp.constant("OSQP_SOLVED"), osqp.constant("OSQP_SOLVED_INACCURATE"))
 # Positions in A of the entries of the four [r_i]x blocks: (row, column, component, sign).
 _SKEW_ENTRIES = [(3 + i, 3 * leg + j, k, sign) for leg in range(4)
                  for (i, j, k, sign) in ((0, 1, 2, -1.0), (0, 2, 1, 1.0), (1, 0, 2, 1.0),
@@ -129,8 +131,7 @@ class BalanceQP:
         """Forces (12,) for foot positions r (4,3) relative to the COM, world frame."""
         a = wrench_matrix(r_feet_m)
         a_s = a.T * w.s  # A^T S
-        hessian = 2.0 * (a_s @ a)
-        hessian[np.diag_indices(NUM_FORCES)] += 2.0 * (w.gamma1 + w.gamma2)
+        hessian = 2.0 * (a_s @ a) + (2.0 * (w.gamma1 + w.gamma2)) * _IDENTITY
         gradient = -2.0 * (a_s @ b_desired + w.gamma2 * self.previous_n)
         lower, upper = self._bounds(contact, w.fz_min_n, w.fz_max_n)
         update = dict(Px=hessian[UPPER_ROWS, UPPER_COLS], q=gradient, l=lower, u=upper)
@@ -139,11 +140,10 @@ class BalanceQP:
             update["Ax"] = friction_matrix(w.mu).data
         self.solver.update(**update)
         result = self.solver.solve()
-        status = str(result.info.status)
-        solved = result.x is not None and np.all(np.isfinite(result.x)) and "solved" in status.lower()
+        status = result.info.status
+        solved = result.info.status_val in _SOLVED and bool(np.isfinite(result.x).all())
         if solved:
-            forces = np.array(result.x)
-            forces[np.repeat(~np.asarray(contact, bool), 3)] = 0.0
+            forces = result.x * np.repeat(contact, 3)
         else:
             forces = self.previous_n.copy()
         self.previous_n = forces

@@ -57,7 +57,7 @@ class DesiredTrajectory:
         self.base_xy_m = self.base_xy_m + vel_xy * dt_s
         self.yaw_rad += wz_radps * dt_s
         step = self.height_rate_mps * dt_s
-        self.height_m += float(np.clip(height_m - self.height_m, -step, step))
+        self.height_m += min(max(height_m - self.height_m, -step), step)
         self.ground_m += min(dt_s / self.ground_tau_s, 1.0) * (ground_m - self.ground_m)
 
         offset_world = heading[:2, :2] @ com_offset_m

@@ -21,6 +21,8 @@ from a1studio.sim.push import PUSH_POINTS, Push, wrench_at_com
 
 MODELS_DIR = Path(__file__).resolve().parent.parent.parent / "models"
 TERRAINS = {"flat": "scene_flat.xml", "slope": "scene_slope.xml"}
+_DOWN = np.array([0.0, 0.0, -1.0])
+_TERRAIN_GROUP = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
 
 
 def scene_path(terrain: str) -> Path:
@@ -142,6 +144,13 @@ class MujocoRobot:
                 wrench += wrench_at_com(self.data, self.trunk_id, self._push_sites[push.point], push.force_at(time_s))
         self.data.xfrc_applied[self.trunk_id] = wrench
         self.pushes = [p for p in self.pushes if time_s < p.start_s + p.duration_s]
+
+    def ground_height_m(self, point_m: np.ndarray) -> float:
+        """Height of the terrain (geom group 0) below a world point, by a ray cast down."""
+        geom_id = np.zeros(1, dtype=np.int32)
+        distance = mujoco.mj_ray(self.model, self.data, np.asarray(point_m, dtype=float), _DOWN, _TERRAIN_GROUP,
+                                 1, -1, geom_id)
+        return float(point_m[2] - distance) if distance >= 0 else 0.0
 
     def true_pose(self) -> TruePose:
         d = self.data

@@ -1,0 +1,56 @@
+"""`a1studio` command line: scenario, bench, reproduce, serve, bridge, status.
+
+Every sub-command lives in its own module, which adds its parser through a
+`register(subparsers)` function and sets `func` to the handler. Handlers
+return the process exit code. Bad flag values exit with code 2 and one line
+naming the flag.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+COMMAND_MODULES = (
+    "a1studio.scenario_cli",
+    "a1studio.bench",
+    "a1studio.reproduce",
+    "a1studio.ui.cli",
+    "a1studio.link.cli",
+)
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse that reports errors as one line on stderr, exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"a1studio: error: {message}\n")
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = OneLineParser(prog="a1studio", description=__doc__.splitlines()[0])
+    subparsers = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as err:
+            if err.name == name:
+                continue  # that part of the studio is not installed in this build
+            raise
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

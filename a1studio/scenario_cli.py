@@ -1,0 +1,133 @@
+"""`a1studio scenario`: one headless closed-loop run, printed as one JSON object."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from a1studio.control.gait import GAITS
+from a1studio.params import ParamError, spec
+from a1studio.scenarios import CONTROLLERS, Scenario, run_scenario
+from a1studio.sim.mujoco_robot import TERRAINS
+from a1studio.sim.push import Push
+
+
+def finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def vector3(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z, got {text!r}")
+    x, y, z = (finite_float(p) for p in parts)
+    return (x, y, z)
+
+
+def push_spec(text: str) -> Push:
+    try:
+        return Push.parse(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def override(text: str) -> tuple[str, object]:
+    """KEY=VALUE for any registry parameter, checked against its range."""
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    key, raw = text.split("=", 1)
+    try:
+        s = spec(key.strip())
+        value: object = raw.strip()
+        if s.kind == "float":
+            value = finite_float(raw)
+        elif s.kind == "bool":
+            if raw.strip().lower() not in ("true", "false"):
+                raise ParamError(f"{s.name}: expected true or false, got {raw!r}")
+            value = raw.strip().lower() == "true"
+        return s.name, s.check(value)
+    except ParamError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def add_robot_flags(parser: argparse.ArgumentParser) -> None:
+    """--robot sim|zenoh and the zenoh endpoint flags, shared by scenario and serve."""
+    parser.add_argument("--robot", choices=("sim", "zenoh"), default="sim",
+                        help="embedded MuJoCo simulation, or a bridge over zenoh")
+    parser.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
+                        help="zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
+    parser.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
+                        help="zenoh endpoint to listen on (repeatable)")
+    parser.add_argument("--robot-id", default="a1", help="robot id in the zenoh key expressions")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("scenario", help="run one headless closed-loop scenario")
+    p.add_argument("--controller", choices=CONTROLLERS, default="baseline")
+    p.add_argument("--gait", choices=GAITS, default="stand")
+    p.add_argument("--vx", type=finite_float, default=0.0, help="forward speed [m/s]")
+    p.add_argument("--vy", type=finite_float, default=0.0, help="lateral speed [m/s]")
+    p.add_argument("--wz", type=finite_float, default=0.0, help="yaw rate [rad/s]")
+    p.add_argument("--height", type=finite_float, default=0.28, help="body height above the feet [m]")
+    p.add_argument("--duration", type=finite_float, default=5.0, help="simulated time [s]")
+    p.add_argument("--payload", type=finite_float, default=0.0, help="load on the back [kg], 0-15")
+    p.add_argument("--payload-offset", type=vector3, default=(0.0, 0.0, 0.0), metavar="X,Y,Z",
+                   help="load offset from the default spot, trunk frame [m]")
+    p.add_argument("--payload-at", type=finite_float, default=0.0, help="when the load is put on [s]")
+    p.add_argument("--push", type=push_spec, action="append", default=[], metavar="FX,FY,FZ@T:DUR[~HZ]",
+                   help="force on the trunk, world frame [N], from T for DUR seconds; ~HZ modulates it (repeatable)")
+    p.add_argument("--adaptive-at", type=finite_float, default=None, metavar="T",
+                   help="start with the baseline and switch the adaptive controller on at T [s]")
+    p.add_argument("--terrain", choices=tuple(TERRAINS), default="flat")
+    p.add_argument("--preset", default="iros2021", help="preset name in presets/ or a path to a .toml file")
+    p.add_argument("--set", type=override, action="append", default=[], metavar="KEY=VALUE",
+                   help="override one parameter, e.g. pd.kp_z=60 (repeatable)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true", help="print only the JSON object (default prints it too)")
+    add_robot_flags(p)
+    p.set_defaults(func=run)
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    return Scenario(
+        controller=args.controller, gait=args.gait, vx_mps=args.vx, vy_mps=args.vy, wz_radps=args.wz,
+        height_m=args.height, duration_s=args.duration, payload_kg=args.payload,
+        payload_offset_m=args.payload_offset, payload_at_s=args.payload_at, pushes=list(args.push),
+        terrain=args.terrain, preset=args.preset, seed=args.seed, adaptive_at_s=args.adaptive_at,
+        overrides=dict(args.set),
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = scenario_from_args(args)
+    try:
+        scenario.validate()
+        if args.robot == "zenoh":
+            from a1studio.link.client import open_zenoh_robot
+
+            with open_zenoh_robot(args.connect, args.listen, args.robot_id) as robot:
+                result = run_scenario(scenario, progress=None if args.json else _progress, robot=robot)
+        else:
+            result = run_scenario(scenario, progress=None if args.json else _progress)
+    except (ValueError, ParamError) as err:
+        sys.stderr.write(f"a1studio scenario: {err}\n")
+        return 2
+    if not args.json:
+        sys.stderr.write("\n")
+    print(json.dumps(result))
+    return 0
+
+
+def _progress(fraction: float) -> None:
+    width = 30
+    filled = int(fraction * width)
+    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f} %")
+    sys.stderr.flush()
