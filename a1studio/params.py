@@ -139,8 +139,11 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
         ParamSpec("l1.omega_n_radps", 400.0, "rad/s", 1.0, 1500.0, "omega_n",
                   "Natural frequency of the low-pass filter C(s).", step=5.0),
         ParamSpec("l1.zeta", 0.7, "", 0.1, 2.0, "zeta", "Damping ratio of the low-pass filter C(s).", step=0.05),
-        ParamSpec("l1.q_scale", 1.0, "", 0.01, 100.0, "Q scale", "Q = q_scale I in A_m^T P + P A_m = -Q.",
-                  step=0.01),
+        ParamSpec("l1.q_scale", 1.0, "", 0.01, 100.0, "Q scale",
+                  "Q = q_scale diag(q_position I6, I6) in A_m^T P + P A_m = -Q.", step=0.01),
+        ParamSpec("l1.q_position", 30.0, "", 0.1, 1000.0, "Q position weight",
+                  "Weight of the position block of Q relative to the rate block; larger adapts to height and "
+                  "attitude errors faster.", step=1.0),
         ParamSpec("l1.alpha_bound", 20.0, "", 0.0, 200.0, "alpha bound", "Projection bound |alpha_i|.", step=0.5),
         ParamSpec("l1.beta_bound", 30.0, "m/s^2 | rad/s^2", 0.0, 200.0, "beta bound",
                   "Projection bound |beta_i|.", step=0.5),

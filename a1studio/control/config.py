@@ -20,12 +20,13 @@ def _axes(values: Mapping[str, Value], prefix: str) -> np.ndarray:
 @dataclass(frozen=True)
 class L1Config:
     """L1 adaptation: gamma (6,) per axis, C(s) with omega_n [rad/s] and zeta,
-    Q = q_scale I, projection bounds |alpha_i| <= alpha_bound, |beta_i| <= beta_bound."""
+    Q = q_scale diag(q_position I6, I6), projection bounds |alpha_i| <= alpha_bound, |beta_i| <= beta_bound."""
 
     gamma: np.ndarray
     omega_n_radps: float
     zeta: float
     q_scale: float
+    q_position: float
     alpha_bound: float
     beta_bound: float
     reference_qp: bool
@@ -75,6 +76,6 @@ class ControllerConfig:
             stance_kd_nms_per_rad=float(v["swing.stance_kd_nms_per_rad"]),
             adaptive=bool(v["l1.adaptive"]),
             l1=L1Config(_axes(v, "l1.gamma"), float(v["l1.omega_n_radps"]), float(v["l1.zeta"]),
-                        float(v["l1.q_scale"]), float(v["l1.alpha_bound"]), float(v["l1.beta_bound"]),
+                        float(v["l1.q_scale"]), float(v["l1.q_position"]), float(v["l1.alpha_bound"]), float(v["l1.beta_bound"]),
                         bool(v["l1.reference_qp"])),
         )
