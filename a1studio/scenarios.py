@@ -126,6 +126,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     heading_y /= np.linalg.norm(heading_y)
 
     z_errors, pitch_errors, roll_errors, tick_s = [], [], [], np.zeros(ticks)
+    fz_totals = np.zeros(ticks)
     saturated_ticks, fell, ground_z, ticks_done = 0, False, 0.0, 0
     wall_start = time.perf_counter()
     for k in range(ticks):
@@ -142,6 +143,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         ticks_done = k + 1
         out = controller.output
         saturated_ticks += out.saturated_joints > 0
+        fz_totals[k] = out.forces_n[2::3].sum()
 
         pose = robot.true_pose()
         rpy = rpy_from_rot(quat_to_rot(pose.quat_wxyz))
@@ -192,6 +194,8 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "tick_us_p50": float(np.percentile(ticks_measured, 50) * 1e6),
         "tick_us_p99": float(np.percentile(ticks_measured, 99) * 1e6),
         "real_time_factor": ticks_done * dt / wall_s if wall_s > 0 else 0.0,
+        "fz_total_final_n": float(np.mean(fz_totals[max(ticks_done - final_n, 0):ticks_done])),
         "theta_hat_final": [float(x) for x in l1_state.theta_hat],
+        "u1_final": [float(x) for x in controller.output.u1],
         "u2_final": [float(x) for x in controller.output.u2],
     }

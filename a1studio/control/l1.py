@@ -89,8 +89,24 @@ def projection(estimate: np.ndarray, direction: np.ndarray, bound: float, eps: f
 
 
 def adaptation_stiffness(p: np.ndarray, gamma: np.ndarray, dt_s: float) -> float:
-    """Gamma lambda_max(H^T P H) T: must be well below 1 for explicit Euler."""
-    return float(np.max(gamma) * np.max(np.linalg.eigvalsh(p[6:, 6:])) * dt_s)
+    """lambda_max(Gamma^1/2 H^T P H Gamma^1/2) T: must be well below 1 for explicit Euler."""
+    root = np.sqrt(gamma)
+    return float(np.max(np.linalg.eigvalsh(root[:, None] * p[6:, 6:] * root[None, :])) * dt_s)
+
+
+def adaptation_spectral_radius(kp: np.ndarray, kd: np.ndarray, gamma: np.ndarray, p: np.ndarray,
+                               dt_s: float) -> float:
+    """Spectral radius of the discrete loop (eta_tilde, beta_tilde) as this module integrates it.
+
+    With the input held over a tick, eta_tilde[k+1] = (Phi - Gd K) eta_tilde[k] + Gd beta_tilde[k] and
+    beta_tilde[k+1] = beta_tilde[k] - T Gamma H^T P eta_tilde[k]; below 1 means the adaptation converges.
+    """
+    phi = np.eye(12)
+    phi[:6, 6:] = dt_s * np.eye(6)
+    gd = np.vstack([0.5 * dt_s**2 * np.eye(6), dt_s * np.eye(6)])
+    k = np.hstack([np.diag(kp), np.diag(kd)])
+    loop = np.block([[phi - gd @ k, gd], [-dt_s * gamma[:, None] * p[6:, :], np.eye(6)]])
+    return float(np.max(np.abs(np.linalg.eigvals(loop))))
 
 
 @dataclass

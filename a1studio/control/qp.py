@@ -52,7 +52,7 @@ class QPResult:
 
 _FORCE_ROWS = np.tile(np.eye(3), (1, 4))
 _IDENTITY = np.eye(NUM_FORCES)
-_SOLVED = (osqp.constant("OSQP_SOLVED"), osqp.constant("OSQP_SOLVED_INACCURATE"))
+_SOLVED = (int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE))
 # Positions in A of the entries of the four [r_i]x blocks: (row, column, component, sign).
 _SKEW_ENTRIES = [(3 + i, 3 * leg + j, k, sign) for leg in range(4)
                  for (i, j, k, sign) in ((0, 1, 2, -1.0), (0, 2, 1, 1.0), (1, 0, 2, 1.0),
@@ -139,7 +139,7 @@ class BalanceQP:
             self._mu = w.mu
             update["Ax"] = friction_matrix(w.mu).data
         self.solver.update(**update)
-        result = self.solver.solve()
+        result = self.solver.solve(raise_error=False)
         status = result.info.status
         solved = result.info.status_val in _SOLVED and bool(np.isfinite(result.x).all())
         if solved:

@@ -1,0 +1,17 @@
+"""Shared helpers for the test suite."""
+
+from __future__ import annotations
+
+import pytest
+
+from a1studio.scenarios import Scenario, run_scenario
+
+
+@pytest.fixture
+def scenario():
+    """Run a headless scenario (the same path as `a1studio scenario`) and return its JSON dict."""
+
+    def run(**kwargs):
+        return run_scenario(Scenario(**kwargs))
+
+    return run

@@ -1,0 +1,42 @@
+"""The command line, as a user runs it."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+A1STUDIO = [sys.executable, "-m", "a1studio.cli"]
+
+
+def run(*args):
+    return subprocess.run([*A1STUDIO, *args], capture_output=True, text=True, timeout=120)
+
+
+def test_scenario_prints_one_json_object_with_every_key():
+    p = run("scenario", "--duration", "1.5", "--json")
+    assert p.returncode == 0, p.stderr
+    result = json.loads(p.stdout)
+    for key in ("controller", "gait", "payload_kg", "duration_s", "fell", "z_err_rms_m", "z_err_max_m",
+                "z_err_final_m", "pitch_err_max_deg", "roll_err_max_deg", "forward_m", "lateral_m",
+                "yaw_change_deg", "torque_saturation_frac", "tick_us_p50", "tick_us_p99", "real_time_factor",
+                "theta_hat_final", "u2_final"):
+        assert key in result, key
+    assert result["controller"] == "baseline" and result["fell"] is False
+
+
+@pytest.mark.parametrize("args, flag", [
+    (["--gait", "gallop"], "--gait"),
+    (["--controller", "mpc"], "--controller"),
+    (["--payload-offset", "1,2"], "--payload-offset"),
+    (["--push", "0,60,0@x:1"], "--push"),
+    (["--duration", "nan"], "--duration"),
+    (["--set", "qp.mu=7"], "qp.mu"),
+    (["--payload", "40"], "--payload"),
+    (["--preset", "no_such_preset"], "no_such_preset"),
+])
+def test_bad_flag_values_exit_nonzero_with_one_line_naming_the_flag(args, flag):
+    p = run("scenario", "--duration", "0.5", *args)
+    assert p.returncode == 2
+    lines = [line for line in p.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and flag in lines[0], p.stderr

@@ -1,0 +1,68 @@
+"""Leg kinematics and leg gravity against MuJoCo's own computations."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from a1studio.control.kinematics import foot_inverse, foot_jacobian, foot_position, leg_kinematics
+from a1studio.control.leg_gravity import leg_gravity_compensation
+from a1studio.control.rotation import quat_to_rot
+from a1studio.robot import LEG_NAMES
+from a1studio.sim.mujoco_robot import MujocoRobot
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return MujocoRobot()
+
+
+def random_pose(rng, robot):
+    m, d = robot.model, robot.data
+    q = rng.uniform([-0.6, -0.8, -2.6] * 4, [0.6, 2.0, -1.0] * 4)
+    quat = rng.normal(size=4)
+    quat /= np.linalg.norm(quat)
+    d.qpos[:3] = rng.normal(size=3)
+    d.qpos[3:7] = quat
+    d.qpos[7:19] = q
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)
+    return q, quat
+
+
+def test_foot_position_and_jacobian_match_mujoco(robot):
+    rng = np.random.default_rng(0)
+    m, d = robot.model, robot.data
+    for _ in range(20):
+        q, quat = random_pose(rng, robot)
+        rot = quat_to_rot(quat)
+        feet, jacobians = leg_kinematics(q)
+        for leg, name in enumerate(LEG_NAMES):
+            site = m.site(f"{name}_foot").id
+            # MuJoCo gives world-frame quantities: bring them into the trunk frame.
+            foot_in_trunk = rot.T @ (d.site_xpos[site] - d.qpos[:3])
+            jacp = np.zeros((3, m.nv))
+            mujoco.mj_jacSite(m, d, jacp, None, site)
+            leg_jac_trunk = rot.T @ jacp[:, 6 + 3 * leg: 9 + 3 * leg]
+            np.testing.assert_allclose(feet[leg], foot_in_trunk, atol=1e-10)
+            np.testing.assert_allclose(jacobians[leg], leg_jac_trunk, atol=1e-10)
+            np.testing.assert_allclose(foot_position(leg, q[3 * leg: 3 * leg + 3]), feet[leg])
+            np.testing.assert_allclose(foot_jacobian(leg, q[3 * leg: 3 * leg + 3]), jacobians[leg])
+
+
+def test_inverse_kinematics_round_trip():
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        leg = int(rng.integers(4))
+        q = rng.uniform([-0.6, -0.8, -2.6], [0.6, 2.0, -1.0])
+        p = foot_position(leg, q)
+        np.testing.assert_allclose(foot_position(leg, foot_inverse(leg, p)), p, atol=1e-9)
+
+
+def test_leg_gravity_equals_mujoco_bias_at_rest(robot):
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        q, quat = random_pose(rng, robot)
+        gravity_body = quat_to_rot(quat).T @ np.array([0.0, 0.0, -9.81])
+        # At zero velocity qfrc_bias of the leg joints is the gravity force on them.
+        np.testing.assert_allclose(leg_gravity_compensation(q, gravity_body), robot.data.qfrc_bias[6:18],
+                                   atol=1e-10)

@@ -1,0 +1,52 @@
+"""Closed-loop scenarios of the adaptive controller (issue 3), at shortened durations."""
+
+import numpy as np
+
+from a1studio.control.config import ControllerConfig
+from a1studio.control.controller import Command, Controller
+from a1studio.params import load_preset
+from a1studio.sim.mujoco_robot import MujocoRobot
+from a1studio.sim.payload import Payload
+from a1studio.sim.push import Push
+
+
+def test_adaptive_stands_with_heavy_loads(scenario):
+    r11 = scenario(controller="adaptive", payload_kg=11.0, duration_s=4.0)
+    assert not r11["fell"] and r11["z_err_max_m"] < 0.05
+    r6 = scenario(controller="adaptive", payload_kg=6.0, duration_s=4.0)
+    assert not r6["fell"] and r6["z_err_max_m"] < 0.02
+
+
+def test_adaptive_walks_with_6kg_and_the_baseline_does_not_track(scenario):
+    adaptive = scenario(controller="adaptive", gait="walk", vx_mps=0.1, payload_kg=6.0, duration_s=8.0)
+    assert not adaptive["fell"]
+    assert adaptive["z_err_max_m"] < 0.03 and adaptive["pitch_err_max_deg"] < 8
+    baseline = scenario(controller="baseline", gait="walk", vx_mps=0.1, payload_kg=6.0, duration_s=8.0)
+    assert baseline["fell"] or baseline["z_err_max_m"] >= 0.06
+
+
+def test_adaptive_climbs_the_slope_with_a_load_and_a_varying_vertical_force(scenario):
+    r = scenario(controller="adaptive", gait="walk", vx_mps=0.15, payload_kg=6.0, terrain="slope",
+                 duration_s=12.0, pushes=[Push((0.0, 0.0, -30.0), 2.0, 10.0, wave_hz=0.5)])
+    assert not r["fell"]
+    assert r["forward_m"] > 1.0
+
+
+def test_switching_adaptive_on_mid_walk_does_not_jolt():
+    robot = MujocoRobot()
+    robot.set_payload(Payload(6.0))
+    controller = Controller(ControllerConfig.from_values(load_preset("iros2021")))
+    command = Command(vx_mps=0.1, gait="walk")
+    state = robot.read_state()
+    switch_tick, torques = 3000, []
+    for k in range(4000):
+        if k == switch_tick:
+            controller.set_adaptive(True)
+        state = robot.exchange(controller.step(state, command, robot.dt_s))
+        torques.append(robot.data.ctrl.copy())
+    assert robot.true_pose().pos_m[2] > 0.2
+    change = np.abs(np.diff(np.array(torques), axis=0)).max(axis=1)  # change[k] is tick k -> k+1
+    at_switch = change[switch_tick - 1]
+    around = np.concatenate([change[switch_tick - 500: switch_tick - 1], change[switch_tick + 1: switch_tick + 500]])
+    assert at_switch <= around.max()
+    assert controller.output.adaptive and abs(controller.l1.state.theta_hat[2]) > 0.5

@@ -1,0 +1,52 @@
+"""Closed-loop scenarios of the baseline controller (issue 2), at shortened durations."""
+
+import pytest
+
+from a1studio.sim.push import Push
+
+
+def test_stands_still_without_load(scenario):
+    r = scenario(duration_s=3.0)
+    assert not r["fell"]
+    assert r["z_err_rms_m"] < 0.01
+    assert r["pitch_err_max_deg"] < 2 and r["roll_err_max_deg"] < 2
+
+
+def test_walks_forward(scenario):
+    r = scenario(gait="walk", vx_mps=0.1, duration_s=8.0)
+    assert not r["fell"]
+    assert r["forward_m"] >= 0.6  # 0.8 m commanded minus the lead-in
+    assert abs(r["lateral_m"]) < 0.1
+    assert r["z_err_max_m"] < 0.03
+
+
+def test_walks_sideways_and_turns(scenario):
+    side = scenario(gait="walk", vy_mps=0.08, duration_s=6.0)
+    assert not side["fell"] and side["lateral_m"] > 0.3
+    turn = scenario(gait="walk", wz_radps=0.3, duration_s=6.0)
+    assert not turn["fell"] and turn["yaw_change_deg"] > 60
+
+
+def test_trots_forward(scenario):
+    r = scenario(gait="trot", vx_mps=0.3, duration_s=5.0)
+    assert not r["fell"]
+    assert r["forward_m"] >= 1.1
+
+
+def test_baseline_sags_under_a_load_as_the_pd_law_predicts(scenario):
+    r = scenario(payload_kg=6.0, duration_s=4.0)
+    assert not r["fell"]
+    predicted_m = 6.0 * 9.81 / (12.45 * 50.0)  # dm g / (m_bar K_P,z)
+    assert r["z_err_final_m"] >= 0.06
+    assert r["z_err_final_m"] == pytest.approx(predicted_m, rel=0.2)
+
+
+def test_sideways_push_is_rejected(scenario):
+    r = scenario(duration_s=4.0, pushes=[Push((0.0, 60.0, 0.0), 2.0, 0.1)])
+    assert not r["fell"]
+    assert abs(r["lateral_m"]) < 0.1
+
+
+def test_a_hard_push_is_detected_as_a_fall(scenario):
+    r = scenario(duration_s=3.0, pushes=[Push((0.0, 600.0, 0.0), 1.5, 0.4, point="top")])
+    assert r["fell"]
