@@ -1,0 +1,295 @@
+"""The controller side of the zenoh link: `ZenohRobot`, a robot backend served by a bridge.
+
+`exchange(cmd)` publishes the command and blocks (on a condition variable,
+never a busy wait) until a state arrives that the bridge produced after
+applying that command (its `last_cmd_seq` acknowledges it). Against a sim
+bridge the robot also offers the scenario extras (payload, pushes, ground
+truth) over ``a1studio/<id>/sim/*``; against a real robot they raise.
+
+Link state for the page: "connected" (a state within `STALE_AFTER_S`),
+"stale" (none for longer), "lost" (none for `LOST_AFTER_S`, or the bridge's
+liveliness token is gone). `rtt_ms` is the time from publishing a command to
+receiving the state that acknowledges it (so it includes up to one bridge
+tick), or the round trip of the last query when no command flows.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import threading
+import time
+from dataclasses import dataclass
+from typing import Iterator
+
+import numpy as np
+import zenoh
+
+from a1studio.link import protocol as p
+from a1studio.link.config import LinkConfig, open_session
+from a1studio.robot import JointCommand, RobotState
+from a1studio.sim.mujoco_robot import TruePose
+from a1studio.sim.payload import Payload
+from a1studio.sim.push import Push
+
+STALE_AFTER_S = 0.1
+LOST_AFTER_S = 1.0
+
+
+class LinkError(ValueError):
+    """The bridge did not answer, refused, or stopped the robot."""
+
+
+@dataclass(frozen=True)
+class ClientConfig:
+    robot_id: str = "a1"
+    link: LinkConfig = LinkConfig()
+    connect_timeout_s: float = 5.0
+    state_timeout_s: float = 1.0  # no state at all for this long -> LinkError
+    ack_timeout_s: float = 0.25  # states flow but none acknowledges the command -> LinkError
+    query_timeout_s: float = 2.0
+    auto_arm: bool = False  # arm on the first exchange (scenarios); the studio arms on a click
+
+
+class ZenohRobot:
+    """A robot backend over zenoh (see module docstring)."""
+
+    def __init__(self, config: ClientConfig):
+        self.config = config
+        self.keys = p.keys(config.robot_id)
+        self._cond = threading.Condition()
+        self._state: p.StateMsg | None = None
+        self._state_rx_s = 0.0
+        self._truth: p.TruthMsg | None = None
+        self._status: p.StatusMsg | None = None
+        self._bridge_alive = False
+        self._cmd_seq = 0
+        self._other_seq = 0
+        self._rtt_ms: float | None = None
+        self._returned_state_seq = 0
+        self._session = open_session(config.link)
+        try:
+            self._declare()
+            self.info = self._wait_for_info()
+        except BaseException:
+            self._session.close()
+            raise
+        self.kind: str = self.info["kind"]
+        self.dt_s: float = float(self.info["dt_s"])
+
+    def _declare(self) -> None:
+        s, k = self._session, self.keys
+        fast = dict(congestion_control=zenoh.CongestionControl.DROP, priority=zenoh.Priority.REAL_TIME, express=True)
+        self._cmd_pub = s.declare_publisher(k["cmd"], **fast)
+        self._entities = [
+            self._cmd_pub,
+            s.declare_subscriber(k["state"], self._on_state),
+            s.declare_subscriber(f"{k['sim']}/truth", self._on_truth),
+            s.declare_subscriber(k["status"], self._on_status),
+            s.liveliness().declare_subscriber(k["alive/bridge"], self._on_bridge, history=True),
+            s.liveliness().declare_token(k["alive/controller"]),
+        ]
+
+    # -- zenoh callbacks ----------------------------------------------------------------
+    def _on_state(self, sample: zenoh.Sample) -> None:
+        try:
+            msg = p.unpack_state(sample.payload.to_bytes())
+        except p.ProtocolError:
+            return  # not from a bridge of this protocol version: ignore
+        with self._cond:
+            self._state, self._state_rx_s = msg, time.monotonic()
+            self._cond.notify_all()
+
+    def _on_truth(self, sample: zenoh.Sample) -> None:
+        try:
+            msg = p.unpack_truth(sample.payload.to_bytes())
+        except p.ProtocolError:
+            return
+        with self._cond:
+            self._truth = msg
+            self._cond.notify_all()
+
+    def _on_status(self, sample: zenoh.Sample) -> None:
+        try:
+            msg = p.unpack_status(sample.payload.to_bytes())
+        except p.ProtocolError:
+            return
+        with self._cond:
+            self._status = msg
+
+    def _on_bridge(self, sample: zenoh.Sample) -> None:
+        with self._cond:
+            self._bridge_alive = sample.kind == zenoh.SampleKind.PUT
+            self._cond.notify_all()
+
+    # -- queries ------------------------------------------------------------------------
+    def _query(self, key: str, payload: bytes | str | None = None, timeout_s: float | None = None) -> bytes:
+        timeout_s = self.config.query_timeout_s if timeout_s is None else timeout_s
+        t0 = time.monotonic()
+        kwargs = {"timeout": timeout_s} | ({"payload": payload} if payload is not None else {})
+        for reply in self._session.get(key, **kwargs):
+            if reply.ok is None:
+                raise LinkError(f"{key}: {reply.err.payload.to_string()}")
+            self._rtt_ms = 1000.0 * (time.monotonic() - t0)
+            return reply.ok.payload.to_bytes()
+        raise LinkError(f"no reply from {key} within {timeout_s:g} s (is the bridge running and reachable?)")
+
+    def _wait_for_info(self) -> dict:
+        deadline = time.monotonic() + self.config.connect_timeout_s
+        while True:
+            try:
+                return json.loads(self._query(self.keys["info"], timeout_s=0.5))
+            except LinkError:
+                if time.monotonic() > deadline:
+                    raise LinkError(f"no bridge answered {self.keys['info']} within "
+                                    f"{self.config.connect_timeout_s:g} s (connect {self.config.link.connect})") \
+                        from None
+
+    def _next_seq(self) -> int:
+        self._other_seq += 1
+        return self._other_seq
+
+    def arm(self) -> p.StatusMsg:
+        """Ask the bridge to accept commands (clears a latched e-stop)."""
+        status = p.unpack_status(self._query(self.keys["arm"], p.pack_arm(self._next_seq(), True)))
+        with self._cond:
+            self._status = status
+            self._cmd_seq = 0  # arming opens a fresh sequence window
+        return status
+
+    def disarm(self) -> p.StatusMsg:
+        """Stop accepting commands; the bridge holds damping."""
+        status = p.unpack_status(self._query(self.keys["arm"], p.pack_arm(self._next_seq(), False)))
+        with self._cond:
+            self._status = status
+        return status
+
+    def estop(self, source: str = "client") -> None:
+        """Latch the bridge's e-stop (damping until `arm`)."""
+        self._session.put(self.keys["estop"], p.pack_estop(self._next_seq(), source),
+                          congestion_control=zenoh.CongestionControl.BLOCK, priority=zenoh.Priority.REAL_TIME)
+
+    # -- the robot interface --------------------------------------------------------------
+    def read_state(self) -> RobotState:
+        with self._cond:
+            if not self._cond.wait_for(lambda: self._state is not None, self.config.state_timeout_s):
+                raise LinkError(f"no state on {self.keys['state']} within {self.config.state_timeout_s:g} s")
+            return self._state.state
+
+    def exchange(self, cmd: JointCommand) -> RobotState:
+        if self.config.auto_arm and self._cmd_seq == 0 and not (self._status and self._status.armed):
+            self.arm()
+        self._cmd_seq += 1
+        seq = self._cmd_seq
+        t0 = time.monotonic()
+        self._cmd_pub.put(p.pack_cmd(seq, cmd))
+        with self._cond:
+            acked = self._cond.wait_for(lambda: self._acked(seq), self.config.ack_timeout_s)
+            if not acked:
+                self._raise_unacked(seq, t0)
+            self._rtt_ms = 1000.0 * (time.monotonic() - t0)
+            self._returned_state_seq = self._state.seq
+            return self._state.state
+
+    def _acked(self, seq: int) -> bool:
+        s = self._state
+        if s is None or s.last_cmd_seq < seq or s.seq <= self._returned_state_seq:
+            return False
+        return self.kind != "sim" or (self._truth is not None and self._truth.tick >= s.state.tick)
+
+    def _raise_unacked(self, seq: int, t0: float) -> None:
+        wait_s = self.config.state_timeout_s - self.config.ack_timeout_s
+        self._cond.wait_for(lambda: self._acked(seq), max(wait_s, 0.0))
+        if self._acked(seq):
+            return
+        if self._state is None or self._state_rx_s < t0:
+            raise LinkError(f"no state from the bridge within {self.config.state_timeout_s:g} s")
+        st = self._status.as_dict() if self._status else {}
+        raise LinkError(f"the bridge is not accepting commands (mode {st.get('mode')}, armed {st.get('armed')}, "
+                        f"e-stopped {st.get('estopped')})")
+
+    # -- sim-only extras ------------------------------------------------------------------
+    def _sim(self, name: str, request: dict) -> dict:
+        if self.kind != "sim":
+            raise LinkError(f"{name}: the robot behind this bridge is {self.kind!r}; sim extras only exist in a sim")
+        return json.loads(self._query(f"{self.keys['sim']}/{name}", json.dumps(request)))
+
+    def reset(self) -> RobotState:
+        """Put the sim back to the stand keyframe without payload; its clock waits for the next command."""
+        self._sim("reset", {})
+        with self._cond:
+            self._state = self._truth = None
+            self._returned_state_seq = 0
+            fresh = self._cond.wait_for(lambda: self._state is not None and self._state.state.tick == 0
+                                        and self._truth is not None and self._truth.tick == 0,
+                                        self.config.state_timeout_s)
+            if not fresh:
+                raise LinkError("no state from the bridge after the sim reset")
+            return self._state.state
+
+    def set_payload(self, payload: Payload) -> None:
+        self._sim("payload", {"mass_kg": payload.mass_kg, "offset_m": list(payload.offset_m),
+                              "size_m": list(payload.size_m)})
+
+    def add_push(self, push: Push) -> None:
+        self._sim("push", {"force_n": list(push.force_n), "start_s": push.start_s, "duration_s": push.duration_s,
+                           "point": push.point, "wave_hz": push.wave_hz})
+
+    def true_pose(self) -> TruePose:
+        with self._cond:
+            if self.kind != "sim" or self._truth is None:
+                raise LinkError("true_pose: no ground truth (only a sim bridge publishes it)")
+            t = self._truth
+            return TruePose(t.pos_m.copy(), t.quat_wxyz.copy(), t.linvel_mps.copy(), t.angvel_radps.copy())
+
+    def ground_height_m(self, point_m: np.ndarray) -> float:
+        with self._cond:
+            t = self._truth
+        if t is not None and np.allclose(np.asarray(point_m)[:2], t.pos_m[:2], atol=1e-9):
+            return t.ground_z_m  # the bridge ray-casts below the trunk every tick
+        return float(self._sim("ground", {"point_m": [float(x) for x in point_m]})["height_m"])
+
+    # -- for the page -----------------------------------------------------------------------
+    def link_status(self) -> dict:
+        with self._cond:
+            age_s = time.monotonic() - self._state_rx_s if self._state is not None else float("inf")
+            if not self._bridge_alive or age_s > LOST_AFTER_S:
+                link = "lost"
+            elif age_s > STALE_AFTER_S:
+                link = "stale"
+            else:
+                link = "connected"
+            st = self._status.as_dict() if self._status else {}
+            return {"state": link, "rtt_ms": self._rtt_ms, "cmd_age_ms": st.get("cmd_age_ms"),
+                    "mode": st.get("mode"), "armed": st.get("armed"), "estopped": st.get("estopped"),
+                    "kind": self.kind}
+
+    def close(self) -> None:
+        try:
+            for entity in reversed(self._entities):
+                entity.undeclare()
+        finally:
+            self._session.close()
+
+
+@contextlib.contextmanager
+def open_zenoh_robot(connect: list[str], listen: list[str], robot_id: str, *, reset_sim: bool = True,
+                     auto_arm: bool = True) -> Iterator[ZenohRobot]:
+    """The scenario path: connect, reset a sim bridge, arm on the first command, close on exit."""
+    if not connect and not listen:
+        raise ValueError("--robot zenoh: give the bridge's endpoint with --connect (e.g. tcp/127.0.0.1:7447)")
+    robot = ZenohRobot(ClientConfig(robot_id=robot_id, link=LinkConfig(connect=list(connect), listen=list(listen)),
+                                    auto_arm=auto_arm))
+    try:
+        if reset_sim and robot.kind == "sim":
+            robot.reset()
+        else:
+            robot.read_state()
+        yield robot
+    finally:
+        try:
+            robot.disarm()
+        except LinkError:
+            pass  # the bridge is gone: its watchdog has already stopped the robot
+        finally:
+            robot.close()
