@@ -1,0 +1,1 @@
+"""The browser studio: a Viser page built from `web_panels/*.toml` around one `Session`."""

@@ -1,0 +1,195 @@
+"""The studio page: a Viser server built from `web_panels/*.toml` around one `Session`.
+
+`Studio` owns the Viser server and one streamer thread. The streamer sends
+the scene at `scene_hz`, the plots at `plot_hz` and the status, messages,
+preset differences and widget values at `status_hz`; it only reads the
+session (its latest `Frame`, the telemetry ring, the stats) and never
+touches the robot or the controller. Every browser sees the same GUI and
+robot; each has its own camera and its own "Follow robot" switch. The
+session keeps running when browsers leave.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import mujoco
+import viser
+
+from a1studio.params import PRESETS_DIR, Value
+from a1studio.session import Session
+from a1studio.ui.actions import ACTIONS
+from a1studio.ui.drive import DriveInput, build_joystick
+from a1studio.ui.panel_spec import PANELS_DIR, ActionEntry, BlockEntry, FolderEntry, ParamEntry, PanelSpec, load_panels
+from a1studio.ui.plots import Plots
+from a1studio.ui.presets import PresetsBlock
+from a1studio.ui.push import PushPresetsBlock
+from a1studio.ui.scene import CAMERA_OFFSET_M, StudioScene
+from a1studio.ui.status import MessagesBlock, StatusBlock, build_simulation
+from a1studio.ui.widgets import Guard, ParamBinder
+
+log = logging.getLogger(__name__)
+
+BLOCKS = {"status", "messages", "simulation", "joystick", "payload_toggle", "push_presets", "plots", "presets",
+          "overlays"}
+
+
+class Updatable(Protocol):
+    def update(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class StudioConfig:
+    host: str = "127.0.0.1"
+    port: int = 8080  # a taken port moves on to the next free one; see `Studio.port`
+    scene_hz: float = 30.0
+    plot_hz: float = 20.0
+    status_hz: float = 4.0
+    panels_dir: Path = PANELS_DIR
+    presets_dir: Path = PRESETS_DIR
+    preset: str | None = None  # the loaded preset, the reference for "differences"
+
+
+class Studio:
+    """The browser studio for one session."""
+
+    def __init__(self, session: Session, model: mujoco.MjModel, config: StudioConfig = StudioConfig(),
+                 preset_values: dict[str, Value] | None = None):
+        self.session = session
+        self.config = config
+        self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
+        self.server.gui.configure_theme(control_width="large", show_share_button=False, dark_mode=False)
+        self.guard = Guard(session)
+        self.binder = ParamBinder(session, self.guard)
+        self.drive = DriveInput(session)
+        self.scene = StudioScene(self.server, model)
+        self.scene.update(session.frame)
+        trunk = self.scene.trunk_position_m()
+        self.server.initial_camera.position = trunk + CAMERA_OFFSET_M
+        self.server.initial_camera.look_at = trunk
+        self._preset_values = preset_values
+        self._status: list[Updatable] = []
+        self.plots: Plots | None = None
+        self.presets: PresetsBlock | None = None
+        for panel in load_panels(set(ACTIONS), BLOCKS, config.panels_dir):
+            self._build_panel(panel)
+        self.server.on_client_connect(self._on_connect)
+        self.server.on_client_disconnect(self._on_disconnect)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._stream, name="a1studio-streamer", daemon=True)
+        self._thread.start()
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        return f"http://{self.config.host}:{self.port}"
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(5.0)
+        self.server.stop()
+
+    def __enter__(self) -> "Studio":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- building the page ------------------------------------------------------------
+    def _build_panel(self, panel: PanelSpec) -> None:
+        gui = self.server.gui
+        with gui.add_folder(panel.title, expand_by_default=panel.expanded):
+            for entry in panel.entries:
+                if isinstance(entry, ParamEntry):
+                    self.binder.add(gui, entry.name, entry.widget)
+                elif isinstance(entry, FolderEntry):
+                    with gui.add_folder(entry.title, expand_by_default=entry.expanded):
+                        for param in entry.params:
+                            self.binder.add(gui, param.name, param.widget)
+                elif isinstance(entry, ActionEntry):
+                    action = ACTIONS[entry.action]
+                    gui.add_button(action.label, hint=action.description or None).on_click(
+                        self.guard(action.label, lambda _e, a=action: a.run(self.session)))
+                elif isinstance(entry, BlockEntry):
+                    self._build_block(gui, entry.block, panel)
+
+    def _build_block(self, gui: viser.GuiApi, block: str, panel: PanelSpec) -> None:
+        session, guard = self.session, self.guard
+        if block == "status":
+            self._status.append(StatusBlock(gui, session))
+        elif block == "messages":
+            self._status.append(MessagesBlock(gui, session))
+        elif block == "simulation":
+            build_simulation(gui, session, guard)
+        elif block == "joystick":
+            build_joystick(gui, self.drive, guard)
+        elif block == "payload_toggle":
+            toggle = gui.add_checkbox("Load on the back", initial_value=session.payload_on,
+                                      hint="Put the payload on or take it off; the controller is not told.")
+            toggle.on_update(guard("payload on/off", lambda e: session.set_payload_on(e.target.value)))
+        elif block == "push_presets":
+            self._status.append(PushPresetsBlock(gui, session, guard, list(panel.extra.get("push_presets", []))))
+        elif block == "plots":
+            self.plots = Plots(gui, session, guard)
+        elif block == "presets":
+            self.presets = PresetsBlock(gui, session, guard, self.config.presets_dir, self.config.preset,
+                                        self._preset_values)
+            self._status.append(self.presets)
+        elif block == "overlays":
+            overlays = self.scene.overlays
+            grf = gui.add_checkbox("Ground reaction forces", initial_value=overlays.grf)
+            grf.on_update(guard("overlay", lambda e: setattr(overlays, "grf", e.target.value)))
+            desired = gui.add_checkbox("Desired trunk frame", initial_value=overlays.desired_frame)
+            desired.on_update(guard("overlay", lambda e: setattr(overlays, "desired_frame", e.target.value)))
+
+    # -- browsers ---------------------------------------------------------------------------
+    def _on_connect(self, client: viser.ClientHandle) -> None:
+        self.session.clients = len(self.server.get_clients())
+        with client.gui.add_folder("This browser", order=1000.0):
+            follow = client.gui.add_checkbox("Follow robot", initial_value=True,
+                                             hint="Move this browser's camera with the robot (off: free camera)")
+        follow.on_update(self.guard("follow", lambda e: self.scene.follow(client, e.target.value)))
+        self.scene.follow(client, True)
+
+    def _on_disconnect(self, client: viser.ClientHandle) -> None:
+        self.scene.forget(client.client_id)
+        self.session.clients = len(self.server.get_clients())
+
+    # -- streaming ----------------------------------------------------------------------------
+    def _stream(self) -> None:
+        periods = {"scene": 1.0 / self.config.scene_hz, "plot": 1.0 / self.config.plot_hz,
+                   "status": 1.0 / self.config.status_hz}
+        due = {name: time.monotonic() for name in periods}
+        last_tick = -1
+        while not self._stop.is_set():
+            now = time.monotonic()
+            try:
+                if now >= due["scene"]:
+                    due["scene"] = max(due["scene"] + periods["scene"], now)
+                    self.drive.tick(now)
+                    frame = self.session.frame
+                    if frame.tick != last_tick:
+                        last_tick = frame.tick
+                        self.scene.update(frame)
+                if now >= due["plot"]:
+                    due["plot"] = max(due["plot"] + periods["plot"], now)
+                    if self.plots is not None:
+                        self.plots.update()
+                if now >= due["status"]:
+                    due["status"] = max(due["status"] + periods["status"], now)
+                    self.binder.sync()
+                    for block in self._status:
+                        block.update()
+            except Exception as err:  # shown in the page; the stream goes on
+                log.exception("streamer")
+                self.session.messages.add("error", f"display update failed: {err}")
+                self._stop.wait(1.0)
+            self._stop.wait(max(min(due.values()) - time.monotonic(), 0.001))

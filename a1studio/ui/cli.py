@@ -1,0 +1,90 @@
+"""`a1studio serve`: the browser studio on the embedded simulation or a robot over zenoh."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+import threading
+from typing import Iterator
+
+import mujoco
+
+from a1studio.params import ParamError, ParamStore, load_preset
+from a1studio.robot import RobotBackend
+from a1studio.scenario_cli import add_robot_flags, finite_float
+from a1studio.session import SPEED_MAX, SPEED_MIN, Session, SessionConfig
+from a1studio.sim.mujoco_robot import TERRAINS, MujocoRobot, SimConfig, scene_path
+from a1studio.ui.app import Studio, StudioConfig
+
+
+def port_number(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
+    if not 0 < port < 65536:
+        raise argparse.ArgumentTypeError(f"expected a port in 1..65535, got {port}")
+    return port
+
+
+def speed_factor(text: str) -> float:
+    speed = finite_float(text)
+    if not SPEED_MIN <= speed <= SPEED_MAX:
+        raise argparse.ArgumentTypeError(f"expected {SPEED_MIN:g} to {SPEED_MAX:g}, got {speed:g}")
+    return speed
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("serve", help="start the browser studio")
+    p.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1)")
+    p.add_argument("--port", type=port_number, default=8080, help="port; a taken port moves on to the next")
+    p.add_argument("--terrain", choices=tuple(TERRAINS), default="flat")
+    p.add_argument("--preset", default="iros2021", help="preset name in presets/ or a path to a .toml file")
+    p.add_argument("--speed", type=speed_factor, default=1.0, help="simulated seconds per second, 0.25 to 4")
+    p.add_argument("--seed", type=int, default=0)
+    add_robot_flags(p)
+    p.set_defaults(func=run)
+
+
+@contextlib.contextmanager
+def open_robot(args: argparse.Namespace) -> Iterator[RobotBackend]:
+    if args.robot == "zenoh":
+        from a1studio.link.client import open_zenoh_robot
+
+        with open_zenoh_robot(args.connect, args.listen, args.robot_id) as robot:
+            yield robot
+    else:
+        robot = MujocoRobot(SimConfig(terrain=args.terrain, seed=args.seed))
+        try:
+            yield robot
+        finally:
+            robot.close()
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        preset_values = load_preset(args.preset)
+    except ParamError as err:
+        sys.stderr.write(f"a1studio serve: --preset: {err}\n")
+        return 2
+    try:
+        with open_robot(args) as robot:
+            session = Session(robot, ParamStore(preset_values), SessionConfig(speed=args.speed))
+            model = mujoco.MjModel.from_xml_path(str(scene_path(args.terrain)))
+            studio = Studio(session, model, StudioConfig(host=args.host, port=args.port, preset=args.preset),
+                            preset_values)
+            session.start()
+            try:
+                print(f"A1 Studio on {studio.url}  (robot: {robot.kind}; Ctrl-C to stop)", flush=True)
+                threading.Event().wait()
+            finally:
+                session.stop()
+                studio.close()
+    except ModuleNotFoundError as err:
+        sys.stderr.write(f"a1studio serve: --robot zenoh needs the zenoh link ({err})\n")
+        return 2
+    except (OSError, ValueError) as err:
+        sys.stderr.write(f"a1studio serve: {err}\n")
+        return 2
+    return 0

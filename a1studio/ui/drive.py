@@ -1,0 +1,110 @@
+"""Drive input: keyboard hotkeys and a hold-able pad that move the velocity command.
+
+Viser reports key-down only (no key-up), so a key-down moves the command one
+step and, once no key or pad input has come for `hold_s`, the command decays
+linearly back to zero over `decay_s`. A value typed into a slider is not a
+drive input and stays where it is put. Axes: vx (forward, heading frame)
+[m/s], vy (left) [m/s], wz (yaw rate, counter-clockwise) [rad/s]; their
+limits come from the registry.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+
+import viser
+
+from a1studio.params import spec
+from a1studio.session import Session
+from a1studio.ui.widgets import Guard
+
+AXIS_PARAMS = {"vx": "command.vx_mps", "vy": "command.vy_mps", "wz": "command.wz_radps"}
+# (label, hotkey, axis, sign)
+KEYS = (
+    ("Forward", "W", "vx", +1), ("Back", "S", "vx", -1),
+    ("Left", "A", "vy", +1), ("Right", "D", "vy", -1),
+    ("Turn left", "Q", "wz", +1), ("Turn right", "E", "wz", -1),
+)
+PAD_ICONS = {"Forward": viser.Icon.ARROW_UP, "Back": viser.Icon.ARROW_DOWN, "Left": viser.Icon.ARROW_LEFT,
+             "Right": viser.Icon.ARROW_RIGHT, "Turn left": viser.Icon.ROTATE_2,
+             "Turn right": viser.Icon.ROTATE_CLOCKWISE_2}
+
+
+@dataclass(frozen=True)
+class DriveConfig:
+    key_step_fraction: float = 0.25  # of the axis limit, per key-down
+    pad_fraction: float = 0.6  # of the axis limit, while a pad button is held
+    hold_s: float = 0.4
+    decay_s: float = 0.4  # from the axis limit to zero
+
+
+class DriveInput:
+    """Turns key-downs and pad holds into velocity parameters, with decay."""
+
+    def __init__(self, session: Session, config: DriveConfig = DriveConfig()):
+        self.session = session
+        self.config = config
+        self._last_input_s: dict[str, float] = {}
+        self._last_tick_s = time.monotonic()
+        self._lock = threading.Lock()
+
+    def key(self, axis: str, sign: int, now_s: float | None = None) -> None:
+        """One key-down: move the axis one step toward `sign`."""
+        name = AXIS_PARAMS[axis]
+        current = float(self.session.params[name])
+        if current * sign < 0:
+            current = 0.0
+        step = self.config.key_step_fraction * spec(name).hi
+        self._set(axis, current + sign * step, now_s)
+
+    def pad(self, axis: str, sign: int, now_s: float | None = None) -> None:
+        """A pad button is held: command a fixed fraction of the limit."""
+        self._set(axis, sign * self.config.pad_fraction * spec(AXIS_PARAMS[axis]).hi, now_s)
+
+    def stop(self) -> None:
+        with self._lock:
+            self._last_input_s.clear()
+        self.session.update_params({name: 0.0 for name in AXIS_PARAMS.values()})
+
+    def _set(self, axis: str, value: float, now_s: float | None) -> None:
+        with self._lock:
+            self._last_input_s[axis] = time.monotonic() if now_s is None else now_s
+        self.session.set_param(AXIS_PARAMS[axis], max(min(value, spec(AXIS_PARAMS[axis]).hi),
+                                                      spec(AXIS_PARAMS[axis]).lo))
+
+    def tick(self, now_s: float | None = None) -> None:
+        """Decay axes whose last input is older than `hold_s`; call it 20-60 times a second."""
+        now = time.monotonic() if now_s is None else now_s
+        dt = max(now - self._last_tick_s, 0.0)
+        self._last_tick_s = now
+        with self._lock:
+            stale = [a for a, t in self._last_input_s.items() if now - t > self.config.hold_s]
+        for axis in stale:
+            name = AXIS_PARAMS[axis]
+            current = float(self.session.params[name])
+            drop = spec(name).hi * dt / self.config.decay_s
+            value = 0.0 if abs(current) <= drop else current - drop * (1 if current > 0 else -1)
+            if value != current:
+                self.session.set_param(name, value)
+            if value == 0.0:
+                with self._lock:
+                    self._last_input_s.pop(axis, None)
+
+
+def build_joystick(gui: viser.GuiApi, drive: DriveInput, guard: Guard) -> None:
+    """Hotkeys W/S, A/D, Q/E and Space (stop), plus hold-able pad buttons."""
+    gui.add_markdown("Hold a pad button, or press **W/S** (forward/back), **A/D** (sideways), "
+                     "**Q/E** (turn), **Space** (stop).")
+    for label, hotkey, axis, sign in KEYS:
+        command = gui.add_command(f"Drive: {label.lower()}", hotkey=hotkey,  # type: ignore[arg-type]
+                                  description=f"{axis} {'+' if sign > 0 else '-'} one step")
+        command.on_trigger(guard(f"key {hotkey}", lambda _e, a=axis, s=sign: drive.key(a, s)))
+    gui.add_command("Drive: stop", hotkey="space", description="zero the speed command").on_trigger(
+        guard("key Space", lambda _e: drive.stop()))
+    for label, hotkey, axis, sign in KEYS:
+        button = gui.add_button(f"{label} ({hotkey})", icon=PAD_ICONS[label])
+        button.on_hold(guard(f"pad {label}", lambda _e, a=axis, s=sign: drive.pad(a, s)), callback_hz=20.0)
+    gui.add_button("Stop (Space)", icon=viser.Icon.PLAYER_STOP, color="red").on_click(
+        guard("stop", lambda _e: drive.stop()))

@@ -1,0 +1,127 @@
+"""Declarative panel specs: which parameter appears in which panel, in which order, with which widget.
+
+A spec is a TOML file in `web_panels/`:
+
+    title = "Controller"      # folder title in the page
+    order = 30                # panels are shown by increasing order
+    expanded = true
+
+    [[entries]]
+    param = "l1.adaptive"     # a registry parameter; the widget follows its kind
+    [[entries]]
+    action = "reset_adaptation"   # a button bound to a session action (see ui/actions.py)
+    [[entries]]
+    block = "joystick"        # a custom block built in Python (see ui/app.py)
+    [[entries]]
+    folder = "K_P"            # a sub-folder of parameters
+    params = ["pd.kp_x", "pd.kp_y"]
+    widget = "slider"         # optional, for param and folder entries
+
+Ranges, units, labels and defaults are never written here: they come from
+the parameter registry (`a1studio.params`).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from a1studio.params import ParamError, SPECS
+
+PANELS_DIR = Path(__file__).resolve().parent.parent.parent / "web_panels"
+WIDGETS_BY_KIND = {
+    "float": ("slider", "number"),
+    "bool": ("checkbox",),
+    "choice": ("dropdown", "buttons"),
+}
+
+
+@dataclass(frozen=True)
+class ParamEntry:
+    name: str
+    widget: str
+
+
+@dataclass(frozen=True)
+class ActionEntry:
+    action: str
+
+
+@dataclass(frozen=True)
+class BlockEntry:
+    block: str
+
+
+@dataclass(frozen=True)
+class FolderEntry:
+    title: str
+    params: tuple[ParamEntry, ...]
+    expanded: bool = False
+
+
+Entry = ParamEntry | ActionEntry | BlockEntry | FolderEntry
+
+
+@dataclass(frozen=True)
+class PanelSpec:
+    title: str
+    order: float
+    expanded: bool
+    entries: tuple[Entry, ...] = field(default_factory=tuple)
+    source: str = ""
+    extra: dict = field(default_factory=dict)  # panel-specific tables (e.g. push presets)
+
+
+def _param_entry(name: object, widget: object, where: str) -> ParamEntry:
+    if not isinstance(name, str) or name not in SPECS:
+        raise ParamError(f"{where}: unknown parameter {name!r}")
+    kind = SPECS[name].kind
+    allowed = WIDGETS_BY_KIND[kind]
+    chosen = allowed[0] if widget is None else widget
+    if chosen not in allowed:
+        raise ParamError(f"{where}: widget {chosen!r} does not fit {name} ({kind}); use one of {', '.join(allowed)}")
+    return ParamEntry(name, str(chosen))
+
+
+def _entry(table: dict, where: str, actions: set[str], blocks: set[str]) -> Entry:
+    keys = {"param", "action", "block", "folder"} & table.keys()
+    if len(keys) != 1:
+        raise ParamError(f"{where}: an entry needs exactly one of param, action, block or folder")
+    if "param" in table:
+        return _param_entry(table["param"], table.get("widget"), where)
+    if "action" in table:
+        if table["action"] not in actions:
+            raise ParamError(f"{where}: unknown action {table['action']!r} (known: {', '.join(sorted(actions))})")
+        return ActionEntry(table["action"])
+    if "block" in table:
+        if table["block"] not in blocks:
+            raise ParamError(f"{where}: unknown block {table['block']!r} (known: {', '.join(sorted(blocks))})")
+        return BlockEntry(table["block"])
+    params = table.get("params")
+    if not isinstance(params, list) or not params:
+        raise ParamError(f"{where}: folder {table['folder']!r} needs a non-empty params list")
+    return FolderEntry(str(table["folder"]), tuple(_param_entry(p, table.get("widget"), where) for p in params),
+                       bool(table.get("expanded", False)))
+
+
+def parse_panel(text: str, source: str, actions: set[str], blocks: set[str]) -> PanelSpec:
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ParamError(f"{source}: not valid TOML ({err})") from None
+    if not isinstance(doc.get("title"), str):
+        raise ParamError(f"{source}: needs a title")
+    entries = doc.get("entries", [])
+    if not isinstance(entries, list):
+        raise ParamError(f"{source}: entries must be an array of tables [[entries]]")
+    parsed = tuple(_entry(e, f"{source} entry {i + 1}", actions, blocks) for i, e in enumerate(entries))
+    extra = {k: v for k, v in doc.items() if k not in ("title", "order", "expanded", "entries")}
+    return PanelSpec(doc["title"], float(doc.get("order", 100)), bool(doc.get("expanded", True)), parsed, source,
+                     extra)
+
+
+def load_panels(actions: set[str], blocks: set[str], directory: Path = PANELS_DIR) -> list[PanelSpec]:
+    """Every `*.toml` in `directory`, validated, sorted by order."""
+    panels = [parse_panel(p.read_text(), p.name, actions, blocks) for p in sorted(directory.glob("*.toml"))]
+    return sorted(panels, key=lambda p: (p.order, p.title))

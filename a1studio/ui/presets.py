@@ -1,0 +1,79 @@
+"""The Presets panel: list, load, save as a new name, and show what differs from the loaded one.
+
+A preset that fails to load (bad TOML, unknown key, value out of range)
+shows the registry's message in the page and changes nothing.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import viser
+
+from a1studio.params import ParamError, Value, defaults, load_preset, save_preset, spec
+from a1studio.session import Session
+from a1studio.ui.widgets import Guard, widget_label
+
+MAX_DIFF_LINES = 12
+
+
+def preset_names(directory: Path) -> tuple[str, ...]:
+    return tuple(sorted(p.stem for p in directory.glob("*.toml")))
+
+
+class PresetsBlock:
+    def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard, directory: Path,
+                 loaded: str | None, loaded_values: dict[str, Value] | None):
+        self.session = session
+        self.directory = directory
+        self.loaded = loaded or "defaults"
+        self.reference: dict[str, Value] = defaults() | dict(loaded_values or {})
+        names = preset_names(directory) or ("(none)",)
+        self.choice = gui.add_dropdown("Preset", names, initial_value=loaded if loaded in names else names[0])
+        gui.add_button("Load preset", icon=viser.Icon.UPLOAD).on_click(guard("load preset", lambda _e: self.load()))
+        self.new_name = gui.add_text("New preset name", initial_value="", hint="letters, digits, _ or -")
+        gui.add_button("Save as new preset", icon=viser.Icon.DEVICE_FLOPPY).on_click(
+            guard("save preset", lambda _e: self.save()))
+        self.diff = gui.add_markdown(self._diff_text())
+        self._seen_version = -1
+
+    def load(self, name: str | None = None) -> None:
+        name = name or self.choice.value
+        try:
+            values = load_preset(str(self.directory / f"{name}.toml"))
+        except ParamError as err:
+            self.session.messages.add("error", f"preset not loaded, nothing changed: {err}")
+            return
+        self.session.update_params(values)
+        self.loaded, self.reference = name, defaults() | values
+        self.session.messages.add("info", f"preset {name!r} loaded ({len(values)} values)")
+
+    def save(self, name: str | None = None) -> None:
+        name = (name if name is not None else self.new_name.value).strip()
+        try:
+            path = save_preset(name, self.session.params.snapshot(), self.directory,
+                               description=f"saved from the studio, based on {self.loaded}")
+        except ParamError as err:
+            self.session.messages.add("error", f"preset not saved: {err}")
+            return
+        self.choice.options = preset_names(self.directory)
+        self.choice.value = name
+        self.loaded, self.reference = name, defaults() | load_preset(str(path))
+        self.session.messages.add("info", f"preset saved as {path.name}")
+
+    def _diff_text(self) -> str:
+        differences = self.session.params.differences(self.reference)
+        if not differences:
+            return f"Same as **{self.loaded}**."
+        lines = [f"{len(differences)} value(s) differ from **{self.loaded}**:"]
+        for name, (before, now) in list(differences.items())[:MAX_DIFF_LINES]:
+            lines.append(f"- {widget_label(spec(name))}: {before} → **{now}**")
+        if len(differences) > MAX_DIFF_LINES:
+            lines.append(f"- … and {len(differences) - MAX_DIFF_LINES} more")
+        return "\n".join(lines)
+
+    def update(self) -> None:
+        version = self.session.params.version
+        if version != self._seen_version:
+            self._seen_version = version
+            self.diff.content = self._diff_text()

@@ -1,0 +1,73 @@
+"""The Status panel: loop readout, messages for the page, and the simulation controls."""
+
+from __future__ import annotations
+
+import viser
+
+from a1studio.session import SPEEDS, Session
+from a1studio.ui.widgets import Guard
+
+SPEED_LABELS = {f"{s:g}x": s for s in SPEEDS}
+
+
+def status_markdown(session: Session) -> str:
+    s = session.stats()
+    gait = session.command.gait
+    lines = [
+        f"**{s.controller}** · {s.robot_kind} · gait **{gait}** · {s.clients} client(s)",
+        f"sim time **{s.sim_time_s:7.2f} s** · RTF **{s.real_time_factor:4.2f}** (speed {s.speed:g}x"
+        f"{', paused' if s.paused else ''})",
+        f"tick p50 {s.tick_ms_p50:.3f} ms · p99 {s.tick_ms_p99:.3f} ms · overruns {s.overruns}",
+        f"QP **{s.qp_status or '-'}** (failures {s.qp_failures}) · torque saturation ticks {s.saturation_ticks}",
+        f"payload {s.payload_kg:.1f} kg ({'on' if s.payload_on else 'off'}) · "
+        f"command vx {session.command.vx_mps:+.2f} m/s, vy {session.command.vy_mps:+.2f} m/s, "
+        f"wz {session.command.wz_radps:+.2f} rad/s",
+    ]
+    link = getattr(session.robot, "link_status", None)
+    if callable(link):
+        st = link()
+        lines.append(f"link **{st.get('state')}** · rtt {st.get('rtt_ms', 0):.2f} ms · mode {st.get('mode')} · "
+                     f"armed {st.get('armed')} · e-stop {st.get('estopped')}")
+    return "  \n".join(lines)
+
+
+def messages_markdown(session: Session) -> str:
+    latest = session.messages.latest(4)
+    if not latest:
+        return "_No messages._"
+    marks = {"error": "⛔", "warning": "⚠️", "info": "ℹ️"}
+    return "  \n".join(f"{marks.get(m.level, '')} {m.text}" for m in reversed(latest))
+
+
+class StatusBlock:
+    def __init__(self, gui: viser.GuiApi, session: Session):
+        self.session = session
+        self.handle = gui.add_markdown(status_markdown(session))
+
+    def update(self) -> None:
+        self.handle.content = status_markdown(self.session)
+
+
+class MessagesBlock:
+    def __init__(self, gui: viser.GuiApi, session: Session):
+        self.session = session
+        self.handle = gui.add_markdown(messages_markdown(session))
+        self._seen = session.messages.count
+
+    def update(self) -> None:
+        if self.session.messages.count != self._seen:
+            self._seen = self.session.messages.count
+            self.handle.content = messages_markdown(self.session)
+
+
+def build_simulation(gui: viser.GuiApi, session: Session, guard: Guard) -> None:
+    """Speed 1/4x..4x, pause and single step."""
+    current = next((label for label, s in SPEED_LABELS.items() if s == session.config.speed), "1x")
+    speed = gui.add_dropdown("Speed", tuple(SPEED_LABELS), initial_value=current,
+                             hint="Simulated seconds per wall-clock second")
+    speed.on_update(guard("speed", lambda e: session.set_speed(SPEED_LABELS[e.target.value])))
+    pause = gui.add_checkbox("Pause", initial_value=session.paused)
+    pause.on_update(guard("pause", lambda e: session.pause(e.target.value)))
+    gui.add_button("Step 1 tick", icon=viser.Icon.PLAYER_TRACK_NEXT,
+                   hint="While paused: advance one control tick").on_click(
+        guard("step", lambda _e: session.step(1)))

@@ -1,0 +1,98 @@
+"""Registry parameters as Viser widgets, kept in step with the session's `ParamStore`.
+
+Every widget reads its label, unit, range, step and default from the
+registry. A change from a browser goes to `Session.set_param` (clamped into
+range; a clamp is shown in the page and the widget snaps to the clamped
+value). Changes from elsewhere (presets, hotkeys, other panels) reach the
+widgets through `ParamBinder.sync`, called a few times per second.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any, Callable
+
+import viser
+
+from a1studio.params import ParamSpec, spec
+from a1studio.session import Session
+
+log = logging.getLogger(__name__)
+
+
+def widget_label(s: ParamSpec) -> str:
+    """`Label [unit]`, the label every widget shows."""
+    label = s.label or s.key
+    return f"{label} [{s.unit}]" if s.unit else label
+
+
+def slider_step(s: ParamSpec) -> float:
+    return s.step if s.step > 0 else (s.hi - s.lo) / 100.0
+
+
+class Guard:
+    """Wraps UI callbacks: an exception is logged and shown in the page, never raised."""
+
+    def __init__(self, session: Session):
+        self.session = session
+
+    def __call__(self, what: str, func: Callable[..., Any]) -> Callable[..., None]:
+        def guarded(*args: Any) -> None:
+            try:
+                func(*args)
+            except Exception as err:
+                log.exception("%s failed", what)
+                self.session.messages.add("error", f"{what}: {err}")
+        return guarded
+
+
+class ParamBinder:
+    """Creates parameter widgets and keeps them showing the store's values."""
+
+    def __init__(self, session: Session, guard: Guard):
+        self.session = session
+        self.guard = guard
+        self.handles: dict[str, list[Any]] = {}
+
+    def add(self, gui: viser.GuiApi, name: str, widget: str) -> Any:
+        s = spec(name)
+        value = self.session.params[name]
+        label = widget_label(s)
+        hint = f"{s.doc} Range {s.range_text()}, default {s.default}.".strip()
+        if widget == "slider":
+            handle = gui.add_slider(label, min=s.lo, max=s.hi, step=slider_step(s), initial_value=float(value),
+                                    hint=hint)
+        elif widget == "number":
+            handle = gui.add_number(label, initial_value=float(value), min=s.lo, max=s.hi, step=slider_step(s),
+                                    hint=hint)
+        elif widget == "checkbox":
+            handle = gui.add_checkbox(label, initial_value=bool(value), hint=hint or None)
+        elif widget == "dropdown":
+            handle = gui.add_dropdown(label, s.choices, initial_value=str(value), hint=hint or None)
+        elif widget == "buttons":
+            handle = gui.add_button_group(label, s.choices, hint=hint or None)
+            handle.on_click(self.guard(label, lambda event: self.session.set_param(name, event.target.value)))
+            return handle
+        else:
+            raise ValueError(f"unknown widget {widget!r}")
+        handle.on_update(self.guard(label, lambda event: self._from_browser(name, event)))
+        self.handles.setdefault(name, []).append(handle)
+        return handle
+
+    def _from_browser(self, name: str, event: viser.GuiEvent) -> None:
+        if event.client is None:  # our own sync assigning the value
+            return
+        value = event.target.value
+        if self.session.params[name] == value:
+            return
+        accepted, clamped = self.session.set_param(name, value)
+        if clamped:
+            event.target.value = accepted
+
+    def sync(self) -> None:
+        """Show the store's current values in every widget that differs."""
+        values = self.session.params.snapshot()
+        for name, handles in self.handles.items():
+            for handle in handles:
+                if handle.value != values[name]:
+                    handle.value = values[name]
