@@ -88,8 +88,8 @@ class BridgeConfig:
         p.keys(self.robot_id)
         self.link.validate()
         self.safety.validate()
-        ratio = 1.0 / (self.state_hz * dt_s)
-        if self.state_hz <= 0 or abs(ratio - round(ratio)) > 1e-9:
+        ratio = 1.0 / (self.state_hz * dt_s) if self.state_hz > 0 else 0.5
+        if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
             raise ValueError(f"--state-hz: expected the tick rate {1 / dt_s:g} Hz divided by a whole number, "
                              f"got {self.state_hz:g}")
         if not (0.5 <= self.status_hz <= 100.0):

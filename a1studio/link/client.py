@@ -71,6 +71,9 @@ class ZenohRobot:
         try:
             self._declare()
             self.info = self._wait_for_info()
+            with self._cond:
+                if not self._cond.wait_for(lambda: self._status is not None, config.state_timeout_s):
+                    raise LinkError(f"no status on {self.keys['status']} within {config.state_timeout_s:g} s")
         except BaseException:
             self._session.close()
             raise
@@ -116,6 +119,7 @@ class ZenohRobot:
             return
         with self._cond:
             self._status = msg
+            self._cond.notify_all()
 
     def _on_bridge(self, sample: zenoh.Sample) -> None:
         with self._cond:
