@@ -138,6 +138,7 @@ class SessionStats:
     robot_kind: str
     payload_kg: float
     payload_on: bool
+    param_apply_ticks: int
 
 
 @dataclass(frozen=True)
@@ -224,6 +225,9 @@ class Session:
         self.command = _command_from(values)
         self._applied_values = values
         self._seen_version = params.version
+        self._param_lock = threading.Lock()
+        self._param_set_tick = 0
+        self.param_apply_ticks = 0  # control ticks from the latest parameter change to its application
         self._state = robot.read_state()
         self._actions: queue.SimpleQueue[tuple[str, Callable[[], None]]] = queue.SimpleQueue()
         self._pacer = _Pacer(config.speed)
@@ -269,7 +273,10 @@ class Session:
     def set_param(self, name: str, value: object) -> tuple[Value, bool]:
         """Change one parameter (applied at the next tick boundary). Numbers out of
         range are clamped; the result says so. Raises ParamError for bad values."""
-        accepted, clamped = self.params.set(name, value)
+        with self._param_lock:
+            set_tick = self.tick
+            accepted, clamped = self.params.set(name, value)
+            self._param_set_tick = set_tick
         if clamped:
             s = spec(name)
             self.messages.add("warning", f"{s.label or s.name}: {value} is outside {s.range_text()}; "
@@ -278,7 +285,10 @@ class Session:
 
     def update_params(self, values: dict[str, Value]) -> None:
         """Change several validated parameters in one step (e.g. a preset)."""
-        self.params.update(values)
+        with self._param_lock:
+            set_tick = self.tick
+            self.params.update(values)
+            self._param_set_tick = set_tick
 
     def post(self, label: str, action: Callable[[], None]) -> None:
         """Run `action` in the loop thread at the next tick boundary."""
@@ -344,7 +354,7 @@ class Session:
         self.set_param("command.height_m", spec("command.height_m").default)
 
     def sit_down(self) -> None:
-        self.params.update({"command.gait": "stand", "command.vx_mps": 0.0, "command.vy_mps": 0.0,
+        self.update_params({"command.gait": "stand", "command.vx_mps": 0.0, "command.vy_mps": 0.0,
                             "command.wz_radps": 0.0, "command.height_m": spec("command.height_m").lo})
 
     def stats(self) -> SessionStats:
@@ -363,6 +373,7 @@ class Session:
             controller="adaptive (L1)" if self.controller.adaptive else "baseline", clients=self.clients,
             paused=self.paused, speed=self._pacer.speed, robot_kind=self.robot.kind,
             payload_kg=self.frame.payload.mass_kg, payload_on=self.payload_on,
+            param_apply_ticks=self.param_apply_ticks,
         )
 
     # -- the loop -------------------------------------------------------------------
@@ -418,10 +429,13 @@ class Session:
             except Exception as err:  # reported, never fatal to the loop
                 log.exception("action %s failed", label)
                 self.messages.add("error", f"{label} failed: {err}")
-        version, values = self.params.snapshot_if_changed(self._seen_version)
+        with self._param_lock:
+            version, values = self.params.snapshot_if_changed(self._seen_version)
+            set_tick = self._param_set_tick
         if values is None:
             return
         self._seen_version = version
+        self.param_apply_ticks = self.tick - set_tick
         try:
             self._apply_values(values)
         except Exception as err:

@@ -17,7 +17,8 @@ def status_markdown(session: Session) -> str:
         f"**{s.controller}** · {s.robot_kind} · gait **{gait}** · {s.clients} client(s)",
         f"sim time **{s.sim_time_s:7.2f} s** · RTF **{s.real_time_factor:4.2f}** (speed {s.speed:g}x"
         f"{', paused' if s.paused else ''})",
-        f"tick p50 {s.tick_ms_p50:.3f} ms · p99 {s.tick_ms_p99:.3f} ms · overruns {s.overruns}",
+        f"tick p50 {s.tick_ms_p50:.3f} ms · p99 {s.tick_ms_p99:.3f} ms · overruns {s.overruns} · "
+        f"last change applied after {s.param_apply_ticks} tick(s)",
         f"QP **{s.qp_status or '-'}** (failures {s.qp_failures}) · torque saturation ticks {s.saturation_ticks}",
         f"payload {s.payload_kg:.1f} kg ({'on' if s.payload_on else 'off'}) · "
         f"command vx {session.command.vx_mps:+.2f} m/s, vy {session.command.vy_mps:+.2f} m/s, "

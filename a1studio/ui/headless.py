@@ -1,0 +1,113 @@
+"""A headless Viser client over the websocket, for benchmarks and tests (no browser).
+
+It speaks viser's wire protocol: subprotocol `viser-v<version>`; frames from
+the server are `[u64 msgpack size][u64 zstd size][zstd(msgpack)][binary
+buffers]` holding {"messages": [...]}; messages to the server are plain
+msgpack dicts with a "type" key. It records every message's type and the
+GUI elements by label, and can send a GUI value as a browser would.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import collections
+import threading
+import time
+from typing import Any
+
+import msgspec
+import viser
+import websockets
+import zstandard
+
+
+def decode_frame(frame: bytes) -> list[dict[str, Any]]:
+    """The messages of one server frame (binary buffers left as placeholders)."""
+    inner_size = int.from_bytes(frame[0:8], "little")
+    packed_size = int.from_bytes(frame[8:16], "little")
+    inner = zstandard.ZstdDecompressor().decompress(frame[16:16 + packed_size], max_output_size=inner_size)
+    return list(msgspec.msgpack.decode(inner)["messages"])
+
+
+_CAMERA_REPORT = {
+    "type": "ViewerCameraMessage", "wxyz": (1.0, 0.0, 0.0, 0.0), "position": (-1.0, -1.0, 0.8), "fov": 1.0,
+    "near": 0.01, "far": 100.0, "image_height": 720, "image_width": 1280, "look_at": (0.0, 0.0, 0.3),
+    "up_direction": (0.0, 0.0, 1.0),
+}
+
+
+class HeadlessClient:
+    """One websocket connection in a background thread."""
+
+    def __init__(self, url: str, timeout_s: float = 10.0):
+        self.url = url.replace("http://", "ws://")
+        self.counts: collections.Counter[str] = collections.Counter()
+        self.scene_updates: collections.Counter[str] = collections.Counter()  # node name -> update messages
+        self.gui_uuid: dict[str, str] = {}  # label -> uuid
+        self._lock = threading.Lock()
+        self._loop = asyncio.new_event_loop()
+        self._ws: Any = None
+        self._connected = threading.Event()
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="headless-viser-client", daemon=True)
+        self._thread.start()
+        if not self._connected.wait(timeout_s):
+            self.close()
+            raise TimeoutError(f"no websocket connection to {self.url} within {timeout_s} s: {self._error}")
+
+    def _run(self) -> None:
+        asyncio.set_event_loop(self._loop)
+        try:
+            self._loop.run_until_complete(self._receive())
+        except BaseException as err:  # reported by the constructor or ignored at close
+            self._error = err
+
+    async def _receive(self) -> None:
+        async with websockets.connect(self.url, subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
+                                      max_size=None, compression=None) as ws:
+            self._ws = ws
+            # The server counts a client as connected once it reports its camera.
+            await ws.send(msgspec.msgpack.encode(_CAMERA_REPORT))
+            self._connected.set()
+            async for frame in ws:
+                if isinstance(frame, bytes):
+                    self._record(decode_frame(frame))
+
+    def _record(self, messages: list[dict[str, Any]]) -> None:
+        with self._lock:
+            for message in messages:
+                kind = message.get("type", "?")
+                self.counts[kind] += 1
+                if kind in ("SceneNodeUpdateMessage", "SetPositionMessage", "SetOrientationMessage"):
+                    self.scene_updates[message.get("name", "?")] += 1
+                props = message.get("props")
+                if isinstance(props, dict) and isinstance(props.get("label"), str) and "uuid" in message:
+                    self.gui_uuid.setdefault(props["label"], message["uuid"])
+
+    def pose_updates(self, prefix: str = "/bodies/") -> int:
+        """Pose and property updates received for scene nodes whose name starts with `prefix`."""
+        with self._lock:
+            return sum(n for name, n in self.scene_updates.items() if name.startswith(prefix))
+
+    def wait_for_label(self, label: str, timeout_s: float = 10.0) -> str:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            with self._lock:
+                if label in self.gui_uuid:
+                    return self.gui_uuid[label]
+            time.sleep(0.02)
+        raise TimeoutError(f"no GUI element labelled {label!r} within {timeout_s} s")
+
+    def send_gui_value(self, label: str, value: Any) -> None:
+        """Set a GUI input's value, as a browser does when a widget changes."""
+        message = {"type": "GuiUpdateMessage", "uuid": self.wait_for_label(label), "updates": {"value": value}}
+        data = msgspec.msgpack.encode(message)
+        asyncio.run_coroutine_threadsafe(self._ws.send(data), self._loop).result(5.0)
+
+    def close(self) -> None:
+        if self._ws is not None and self._loop.is_running():
+            try:
+                asyncio.run_coroutine_threadsafe(self._ws.close(), self._loop).result(5.0)
+            except Exception:
+                pass
+        self._thread.join(5.0)
