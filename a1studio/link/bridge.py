@@ -44,7 +44,8 @@ class Plant(Protocol):
     dt_s: float
 
     def read_state(self) -> RobotState: ...
-    def step(self, cmd: JointCommand, active: bool) -> RobotState: ...
+    def step(self, cmd: JointCommand, mode: int) -> RobotState: ...  # mode: the gate's (protocol.MODES)
+    def describe(self) -> dict: ...  # extra fields for `info`
     def close(self) -> None: ...
 
 
@@ -61,8 +62,11 @@ class SimPlant:
     def read_state(self) -> RobotState:
         return self.robot.read_state()
 
-    def step(self, cmd: JointCommand, active: bool) -> RobotState:
-        if self.paused and not active:
+    def describe(self) -> dict:
+        return {"terrain": self.robot.config.terrain}
+
+    def step(self, cmd: JointCommand, mode: int) -> RobotState:
+        if self.paused and mode != p.MODE_ACTIVE:
             return self.robot.read_state()
         self.paused = False
         return self.robot.exchange(cmd)
@@ -142,7 +146,7 @@ class Bridge:
                 "dt_s": 1.0 / self.config.state_hz, "physics_dt_s": self.plant.dt_s, "state_hz": self.config.state_hz,
                 "joint_lower_rad": JOINT_LOWER_RAD.tolist(), "joint_upper_rad": JOINT_UPPER_RAD.tolist(),
                 "torque_limit_nm": TORQUE_LIMIT_NM, "kp_max": c.kp_max, "kd_max": c.kd_max,
-                "stale_ms": c.stale_ms, "passive_after_ms": c.passive_after_ms}
+                "stale_ms": c.stale_ms, "passive_after_ms": c.passive_after_ms} | self.plant.describe()
 
     def _on_info(self, query: zenoh.Query) -> None:
         query.reply(query.key_expr, json.dumps(self._info()))
@@ -236,7 +240,7 @@ class Bridge:
             with self.lock:
                 now = time.monotonic()
                 cmd = self.gate.update(now, state.q_rad)
-                state = self.plant.step(cmd, self.gate.mode == p.MODE_ACTIVE)
+                state = self.plant.step(cmd, self.gate.mode)
                 self.tick = state.tick
                 applied_seq = self.gate.last_cmd_seq
                 truth = self._truth() if truth_pub is not None else None
