@@ -64,3 +64,22 @@ def test_transition_points_are_inside_both_neighbouring_triangles():
     points = walk_transition_points()
     assert points.shape == (4, 2)
     assert np.all(np.linalg.norm(points, axis=1) > 0.03)
+
+
+def test_walking_backward_uses_the_mirror_order_and_changes_order_at_a_boundary():
+    from a1studio.control.gait import WALK_ORDER_BACKWARD
+
+    scheduler = GaitScheduler(walk_period_s=1.2)
+    scheduler.request("walk", backward=True)
+    states = run(scheduler, 2.0)
+    lifted = [int(np.flatnonzero(~s.contact)[0]) for s in states if not s.lead_in]
+    order = [leg for i, leg in enumerate(lifted) if i == 0 or lifted[i - 1] != leg]
+    assert order[:4] == list(WALK_ORDER_BACKWARD)
+    scheduler.request("walk", backward=False)  # reverse the direction mid-walk
+    states = run(scheduler, 2.0)
+    assert any(s.lead_in for s in states)  # the trunk re-shifts with all feet down
+    assert all(int(s.contact.sum()) in (3, 4) for s in states)
+    lifted = [int(np.flatnonzero(~s.contact)[0]) for s in states[-900:] if not s.lead_in]
+    order = [leg for i, leg in enumerate(lifted) if i == 0 or lifted[i - 1] != leg]
+    successor = {WALK_ORDER[i]: WALK_ORDER[(i + 1) % 4] for i in range(4)}
+    assert len(order) >= 3 and all(successor[a] == b for a, b in zip(order, order[1:]))

@@ -25,17 +25,18 @@ import numpy as np
 
 from a1studio.control.config import ControllerConfig
 from a1studio.control.estimator import Estimate, StateEstimator
-from a1studio.control.gait import NOMINAL_FEET_XY_M, GaitScheduler, GaitState
-from a1studio.control.kinematics import FOOT_RADIUS_M, foot_inverse
+from a1studio.control.gait import GaitScheduler, GaitState
 from a1studio.control.l1 import L1Adaptation
 from a1studio.control.leg_gravity import leg_gravity_compensation
 from a1studio.control.qp import BalanceQP, QPResult
-from a1studio.control.rotation import cross, log_so3, rot_z, yaw_of
-from a1studio.control.swing import raibert_foothold, swing_point
+from a1studio.control.rotation import log_so3, yaw_of
+from a1studio.control.swing import SwingTargets
 from a1studio.control.trajectory import Desired, DesiredTrajectory
 from a1studio.robot import GRAVITY_MPS2, TORQUE_LIMIT_NM, JointCommand, RobotState
 
 GRAVITY_WRENCH_UNIT = np.array([0.0, 0.0, GRAVITY_MPS2, 0.0, 0.0, 0.0])
+_ZERO6 = np.zeros(6)
+BACKWARD_WALK_MPS = 0.02  # below -this forward speed the walk uses its backward order
 
 
 @dataclass
@@ -58,6 +59,7 @@ class ControlOutput:
     u2: np.ndarray = field(default_factory=lambda: np.zeros(6))
     b_desired: np.ndarray = field(default_factory=lambda: np.zeros(6))
     forces_n: np.ndarray = field(default_factory=lambda: np.zeros(12))
+    feet_from_com_m: np.ndarray = field(default_factory=lambda: np.zeros((4, 3)))  # the QP's lever arms
     qp_status: str = ""
     qp_solved: bool = True
     contact: np.ndarray = field(default_factory=lambda: np.ones(4, bool))
@@ -67,13 +69,6 @@ class ControlOutput:
     tau_requested_nm: np.ndarray = field(default_factory=lambda: np.zeros(12))
     saturated_joints: int = 0
     adaptive: bool = False
-
-
-def _mass_matrix(mass_kg: float, inertia_world: np.ndarray) -> np.ndarray:
-    m = np.zeros((6, 6))
-    m[0:3, 0:3] = mass_kg * np.eye(3)
-    m[3:6, 3:6] = inertia_world
-    return m
 
 
 class Controller:
@@ -127,85 +122,69 @@ class Controller:
     # -- the control law ---------------------------------------------------------
     def step(self, state: RobotState, command: Command, dt_s: float) -> JointCommand:
         cfg = self.config
-        self.gait.request(command.gait)
+        self.gait.request(command.gait, backward=command.vx_mps < -BACKWARD_WALK_MPS)
         gait = self.gait.step(dt_s)
         est = self.estimator.update(state, gait.contact, dt_s)
+        yaw = yaw_of(est.rot)
         if not self._initialised:
-            self.trajectory.reset(est.pos_m, yaw_of(est.rot), self.estimator.ground_height_m())
+            self.trajectory.reset(est.pos_m, yaw, self.estimator.ground_height_m())
             self._swing_start = est.feet_world_m.copy()
             self._initialised = True
         desired = self.trajectory.step(command.vx_mps, command.vy_mps, command.wz_radps, command.height_m,
-                                       gait.com_offset_m, self.estimator.ground_height_m(), est.pos_m,
-                                       yaw_of(est.rot), dt_s)
-        eta = self._error_state(est, desired)
+                                       gait.com_offset_m, self.estimator.ground_height_m(), est.pos_m, yaw, dt_s)
+        eta = np.concatenate([est.pos_m - desired.pos_m, log_so3(est.rot @ desired.rot.T),
+                              est.vel_mps - desired.vel_mps, est.omega_radps - desired.omega_radps])
         u1 = -cfg.kp * eta[:6] - cfg.kd * eta[6:]
-        inertia_world = est.rot @ cfg.inertia_body_kgm2 @ est.rot.T
-        mass_matrix = _mass_matrix(cfg.mass_kg, inertia_world)
+        mass_matrix = np.zeros((6, 6))
+        mass_matrix[0, 0] = mass_matrix[1, 1] = mass_matrix[2, 2] = cfg.mass_kg
+        mass_matrix[3:, 3:] = est.rot @ cfg.inertia_body_kgm2 @ est.rot.T
         gravity = cfg.mass_kg * GRAVITY_WRENCH_UNIT
         feet_from_com = est.feet_rel_m - est.rot @ cfg.com_body_m
         if self.adaptive:
             u2 = self.l1.step(eta, feet_from_com, gait.contact, mass_matrix, gravity, dt_s)
         else:
-            u2 = np.zeros(6)
+            u2 = _ZERO6
         b_desired = mass_matrix @ (u1 + u2) + gravity
         result = self.qp.solve(feet_from_com, gait.contact, b_desired, cfg.qp)
         command_out = self._joint_command(state, est, gait, desired, command, result)
         self._record(eta, u1, u2, b_desired, result, gait, desired)
+        self.output.feet_from_com_m = feet_from_com
         return command_out
-
-    @staticmethod
-    def _error_state(est: Estimate, desired: Desired) -> np.ndarray:
-        omega_desired = np.array([0.0, 0.0, desired.yaw_rate_radps])
-        return np.concatenate([
-            est.pos_m - desired.pos_m,
-            log_so3(est.rot @ desired.rot.T),
-            est.vel_mps - desired.vel_mps,
-            est.omega_radps - omega_desired,
-        ])
 
     def _joint_command(self, state: RobotState, est: Estimate, gait: GaitState, desired: Desired,
                        command: Command, result: QPResult) -> JointCommand:
         cfg = self.config
-        out = JointCommand()
-        lifted = self._was_contact & ~gait.contact
-        self._swing_start[lifted] = est.feet_world_m[lifted]
-        self._was_contact = gait.contact.copy()
-        forces = result.forces_n.reshape(4, 3)
-        heading = rot_z(desired.yaw_rad)
-        vel_xy_desired = heading[:2, :2] @ np.array([command.vx_mps, command.vy_mps])
-        gravity_body = est.rot.T @ np.array([0.0, 0.0, -GRAVITY_MPS2])
-        out.tau_ff_nm[:] = leg_gravity_compensation(state.q_rad, gravity_body)
-        for leg in range(4):
-            joints = slice(3 * leg, 3 * leg + 3)
-            jacobian = est.jacobians[leg]
-            if gait.contact[leg]:
-                out.tau_ff_nm[joints] -= jacobian.T @ (est.rot.T @ forces[leg])
-                out.kd_nms_per_rad[joints] = cfg.stance_kd_nms_per_rad
-                out.q_des_rad[joints] = state.q_rad[joints]
-                continue
-            remaining_s = (1.0 - gait.swing_progress[leg]) * gait.swing_duration_s
-            # Footholds are laid out around the COM, so support lines pass under it.
-            nominal = NOMINAL_FEET_XY_M[leg] + cfg.com_body_m[:2]
-            hip_xy = desired.base_pos_m[:2] + heading[:2, :2] @ nominal + vel_xy_desired * remaining_s
-            target_xy = raibert_foothold(hip_xy, est.vel_mps[:2], vel_xy_desired, gait.stance_duration_s,
-                                         cfg.raibert_k_s, command.wz_radps, heading[:2, :2] @ nominal)
-            target = np.array([target_xy[0], target_xy[1], est.ground_z(target_xy[0], target_xy[1]) + FOOT_RADIUS_M])
-            pos_w, vel_w = swing_point(self._swing_start[leg], target, gait.swing_progress[leg],
-                                       cfg.swing_height_m, gait.swing_duration_s)
-            pos_b = est.rot.T @ (pos_w - est.pos_m)
-            vel_b = est.rot.T @ (vel_w - est.vel_mps) - cross(state.gyro_radps, pos_b)
-            out.q_des_rad[joints] = foot_inverse(leg, pos_b)
-            try:
-                out.dq_des_radps[joints] = np.linalg.solve(jacobian, vel_b)
-            except np.linalg.LinAlgError:
-                out.dq_des_radps[joints] = 0.0
-            out.kp_nm_per_rad[joints] = cfg.swing_kp_nm_per_rad
-            out.kd_nms_per_rad[joints] = cfg.swing_kd_nms_per_rad
-        requested = (out.tau_ff_nm + out.kp_nm_per_rad * (out.q_des_rad - state.q_rad)
-                     + out.kd_nms_per_rad * (out.dq_des_radps - state.dq_radps))
+        contact = gait.contact
+        lifted = self._was_contact & ~contact
+        if lifted.any():
+            self._swing_start[lifted] = est.feet_world_m[lifted]
+        self._was_contact = contact
+        # Stance: tau = -J^T R^T F for every leg at once; every leg also holds its own weight.
+        forces_body = result.forces_n.reshape(4, 3) @ est.rot  # row i is (R^T F_i)^T
+        stance_tau = -(est.jacobians.transpose(0, 2, 1) @ forces_body[:, :, None])[:, :, 0]
+        gravity_body = est.rot[2] * -GRAVITY_MPS2  # R^T (0, 0, -g)
+        tau = leg_gravity_compensation(state.q_rad, gravity_body) + (stance_tau * contact[:, None]).reshape(12)
+        out = JointCommand(q_des_rad=state.q_rad.copy(), tau_ff_nm=tau,
+                           kd_nms_per_rad=np.full(12, cfg.stance_kd_nms_per_rad))
+        swing_legs = np.flatnonzero(~contact)
+        if len(swing_legs):
+            targets = SwingTargets(desired.base_pos_m, desired.yaw_rad, command.vx_mps, command.vy_mps,
+                                   command.wz_radps, cfg.com_body_m, cfg.raibert_k_s, cfg.swing_height_m,
+                                   gait.swing_duration_s, gait.stance_duration_s)
+            for leg in swing_legs:
+                joints = slice(3 * leg, 3 * leg + 3)
+                q_des, dq_des = targets.joints(int(leg), gait.swing_progress[leg], self._swing_start[leg], est,
+                                               state.gyro_radps)
+                out.q_des_rad[joints], out.dq_des_radps[joints] = q_des, dq_des
+                out.kp_nm_per_rad[joints] = cfg.swing_kp_nm_per_rad
+                out.kd_nms_per_rad[joints] = cfg.swing_kd_nms_per_rad
+            requested = tau + out.kp_nm_per_rad * (out.q_des_rad - state.q_rad) + out.kd_nms_per_rad * (
+                out.dq_des_radps - state.dq_radps)
+        else:
+            requested = tau - out.kd_nms_per_rad * state.dq_radps
         self.output.tau_requested_nm = requested
         self.output.saturated_joints = int(np.count_nonzero(np.abs(requested) > TORQUE_LIMIT_NM))
-        np.clip(out.tau_ff_nm, -TORQUE_LIMIT_NM, TORQUE_LIMIT_NM, out=out.tau_ff_nm)
+        np.clip(tau, -TORQUE_LIMIT_NM, TORQUE_LIMIT_NM, out=tau)
         return out
 
     def _record(self, eta, u1, u2, b_desired, result: QPResult, gait: GaitState, desired: Desired) -> None:

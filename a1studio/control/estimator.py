@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from a1studio.control.kinematics import FOOT_RADIUS_M, leg_kinematics
-from a1studio.control.rotation import cross, quat_to_rot
+from a1studio.control.rotation import quat_to_rot, skew
 from a1studio.robot import GRAVITY_MPS2, RobotState
 
 GRAVITY_VECTOR = np.array([0.0, 0.0, -GRAVITY_MPS2])
@@ -32,6 +32,7 @@ class Estimate:
     pos_m, vel_mps: trunk origin; rot: body -> world; omega_radps: world
     frame; feet_body_m (4,3): feet in the trunk frame; feet_rel_m (4,3): the
     same rotated into the world (p_i - p_c); jacobians (4,3,3) trunk frame.
+    The arrays are the estimator's own: read them, do not modify them.
     """
 
     pos_m: np.ndarray
@@ -72,6 +73,7 @@ class StateEstimator:
         self._initialised = False
         self._plane_ready = False
         self.ground_plane = np.zeros(3)
+        self._ground_m = 0.0
 
     def reset(self) -> None:
         self._initialised = False
@@ -89,32 +91,35 @@ class StateEstimator:
             self._was_contact = np.ones(4, bool)
             self._initialised = True
 
-        # Velocity: accelerometer prediction, corrected by leg odometry.
-        self.vel_mps = self.vel_mps + (rot @ state.acc_mps2 + GRAVITY_VECTOR) * dt_s
+        # Velocity: accelerometer prediction, corrected by leg odometry (stance feet still).
+        vel = self.vel_mps + (rot @ state.acc_mps2 + GRAVITY_VECTOR) * dt_s
         stance = np.asarray(contact, bool)
-        if stance.any():
-            leg_dq = state.dq_radps.reshape(4, 3)
-            foot_vel_body = (jacobians @ leg_dq[:, :, None])[:, :, 0] + cross(omega_body, feet_body)
-            trunk_vel = -(foot_vel_body[stance] @ rot.T).mean(axis=0)
-            gain = min(dt_s / self.velocity_tau_s, 1.0)
-            self.vel_mps = self.vel_mps + gain * (trunk_vel - self.vel_mps)
-        self.pos_m = self.pos_m + self.vel_mps * dt_s
+        stance_count = int(stance.sum())
+        if stance_count:
+            foot_vel_body = (jacobians @ state.dq_radps.reshape(4, 3, 1))[:, :, 0] + feet_body @ skew(omega_body).T
+            trunk_vel = -(rot @ ((stance / stance_count) @ foot_vel_body))
+            vel = vel + min(dt_s / self.velocity_tau_s, 1.0) * (trunk_vel - vel)
+        self.vel_mps = vel
+        pos = self.pos_m + vel * dt_s
 
         # Feet that just landed are pinned where they are; height from the pinned feet.
         touching = stance & (state.foot_force_n >= self.contact_force_n)
         if not touching.any():
             touching = stance
         landed = touching & ~self._was_contact
-        self.anchor_m[landed] = self.pos_m + feet_rel[landed]
         if landed.any() or not self._plane_ready:
+            self.anchor_m[landed] = pos + feet_rel[landed]
             self.ground_plane = fit_ground_plane(self.anchor_m)
+            self._ground_m = float(self.anchor_m[:, 2].mean() - FOOT_RADIUS_M)
             self._plane_ready = True
-        self._was_contact = touching.copy()
-        if touching.any():
-            self.pos_m[2] = (self.anchor_m[touching, 2] - feet_rel[touching, 2]).mean()
-        return Estimate(self.pos_m.copy(), self.vel_mps.copy(), rot, rot @ omega_body,
-                        feet_body, feet_rel, jacobians, self.anchor_m.copy(), self.ground_plane)
+        self._was_contact = touching
+        touching_count = int(touching.sum())
+        if touching_count:
+            pos[2] = (touching / touching_count) @ (self.anchor_m[:, 2] - feet_rel[:, 2])
+        self.pos_m = pos
+        return Estimate(pos, vel, rot, rot @ omega_body, feet_body, feet_rel, jacobians, self.anchor_m,
+                        self.ground_plane)
 
     def ground_height_m(self) -> float:
         """Mean height of the ground under the pinned feet (foot centre minus radius)."""
-        return float(self.anchor_m[:, 2].mean() - FOOT_RADIUS_M)
+        return self._ground_m

@@ -5,7 +5,10 @@ phase is below the swing fraction and stands for the rest of the cycle.
 
 - stand: all legs in stance.
 - walk: quasi-static, exactly one leg swings at any time, in the order
-  FR, FL, RL, RR (around the body, so consecutive swing legs are neighbours).
+  FR, FL, RL, RR (around the body, so consecutive swing legs are neighbours
+  and the leading pair steps first); walking backward uses the mirror order
+  RR, RL, FL, FR, so again the leading legs step first (the forward order
+  tips the trunk over the rear when walking backward).
   Between two swings the trunk must be over the intersection of the two
   support triangles, which for neighbouring swing legs is the triangle of the
   two other feet and the body centre. The trunk moves, during each swing,
@@ -13,9 +16,9 @@ phase is below the swing fraction and stands for the rest of the cycle.
   `com_shift`), which stays inside the current support triangle.
 - trot: diagonal pairs (FR+RL, FL+RR) swing alternately.
 
-Gait changes wait for the next swing boundary, so no foot is dropped
-mid-swing. Entering the walk, the trunk first shifts over the first
-intersection with all four feet down (a lead-in of a quarter cycle).
+Gait changes (and walk order changes) wait for the next swing boundary, so
+no foot is dropped mid-swing. Entering the walk, the trunk first shifts over
+the first intersection with all four feet down (a lead-in of a quarter cycle).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from a1studio.control.kinematics import HIP_LENGTH_M, HIP_OFFSETS_M, LEG_SIDE
 
 GAITS = ("stand", "walk", "trot")
 WALK_ORDER = (0, 1, 3, 2)  # FR, FL, RL, RR
+WALK_ORDER_BACKWARD = (2, 3, 1, 0)  # RR, RL, FL, FR
 NOMINAL_FEET_XY_M = HIP_OFFSETS_M[:, :2] + np.outer(LEG_SIDE, [0.0, HIP_LENGTH_M])
 
 
@@ -43,12 +47,12 @@ class GaitPattern:
         return 1 if self.swing_fraction <= 0 else int(round(1.0 / self.swing_fraction))
 
 
-def pattern(name: str) -> GaitPattern:
+def pattern(name: str, backward: bool = False) -> GaitPattern:
     if name == "stand":
         return GaitPattern("stand", np.zeros(4), 0.0)
     if name == "walk":
         offsets = np.zeros(4)
-        for slot, leg in enumerate(WALK_ORDER):
+        for slot, leg in enumerate(WALK_ORDER_BACKWARD if backward else WALK_ORDER):
             offsets[leg] = slot / 4.0
         return GaitPattern("walk", offsets, 0.25)
     if name == "trot":
@@ -61,15 +65,16 @@ def _incentre(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     return (la * a + lb * b + lc * c) / (la + lb + lc)
 
 
-def walk_transition_points(feet_xy_m: np.ndarray = NOMINAL_FEET_XY_M) -> np.ndarray:
+def walk_transition_points(order: tuple[int, ...] = WALK_ORDER,
+                           feet_xy_m: np.ndarray = NOMINAL_FEET_XY_M) -> np.ndarray:
     """(4, 2) trunk offsets at the start of each walk slot (body frame, m).
 
-    Slot k starts when leg WALK_ORDER[k-1] lands and WALK_ORDER[k] lifts; the
+    Slot k starts when leg order[k-1] lands and order[k] lifts; the
     safe region is the triangle of the two other feet and the body centre.
     """
     points = np.zeros((4, 2))
     for slot in range(4):
-        leaving, lifting = WALK_ORDER[slot - 1], WALK_ORDER[slot]
+        leaving, lifting = order[slot - 1], order[slot]
         others = [leg for leg in range(4) if leg not in (leaving, lifting)]
         points[slot] = _incentre(feet_xy_m[others[0]], feet_xy_m[others[1]], np.zeros(2))
     return points
@@ -109,14 +114,18 @@ class GaitScheduler:
         self._ramp_s = 0.0  # time left in a return-to-centre ramp
         self._ramp_total_s = 0.0
         self._transitions = walk_transition_points()
+        self.backward = False
+        self._requested_backward = False
         self.com_shift = 0.5
 
     def period_s(self) -> float:
         return self.walk_period_s if self.current.name == "walk" else self.trot_period_s
 
-    def request(self, gait: str) -> None:
+    def request(self, gait: str, backward: bool = False) -> None:
+        """Ask for a gait; `backward` picks the walk order for walking backward."""
         pattern(gait)  # validates the name
         self.requested = gait
+        self._requested_backward = backward
 
     def reset(self) -> None:
         self.current, self.requested, self.phase = pattern("stand"), "stand", 0.0
@@ -125,7 +134,9 @@ class GaitScheduler:
 
     def _switch(self, gait: str) -> None:
         previous = self.current.name
-        self.current = pattern(gait)
+        self.backward = self._requested_backward
+        self.current = pattern(gait, self.backward)
+        self._transitions = walk_transition_points(WALK_ORDER_BACKWARD if self.backward else WALK_ORDER)
         self.phase = 0.0
         if gait == "walk":
             self._lead_in_s = self.walk_period_s / 4.0
@@ -136,7 +147,8 @@ class GaitScheduler:
 
     def step(self, dt_s: float) -> GaitState:
         """Advance by dt_s and return the schedule for the new tick."""
-        if self.requested != self.current.name:
+        order_change = self.current.name == "walk" and self._requested_backward != self.backward
+        if self.requested != self.current.name or order_change:
             if self.current.name == "stand" or self._at_boundary(dt_s):
                 self._switch(self.requested)
         if self._lead_in_s > 0:

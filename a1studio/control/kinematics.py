@@ -69,15 +69,14 @@ def foot_inverse(leg: int, p: np.ndarray) -> np.ndarray:
 
     Unreachable targets are pulled onto the workspace boundary.
     """
-    rel = np.asarray(p, dtype=float) - HIP_OFFSETS_M[leg]
+    hx, hy, hz = _HIP[leg]
+    rx, ry, rz = float(p[0]) - hx, float(p[1]) - hy, float(p[2]) - hz
     side_y = LEG_SIDE[leg] * HIP_LENGTH_M
-    yz_sq = rel[1] ** 2 + rel[2] ** 2
-    leg_in_plane = np.sqrt(max(yz_sq - HIP_LENGTH_M**2, 1e-8))
-    q0 = np.arctan2(rel[2], rel[1]) - np.arctan2(-leg_in_plane, side_y)
-    q0 = (q0 + np.pi) % (2 * np.pi) - np.pi
+    leg_in_plane = math.sqrt(max(ry * ry + rz * rz - HIP_LENGTH_M**2, 1e-8))
+    q0 = math.atan2(rz, ry) - math.atan2(-leg_in_plane, side_y)
+    q0 = (q0 + math.pi) % (2 * math.pi) - math.pi
     l1, l2 = THIGH_LENGTH_M, CALF_LENGTH_M
-    reach_sq = rel[0] ** 2 + leg_in_plane**2
-    cos_knee = np.clip((reach_sq - l1 * l1 - l2 * l2) / (2 * l1 * l2), -1.0, 0.9999)
-    q2 = -np.arccos(cos_knee)
-    q1 = np.arctan2(-rel[0], leg_in_plane) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
+    cos_knee = min(max((rx * rx + leg_in_plane**2 - l1 * l1 - l2 * l2) / (2 * l1 * l2), -1.0), 0.9999)
+    q2 = -math.acos(cos_knee)
+    q1 = math.atan2(-rx, leg_in_plane) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
     return np.array([q0, q1, q2])

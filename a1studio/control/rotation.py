@@ -32,7 +32,7 @@ def quat_to_rot(q_wxyz: np.ndarray) -> np.ndarray:
 
 
 def rot_z(yaw_rad: float) -> np.ndarray:
-    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
@@ -47,12 +47,13 @@ def exp_so3(phi: np.ndarray) -> np.ndarray:
 
 def log_so3(r: np.ndarray) -> np.ndarray:
     """Rotation vector of R, angle in [0, pi]."""
-    cos_angle = np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0)
-    angle = float(np.arccos(cos_angle))
-    vee = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r.tolist()
+    cos_angle = min(max((r00 + r11 + r22 - 1.0) / 2.0, -1.0), 1.0)
+    angle = math.acos(cos_angle)
+    vee = (r21 - r12, r02 - r20, r10 - r01)
     if angle < 1e-6:
-        return 0.5 * vee
-    if np.pi - angle < 1e-4:
+        return 0.5 * np.array(vee)
+    if math.pi - angle < 1e-4:
         # Near pi: the axis is the column of R + I with the largest norm.
         m = r + np.eye(3)
         axis = m[:, int(np.argmax(np.linalg.norm(m, axis=0)))]
@@ -60,7 +61,8 @@ def log_so3(r: np.ndarray) -> np.ndarray:
         if np.dot(axis, vee) < 0:
             axis = -axis
         return angle * axis
-    return angle / (2.0 * np.sin(angle)) * vee
+    scale = angle / (2.0 * math.sin(angle))
+    return np.array([scale * vee[0], scale * vee[1], scale * vee[2]])
 
 
 def rpy_from_rot(r: np.ndarray) -> np.ndarray:
@@ -72,4 +74,4 @@ def rpy_from_rot(r: np.ndarray) -> np.ndarray:
 
 
 def yaw_of(r: np.ndarray) -> float:
-    return float(np.arctan2(r[1, 0], r[0, 0]))
+    return math.atan2(r[1, 0], r[0, 0])

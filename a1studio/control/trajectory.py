@@ -27,6 +27,10 @@ class Desired:
     rot: np.ndarray
     height_m: float
 
+    @property
+    def omega_radps(self) -> np.ndarray:
+        return np.array([0.0, 0.0, self.yaw_rate_radps])
+
 
 class DesiredTrajectory:
     def __init__(self, height_rate_mps: float = 0.15, max_position_error_m: float = 0.12,

@@ -1,0 +1,121 @@
+"""`a1studio bench`: controller, closed-loop, studio and link figures measured in one run.
+
+Speed is measured here and written into BENCHMARKS.md, never asserted in
+unit tests. The machine is small and noisy: every figure is a median (or a
+high percentile) of many samples, and ratios are taken within one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+import time
+from typing import Callable
+
+import numpy as np
+
+from a1studio.control.config import ControllerConfig
+from a1studio.control.controller import Command, Controller
+from a1studio.control.qp import BalanceQP
+from a1studio.params import load_preset
+from a1studio.sim.mujoco_robot import MujocoRobot
+from a1studio.sim.payload import Payload
+
+SECTIONS = ("controller", "studio", "zenoh")
+
+
+def _closed_loop(adaptive: bool, duration_s: float, record_qp: list | None = None) -> tuple[np.ndarray, float]:
+    """Walk with 6 kg for `duration_s`; return per-tick controller times [s] and the real-time factor."""
+    values = load_preset("iros2021") | {"l1.adaptive": adaptive}
+    robot = MujocoRobot()
+    robot.set_payload(Payload(6.0))
+    controller = Controller(ControllerConfig.from_values(values))
+    command = Command(vx_mps=0.1, gait="walk")
+    state = robot.read_state()
+    ticks = int(duration_s / robot.dt_s)
+    tick_s = np.zeros(ticks)
+    wall_start = time.perf_counter()
+    for k in range(ticks):
+        t0 = time.perf_counter()
+        joint_command = controller.step(state, command, robot.dt_s)
+        tick_s[k] = time.perf_counter() - t0
+        state = robot.exchange(joint_command)
+        if record_qp is not None:
+            out = controller.output
+            record_qp.append((out.feet_from_com_m.copy(), out.contact.copy(), out.b_desired.copy()))
+    rtf = ticks * robot.dt_s / (time.perf_counter() - wall_start)
+    return tick_s, rtf
+
+
+def qp_solve_us(samples: list, weights) -> np.ndarray:
+    """Time one BalanceQP update+solve on recorded (feet, contact, b_desired) inputs [us]."""
+    qp = BalanceQP()
+    times = np.zeros(len(samples))
+    for i, (feet, contact, b_desired) in enumerate(samples):
+        t0 = time.perf_counter()
+        qp.solve(feet, contact, b_desired, weights)
+        times[i] = time.perf_counter() - t0
+    return times * 1e6
+
+
+def controller_figures(duration_s: float, log: Callable[[str], None]) -> dict:
+    log("baseline closed loop (walk, 6 kg)")
+    samples: list = []
+    baseline_s, rtf = _closed_loop(False, duration_s, samples)
+    log("adaptive closed loop (walk, 6 kg)")
+    adaptive_s, adaptive_rtf = _closed_loop(True, duration_s)
+    log("QP alone on the recorded inputs")
+    weights = ControllerConfig.from_values(load_preset("iros2021")).qp
+    qp_us = qp_solve_us(samples, weights)
+    qp_p50 = float(np.percentile(qp_us, 50))
+    adaptive_p50 = float(np.percentile(adaptive_s, 50) * 1e6)
+    return {
+        "qp_solve_us_p50": qp_p50,
+        "qp_solve_us_p99": float(np.percentile(qp_us, 99)),
+        "baseline_tick_us_p50": float(np.percentile(baseline_s, 50) * 1e6),
+        "baseline_tick_us_p99": float(np.percentile(baseline_s, 99) * 1e6),
+        "adaptive_tick_us_p50": adaptive_p50,
+        "adaptive_tick_us_p99": float(np.percentile(adaptive_s, 99) * 1e6),
+        "adaptive_tick_over_two_qp": adaptive_p50 / (2 * qp_p50),
+        "closed_loop_rtf": rtf,
+        "closed_loop_rtf_adaptive": adaptive_rtf,
+    }
+
+
+def _section(module_name: str, log: Callable[[str], None], quick: bool) -> dict:
+    module = importlib.import_module(module_name)
+    return module.bench_figures(quick=quick, log=log)
+
+
+def run_bench(sections: tuple[str, ...] = SECTIONS, quick: bool = False,
+              log: Callable[[str], None] = lambda _: None) -> dict:
+    figures: dict = {}
+    if "controller" in sections:
+        figures |= controller_figures(2.0 if quick else 10.0, log)
+    if "studio" in sections:
+        figures |= _section("a1studio.ui.bench", log, quick)
+    if "zenoh" in sections:
+        figures |= _section("a1studio.link.bench", log, quick)
+    return figures
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("bench", help="measure controller, closed-loop, studio and zenoh speed")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--quick", action="store_true", help="short runs (for a smoke test)")
+    p.add_argument("--only", action="append", choices=SECTIONS, default=None,
+                   help="measure only this section (repeatable)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    sections = tuple(args.only) if args.only else SECTIONS
+    figures = run_bench(sections, args.quick, log=lambda text: sys.stderr.write(f"bench: {text}\n"))
+    if args.json:
+        print(json.dumps(figures))
+    else:
+        for key, value in figures.items():
+            print(f"{key:32s} {value:12.3f}")
+    return 0
