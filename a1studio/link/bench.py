@@ -1,0 +1,167 @@
+"""Benchmarks of the zenoh link, each across two processes on 127.0.0.1.
+
+* `zenoh_rtt_us`: 200-byte ping-pong between this process and an echo
+  process (`python -m a1studio.link.bench echo --listen EP`); round trip in
+  microseconds, (p50, p99).
+* `zenoh_loop_cmd_age_ms_p99`: the baseline controller standing the robot
+  against `a1studio bridge --sim` at 500 Hz for `duration_s`; the command age
+  of one tick is the time from publishing a command to receiving the state
+  that acknowledges it (the bridge applied it), measured on this process's
+  clock; returns its 99th percentile in milliseconds.
+
+Numbers, not pass/fail: `a1studio bench` reports them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import queue
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from typing import Iterator
+
+import numpy as np
+import zenoh
+
+from a1studio.link.config import LinkConfig, open_session
+
+PING_KEY, PONG_KEY = "a1studio/bench/ping", "a1studio/bench/pong"
+PAYLOAD_BYTES = 200
+READY_TIMEOUT_S = 30.0
+REPLY_TIMEOUT_S = 1.0
+
+
+def _free_endpoint() -> str:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return f"tcp/127.0.0.1:{s.getsockname()[1]}"
+
+
+@contextlib.contextmanager
+def _child(args: list[str], ready_prefix: str) -> Iterator[subprocess.Popen]:
+    proc = subprocess.Popen([sys.executable, "-m", *args], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                            text=True)
+    lines: queue.Queue[str] = queue.Queue()
+    threading.Thread(target=lambda: [lines.put(line) for line in proc.stdout], daemon=True).start()
+    try:
+        try:
+            line = lines.get(timeout=READY_TIMEOUT_S)
+        except queue.Empty:
+            line = ""
+        if not line.startswith(ready_prefix):
+            raise RuntimeError(f"{' '.join(args)} did not start (got {line!r})")
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGTERM)
+            try:
+                proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=5)
+
+
+def _echo(listen: str) -> int:
+    """The far end of the ping-pong: republish every ping as a pong."""
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    session = open_session(LinkConfig(listen=[listen]))
+    try:
+        pong = session.declare_publisher(PONG_KEY, priority=zenoh.Priority.REAL_TIME, express=True)
+        sub = session.declare_subscriber(PING_KEY, lambda sample: pong.put(sample.payload.to_bytes()))
+        print("echo ready", flush=True)
+        stop.wait()
+        sub.undeclare()
+        pong.undeclare()
+    finally:
+        session.close()
+    return 0
+
+
+def zenoh_rtt_us(samples: int = 2000, warmup: int = 100) -> tuple[float, float]:
+    """(p50, p99) round trip of a 200-byte message to another process and back [us]."""
+    endpoint = _free_endpoint()
+    with _child(["a1studio.link.bench", "echo", "--listen", endpoint], "echo ready"):
+        session = open_session(LinkConfig(connect=[endpoint]))
+        try:
+            cond = threading.Condition()
+            got: list[int] = []
+
+            def on_pong(sample: zenoh.Sample) -> None:
+                with cond:
+                    got.append(int.from_bytes(sample.payload.to_bytes()[:8], "little"))
+                    cond.notify_all()
+
+            sub = session.declare_subscriber(PONG_KEY, on_pong)
+            ping = session.declare_publisher(PING_KEY, priority=zenoh.Priority.REAL_TIME, express=True)
+            try:
+                rtt_s = []
+                deadline = time.monotonic() + READY_TIMEOUT_S
+                k = 0
+                while len(rtt_s) < samples:
+                    if time.monotonic() > deadline:
+                        raise RuntimeError("zenoh ping-pong: the echo process stopped answering")
+                    k += 1
+                    t0 = time.perf_counter()
+                    ping.put(k.to_bytes(8, "little") + bytes(PAYLOAD_BYTES - 8))
+                    with cond:
+                        ok = cond.wait_for(lambda: k in got, REPLY_TIMEOUT_S)
+                        got.clear()
+                    if ok and k > warmup:
+                        rtt_s.append(time.perf_counter() - t0)
+                    if k <= warmup:
+                        deadline = time.monotonic() + READY_TIMEOUT_S  # discovery can take a moment
+            finally:
+                ping.undeclare()
+                sub.undeclare()
+        finally:
+            session.close()
+    us = 1e6 * np.array(rtt_s)
+    return float(np.percentile(us, 50)), float(np.percentile(us, 99))
+
+
+def zenoh_loop_cmd_age_ms_p99(duration_s: float = 10.0) -> float:
+    """p99 command age [ms] of a 500 Hz closed loop (controller here, sim bridge in another process)."""
+    from a1studio.control.config import ControllerConfig
+    from a1studio.control.controller import Command, Controller
+    from a1studio.link.client import open_zenoh_robot
+    from a1studio.scenarios import Scenario, parameter_values
+
+    endpoint = _free_endpoint()
+    bridge = ["a1studio.cli", "bridge", "--sim", "--state-hz", "500", "--listen", endpoint, "--robot-id", "bench"]
+    with _child(bridge, "bridge ready"), open_zenoh_robot([endpoint], [], "bench") as robot:
+        controller = Controller(ControllerConfig.from_values(parameter_values(Scenario())))
+        command = Command(0.0, 0.0, 0.0, 0.28, "stand")
+        state = robot.read_state()
+        ticks = int(round(duration_s / robot.dt_s))
+        age_s = np.zeros(ticks)
+        for k in range(ticks):
+            joint_command = controller.step(state, command, robot.dt_s)
+            t0 = time.perf_counter()
+            state = robot.exchange(joint_command)
+            age_s[k] = time.perf_counter() - t0
+    return float(np.percentile(1e3 * age_s, 99))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m a1studio.link.bench")
+    sub = parser.add_subparsers(dest="what", required=True)
+    echo = sub.add_parser("echo", help="serve the far end of the ping-pong")
+    echo.add_argument("--listen", required=True)
+    sub.add_parser("run", help="print both figures")
+    args = parser.parse_args(argv)
+    if args.what == "echo":
+        return _echo(args.listen)
+    p50, p99 = zenoh_rtt_us()
+    print(f"zenoh_rtt_us_p50 {p50:.0f}  zenoh_rtt_us_p99 {p99:.0f}  "
+          f"zenoh_loop_cmd_age_ms_p99 {zenoh_loop_cmd_age_ms_p99():.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
