@@ -64,7 +64,7 @@ class HeadlessClient:
 
     async def _receive(self) -> None:
         async with websockets.connect(self.url, subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
-                                      max_size=None, compression=None) as ws:
+                                      max_size=None, compression=None, close_timeout=0.5) as ws:
             self._ws = ws
             # The server counts a client as connected once it reports its camera.
             await ws.send(msgspec.msgpack.encode(_CAMERA_REPORT))
@@ -105,9 +105,10 @@ class HeadlessClient:
         asyncio.run_coroutine_threadsafe(self._ws.send(data), self._loop).result(5.0)
 
     def close(self) -> None:
+        """Close the connection and wait for the receiving thread to end."""
         if self._ws is not None and self._loop.is_running():
-            try:
-                asyncio.run_coroutine_threadsafe(self._ws.close(), self._loop).result(5.0)
-            except Exception:
-                pass
+            # Not awaited: the receive loop ends on the close and stops the event loop.
+            asyncio.run_coroutine_threadsafe(self._ws.close(), self._loop)
         self._thread.join(5.0)
+        if not self._thread.is_alive():
+            self._loop.close()

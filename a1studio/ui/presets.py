@@ -35,7 +35,7 @@ class PresetsBlock:
         gui.add_button("Save as new preset", icon=viser.Icon.DEVICE_FLOPPY).on_click(
             guard("save preset", lambda _e: self.save()))
         self.diff = gui.add_markdown(self._diff_text())
-        self._seen_version = -1
+        self._seen_version: tuple[int, str] | None = None
 
     def load(self, name: str | None = None) -> None:
         name = name or self.choice.value
@@ -73,7 +73,7 @@ class PresetsBlock:
         return "\n".join(lines)
 
     def update(self) -> None:
-        version = self.session.params.version
+        version = (self.session.params.version, self.loaded)
         if version != self._seen_version:
             self._seen_version = version
             self.diff.content = self._diff_text()

@@ -1,0 +1,49 @@
+"""A studio served in-process on a free port, torn down in `finally` (shared by the UI tests)."""
+
+from __future__ import annotations
+
+import contextlib
+import socket
+import time
+from pathlib import Path
+from typing import Iterator
+
+import mujoco
+
+from a1studio.params import ParamStore, load_preset
+from a1studio.session import Session
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig, scene_path
+from a1studio.ui.app import Studio, StudioConfig
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.01)
+    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+
+
+@contextlib.contextmanager
+def running_studio(presets_dir: Path | None = None) -> Iterator[Studio]:
+    values = load_preset("iros2021")
+    session = Session(MujocoRobot(SimConfig()), ParamStore(values))
+    config = StudioConfig(port=free_port(), preset="iros2021")
+    if presets_dir is not None:
+        config = StudioConfig(port=config.port, preset="iros2021", presets_dir=presets_dir)
+    studio = None
+    try:
+        studio = Studio(session, mujoco.MjModel.from_xml_path(str(scene_path("flat"))), config, values)
+        session.start()
+        yield studio
+    finally:
+        session.stop()
+        if studio is not None:
+            studio.close()

@@ -1,0 +1,85 @@
+"""The studio over its websocket, with headless clients (no browser)."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from a1studio.params import PRESETS_DIR
+from a1studio.ui.headless import HeadlessClient
+from studio_fixture import running_studio, wait_until
+
+
+@pytest.fixture
+def studio(tmp_path):
+    shutil.copy(PRESETS_DIR / "iros2021.toml", tmp_path / "iros2021.toml")
+    (tmp_path / "broken.toml").write_text("[pd]\nkp_z = 9000.0\n")
+    with running_studio(presets_dir=tmp_path) as s:
+        yield s
+
+
+@pytest.fixture
+def client(studio):
+    c = HeadlessClient(studio.url)
+    try:
+        yield c
+    finally:
+        c.close()
+
+
+def test_gain_change_from_the_page_reaches_the_controller_within_5_ticks(studio, client):
+    session = studio.session
+    assert session.controller.config.kp[2] == 50.0
+    client.send_gui_value("K_P z [1/s^2]", 77.0)
+    wait_until(lambda: session.controller.config.kp[2] == 77.0, what="the new K_P z in the controller")
+    assert session.param_apply_ticks <= 5
+    assert session.params["pd.kp_z"] == 77.0
+
+
+def test_three_clients_all_receive_pose_updates(studio):
+    clients = [HeadlessClient(studio.url) for _ in range(3)]
+    try:
+        wait_until(lambda: studio.session.clients == 3, what="3 connected clients")
+        start = [c.pose_updates() for c in clients]
+        wait_until(lambda: all(c.pose_updates() >= s + 20 for c, s in zip(clients, start)),
+                   what="pose updates on every client")
+        assert all(c.pose_updates("/trunk") > 0 for c in clients)
+    finally:
+        for c in clients:
+            c.close()
+    wait_until(lambda: studio.session.clients == 0, what="clients to leave")
+    tick = studio.session.tick
+    wait_until(lambda: studio.session.tick > tick + 50, what="the session to keep running with no browser")
+
+
+def test_out_of_range_number_is_clamped_and_shown(studio, client):
+    client.send_gui_value("K_P z [1/s^2]", 9999.0)
+    wait_until(lambda: studio.session.params["pd.kp_z"] == 500.0, what="the clamped value")
+    wait_until(lambda: studio.binder.handles["pd.kp_z"][0].value == 500.0, what="the widget to show the clamp")
+    assert any("outside" in m.text for m in studio.session.messages.latest())
+
+
+def test_bad_preset_shows_a_message_and_changes_nothing(studio, client):
+    before = studio.session.params.snapshot()
+    client.send_gui_value("Preset", "broken")
+    wait_until(lambda: studio.presets.choice.value == "broken", what="the preset choice")
+    client.send_gui_value("Load preset", True)
+    wait_until(lambda: any("nothing changed" in m.text for m in studio.session.messages.latest()),
+               what="the bad-preset message")
+    assert "9000" in studio.session.messages.latest(1)[0].text
+    assert studio.session.params.snapshot() == before
+
+
+def test_save_preset_validates_the_name_and_shows_differences(studio, client, tmp_path):
+    client.send_gui_value("K_D z [1/s]", 12.0)
+    wait_until(lambda: studio.session.params["pd.kd_z"] == 12.0, what="K_D z")
+    wait_until(lambda: "K_D z" in studio.presets.diff.content, what="the difference to show")
+    client.send_gui_value("New preset name", "../evil")
+    client.send_gui_value("Save as new preset", True)
+    wait_until(lambda: any("not saved" in m.text for m in studio.session.messages.latest()), what="name refused")
+    client.send_gui_value("New preset name", "stiffer_z")
+    client.send_gui_value("Save as new preset", True)
+    wait_until(lambda: (tmp_path / "stiffer_z.toml").exists(), what="the saved preset")
+    assert "kd_z = 12.0" in (tmp_path / "stiffer_z.toml").read_text()
+    wait_until(lambda: "Same as **stiffer_z**" in studio.presets.diff.content, what="no differences after save")
