@@ -95,6 +95,12 @@ def parameter_values(scenario: Scenario) -> dict[str, Value]:
     return values
 
 
+def warm_up() -> None:
+    """Run a few ticks of every controller path so numba compiles (or loads) them now."""
+    for controller, gait in (("adaptive", "walk"), ("baseline", "trot")):
+        run_scenario(Scenario(controller=controller, gait=gait, duration_s=0.05))
+
+
 def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = None,
                  trace: Trace | None = None, robot: SimulatedRobot | None = None) -> dict:
     """Run one scenario and return the JSON metrics.

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import pytest
 
-from a1studio.scenarios import Scenario, run_scenario
+from a1studio.scenarios import Scenario, run_scenario, warm_up
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_control_path():
+    """Compile the numba control path once, before any test (sub)process needs it."""
+    warm_up()
 
 
 @pytest.fixture

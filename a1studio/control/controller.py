@@ -19,6 +19,7 @@ Conventions (world / odometry frame unless said otherwise):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,12 +28,12 @@ from a1studio.control.config import ControllerConfig
 from a1studio.control.estimator import Estimate, StateEstimator
 from a1studio.control.gait import GaitScheduler, GaitState
 from a1studio.control.l1 import L1Adaptation
-from a1studio.control.leg_gravity import leg_gravity_compensation
+from a1studio.control.jit import njit
+from a1studio.control.joints import joint_targets
 from a1studio.control.qp import BalanceQP, QPResult
 from a1studio.control.rotation import log_so3, yaw_of
-from a1studio.control.swing import SwingTargets
 from a1studio.control.trajectory import Desired, DesiredTrajectory
-from a1studio.robot import GRAVITY_MPS2, TORQUE_LIMIT_NM, JointCommand, RobotState
+from a1studio.robot import GRAVITY_MPS2, JointCommand, RobotState
 
 GRAVITY_WRENCH_UNIT = np.array([0.0, 0.0, GRAVITY_MPS2, 0.0, 0.0, 0.0])
 _ZERO6 = np.zeros(6)
@@ -69,6 +70,24 @@ class ControlOutput:
     tau_requested_nm: np.ndarray = field(default_factory=lambda: np.zeros(12))
     saturated_joints: int = 0
     adaptive: bool = False
+
+
+@njit
+def control_law(pos_m, rot, vel_mps, omega_radps, feet_rel_m, pos_desired_m, rot_desired, vel_desired_mps,
+                yaw_rate_desired_radps, kp, kd, mass_kg, inertia_body_kgm2, com_body_m):
+    """eta (12), u1 = -K_P e - K_D de (6), M_bar (6x6, world) and the QP's lever arms (4, 3)."""
+    eta = np.empty(12)
+    eta[:3] = pos_m - pos_desired_m
+    eta[3:6] = log_so3(rot @ rot_desired.T)
+    eta[6:9] = vel_mps - vel_desired_mps
+    eta[9:12] = omega_radps
+    eta[11] -= yaw_rate_desired_radps
+    u1 = -kp * eta[:6] - kd * eta[6:]
+    mass_matrix = np.zeros((6, 6))
+    mass_matrix[0, 0] = mass_matrix[1, 1] = mass_matrix[2, 2] = mass_kg
+    mass_matrix[3:, 3:] = rot @ inertia_body_kgm2 @ rot.T
+    feet_from_com = feet_rel_m - rot @ com_body_m
+    return eta, u1, mass_matrix, feet_from_com
 
 
 class Controller:
@@ -132,14 +151,11 @@ class Controller:
             self._initialised = True
         desired = self.trajectory.step(command.vx_mps, command.vy_mps, command.wz_radps, command.height_m,
                                        gait.com_offset_m, self.estimator.ground_height_m(), est.pos_m, yaw, dt_s)
-        eta = np.concatenate([est.pos_m - desired.pos_m, log_so3(est.rot @ desired.rot.T),
-                              est.vel_mps - desired.vel_mps, est.omega_radps - desired.omega_radps])
-        u1 = -cfg.kp * eta[:6] - cfg.kd * eta[6:]
-        mass_matrix = np.zeros((6, 6))
-        mass_matrix[0, 0] = mass_matrix[1, 1] = mass_matrix[2, 2] = cfg.mass_kg
-        mass_matrix[3:, 3:] = est.rot @ cfg.inertia_body_kgm2 @ est.rot.T
+        eta, u1, mass_matrix, feet_from_com = control_law(
+            est.pos_m, est.rot, est.vel_mps, est.omega_radps, est.feet_rel_m, desired.pos_m, desired.rot,
+            desired.vel_mps, desired.yaw_rate_radps, cfg.kp, cfg.kd, cfg.mass_kg, cfg.inertia_body_kgm2,
+            cfg.com_body_m)
         gravity = cfg.mass_kg * GRAVITY_WRENCH_UNIT
-        feet_from_com = est.feet_rel_m - est.rot @ cfg.com_body_m
         if self.adaptive:
             u2 = self.l1.step(eta, feet_from_com, gait.contact, mass_matrix, gravity, dt_s)
         else:
@@ -159,32 +175,18 @@ class Controller:
         if lifted.any():
             self._swing_start[lifted] = est.feet_world_m[lifted]
         self._was_contact = contact
-        # Stance: tau = -J^T R^T F for every leg at once; every leg also holds its own weight.
-        forces_body = result.forces_n.reshape(4, 3) @ est.rot  # row i is (R^T F_i)^T
-        stance_tau = -(est.jacobians.transpose(0, 2, 1) @ forces_body[:, :, None])[:, :, 0]
-        gravity_body = est.rot[2] * -GRAVITY_MPS2  # R^T (0, 0, -g)
-        tau = leg_gravity_compensation(state.q_rad, gravity_body) + (stance_tau * contact[:, None]).reshape(12)
-        out = JointCommand(q_des_rad=state.q_rad.copy(), tau_ff_nm=tau,
-                           kd_nms_per_rad=np.full(12, cfg.stance_kd_nms_per_rad))
-        swing_legs = np.flatnonzero(~contact)
-        if len(swing_legs):
-            targets = SwingTargets(desired.base_pos_m, desired.yaw_rad, command.vx_mps, command.vy_mps,
-                                   command.wz_radps, cfg.com_body_m, cfg.raibert_k_s, cfg.swing_height_m,
-                                   gait.swing_duration_s, gait.stance_duration_s)
-            for leg in swing_legs:
-                joints = slice(3 * leg, 3 * leg + 3)
-                q_des, dq_des = targets.joints(int(leg), gait.swing_progress[leg], self._swing_start[leg], est,
-                                               state.gyro_radps)
-                out.q_des_rad[joints], out.dq_des_radps[joints] = q_des, dq_des
-                out.kp_nm_per_rad[joints] = cfg.swing_kp_nm_per_rad
-                out.kd_nms_per_rad[joints] = cfg.swing_kd_nms_per_rad
-            requested = tau + out.kp_nm_per_rad * (out.q_des_rad - state.q_rad) + out.kd_nms_per_rad * (
-                out.dq_des_radps - state.dq_radps)
-        else:
-            requested = tau - out.kd_nms_per_rad * state.dq_radps
+        c, s = math.cos(desired.yaw_rad), math.sin(desired.yaw_rad)
+        vel_xy_desired = np.array([c * command.vx_mps - s * command.vy_mps, s * command.vx_mps + c * command.vy_mps])
+        out = JointCommand()
+        requested, saturated = joint_targets(
+            state.q_rad, state.dq_radps, state.gyro_radps, est.rot, est.jacobians, result.forces_n, contact,
+            gait.swing_progress, self._swing_start, est.pos_m, est.vel_mps, est.ground_plane,
+            desired.base_pos_m[:2], desired.yaw_rad, vel_xy_desired, command.wz_radps, cfg.com_body_m,
+            cfg.raibert_k_s, cfg.swing_height_m, gait.swing_duration_s, gait.stance_duration_s,
+            cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad,
+            out.q_des_rad, out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad, out.tau_ff_nm)
         self.output.tau_requested_nm = requested
-        self.output.saturated_joints = int(np.count_nonzero(np.abs(requested) > TORQUE_LIMIT_NM))
-        np.clip(tau, -TORQUE_LIMIT_NM, TORQUE_LIMIT_NM, out=tau)
+        self.output.saturated_joints = saturated
         return out
 
     def _record(self, eta, u1, u2, b_desired, result: QPResult, gait: GaitState, desired: Desired) -> None:

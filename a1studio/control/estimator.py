@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from a1studio.control.kinematics import FOOT_RADIUS_M, leg_kinematics
-from a1studio.control.rotation import quat_to_rot, skew
+from a1studio.control.jit import njit
+from a1studio.control.rotation import cross3, quat_to_rot
 from a1studio.robot import GRAVITY_MPS2, RobotState
 
 GRAVITY_VECTOR = np.array([0.0, 0.0, -GRAVITY_MPS2])
@@ -62,6 +63,48 @@ def fit_ground_plane(anchors_m: np.ndarray) -> np.ndarray:
     return np.linalg.solve(normal, design.T @ (anchors_m[:, 2] - FOOT_RADIUS_M))
 
 
+@njit
+def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, contact_force_n,
+              pos, vel, anchor, was_contact):
+    """One estimator tick; updates pos, vel, anchor and was_contact in place.
+
+    Returns rot, omega (world), feet (trunk), feet - trunk (world), Jacobians, and
+    whether a foot landed this tick.
+    """
+    rot = quat_to_rot(quat)
+    feet_body, jacobians = leg_kinematics(q)
+    feet_rel = feet_body @ rot.T
+    # Velocity: accelerometer prediction, corrected by leg odometry (stance feet still).
+    vel += (rot @ acc + GRAVITY_VECTOR) * dt_s
+    stance_count = 0
+    odometry = np.zeros(3)
+    for leg in range(4):
+        if stance[leg]:
+            foot_velocity = jacobians[leg] @ dq[3 * leg: 3 * leg + 3] + cross3(gyro, feet_body[leg])
+            odometry -= foot_velocity
+            stance_count += 1
+    if stance_count:
+        vel += velocity_gain * (rot @ (odometry / stance_count) - vel)
+    pos += vel * dt_s
+    # Feet that just landed (scheduled down and pressing) are pinned; height from the pinned feet.
+    touching = stance & (foot_force >= contact_force_n)
+    if not touching.any():
+        touching = stance.copy()
+    landed = False
+    height_sum, touching_count = 0.0, 0
+    for leg in range(4):
+        if touching[leg] and not was_contact[leg]:
+            anchor[leg] = pos + feet_rel[leg]
+            landed = True
+        if touching[leg]:
+            height_sum += anchor[leg, 2] - feet_rel[leg, 2]
+            touching_count += 1
+        was_contact[leg] = touching[leg]
+    if touching_count:
+        pos[2] = height_sum / touching_count
+    return rot, rot @ gyro, feet_body, feet_rel, jacobians, landed
+
+
 class StateEstimator:
     def __init__(self, velocity_tau_s: float = 0.02, contact_force_n: float = 5.0):
         self.velocity_tau_s = velocity_tau_s
@@ -80,45 +123,24 @@ class StateEstimator:
         self._plane_ready = False
 
     def update(self, state: RobotState, contact: np.ndarray, dt_s: float) -> Estimate:
-        rot = quat_to_rot(state.quat_wxyz)
-        omega_body = state.gyro_radps
-        feet_body, jacobians = leg_kinematics(state.q_rad)
-        feet_rel = feet_body @ rot.T
         if not self._initialised:
+            feet_body, _ = leg_kinematics(state.q_rad)
+            feet_rel = feet_body @ quat_to_rot(state.quat_wxyz).T
             self.pos_m = np.array([0.0, 0.0, FOOT_RADIUS_M - feet_rel[:, 2].mean()])
             self.vel_mps = np.zeros(3)
             self.anchor_m = self.pos_m + feet_rel
             self._was_contact = np.ones(4, bool)
             self._initialised = True
-
-        # Velocity: accelerometer prediction, corrected by leg odometry (stance feet still).
-        vel = self.vel_mps + (rot @ state.acc_mps2 + GRAVITY_VECTOR) * dt_s
-        stance = np.asarray(contact, bool)
-        stance_count = int(stance.sum())
-        if stance_count:
-            foot_vel_body = (jacobians @ state.dq_radps.reshape(4, 3, 1))[:, :, 0] + feet_body @ skew(omega_body).T
-            trunk_vel = -(rot @ ((stance / stance_count) @ foot_vel_body))
-            vel = vel + min(dt_s / self.velocity_tau_s, 1.0) * (trunk_vel - vel)
-        self.vel_mps = vel
-        pos = self.pos_m + vel * dt_s
-
-        # Feet that just landed are pinned where they are; height from the pinned feet.
-        touching = stance & (state.foot_force_n >= self.contact_force_n)
-        if not touching.any():
-            touching = stance
-        landed = touching & ~self._was_contact
-        if landed.any() or not self._plane_ready:
-            self.anchor_m[landed] = pos + feet_rel[landed]
+        rot, omega, feet_body, feet_rel, jacobians, landed = _estimate(
+            state.q_rad, state.dq_radps, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n,
+            np.asarray(contact, bool), dt_s, min(dt_s / self.velocity_tau_s, 1.0), self.contact_force_n,
+            self.pos_m, self.vel_mps, self.anchor_m, self._was_contact)
+        if landed or not self._plane_ready:
             self.ground_plane = fit_ground_plane(self.anchor_m)
             self._ground_m = float(self.anchor_m[:, 2].mean() - FOOT_RADIUS_M)
             self._plane_ready = True
-        self._was_contact = touching
-        touching_count = int(touching.sum())
-        if touching_count:
-            pos[2] = (touching / touching_count) @ (self.anchor_m[:, 2] - feet_rel[:, 2])
-        self.pos_m = pos
-        return Estimate(pos, vel, rot, rot @ omega_body, feet_body, feet_rel, jacobians, self.anchor_m,
-                        self.ground_plane)
+        return Estimate(self.pos_m.copy(), self.vel_mps.copy(), rot, omega, feet_body, feet_rel, jacobians,
+                        self.anchor_m, self.ground_plane)
 
     def ground_height_m(self) -> float:
         """Mean height of the ground under the pinned feet (foot centre minus radius)."""

@@ -23,6 +23,7 @@ the first intersection with all four feet down (a lead-in of a quarter cycle).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +31,10 @@ import numpy as np
 from a1studio.control.kinematics import HIP_LENGTH_M, HIP_OFFSETS_M, LEG_SIDE
 
 GAITS = ("stand", "walk", "trot")
+_ALL_STANCE = np.ones(4, bool)
+_ALL_STANCE.setflags(write=False)
+_NO_PROGRESS = np.zeros(4)
+_NO_PROGRESS.setflags(write=False)
 WALK_ORDER = (0, 1, 3, 2)  # FR, FL, RL, RR
 WALK_ORDER_BACKWARD = (2, 3, 1, 0)  # RR, RL, FL, FR
 NOMINAL_FEET_XY_M = HIP_OFFSETS_M[:, :2] + np.outer(LEG_SIDE, [0.0, HIP_LENGTH_M])
@@ -83,7 +88,7 @@ def walk_transition_points(order: tuple[int, ...] = WALK_ORDER,
 def smoothstep(u: float) -> float:
     """0 -> 1 with zero slope at both ends, for u in [0, 1]."""
     u = min(max(u, 0.0), 1.0)
-    return 0.5 - 0.5 * np.cos(np.pi * u)
+    return 0.5 - 0.5 * math.cos(math.pi * u)
 
 
 @dataclass
@@ -156,13 +161,15 @@ class GaitScheduler:
             blend = smoothstep(1.0 - self._lead_in_s / (self.walk_period_s / 4.0))
             target = self.com_shift * self._transitions[0]
             self._offset = (1 - blend) * self._offset_from + blend * target
-            return self._state(np.ones(4, bool), np.zeros(4), lead_in=True)
-        if self.current.swing_fraction > 0:
-            self.phase = (self.phase + dt_s / self.period_s()) % 1.0
-        leg_phase = (self.phase - self.current.offsets) % 1.0
+            return self._state(_ALL_STANCE, _NO_PROGRESS, lead_in=True)
         swing_fraction = self.current.swing_fraction
-        contact = leg_phase >= swing_fraction if swing_fraction > 0 else np.ones(4, bool)
-        progress = np.where(contact, 0.0, leg_phase / swing_fraction if swing_fraction > 0 else 0.0)
+        if swing_fraction > 0:
+            self.phase = (self.phase + dt_s / self.period_s()) % 1.0
+            leg_phase = (self.phase - self.current.offsets) % 1.0
+            contact = leg_phase >= swing_fraction
+            progress = np.where(contact, 0.0, leg_phase / swing_fraction)
+        else:
+            contact, progress = _ALL_STANCE, _NO_PROGRESS
         if self.current.name == "walk":
             slot = int(self.phase * 4) % 4
             u = smoothstep(self.phase * 4 - slot)
@@ -171,7 +178,7 @@ class GaitScheduler:
         elif self._ramp_s > 0:
             self._ramp_s = max(self._ramp_s - dt_s, 0.0)
             self._offset = (1 - smoothstep(1 - self._ramp_s / self._ramp_total_s)) * self._offset_from
-        else:
+        elif self._offset[0] != 0.0 or self._offset[1] != 0.0:
             self._offset = np.zeros(2)
         return self._state(contact, progress)
 
@@ -188,7 +195,7 @@ class GaitScheduler:
             swing_progress=progress,
             swing_duration_s=fraction * period,
             stance_duration_s=(1 - fraction) * period if fraction > 0 else period,
-            com_offset_m=self._offset.copy(),
+            com_offset_m=self._offset,
             gait=self.current.name,
             lead_in=lead_in,
         )

@@ -3,6 +3,7 @@
 Each leg: abduction joint about x at the hip, thigh joint about y offset
 sideways by `side * 0.08505` m, calf joint about y 0.2 m below the thigh joint,
 foot centre 0.2 m below the calf joint. `side` is +1 for left legs, -1 for right.
+The per-tick functions are compiled with numba (see a1studio.control.jit).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import math
 
 import numpy as np
 
+from a1studio.control.jit import njit
 from a1studio.robot import LEG_NAMES
 
 HIP_OFFSETS_M = np.array([[0.183, -0.047, 0.0], [0.183, 0.047, 0.0], [-0.183, -0.047, 0.0], [-0.183, 0.047, 0.0]])
@@ -22,8 +24,9 @@ FOOT_RADIUS_M = 0.02
 assert len(LEG_NAMES) == 4
 
 
-def _leg(leg: int, q0: float, q1: float, q2: float) -> tuple[list[float], list[float]]:
-    """Foot position (3) and row-major Jacobian (9) in the trunk frame, plain floats."""
+@njit
+def _leg_into(leg: int, q0: float, q1: float, q2: float, foot: np.ndarray, jacobian: np.ndarray) -> None:
+    """Write the foot position (3,) and Jacobian (3, 3) of one leg, trunk frame."""
     side_y = LEG_SIDE[leg] * HIP_LENGTH_M
     s1, c1, s12, c12 = math.sin(q1), math.cos(q1), math.sin(q1 + q2), math.cos(q1 + q2)
     c0, s0 = math.cos(q0), math.sin(q0)
@@ -31,46 +34,45 @@ def _leg(leg: int, q0: float, q1: float, q2: float) -> tuple[list[float], list[f
     z = -THIGH_LENGTH_M * c1 - CALF_LENGTH_M * c12
     dz1 = THIGH_LENGTH_M * s1 + CALF_LENGTH_M * s12
     dz2 = CALF_LENGTH_M * s12
-    hx, hy, hz = _HIP[leg]
-    position = [hx + x, hy + side_y * c0 - z * s0, hz + side_y * s0 + z * c0]
-    jacobian = [0.0, z, -CALF_LENGTH_M * c12,
-                -side_y * s0 - z * c0, -dz1 * s0, -dz2 * s0,
-                side_y * c0 - z * s0, dz1 * c0, dz2 * c0]
-    return position, jacobian
+    foot[0] = HIP_OFFSETS_M[leg, 0] + x
+    foot[1] = HIP_OFFSETS_M[leg, 1] + side_y * c0 - z * s0
+    foot[2] = HIP_OFFSETS_M[leg, 2] + side_y * s0 + z * c0
+    jacobian[0, 0], jacobian[0, 1], jacobian[0, 2] = 0.0, z, -CALF_LENGTH_M * c12
+    jacobian[1, 0], jacobian[1, 1], jacobian[1, 2] = -side_y * s0 - z * c0, -dz1 * s0, -dz2 * s0
+    jacobian[2, 0], jacobian[2, 1], jacobian[2, 2] = side_y * c0 - z * s0, dz1 * c0, dz2 * c0
 
 
-_HIP = [tuple(row) for row in HIP_OFFSETS_M.tolist()]
+@njit
+def leg_kinematics(q12: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Feet (4, 3) and leg Jacobians (4, 3, 3), trunk frame, for all legs at once."""
+    feet = np.empty((4, 3))
+    jacobians = np.empty((4, 3, 3))
+    for leg in range(4):
+        _leg_into(leg, q12[3 * leg], q12[3 * leg + 1], q12[3 * leg + 2], feet[leg], jacobians[leg])
+    return feet, jacobians
 
 
 def foot_position(leg: int, q: np.ndarray) -> np.ndarray:
     """Foot centre of `leg` in the trunk frame for its joint angles q (3,)."""
-    return np.array(_leg(leg, float(q[0]), float(q[1]), float(q[2]))[0])
+    foot, jacobian = np.empty(3), np.empty((3, 3))
+    _leg_into(leg, float(q[0]), float(q[1]), float(q[2]), foot, jacobian)
+    return foot
 
 
 def foot_jacobian(leg: int, q: np.ndarray) -> np.ndarray:
     """d(foot_position)/dq (3x3), trunk frame."""
-    return np.array(_leg(leg, float(q[0]), float(q[1]), float(q[2]))[1]).reshape(3, 3)
+    foot, jacobian = np.empty(3), np.empty((3, 3))
+    _leg_into(leg, float(q[0]), float(q[1]), float(q[2]), foot, jacobian)
+    return jacobian
 
 
-def leg_kinematics(q12: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Feet (4, 3) and leg Jacobians (4, 3, 3), trunk frame, for all legs at once."""
-    q = q12.tolist()
-    positions: list[float] = []
-    jacobians: list[float] = []
-    for leg in range(4):
-        p, j = _leg(leg, q[3 * leg], q[3 * leg + 1], q[3 * leg + 2])
-        positions.extend(p)
-        jacobians.extend(j)
-    return np.array(positions).reshape(4, 3), np.array(jacobians).reshape(4, 3, 3)
-
-
+@njit
 def foot_inverse(leg: int, p: np.ndarray) -> np.ndarray:
     """Joint angles (knee backward, q2 < 0) that put the foot at p (trunk frame).
 
     Unreachable targets are pulled onto the workspace boundary.
     """
-    hx, hy, hz = _HIP[leg]
-    rx, ry, rz = float(p[0]) - hx, float(p[1]) - hy, float(p[2]) - hz
+    rx, ry, rz = p[0] - HIP_OFFSETS_M[leg, 0], p[1] - HIP_OFFSETS_M[leg, 1], p[2] - HIP_OFFSETS_M[leg, 2]
     side_y = LEG_SIDE[leg] * HIP_LENGTH_M
     leg_in_plane = math.sqrt(max(ry * ry + rz * rz - HIP_LENGTH_M**2, 1e-8))
     q0 = math.atan2(rz, ry) - math.atan2(-leg_in_plane, side_y)

@@ -35,6 +35,7 @@ import numpy as np
 import scipy.linalg
 
 from a1studio.control.config import ControllerConfig
+from a1studio.control.jit import njit
 from a1studio.control.qp import BalanceQP, wrench_matrix
 
 PROJECTION_EPS = 0.1
@@ -75,6 +76,7 @@ def lowpass_zoh(omega_n_radps: float, zeta: float, dt_s: float) -> tuple[np.ndar
     return e[:2, :2], e[:2, 2]
 
 
+@njit
 def projection(estimate: np.ndarray, direction: np.ndarray, bound: float, eps: float = PROJECTION_EPS) -> np.ndarray:
     """Proj(x, y) elementwise for the convex set |x_i| <= bound.
 
@@ -138,7 +140,7 @@ class L1Adaptation:
         key = (tuple(config.kp), tuple(config.kd), config.l1.q_scale, config.l1.q_position)
         if key != self._gains_key:
             self.p = lyapunov_p(config.kp, config.kd, lyapunov_q(config.l1.q_scale, config.l1.q_position))
-            self._pt_h = self.p[:, 6:].T  # H^T P (6x12)
+            self._pt_h = np.ascontiguousarray(self.p[:, 6:].T)  # H^T P (6x12)
             self._gains_key = key
 
     def _filter(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -164,33 +166,51 @@ class L1Adaptation:
              gravity_wrench: np.ndarray, dt_s: float) -> np.ndarray:
         """One tick: returns u2 (6,) and advances predictor, adaptation and filter."""
         cfg, s = self.config, self.state
-        eta_norm = float(np.linalg.norm(eta))
-        theta_hat = s.alpha_hat * eta_norm + s.beta_hat
         ad, bd = self._filter(dt_s)
-        u2 = -s.filter_x[0].copy()
-
-        u1_hat = -cfg.kp * s.eta_hat[:6] - cfg.kd * s.eta_hat[6:]
-        acceleration_hat = u1_hat + u2 + theta_hat
+        theta_hat, u2, u1_hat, acceleration_hat = _predict(eta, s.alpha_hat, s.beta_hat, s.filter_x, s.eta_hat,
+                                                           cfg.kp, cfg.kd)
         if cfg.l1.reference_qp:
-            b_hat = mass_matrix @ acceleration_hat + gravity_wrench
-            result = self.reference_qp.solve(feet_rel_m, contact, b_hat, cfg.qp)
-            wrench = wrench_matrix(feet_rel_m) @ result.forces_n
-            acceleration_hat = np.linalg.solve(mass_matrix, wrench - gravity_wrench)
+            result = self.reference_qp.solve(feet_rel_m, contact, mass_matrix @ acceleration_hat + gravity_wrench,
+                                             cfg.qp)
+            acceleration_hat = _achieved_acceleration(feet_rel_m, result.forces_n, mass_matrix, gravity_wrench)
             s.forces_hat_n, s.qp_status = result.forces_n, result.status
-
-        eta_tilde = s.eta_hat - eta
-        y_beta = -(self._pt_h @ eta_tilde)
-        gamma = cfg.l1.gamma
-        s.alpha_hat = s.alpha_hat + dt_s * gamma * projection(s.alpha_hat, y_beta * eta_norm, cfg.l1.alpha_bound)
-        s.beta_hat = s.beta_hat + dt_s * gamma * projection(s.beta_hat, y_beta, cfg.l1.beta_bound)
-        np.clip(s.alpha_hat, -cfg.l1.alpha_bound, cfg.l1.alpha_bound, out=s.alpha_hat)
-        np.clip(s.beta_hat, -cfg.l1.beta_bound, cfg.l1.beta_bound, out=s.beta_hat)
-
-        # Exact ZOH step of the predictor (double integrator per axis).
-        e_hat, de_hat = s.eta_hat[:6], s.eta_hat[6:]
-        s.eta_hat = np.concatenate([e_hat + dt_s * de_hat + 0.5 * dt_s**2 * acceleration_hat,
-                                    de_hat + dt_s * acceleration_hat])
-        s.filter_x = ad @ s.filter_x + np.outer(bd, theta_hat)
-
-        s.theta_hat, s.eta_tilde, s.u2, s.u1_hat = theta_hat, eta_tilde, u2, u1_hat
+        s.eta_tilde = _advance(eta, theta_hat, acceleration_hat, self._pt_h, cfg.l1.gamma, cfg.l1.alpha_bound,
+                               cfg.l1.beta_bound, ad, bd, dt_s, s.alpha_hat, s.beta_hat, s.eta_hat, s.filter_x)
+        s.theta_hat, s.u2, s.u1_hat = theta_hat, u2, u1_hat
         return u2
+
+
+@njit
+def _predict(eta, alpha_hat, beta_hat, filter_x, eta_hat, kp, kd):
+    """theta_hat, u2 = -C(s) theta_hat (the filter's output), u1_hat and the predictor's acceleration."""
+    theta_hat = alpha_hat * np.linalg.norm(eta) + beta_hat
+    u2 = -filter_x[0].copy()
+    u1_hat = -kp * eta_hat[:6] - kd * eta_hat[6:]
+    return theta_hat, u2, u1_hat, u1_hat + u2 + theta_hat
+
+
+@njit
+def _achieved_acceleration(feet_rel_m, forces_n, mass_matrix, gravity_wrench):
+    """M_bar^-1 (A F_hat - G_bar): what the reference QP's forces accelerate the nominal trunk by."""
+    return np.linalg.solve(mass_matrix, wrench_matrix(feet_rel_m) @ forces_n - gravity_wrench)
+
+
+@njit
+def _advance(eta, theta_hat, acceleration_hat, pt_h, gamma, alpha_bound, beta_bound, ad, bd, dt_s,
+             alpha_hat, beta_hat, eta_hat, filter_x):
+    """Adaptation (with projection), exact predictor step and filter step, in place; returns eta_tilde."""
+    eta_tilde = eta_hat - eta
+    y_beta = -(pt_h @ eta_tilde)
+    eta_norm = np.linalg.norm(eta)
+    alpha_hat += dt_s * gamma * projection(alpha_hat, y_beta * eta_norm, alpha_bound)
+    beta_hat += dt_s * gamma * projection(beta_hat, y_beta, beta_bound)
+    for i in range(6):
+        alpha_hat[i] = min(max(alpha_hat[i], -alpha_bound), alpha_bound)
+        beta_hat[i] = min(max(beta_hat[i], -beta_bound), beta_bound)
+        # Exact ZOH step of the predictor (double integrator per axis).
+        eta_hat[i] += dt_s * eta_hat[6 + i] + 0.5 * dt_s * dt_s * acceleration_hat[i]
+        eta_hat[6 + i] += dt_s * acceleration_hat[i]
+        y, dy = filter_x[0, i], filter_x[1, i]
+        filter_x[0, i] = ad[0, 0] * y + ad[0, 1] * dy + bd[0] * theta_hat[i]
+        filter_x[1, i] = ad[1, 0] * y + ad[1, 1] * dy + bd[1] * theta_hat[i]
+    return eta_tilde

@@ -17,13 +17,16 @@ import math
 
 import numpy as np
 
+from a1studio.control.jit import njit
 from a1studio.control.kinematics import HIP_LENGTH_M, LEG_SIDE, THIGH_LENGTH_M
 
 HIP_MASS_KG, THIGH_MASS_KG, CALF_MASS_KG = 0.696, 1.013, 0.226
-HIP_COM_X_M = (-0.0033, -0.0033, 0.0033, 0.0033)  # front legs' hip COM sits behind the joint
-HIP_COM_Y_M, THIGH_COM_M, CALF_COM_M = 0.0006, (-0.0032, 0.0223, -0.0273), (0.0047, 0.0, -0.132)
+HIP_COM_Y_M = 0.0006
+THIGH_COM_M = np.array([-0.0032, 0.0223, -0.0273])
+CALF_COM_M = np.array([0.0047, 0.0, -0.132])
 
 
+@njit
 def _leg(leg: int, q0: float, q1: float, q2: float, gx: float, gy: float, gz: float) -> tuple[float, float, float]:
     side = LEG_SIDE[leg]
     c0, s0 = math.cos(q0), math.sin(q0)
@@ -51,11 +54,12 @@ def _leg(leg: int, q0: float, q1: float, q2: float, gx: float, gy: float, gz: fl
     return tau_hip, tau_thigh, tau_calf
 
 
+@njit
 def leg_gravity_compensation(q12: np.ndarray, gravity_body_mps2: np.ndarray) -> np.ndarray:
     """Joint torques (12,) that hold every leg's own weight: -sum_l m_l J_l^T g."""
-    q = q12.tolist()
-    gx, gy, gz = gravity_body_mps2.tolist()
-    torques: list[float] = []
+    torques = np.empty(12)
+    gx, gy, gz = gravity_body_mps2[0], gravity_body_mps2[1], gravity_body_mps2[2]
     for leg in range(4):
-        torques.extend(_leg(leg, q[3 * leg], q[3 * leg + 1], q[3 * leg + 2], gx, gy, gz))
-    return np.array(torques)
+        torques[3 * leg], torques[3 * leg + 1], torques[3 * leg + 2] = _leg(
+            leg, q12[3 * leg], q12[3 * leg + 1], q12[3 * leg + 2], gx, gy, gz)
+    return torques

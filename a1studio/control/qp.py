@@ -23,11 +23,14 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
+from a1studio.control.jit import njit
+
 NUM_FORCES = 12
 ROWS_PER_LEG = 5  # Fx - mu Fz, Fx + mu Fz, Fy - mu Fz, Fy + mu Fz, Fz
 _UPPER_ROWS, _UPPER_COLS = np.triu_indices(NUM_FORCES)
 _COLUMN_MAJOR = np.lexsort((_UPPER_ROWS, _UPPER_COLS))
 UPPER_ROWS, UPPER_COLS = _UPPER_ROWS[_COLUMN_MAJOR], _UPPER_COLS[_COLUMN_MAJOR]
+_SOLVED = (int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE))
 
 
 @dataclass(frozen=True)
@@ -50,26 +53,34 @@ class QPResult:
     iterations: int
 
 
-_FORCE_ROWS = np.tile(np.eye(3), (1, 4))
-_IDENTITY = np.eye(NUM_FORCES)
-_SOLVED = (int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE))
-# Positions in A of the entries of the four [r_i]x blocks: (row, column, component, sign).
-_SKEW_ENTRIES = [(3 + i, 3 * leg + j, k, sign) for leg in range(4)
-                 for (i, j, k, sign) in ((0, 1, 2, -1.0), (0, 2, 1, 1.0), (1, 0, 2, 1.0),
-                                         (1, 2, 0, -1.0), (2, 0, 1, -1.0), (2, 1, 0, 1.0))]
-_SKEW_ROWS = np.array([e[0] for e in _SKEW_ENTRIES])
-_SKEW_COLS = np.array([e[1] for e in _SKEW_ENTRIES])
-_SKEW_LEGS = np.repeat(np.arange(4), 6)
-_SKEW_COMPONENTS = np.array([e[2] for e in _SKEW_ENTRIES])
-_SKEW_SIGNS = np.array([e[3] for e in _SKEW_ENTRIES])
-
-
+@njit
 def wrench_matrix(r_feet_m: np.ndarray) -> np.ndarray:
     """A (6x12) for foot positions relative to the COM, world frame (4, 3)."""
     a = np.zeros((6, NUM_FORCES))
-    a[0:3] = _FORCE_ROWS
-    a[_SKEW_ROWS, _SKEW_COLS] = _SKEW_SIGNS * np.asarray(r_feet_m)[_SKEW_LEGS, _SKEW_COMPONENTS]
+    for leg in range(4):
+        x, y, z = r_feet_m[leg, 0], r_feet_m[leg, 1], r_feet_m[leg, 2]
+        c = 3 * leg
+        a[0, c], a[1, c + 1], a[2, c + 2] = 1.0, 1.0, 1.0
+        a[3, c + 1], a[3, c + 2] = -z, y
+        a[4, c], a[4, c + 2] = z, -x
+        a[5, c], a[5, c + 1] = -y, x
     return a
+
+
+@njit
+def qp_terms(r_feet_m: np.ndarray, s: np.ndarray, gamma1: float, gamma2: float, b_desired: np.ndarray,
+             previous_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """OSQP's P (upper triangle, column-major values) and q for the balance QP."""
+    a = wrench_matrix(r_feet_m)
+    a_s = a.T * s  # A^T S
+    hessian = 2.0 * (a_s @ a)
+    px = np.empty(len(UPPER_ROWS))
+    for k in range(len(UPPER_ROWS)):
+        px[k] = hessian[UPPER_ROWS[k], UPPER_COLS[k]]
+        if UPPER_ROWS[k] == UPPER_COLS[k]:
+            px[k] += 2.0 * (gamma1 + gamma2)
+    gradient = -2.0 * (a_s @ b_desired + gamma2 * previous_n)
+    return px, gradient
 
 
 def friction_matrix(mu: float) -> sp.csc_matrix:
@@ -86,17 +97,17 @@ def friction_matrix(mu: float) -> sp.csc_matrix:
     return sp.csc_matrix(np.vstack(rows))
 
 
-_STANCE_LOWER = np.array([-np.inf, 0.0, -np.inf, 0.0, 1.0])  # last entry scaled by fz_min
-_STANCE_UPPER = np.array([0.0, np.inf, 0.0, np.inf, 1.0])  # last entry scaled by fz_max
-_FZ_ROW = np.array([0, 0, 0, 0, 1], bool)
-
-
+@njit
 def constraint_bounds(contact: np.ndarray, fz_min_n: float, fz_max_n: float) -> tuple[np.ndarray, np.ndarray]:
     """(l, u) of the 20 friction/normal rows: stance legs bounded, swing legs pinned to 0."""
-    lower = np.where(_FZ_ROW, fz_min_n, _STANCE_LOWER)
-    upper = np.where(_FZ_ROW, fz_max_n, _STANCE_UPPER)
-    stance = np.repeat(np.asarray(contact, bool), ROWS_PER_LEG)
-    return np.where(stance, np.tile(lower, 4), 0.0), np.where(stance, np.tile(upper, 4), 0.0)
+    lower, upper = np.zeros(4 * ROWS_PER_LEG), np.zeros(4 * ROWS_PER_LEG)
+    for leg in range(4):
+        if contact[leg]:
+            r = ROWS_PER_LEG * leg
+            lower[r], upper[r + 1] = -np.inf, np.inf  # Fx - mu Fz <= 0, Fx + mu Fz >= 0
+            lower[r + 2], upper[r + 3] = -np.inf, np.inf
+            lower[r + 4], upper[r + 4] = fz_min_n, fz_max_n
+    return lower, upper
 
 
 class BalanceQP:
@@ -111,30 +122,19 @@ class BalanceQP:
         self.solver.setup(
             p0, np.zeros(NUM_FORCES), self._a_constraint, lower, upper,
             verbose=False, polishing=False, warm_starting=True,
-            eps_abs=eps, eps_rel=eps, max_iter=max_iter, adaptive_rho=True, check_termination=5,
+            eps_abs=eps, eps_rel=eps, max_iter=max_iter, adaptive_rho=True, check_termination=5, scaling=0,
         )
         self.previous_n = np.zeros(NUM_FORCES)
-        self._bounds_cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
-
-    def _bounds(self, contact: np.ndarray, fz_min_n: float, fz_max_n: float) -> tuple[np.ndarray, np.ndarray]:
-        key = (tuple(bool(c) for c in contact), fz_min_n, fz_max_n)
-        if key not in self._bounds_cache:
-            if len(self._bounds_cache) > 64:
-                self._bounds_cache.clear()
-            self._bounds_cache[key] = constraint_bounds(contact, fz_min_n, fz_max_n)
-        return self._bounds_cache[key]
 
     def reset(self, forces_n: np.ndarray | None = None) -> None:
         self.previous_n = np.zeros(NUM_FORCES) if forces_n is None else np.array(forces_n, dtype=float)
 
     def solve(self, r_feet_m: np.ndarray, contact: np.ndarray, b_desired: np.ndarray, w: QPWeights) -> QPResult:
         """Forces (12,) for foot positions r (4,3) relative to the COM, world frame."""
-        a = wrench_matrix(r_feet_m)
-        a_s = a.T * w.s  # A^T S
-        hessian = 2.0 * (a_s @ a) + (2.0 * (w.gamma1 + w.gamma2)) * _IDENTITY
-        gradient = -2.0 * (a_s @ b_desired + w.gamma2 * self.previous_n)
-        lower, upper = self._bounds(contact, w.fz_min_n, w.fz_max_n)
-        update = dict(Px=hessian[UPPER_ROWS, UPPER_COLS], q=gradient, l=lower, u=upper)
+        contact = np.asarray(contact, bool)
+        px, gradient = qp_terms(r_feet_m, w.s, w.gamma1, w.gamma2, b_desired, self.previous_n)
+        lower, upper = constraint_bounds(contact, w.fz_min_n, w.fz_max_n)
+        update = dict(Px=px, q=gradient, l=lower, u=upper)
         if w.mu != self._mu:
             self._mu = w.mu
             update["Ax"] = friction_matrix(w.mu).data

@@ -10,6 +10,7 @@ position error never exceeds `max_position_error_m` (no wind-up).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,30 +57,38 @@ class DesiredTrajectory:
 
     def step(self, vx_mps: float, vy_mps: float, wz_radps: float, height_m: float, com_offset_m: np.ndarray,
              ground_m: float, actual_pos_m: np.ndarray, actual_yaw_rad: float, dt_s: float) -> Desired:
-        heading = rot_z(self.yaw_rad)
-        vel_xy = heading[:2, :2] @ np.array([vx_mps, vy_mps])
-        self.base_xy_m = self.base_xy_m + vel_xy * dt_s
+        # Plain floats: this runs every tick and numpy's per-call cost dominates at this size.
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        vel_x, vel_y = c * vx_mps - s * vy_mps, s * vx_mps + c * vy_mps
+        base_x, base_y = float(self.base_xy_m[0]) + vel_x * dt_s, float(self.base_xy_m[1]) + vel_y * dt_s
         self.yaw_rad += wz_radps * dt_s
         step = self.height_rate_mps * dt_s
         self.height_m += min(max(height_m - self.height_m, -step), step)
         self.ground_m += min(dt_s / self.ground_tau_s, 1.0) * (ground_m - self.ground_m)
 
-        offset_world = heading[:2, :2] @ com_offset_m
-        offset_rate = (offset_world - self._offset_prev) / dt_s if self._started else np.zeros(2)
-        self._offset_prev = offset_world
+        ox, oy = float(com_offset_m[0]), float(com_offset_m[1])
+        offset_x, offset_y = c * ox - s * oy, s * ox + c * oy
+        if self._started:
+            rate_x = (offset_x - float(self._offset_prev[0])) / dt_s
+            rate_y = (offset_y - float(self._offset_prev[1])) / dt_s
+        else:
+            rate_x = rate_y = 0.0
+        self._offset_prev = np.array([offset_x, offset_y])
         self._started = True
 
         # No wind-up: keep the desired point within reach of the robot.
-        lag = self.base_xy_m + offset_world - actual_pos_m[:2]
-        distance = float(np.linalg.norm(lag))
+        lag_x = base_x + offset_x - float(actual_pos_m[0])
+        lag_y = base_y + offset_y - float(actual_pos_m[1])
+        distance = math.hypot(lag_x, lag_y)
         if distance > self.max_position_error_m:
-            self.base_xy_m -= lag * (1 - self.max_position_error_m / distance)
-        yaw_lag = (self.yaw_rad - actual_yaw_rad + np.pi) % (2 * np.pi) - np.pi
+            shrink = 1.0 - self.max_position_error_m / distance
+            base_x, base_y = base_x - lag_x * shrink, base_y - lag_y * shrink
+        self.base_xy_m = np.array([base_x, base_y])
+        yaw_lag = (self.yaw_rad - actual_yaw_rad + math.pi) % (2 * math.pi) - math.pi
         if abs(yaw_lag) > self.max_yaw_error_rad:
-            self.yaw_rad -= yaw_lag - np.sign(yaw_lag) * self.max_yaw_error_rad
+            self.yaw_rad -= yaw_lag - math.copysign(self.max_yaw_error_rad, yaw_lag)
 
         z = self.ground_m + self.height_m
-        base = np.array([self.base_xy_m[0], self.base_xy_m[1], z])
-        pos = base + np.array([offset_world[0], offset_world[1], 0.0])
-        vel = np.array([vel_xy[0] + offset_rate[0], vel_xy[1] + offset_rate[1], 0.0])
-        return Desired(pos, vel, base, self.yaw_rad, wz_radps, rot_z(self.yaw_rad), self.height_m)
+        return Desired(np.array([base_x + offset_x, base_y + offset_y, z]),
+                       np.array([vel_x + rate_x, vel_y + rate_y, 0.0]), np.array([base_x, base_y, z]),
+                       self.yaw_rad, wz_radps, rot_z(self.yaw_rad), self.height_m)
