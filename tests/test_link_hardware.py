@@ -123,8 +123,9 @@ def sdk_stand_in():
 def test_dry_run_packs_but_never_sends():
     plant = HardwarePlant(sdk_stand_in(), live=False)
     for _ in range(20):
-        state = plant.step(command(), p.MODE_ACTIVE)
-    assert plant.packed == 20 and plant.sent == 0
+        plant.step(command(), p.MODE_ACTIVE)
+    state = plant.read_state()
+    assert state.tick == 20 and plant.packed == 20 and plant.sent == 0
     assert plant.udp.sent == [] and "Send" not in plant.udp.calls and plant.safety.calls == []
     np.testing.assert_allclose(state.q_rad, 0.1 * np.arange(12), rtol=1e-6)
 

@@ -35,6 +35,8 @@ from a1studio.sim.payload import Payload
 from a1studio.sim.push import Push
 
 RESYNC_BEHIND_S = 0.02  # further behind than this, the pacer stops catching up
+LOCKSTEP_WAIT_S = 0.5  # lockstep: a controller silent this long (wall clock) lets time run again
+PACES = ("realtime", "lockstep")
 
 
 class Plant(Protocol):
@@ -42,9 +44,10 @@ class Plant(Protocol):
 
     kind: str  # "sim" or "real"
     dt_s: float
+    tick: int  # steps since start (or the last sim reset)
 
-    def read_state(self) -> RobotState: ...
-    def step(self, cmd: JointCommand, mode: int) -> RobotState: ...  # mode: the gate's (protocol.MODES)
+    def read_state(self) -> RobotState: ...  # the state after the last step
+    def step(self, cmd: JointCommand, mode: int) -> None: ...  # mode: the gate's (protocol.MODES)
     def describe(self) -> dict: ...  # extra fields for `info`
     def close(self) -> None: ...
 
@@ -59,17 +62,22 @@ class SimPlant:
         self.dt_s = self.robot.dt_s
         self.paused = False
 
+    @property
+    def tick(self) -> int:
+        return self.robot.tick
+
     def read_state(self) -> RobotState:
         return self.robot.read_state()
 
     def describe(self) -> dict:
         return {"terrain": self.robot.config.terrain}
 
-    def step(self, cmd: JointCommand, mode: int) -> RobotState:
+    def step(self, cmd: JointCommand, mode: int) -> None:
         if self.paused and mode != p.MODE_ACTIVE:
-            return self.robot.read_state()
+            return
         self.paused = False
-        return self.robot.exchange(cmd)
+        self.robot.command = cmd
+        self.robot.step_physics()
 
     def reset(self) -> None:
         self.robot.set_payload(Payload())
@@ -87,6 +95,7 @@ class BridgeConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     state_hz: float = 500.0  # control rate over the link; physics always steps at 1/dt_s
     status_hz: float = 10.0
+    pace: str = "realtime"  # or "lockstep" (sim only, see `Bridge`)
 
     def validate(self, dt_s: float) -> None:
         p.keys(self.robot_id)
@@ -96,37 +105,60 @@ class BridgeConfig:
         if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
             raise ValueError(f"--state-hz: expected the tick rate {1 / dt_s:g} Hz divided by a whole number, "
                              f"got {self.state_hz:g}")
+        if self.pace not in PACES:
+            raise ValueError(f"--pace: expected one of {', '.join(PACES)}, got {self.pace!r}")
         if not (0.5 <= self.status_hz <= 100.0):
             raise ValueError(f"--status-hz: expected 0.5 to 100 Hz, got {self.status_hz:g}")
 
 
 class Bridge:
-    """Serves one plant over zenoh until `stop` is set."""
+    """Serves one plant over zenoh until `stop` is set.
+
+    Pace "realtime": one physics tick per `dt_s` of the monotonic clock, and
+    the safety gate runs on that clock, as on the robot. Pace "lockstep" (sim
+    only): while a controller is in control (active), the sim advances one
+    control period per command and then waits for the next one, and the gate
+    runs on the sim clock, so a controller starved of CPU slows the
+    simulation down instead of leaving the robot unattended; when it falls
+    silent for LOCKSTEP_WAIT_S of wall time, or whenever the gate is not
+    active, the sim runs in real time again (so the watchdog, e-stop and
+    liveliness loss play out as in realtime).
+    """
 
     def __init__(self, plant: Plant, config: BridgeConfig):
         config.validate(plant.dt_s)
+        if config.pace == "lockstep" and not isinstance(plant, SimPlant):
+            raise ValueError("--pace lockstep: only a simulated robot can wait for its controller")
         self.plant = plant
         self.config = config
         self.keys = p.keys(config.robot_id)
         self.gate = SafetyGate(config.safety)
         self.lock = threading.Lock()
-        self.tick = 0
+        self.changed = threading.Condition(self.lock)  # notified on every gate event
+        self.lockstep = config.pace == "lockstep"
         self.overruns = 0
         self._status_seq = 0
+
+    def _now(self) -> float:
+        """The gate's clock [s]: the sim's in lockstep, the monotonic clock otherwise (hold the lock)."""
+        return self.plant.tick * self.plant.dt_s if self.lockstep else time.monotonic()
 
     # -- zenoh handlers (zenoh threads) ------------------------------------------------
     def _on_cmd(self, sample: zenoh.Sample) -> None:
         data = sample.payload.to_bytes()
         with self.lock:
-            self.gate.submit(data, time.monotonic())
+            self.gate.submit(data, self._now())
+            self.changed.notify_all()
 
     def _on_estop(self, sample: zenoh.Sample) -> None:
         with self.lock:  # any payload latches: a stop that fails to parse still stops
-            self.gate.estop(time.monotonic())
+            self.gate.estop(self._now())
+            self.changed.notify_all()
 
     def _on_controller(self, sample: zenoh.Sample) -> None:
         with self.lock:
-            self.gate.controller_presence(sample.kind == zenoh.SampleKind.PUT, time.monotonic())
+            self.gate.controller_presence(sample.kind == zenoh.SampleKind.PUT, self._now())
+            self.changed.notify_all()
 
     def _on_arm(self, query: zenoh.Query) -> None:
         try:
@@ -135,8 +167,9 @@ class Bridge:
             query.reply_err(str(err))
             return
         with self.lock:
-            now = time.monotonic()
+            now = self._now()
             self.gate.arm(now) if arm else self.gate.disarm(now)
+            self.changed.notify_all()
             reply = p.pack_status(self._status(now))
         query.reply(query.key_expr, reply)
 
@@ -153,7 +186,7 @@ class Bridge:
 
     def _status(self, now_s: float) -> p.StatusMsg:
         self._status_seq += 1
-        return self.gate.status(self._status_seq, self.tick, now_s, self.overruns)
+        return self.gate.status(self._status_seq, self.plant.tick, now_s, self.overruns)
 
     # -- sim-only extras ------------------------------------------------------------------
     def _sim_query(self, action: Callable[[dict], dict]) -> Callable[[zenoh.Query], None]:
@@ -186,8 +219,7 @@ class Bridge:
 
     def _sim_reset(self, r: dict) -> dict:
         self.plant.reset()
-        self.tick = 0
-        return {"tick": 0}
+        return {"tick": self.plant.tick}
 
     def _sim_ground(self, r: dict) -> dict:
         point = np.array([float(x) for x in r["point_m"]])
@@ -234,25 +266,40 @@ class Bridge:
         publish_every = int(round(1.0 / (self.config.state_hz * dt_s)))
         status_period_s = 1.0 / self.config.status_hz
         state = self.plant.read_state()
-        state_seq = 0
+        state_seq, applied_seq, truth = 0, 0, None
+        locked = False  # lockstep: this control period runs at the controller's pace, not the clock's
+        wait_next = False
         next_s = next_status_s = time.monotonic()
         while not stop.is_set():
             with self.lock:
-                now = time.monotonic()
-                cmd = self.gate.update(now, state.q_rad)
-                state = self.plant.step(cmd, self.gate.mode)
-                self.tick = state.tick
-                applied_seq = self.gate.last_cmd_seq
-                truth = self._truth() if truth_pub is not None else None
-                status = self._status(now) if now >= next_status_s else None
-            if state.tick % publish_every == 0:
+                if wait_next:
+                    wait_next = False
+                    if not self.changed.wait_for(
+                            lambda: self.gate.last_cmd_seq != applied_seq or self.gate.mode != p.MODE_ACTIVE,
+                            LOCKSTEP_WAIT_S):
+                        locked = False  # a silent controller: let time run so the watchdog sees it
+                self.plant.step(self.gate.update(self._now(), state.q_rad), self.gate.mode)
+                publish = self.plant.tick % publish_every == 0
+                if publish:
+                    state = self.plant.read_state()
+                    fresh = self.gate.last_cmd_seq != applied_seq
+                    applied_seq = self.gate.last_cmd_seq
+                    truth = self._truth() if truth_pub is not None else None
+                    locked = wait_next = self.lockstep and self.gate.mode == p.MODE_ACTIVE and (locked or fresh)
+                unpaced = locked and self.gate.mode == p.MODE_ACTIVE
+                wall_s = time.monotonic()
+                status = self._status(self._now()) if wall_s >= next_status_s else None
+            if publish:
                 state_seq += 1
                 state_pub.put(p.pack_state(state_seq, state, applied_seq))
                 if truth is not None:
                     truth_pub.put(p.pack_truth(state_seq, state.tick, *truth))
             if status is not None:
                 status_pub.put(p.pack_status(status))
-                next_status_s = now + status_period_s
+                next_status_s = wall_s + status_period_s
+            if unpaced:  # lockstep: the next tick waits for the controller, not the clock
+                next_s = time.monotonic()
+                continue
             next_s += dt_s
             delay_s = next_s - time.monotonic()
             if delay_s > 0:

@@ -55,6 +55,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     b.add_argument("--seed", type=int, default=0, help="with --sim: sensor noise seed")
     b.add_argument("--state-hz", type=float, default=500.0,
                    help="state publish (= control) rate [Hz]: 500 (default) or 1000; physics runs at 1 kHz")
+    b.add_argument("--pace", choices=("realtime", "lockstep"), default="realtime",
+                   help="with --sim: realtime (as the robot), or lockstep (the sim waits for each command "
+                        "while active; for loaded machines and reproducible runs)")
     b.add_argument("--stale-ms", type=float, default=SafetyConfig.stale_ms,
                    help="no valid command for this long -> damping [ms]")
     b.add_argument("--passive-after-ms", type=float, default=SafetyConfig.passive_after_ms,
@@ -89,7 +92,7 @@ def run_bridge(args: argparse.Namespace) -> int:
     from a1studio.sim.mujoco_robot import SimConfig
 
     try:
-        config = BridgeConfig(robot_id=args.robot_id, link=_link_config(args), state_hz=args.state_hz,
+        config = BridgeConfig(robot_id=args.robot_id, link=_link_config(args), state_hz=args.state_hz, pace=args.pace,
                               safety=SafetyConfig(stale_ms=args.stale_ms, passive_after_ms=args.passive_after_ms))
         if args.sim:
             if args.live:

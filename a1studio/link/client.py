@@ -45,7 +45,7 @@ class ClientConfig:
     robot_id: str = "a1"
     link: LinkConfig = LinkConfig()
     connect_timeout_s: float = 5.0
-    state_timeout_s: float = 1.0  # no state at all for this long -> LinkError
+    state_timeout_s: float = 2.0  # no state at all for this long -> LinkError
     ack_timeout_s: float = 0.25  # states flow but none acknowledges the command -> LinkError
     query_timeout_s: float = 2.0
     auto_arm: bool = False  # arm on the first exchange (scenarios); the studio arms on a click

@@ -129,6 +129,7 @@ class HardwarePlant:
         self.low_cmd, self.low_state = sdk.LowCmd(), sdk.LowState()
         self.udp.InitCmdData(self.low_cmd)
         self.tick = 0
+        self._receive()
         self.sent = 0
         self.packed = 0
 
@@ -146,13 +147,16 @@ class HardwarePlant:
         return {"live": self.live}
 
     def read_state(self) -> RobotState:
-        self.udp.Recv()
-        self.udp.GetRecv(self.low_state)
+        """The state of the last LowState received (one is received at open and every step)."""
         return read_low_state(self.low_state, self.tick, self.tick * self.dt_s)
 
-    def step(self, cmd: JointCommand, mode: int) -> RobotState:
+    def _receive(self) -> None:
+        self.udp.Recv()
+        self.udp.GetRecv(self.low_state)
+
+    def step(self, cmd: JointCommand, mode: int) -> None:
         """One tick: receive the state, pack the gate's command, send it only when live."""
-        state = self.read_state()
+        self._receive()
         fill_low_cmd(self.low_cmd, cmd, mode)
         self.packed += 1
         if self.live:
@@ -162,7 +166,6 @@ class HardwarePlant:
             self.udp.Send()
             self.sent += 1
         self.tick += 1
-        return state
 
     def close(self) -> None:
         pass
