@@ -15,7 +15,7 @@ def status_markdown(session: Session) -> str:
     gait = session.command.gait
     lines = [
         f"**{s.controller}** · {s.robot_kind} · gait **{gait}** · {s.clients} client(s)",
-        f"sim time **{s.sim_time_s:7.2f} s** · RTF **{s.real_time_factor:4.2f}** (speed {s.speed:g}x"
+        f"sim time **{s.sim_time_s:.2f} s** · RTF **{s.real_time_factor:4.2f}** (speed {s.speed:g}x"
         f"{', paused' if s.paused else ''})",
         f"tick p50 {s.tick_ms_p50:.3f} ms · p99 {s.tick_ms_p99:.3f} ms · overruns {s.overruns} · "
         f"last change applied after {s.param_apply_ticks} tick(s)",

@@ -1,0 +1,103 @@
+"""The studio in a real headless Chromium (Debian's /usr/bin/chromium driven by playwright)."""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import time
+from pathlib import Path
+from urllib.parse import urlparse
+
+import pytest
+
+from studio_fixture import running_studio, wait_until
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+ROOT = Path(__file__).resolve().parent.parent
+TRUNK_POSITION_JS = """() => {
+  const ref = window.__viserMutable?.nodeRefFromName?.['/trunk'];
+  const node = ref && (ref.current ?? ref);
+  return node && node.position ? node.position.toArray() : null;
+}"""
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(shutil.which(CHROMIUM) is None, reason=f"{CHROMIUM} is not installed (apt install chromium)"),
+]
+
+
+def row_of(page, label: str):
+    """The GUI row (label + widget) whose label is exactly `label`."""
+    return page.locator("label", has_text=label).first.locator(
+        "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]")
+
+
+def click(locator) -> None:
+    """Click through the DOM: playwright's stability checks take seconds at software-WebGL frame rates."""
+    locator.evaluate("e => e.click()")
+
+
+def press_until(page, key: str, predicate, timeout_s: float = 20.0) -> None:
+    """Press `key` every half second until `predicate()` (the first presses may come before the
+    page has registered its hotkeys)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        page.keyboard.press(key)
+        try:
+            wait_until(predicate, timeout_s=0.5, what=f"the effect of {key}")
+            return
+        except AssertionError:
+            continue
+    raise AssertionError(f"pressing {key} for {timeout_s} s had no effect")
+
+
+def test_studio_in_a_real_browser():
+    from playwright.sync_api import sync_playwright
+
+    requests: list[str] = []
+    with running_studio() as studio, sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
+        session = studio.session
+        browser = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=ARGS, headless=True,
+                                                        viewport={"width": 1400, "height": 900})
+        try:
+            page = browser.new_page()
+            page.on("request", lambda r: requests.append(r.url))
+            page.goto(studio.url, timeout=30_000)
+
+            # The trunk's scene node exists and moves: sitting down lowers it.
+            page.wait_for_function(f"() => ({TRUNK_POSITION_JS})() !== null", timeout=30_000)
+            z_standing = page.evaluate(TRUNK_POSITION_JS)[2]
+            click(page.get_by_role("button", name="Sit down"))
+            page.wait_for_function(f"() => ({TRUNK_POSITION_JS})()[2] < {z_standing - 0.01}", timeout=20_000)
+            click(page.get_by_role("button", name="Stand up"))
+
+            # The Adaptive (L1) toggle switches the controller of the running session.
+            assert not session.controller.adaptive
+            click(page.get_by_label("Adaptive (L1)"))
+            wait_until(lambda: session.controller.adaptive, what="the adaptive controller to switch on")
+
+            # Moving the Payload [kg] slider puts a load on the simulated robot.
+            slider = row_of(page, "Payload [kg]").locator(".mantine-Slider-root")
+            slider.scroll_into_view_if_needed()
+            box = slider.bounding_box()
+            page.mouse.click(box["x"] + 0.4 * box["width"], box["y"] + box["height"] / 2)  # about 6 kg
+            wait_until(lambda: session.robot.payload.current.mass_kg > 1.0, what="a payload on the robot")
+            assert session.robot.model.body_mass[session.robot.payload.body_id] > 1.0
+
+            page.wait_for_function("() => window.__viserMutable.nodeRefFromName['/trunk/payload']?.visible === true",
+                                   timeout=20_000)
+            page.mouse.move(500, 300)  # no tooltip in the screenshot
+            page.get_by_text("Status", exact=True).first.evaluate("e => e.scrollIntoView()")
+            time.sleep(1.0)  # let the status and plots render
+            (ROOT / "artifacts").mkdir(exist_ok=True)
+            page.screenshot(path=str(ROOT / "artifacts" / "studio.png"))
+
+            # W makes the commanded forward speed positive.
+            page.evaluate("() => document.activeElement && document.activeElement.blur()")  # no input has focus
+            press_until(page, "W", lambda: session.command.vx_mps > 0.0)
+        finally:
+            browser.close()
+    hosts = {urlparse(u).hostname for u in requests if urlparse(u).scheme in ("http", "https", "ws", "wss")}
+    assert hosts == {"127.0.0.1"}, f"requests left the machine: {sorted(hosts)}"
