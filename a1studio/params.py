@@ -144,7 +144,9 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
         ParamSpec("l1.q_position", 30.0, "", 0.1, 1000.0, "Q position weight",
                   "Weight of the position block of Q relative to the rate block; larger adapts to height and "
                   "attitude errors faster.", step=1.0),
-        ParamSpec("l1.alpha_bound", 20.0, "", 0.0, 200.0, "alpha bound", "Projection bound |alpha_i|.", step=0.5),
+        ParamSpec("l1.alpha_bound", 2.0, "", 0.0, 200.0, "alpha bound",
+                  "Projection bound |alpha_i| (theta_hat = alpha_hat |eta| + beta_hat). Small: the |eta| term "
+                  "feeds the error back into the estimate and destabilises turning walks when large.", step=0.5),
         ParamSpec("l1.beta_bound", 30.0, "m/s^2 | rad/s^2", 0.0, 200.0, "beta bound",
                   "Projection bound |beta_i|.", step=0.5),
         # Gait and swing legs.

@@ -69,11 +69,15 @@ def _run(case: Case, controller: str) -> tuple[str, str, dict, np.ndarray]:
     return case.name, controller, result, trace.array()
 
 
-def _fmt(result: dict) -> str:
+def _fmt(result: dict, group: str) -> str:
     if result["fell"]:
         return f"fell at {result['simulated_s']:.1f} s"
-    return (f"z max {100 * result['z_err_max_m']:.1f} cm, final {100 * result['z_err_final_m']:.1f} cm, "
-            f"pitch max {result['pitch_err_max_deg']:.1f} deg")
+    text = (f"z max {100 * result['z_err_max_m']:.1f} cm, final {100 * result['z_err_final_m']:.1f} cm; "
+            f"pitch max {result['pitch_err_max_deg']:.1f} deg, roll max {result['roll_err_max_deg']:.1f} deg")
+    if group != "stand":
+        text += (f"; moved {result['forward_m']:+.2f} m fwd, {result['lateral_m']:+.2f} m left, "
+                 f"{result['yaw_change_deg']:+.0f} deg")
+    return text
 
 
 def write_report(out_dir: Path, all_cases: list[Case], results: dict, traces: dict, quick: bool) -> None:
@@ -99,8 +103,8 @@ def write_report(out_dir: Path, all_cases: list[Case], results: dict, traces: di
         "|---|---|---|---|",
     ]
     for case in all_cases:
-        lines.append(f"| {case.name} | {case.paper} | {_fmt(results[(case.name, 'baseline')])} | "
-                     f"{_fmt(results[(case.name, 'adaptive')])} |")
+        lines.append(f"| {case.name} | {case.paper} | {_fmt(results[(case.name, 'baseline')], case.group)} | "
+                     f"{_fmt(results[(case.name, 'adaptive')], case.group)} |")
     lines += ["", "Plots:", ""]
     for png in sorted(p.name for p in out_dir.glob("*.png")):
         lines.append(f"![{png}]({png})")
