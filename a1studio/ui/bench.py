@@ -1,0 +1,78 @@
+"""Studio benchmarks, called by `a1studio bench`: scene update cost and the loop's reach with streaming on.
+
+Speed numbers live here only (never in unit tests). Both run an in-process
+Viser server on a free port with one headless websocket client connected.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import socket
+import time
+from typing import Iterator
+
+import mujoco
+import numpy as np
+
+from a1studio.params import ParamStore, load_preset
+from a1studio.session import Session, SessionConfig
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig, scene_path
+from a1studio.ui.app import Studio, StudioConfig
+from a1studio.ui.headless import HeadlessClient
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextlib.contextmanager
+def _studio(paced: bool) -> Iterator[Studio]:
+    values = load_preset("iros2021")
+    session = Session(MujocoRobot(SimConfig()), ParamStore(values), SessionConfig(paced=paced))
+    studio = Studio(session, mujoco.MjModel.from_xml_path(str(scene_path("flat"))),
+                    StudioConfig(port=_free_port(), preset="iros2021"), values)
+    client = None
+    try:
+        client = HeadlessClient(studio.url)
+        yield studio
+    finally:
+        session.stop()
+        if client is not None:
+            client.close()
+        studio.close()
+
+
+def scene_update_ms_p50(updates: int = 300) -> float:
+    """Median wall time of one scene update of the whole robot [ms] (kinematics, every
+    body pose, overlays, one flushed window), with the robot moving on every update."""
+    with _studio(paced=True) as studio:
+        base = studio.session.frame
+        cost_s = np.zeros(updates)
+        for k in range(updates):
+            qpos = base.qpos.copy()
+            qpos[0] += 0.001 * k
+            qpos[7:19] += 0.05 * np.sin(0.1 * k + np.arange(12))
+            frame = dataclasses.replace(base, qpos=qpos, tick=k)
+            t0 = time.perf_counter()
+            studio.scene.update(frame)
+            cost_s[k] = time.perf_counter() - t0
+        return float(np.median(cost_s) * 1e3)
+
+
+def studio_rtf(duration_s: float = 4.0) -> float:
+    """Real-time factor the unpaced control loop reaches while the studio streams the scene,
+    plots and status to one connected headless client."""
+    with _studio(paced=False) as studio:
+        session = studio.session
+        session.start()
+        time.sleep(0.5)  # warm up
+        sim0, wall0 = session.stats().sim_time_s, time.perf_counter()
+        time.sleep(duration_s)
+        return (session.stats().sim_time_s - sim0) / (time.perf_counter() - wall0)
+
+
+if __name__ == "__main__":
+    print({"scene_update_ms_p50": round(scene_update_ms_p50(), 3), "studio_rtf": round(studio_rtf(), 2)})
