@@ -9,7 +9,7 @@
   that acknowledges it (the bridge applied it), measured on this process's
   clock; returns its 99th percentile in milliseconds.
 
-Numbers, not pass/fail: `a1studio bench` reports them.
+Numbers, not pass/fail: `a1studio bench` reports them through `bench_figures`.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import subprocess
 import sys
 import threading
 import time
-from typing import Iterator
+from typing import Callable, Iterator
 
 import numpy as np
 import zenoh
@@ -148,18 +148,25 @@ def zenoh_loop_cmd_age_ms_p99(duration_s: float = 10.0) -> float:
     return float(np.percentile(1e3 * age_s, 99))
 
 
+def bench_figures(quick: bool = False, log: Callable[[str], None] = lambda _: None) -> dict:
+    """The zenoh section of `a1studio bench` (`quick`: short runs for a smoke test)."""
+    log("zenoh: 200-byte ping-pong between two processes")
+    p50, p99 = zenoh_rtt_us(samples=300 if quick else 2000)
+    log("zenoh: 500 Hz closed loop against a sim bridge")
+    age_ms = zenoh_loop_cmd_age_ms_p99(duration_s=2.0 if quick else 10.0)
+    return {"zenoh_rtt_us_p50": p50, "zenoh_rtt_us_p99": p99, "zenoh_loop_cmd_age_ms_p99": age_ms}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m a1studio.link.bench")
     sub = parser.add_subparsers(dest="what", required=True)
     echo = sub.add_parser("echo", help="serve the far end of the ping-pong")
     echo.add_argument("--listen", required=True)
-    sub.add_parser("run", help="print both figures")
+    sub.add_parser("run", help="print the figures (as `a1studio bench --only zenoh` does)")
     args = parser.parse_args(argv)
     if args.what == "echo":
         return _echo(args.listen)
-    p50, p99 = zenoh_rtt_us()
-    print(f"zenoh_rtt_us_p50 {p50:.0f}  zenoh_rtt_us_p99 {p99:.0f}  "
-          f"zenoh_loop_cmd_age_ms_p99 {zenoh_loop_cmd_age_ms_p99():.2f}")
+    print(bench_figures())
     return 0
 
 

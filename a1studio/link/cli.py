@@ -79,6 +79,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     a = subparsers.add_parser("arm", help="arm a bridge (clears a latched e-stop), or --disarm it")
     _link_flags(a)
     a.add_argument("--disarm", action="store_true", help="disarm instead: the bridge holds damping")
+    a.add_argument("--timeout", type=float, default=3.0, help="wait this long for the bridge to answer [s]")
     a.set_defaults(func=run_arm)
 
 
@@ -122,7 +123,7 @@ def run_bridge(args: argparse.Namespace) -> int:
     return 0
 
 
-def _session(command: str, args: argparse.Namespace) -> zenoh.Session:
+def _session(args: argparse.Namespace) -> zenoh.Session:
     if not args.connect and not args.listen:
         raise ValueError("--connect: give the bridge's endpoint, e.g. --connect tcp/127.0.0.1:7447")
     p.keys(args.robot_id)
@@ -155,7 +156,7 @@ def _wait_status(session: zenoh.Session, robot_id: str, timeout_s: float, want=l
 
 def run_status(args: argparse.Namespace) -> int:
     try:
-        session = _session("status", args)
+        session = _session(args)
     except ValueError as err:
         return _fail("status", str(err))
     try:
@@ -176,7 +177,7 @@ def run_status(args: argparse.Namespace) -> int:
 
 def run_estop(args: argparse.Namespace) -> int:
     try:
-        session = _session("estop", args)
+        session = _session(args)
     except ValueError as err:
         return _fail("estop", str(err))
     try:
@@ -197,15 +198,18 @@ def run_estop(args: argparse.Namespace) -> int:
 
 def run_arm(args: argparse.Namespace) -> int:
     try:
-        session = _session("arm", args)
+        session = _session(args)
     except ValueError as err:
         return _fail("arm", str(err))
+    key = p.keys(args.robot_id)["arm"]
+    ok: list = []
     try:
-        key = p.keys(args.robot_id)["arm"]
-        replies = list(session.get(key, payload=p.pack_arm(1, not args.disarm), timeout=3.0))
+        deadline = time.monotonic() + args.timeout
+        while not ok and time.monotonic() < deadline:  # the link may still be coming up
+            replies = session.get(key, payload=p.pack_arm(1, not args.disarm), timeout=0.5)
+            ok = [r.ok for r in replies if r.ok is not None]
     finally:
         session.close()
-    ok = [r.ok for r in replies if r.ok is not None]
     if not ok:
         return _fail("arm", f"no reply from {key} (is the bridge running?)", 1)
     status = p.unpack_status(ok[0].payload.to_bytes())
