@@ -20,6 +20,7 @@ from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.qp import BalanceQP
 from a1studio.params import load_preset
+from a1studio.scenarios import warm_up
 from a1studio.sim.mujoco_robot import MujocoRobot
 from a1studio.sim.payload import Payload
 
@@ -91,6 +92,8 @@ def _section(module_name: str, log: Callable[[str], None], quick: bool) -> dict:
 
 def run_bench(sections: tuple[str, ...] = SECTIONS, quick: bool = False,
               log: Callable[[str], None] = lambda _: None) -> dict:
+    log("warming up (numba compiles the control path on a first run)")
+    warm_up()
     figures: dict = {}
     if "controller" in sections:
         figures |= controller_figures(2.0 if quick else 10.0, log)

@@ -50,3 +50,9 @@ def test_sideways_push_is_rejected(scenario):
 def test_a_hard_push_is_detected_as_a_fall(scenario):
     r = scenario(duration_s=3.0, pushes=[Push((0.0, 600.0, 0.0), 1.5, 0.4, point="top")])
     assert r["fell"]
+
+
+def test_standing_ignores_a_speed_command(scenario):
+    r = scenario(vx_mps=0.3, wz_radps=0.5, duration_s=3.0)
+    assert not r["fell"]
+    assert abs(r["forward_m"]) < 0.03 and abs(r["yaw_change_deg"]) < 2

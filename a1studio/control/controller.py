@@ -149,8 +149,10 @@ class Controller:
             self.trajectory.reset(est.pos_m, yaw, self.estimator.ground_height_m())
             self._swing_start = est.feet_world_m.copy()
             self._initialised = True
-        desired = self.trajectory.step(command.vx_mps, command.vy_mps, command.wz_radps, command.height_m,
-                                       gait.com_offset_m, self.estimator.ground_height_m(), est.pos_m, yaw, dt_s)
+        moving = gait.gait != "stand"  # standing holds still whatever the speed command
+        desired = self.trajectory.step(command.vx_mps * moving, command.vy_mps * moving, command.wz_radps * moving,
+                                       command.height_m, gait.com_offset_m, self.estimator.ground_height_m(),
+                                       est.pos_m, yaw, dt_s)
         eta, u1, mass_matrix, feet_from_com = control_law(
             est.pos_m, est.rot, est.vel_mps, est.omega_radps, est.feet_rel_m, desired.pos_m, desired.rot,
             desired.vel_mps, desired.yaw_rate_radps, cfg.kp, cfg.kd, cfg.mass_kg, cfg.inertia_body_kgm2,

@@ -10,7 +10,7 @@ import contextlib
 import dataclasses
 import socket
 import time
-from typing import Iterator
+from typing import Callable, Iterator
 
 import mujoco
 import numpy as np
@@ -74,5 +74,13 @@ def studio_rtf(duration_s: float = 4.0) -> float:
         return (session.stats().sim_time_s - sim0) / (time.perf_counter() - wall0)
 
 
+def bench_figures(quick: bool = False, log: Callable[[str], None] = lambda _: None) -> dict:
+    """The studio section of `a1studio bench` (`quick`: short runs for a smoke test)."""
+    log("studio: scene update of the whole robot")
+    scene_ms = scene_update_ms_p50(updates=100 if quick else 300)
+    log("studio: unpaced loop with one headless client connected")
+    return {"scene_update_ms_p50": scene_ms, "studio_rtf": studio_rtf(duration_s=2.0 if quick else 4.0)}
+
+
 if __name__ == "__main__":
-    print({"scene_update_ms_p50": round(scene_update_ms_p50(), 3), "studio_rtf": round(studio_rtf(), 2)})
+    print(bench_figures())

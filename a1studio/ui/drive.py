@@ -5,7 +5,9 @@ step and, once no key or pad input has come for `hold_s`, the command decays
 linearly back to zero over `decay_s`. A value typed into a slider is not a
 drive input and stays where it is put. Axes: vx (forward, heading frame)
 [m/s], vy (left) [m/s], wz (yaw rate, counter-clockwise) [rad/s]; their
-limits come from the registry.
+limits come from the registry. The controller holds still in `stand`
+whatever the speed command, so a drive input given while standing also
+switches the gait to `walk` (a person pressing W expects the robot to go).
 """
 
 from __future__ import annotations
@@ -71,6 +73,8 @@ class DriveInput:
     def _set(self, axis: str, value: float, now_s: float | None) -> None:
         with self._lock:
             self._last_input_s[axis] = time.monotonic() if now_s is None else now_s
+        if value != 0.0 and self.session.params["command.gait"] == "stand":
+            self.session.set_param("command.gait", "walk")
         self.session.set_param(AXIS_PARAMS[axis], max(min(value, spec(AXIS_PARAMS[axis]).hi),
                                                       spec(AXIS_PARAMS[axis]).lo))
 
