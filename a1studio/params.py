@@ -156,7 +156,7 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
                   step=0.01),
         ParamSpec("gait.swing_height_m", 0.08, "m", 0.02, 0.15, "Swing height", "Foot lift during swing.",
                   step=0.005),
-        ParamSpec("gait.com_shift", 0.5, "", 0.0, 1.0, "COM shift",
+        ParamSpec("gait.com_shift", 0.35, "", 0.0, 1.0, "COM shift",
                   "Walk: how far the trunk moves toward the safe region of the support triangle (0 none, 1 full)."),
         ParamSpec("gait.raibert_k_s", 0.03, "s", 0.0, 0.2, "Raibert gain",
                   "Foothold correction per unit velocity error.", step=0.005),
