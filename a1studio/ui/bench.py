@@ -45,21 +45,26 @@ def _studio(paced: bool) -> Iterator[Studio]:
         studio.close()
 
 
-def scene_update_ms_p50(updates: int = 300) -> float:
-    """Median wall time of one scene update of the whole robot [ms] (kinematics, every
-    body pose, overlays, one flushed window), with the robot moving on every update."""
+def scene_update_ms(updates: int = 300) -> tuple[float, float]:
+    """Median wall time [ms] of one pose update of the whole robot (kinematics, every body
+    pose, overlays, one flushed window) and of one whole scene update including the
+    camera following the robot for the connected client; the robot moves 5 mm a frame."""
     with _studio(paced=True) as studio:
         base = studio.session.frame
-        cost_s = np.zeros(updates)
-        for k in range(updates):
+        pose_s, whole_s = np.zeros(updates), np.zeros(updates)
+        for k in range(2 * updates):
             qpos = base.qpos.copy()
-            qpos[0] += 0.001 * k
+            qpos[0] += 0.005 * k
             qpos[7:19] += 0.05 * np.sin(0.1 * k + np.arange(12))
             frame = dataclasses.replace(base, qpos=qpos, tick=k)
             t0 = time.perf_counter()
-            studio.scene.update(frame)
-            cost_s[k] = time.perf_counter() - t0
-        return float(np.median(cost_s) * 1e3)
+            if k % 2:
+                studio.scene.update(frame)
+                whole_s[k // 2] = time.perf_counter() - t0
+            else:
+                studio.scene.pose(frame)
+                pose_s[k // 2] = time.perf_counter() - t0
+        return float(np.median(pose_s) * 1e3), float(np.median(whole_s) * 1e3)
 
 
 def studio_rtf(duration_s: float = 4.0) -> float:
@@ -77,9 +82,10 @@ def studio_rtf(duration_s: float = 4.0) -> float:
 def bench_figures(quick: bool = False, log: Callable[[str], None] = lambda _: None) -> dict:
     """The studio section of `a1studio bench` (`quick`: short runs for a smoke test)."""
     log("studio: scene update of the whole robot")
-    scene_ms = scene_update_ms_p50(updates=100 if quick else 300)
+    pose_ms, whole_ms = scene_update_ms(updates=100 if quick else 300)
     log("studio: unpaced loop with one headless client connected")
-    return {"scene_update_ms_p50": scene_ms, "studio_rtf": studio_rtf(duration_s=2.0 if quick else 4.0)}
+    return {"scene_update_ms_p50": pose_ms, "scene_update_with_camera_ms_p50": whole_ms,
+            "studio_rtf": studio_rtf(duration_s=2.0 if quick else 4.0)}
 
 
 if __name__ == "__main__":

@@ -106,7 +106,12 @@ class StudioScene:
 
     # -- one frame -----------------------------------------------------------------------
     def update(self, frame: Frame) -> None:
-        """Pose everything from `frame` and send it as one window."""
+        """Pose everything from `frame`, send it as one window, then move following cameras."""
+        self.pose(frame)
+        self._move_cameras(self.server.get_clients())
+
+    def pose(self, frame: Frame) -> None:
+        """Pose the robot and the overlays from `frame` and send them as one flushed window."""
         d = self.data
         d.qpos[:19] = frame.qpos
         mujoco.mj_kinematics(self.model, d)
@@ -118,7 +123,6 @@ class StudioScene:
             self._draw_grf(frame)
             self._draw_desired(frame)
             self.mujoco_scene.update_from_mjdata(d)  # sends the bodies and flushes the window
-        self._move_cameras(self.server.get_clients())
         self.updates += 1
 
     def _draw_payload(self, frame: Frame) -> None:
