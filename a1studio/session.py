@@ -14,6 +14,20 @@ streamer, tests) talks to it through thread-safe entry points:
 - telemetry goes out through a preallocated ring buffer (`Telemetry`), and
   the latest pose for the scene through an immutable `Frame`.
 
+Arming: the loop sends the controller's commands only while the session is
+armed. An embedded simulation starts armed (there is nothing to protect); a
+robot over a link (`LinkedRobot`, e.g. the zenoh bridge) starts disarmed and
+is armed by an explicit `arm()`. `disarm()` and `estop()` take effect at
+once from any thread: the link is told right away, and the loop stops sending
+commands at the next tick. While disarmed the embedded simulation holds
+damping (q_des = q, kp = 0, small kd), as the bridge does; a linked robot is
+only polled for its state. An e-stop latches until the next `arm()`.
+
+A failure of the robot I/O (a `LinkError`, a timeout) never ends the loop: it
+is shown once in the page, and the exchange is retried every `retry_s`. When
+the link says the robot no longer accepts commands (e-stopped or disarmed on
+the robot side), the session disarms too and waits for a new arm.
+
 Units: seconds, metres, newtons, radians; forces and positions in the world
 frame (the simulation's, or the estimator's odometry frame on hardware).
 """
@@ -26,7 +40,7 @@ import queue
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -34,7 +48,7 @@ from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.params import ParamStore, Value, spec
-from a1studio.robot import RobotBackend
+from a1studio.robot import JointCommand, RobotBackend
 from a1studio.sim.payload import Payload
 from a1studio.sim.push import PUSH_DIRECTIONS, Push
 
@@ -151,6 +165,35 @@ class SessionConfig:
     telemetry_every_ticks: int = 5
     frame_every_ticks: int = 5
     max_lag_s: float = 0.05  # further behind real time than this: count an overrun, drop the lag
+    link_poll_s: float = 0.02  # disarmed over a link: read the latest state this often
+    retry_s: float = 0.2  # after a failed exchange, wait this long before the next one
+
+
+@runtime_checkable
+class LinkedRobot(Protocol):
+    """A robot behind a link with its own safety gate (the zenoh bridge): it must be
+    armed to accept commands, and reports the link's health."""
+
+    def arm(self) -> object: ...
+    def disarm(self) -> object: ...
+    def estop(self, source: str = "ui") -> None: ...
+    def link_status(self) -> dict: ...
+
+
+@dataclass(frozen=True)
+class Arming:
+    """Whether the loop sends the controller's commands, and why not."""
+
+    armed: bool
+    estopped: bool
+    reason: str  # why the session is disarmed ("" when armed)
+
+
+def robot_capabilities(kind: str, embedded: bool) -> frozenset[str]:
+    """What the page may offer for a robot: "sim" (payload, pushes, reset of the
+    physics) for a simulated robot, wherever it runs; "embedded" (speed, pause,
+    single step) when the simulation runs inside this process."""
+    return frozenset({"sim"} if kind == "sim" else set()) | frozenset({"embedded"} if embedded else set())
 
 
 @dataclass(frozen=True)
@@ -220,6 +263,14 @@ class Session:
         self.clients = 0
         self.tick = 0
         self.payload_on = True
+        self._payload_sent: Payload | None = None  # what the robot carries; None: unknown (send ours)
+        self._link = robot if isinstance(robot, LinkedRobot) else None
+        self._arming_lock = threading.Lock()
+        self._arming = Arming(armed=self._link is None, estopped=False,
+                              reason="" if self._link is None else "not armed yet: click Arm")
+        self._arming_epoch = 0  # counts stops, so an arm that raced a stop is undone
+        self.link_error = ""  # the last robot I/O failure, "" once exchanges work again
+        self.link_failures = 0
         values = params.snapshot()
         self.controller = Controller(ControllerConfig.from_values(values))
         self.command = _command_from(values)
@@ -268,6 +319,69 @@ class Session:
     @property
     def has_sim_extras(self) -> bool:
         return self.robot.kind == "sim" and hasattr(self.robot, "set_payload") and hasattr(self.robot, "add_push")
+
+    @property
+    def capabilities(self) -> frozenset[str]:
+        """See `robot_capabilities`."""
+        return robot_capabilities(self.robot.kind if self.has_sim_extras else "real", self._link is None)
+
+    @property
+    def arming(self) -> Arming:
+        return self._arming
+
+    def link_status(self) -> dict | None:
+        """The link's health (see `LinkedRobot`), or None for an embedded robot."""
+        return self._link.link_status() if self._link is not None else None
+
+    # -- arming (any thread; stops act at once) ---------------------------------------
+    def arm(self) -> None:
+        """Let the loop drive the robot (clears a latched e-stop). Over a link the robot
+        is armed first (raises LinkError when it does not answer); the controller
+        starts afresh from the current state at the next tick boundary."""
+        with self._arming_lock:
+            if self._arming.armed:
+                self.messages.add("info", "already armed")
+                return
+            epoch = self._arming_epoch
+        if self._link is not None:
+            self._link.arm()
+
+        def apply() -> None:
+            with self._arming_lock:
+                raced = self._arming_epoch != epoch
+                if not raced:
+                    self._arming = Arming(armed=True, estopped=False, reason="")
+                estopped = self._arming.estopped
+            if raced:  # a stop came in while the robot was being armed: the stop wins
+                if self._link is not None:
+                    self._link.estop("ui") if estopped else self._link.disarm()
+                raise RuntimeError("arming cancelled: a stop came in at the same time")
+            self.controller.reset()
+            self._pacer.rebase(self._state.time_s)
+            self.messages.add("info", "armed: the controller drives the robot")
+        self.post("arm", apply)
+
+    def disarm(self, reason: str = "disarmed") -> None:
+        """Stop driving the robot now: it holds damping. Over a link the robot is
+        told at once (raises LinkError if it does not answer; its watchdog then
+        damps it anyway, since no command follows)."""
+        self._stop_driving(reason, estop=False)
+        if self._link is not None:
+            self._link.disarm()
+
+    def estop(self, reason: str = "E-STOP pressed") -> None:
+        """Latch an emergency stop: damping until the next `arm()`."""
+        self._stop_driving(reason, estop=True)
+        if self._link is not None:
+            self._link.estop("ui")
+
+    def _stop_driving(self, reason: str, estop: bool) -> None:
+        with self._arming_lock:
+            self._arming_epoch += 1
+            estopped = estop or self._arming.estopped
+            self._arming = Arming(armed=False, estopped=estopped, reason=reason)
+        self.messages.add("warning", f"{'E-STOP latched' if estop else 'disarmed'}: {reason} "
+                                     f"(the robot holds damping until armed)")
 
     # -- entry points for UI threads ----------------------------------------------
     def set_param(self, name: str, value: object) -> tuple[Value, bool]:
@@ -381,6 +495,10 @@ class Session:
         self._pacer.rebase(self._state.time_s)
         while not self._stop.is_set():
             self._apply_pending()
+            if self._link is not None and not self._arming.armed:
+                self._poll_link()
+                self._idle(self.config.link_poll_s)
+                continue
             if self.paused:
                 if self._steps_requested > 0:
                     self._steps_requested -= 1
@@ -399,19 +517,65 @@ class Session:
                 if -ahead_s > self.config.max_lag_s:
                     self._counters.overruns += 1
                     self._pacer.rebase(self._state.time_s)
+            self._guarded_tick()
+
+    def _idle(self, wait_s: float) -> None:
+        """Wait (woken early by a posted action or a stop), then resume pacing from now."""
+        self._wake.wait(wait_s)
+        self._wake.clear()
+        self._pacer.rebase(self._state.time_s)
+
+    def _guarded_tick(self) -> None:
+        try:
             self._tick()
+        except Exception as err:  # the robot I/O failed: shown, retried, never fatal
+            self._robot_failed(err)
+            self._idle(self.config.retry_s)
+            return
+        if self.link_error:
+            self.link_error = ""
+            self.messages.add("info", "robot link: exchanges work again")
+
+    def _poll_link(self) -> None:
+        """Disarmed over a link: send nothing, keep the latest state (and the scene) fresh."""
+        try:
+            self._state = self.robot.read_state()
+        except Exception as err:
+            self._robot_failed(err)
+            return
+        self.controller.estimator.update(self._state, np.ones(4, bool), self.dt_s)  # re-initialised on arm
+        self.frame = self._make_frame()
+
+    def _robot_failed(self, err: Exception) -> None:
+        if self._link is not None and not self._arming.armed:
+            log.info("exchange ended by the disarm: %s", err)  # the robot refused the last command, as asked
+            return
+        text = f"robot link: {err}"
+        self.link_failures += 1
+        if text != self.link_error:
+            log.warning("%s", text, exc_info=err)
+            self.messages.add("error", text)
+        self.link_error = text
+        status = self.link_status()
+        if status is not None and (status.get("estopped") or status.get("armed") is False):
+            self._stop_driving(f"the robot stopped accepting commands (mode {status.get('mode')}, e-stopped "
+                               f"{status.get('estopped')})", estop=bool(status.get("estopped")))
 
     def _tick(self) -> None:
         t0 = time.perf_counter()
-        joint_command = self.controller.step(self._state, self.command, self.dt_s)
+        armed = self._arming.armed
+        if armed:
+            joint_command = self.controller.step(self._state, self.command, self.dt_s)
+        else:  # embedded and disarmed (a linked robot is polled instead): hold damping, like the bridge
+            joint_command = JointCommand.damping(self._state.q_rad)
         self._state = self.robot.exchange(joint_command)
         c = self._counters
         c.tick_cost_s[self.tick % len(c.tick_cost_s)] = time.perf_counter() - t0
         self.tick += 1
         out = self.controller.output
-        c.qp_failures += not out.qp_solved
-        c.saturation_ticks += out.saturated_joints > 0
-        if self.tick % self.config.telemetry_every_ticks == 0:
+        c.qp_failures += armed and not out.qp_solved
+        c.saturation_ticks += armed and out.saturated_joints > 0
+        if armed and self.tick % self.config.telemetry_every_ticks == 0:
             self._record()
         if self.tick % self.config.frame_every_ticks == 0:
             self.frame = self._make_frame()
@@ -458,8 +622,9 @@ class Session:
         wanted = Payload(float(v["payload.mass_kg"]) if self.payload_on else 0.0,
                          (float(v["payload.offset_x_m"]), float(v["payload.offset_y_m"]),
                           float(v["payload.offset_z_m"])))
-        if wanted != self.robot.payload.current:  # type: ignore[attr-defined]
+        if wanted != self._payload_sent:
             self.robot.set_payload(wanted)  # type: ignore[attr-defined]
+            self._payload_sent = wanted
 
     def _request_steps(self, ticks: int) -> None:
         self._steps_requested += max(int(ticks), 0)
@@ -472,6 +637,9 @@ class Session:
         self._require_sim("reset")
         self._state = self.robot.reset()  # type: ignore[attr-defined]
         self.controller.reset()
+        self.push_log.clear()  # the sim clock starts again at zero
+        self._payload_sent = None  # a sim bridge drops the payload on reset: put ours back
+        self._sync_payload()
         self.telemetry.clear()
         self._counters.rtf_samples.clear()
         self._pacer.rebase(self._state.time_s)
@@ -486,13 +654,10 @@ class Session:
 
     def _make_frame(self) -> Frame:
         out = self.controller.output
-        push_force = np.zeros(3)
-        push_point = "center"
-        if self.has_sim_extras:
-            push_force = np.asarray(self.robot.active_push_force_n(), dtype=float)  # type: ignore[attr-defined]
-            if self.push_log:
-                push_point = self.push_log[-1].point
-        payload = self.robot.payload.current if self.has_sim_extras else Payload()  # type: ignore[attr-defined]
+        pushes = list(self.push_log)
+        push_force = sum((p.force_at(self._state.time_s) for p in pushes), np.zeros(3))
+        push_point = pushes[-1].point if pushes else "center"
+        payload = self._payload_sent or Payload()
         return Frame(self._state.time_s, self.tick, self._trunk_qpos(), np.array(out.forces_n),
                      np.array(out.contact), np.array(out.desired_pos_m), float(out.desired_yaw_rad),
                      push_force, push_point, payload)

@@ -6,7 +6,10 @@ preset differences and widget values at `status_hz`; it only reads the
 session (its latest `Frame`, the telemetry ring, the stats) and never
 touches the robot or the controller. Every browser sees the same GUI and
 robot; each has its own camera and its own "Follow robot" switch. The
-session keeps running when browsers leave.
+session keeps running when browsers leave, except that the browser which
+armed the robot holds a deadman (see `ui/robot_link.py`). Panels and entries
+the robot cannot use (payload and pushes on a real robot, speed and pause
+behind a link) are left out (`visible_panels`).
 """
 
 from __future__ import annotations
@@ -25,10 +28,12 @@ from a1studio.params import PRESETS_DIR, Value
 from a1studio.session import Session
 from a1studio.ui.actions import ACTIONS
 from a1studio.ui.drive import DriveInput, build_joystick
-from a1studio.ui.panel_spec import PANELS_DIR, ActionEntry, BlockEntry, FolderEntry, ParamEntry, PanelSpec, load_panels
+from a1studio.ui.panel_spec import (PANELS_DIR, ActionEntry, BlockEntry, FolderEntry, ParamEntry, PanelSpec,
+                                    load_panels, visible_panels)
 from a1studio.ui.plots import Plots
 from a1studio.ui.presets import PresetsBlock
 from a1studio.ui.push import PushPresetsBlock
+from a1studio.ui.robot_link import RobotLinkBlock
 from a1studio.ui.scene import CAMERA_OFFSET_M, StudioScene
 from a1studio.ui.status import MessagesBlock, StatusBlock, build_simulation
 from a1studio.ui.widgets import Guard, ParamBinder
@@ -36,7 +41,7 @@ from a1studio.ui.widgets import Guard, ParamBinder
 log = logging.getLogger(__name__)
 
 BLOCKS = {"status", "messages", "simulation", "joystick", "payload_toggle", "push_presets", "plots", "presets",
-          "overlays"}
+          "overlays", "robot_link"}
 
 
 class Updatable(Protocol):
@@ -76,7 +81,8 @@ class Studio:
         self._status: list[Updatable] = []
         self.plots: Plots | None = None
         self.presets: PresetsBlock | None = None
-        for panel in load_panels(set(ACTIONS), BLOCKS, config.panels_dir):
+        self.robot_link: RobotLinkBlock | None = None
+        for panel in visible_panels(load_panels(set(ACTIONS), BLOCKS, config.panels_dir), session.capabilities):
             self._build_panel(panel)
         self.server.on_client_connect(self._on_connect)
         self.server.on_client_disconnect(self._on_disconnect)
@@ -143,6 +149,9 @@ class Studio:
             self.presets = PresetsBlock(gui, session, guard, self.config.presets_dir, self.config.preset,
                                         self._preset_values)
             self._status.append(self.presets)
+        elif block == "robot_link":
+            self.robot_link = RobotLinkBlock(gui, session, guard)
+            self._status.append(self.robot_link)
         elif block == "overlays":
             overlays = self.scene.overlays
             grf = gui.add_checkbox("Ground reaction forces", initial_value=overlays.grf)
@@ -160,6 +169,8 @@ class Studio:
         self.scene.follow(client, True)
 
     def _on_disconnect(self, client: viser.ClientHandle) -> None:
+        if self.robot_link is not None:
+            self.guard("deadman", self.robot_link.client_left)(client.client_id)
         self.scene.forget(client.client_id)
         self.session.clients = len(self.server.get_clients())
 

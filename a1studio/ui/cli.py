@@ -52,7 +52,8 @@ def open_robot(args: argparse.Namespace) -> Iterator[RobotBackend]:
     if args.robot == "zenoh":
         from a1studio.link.client import open_zenoh_robot
 
-        with open_zenoh_robot(args.connect, args.listen, args.robot_id) as robot:
+        # The studio arms on an explicit click in the page, never on its own.
+        with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=False) as robot:
             yield robot
     else:
         robot = MujocoRobot(SimConfig(terrain=args.terrain, seed=args.seed))
@@ -60,6 +61,13 @@ def open_robot(args: argparse.Namespace) -> Iterator[RobotBackend]:
             yield robot
         finally:
             robot.close()
+
+
+def scene_terrain(args: argparse.Namespace, robot: RobotBackend) -> str:
+    """The terrain to draw: the sim bridge's own (from its `info`), flat for a real robot."""
+    if args.robot != "zenoh":
+        return args.terrain
+    return str(robot.info.get("terrain", "flat"))  # type: ignore[attr-defined]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -71,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         with open_robot(args) as robot:
             session = Session(robot, ParamStore(preset_values), SessionConfig(speed=args.speed))
-            model = mujoco.MjModel.from_xml_path(str(scene_path(args.terrain)))
+            model = mujoco.MjModel.from_xml_path(str(scene_path(scene_terrain(args, robot))))
             studio = Studio(session, model, StudioConfig(host=args.host, port=args.port, preset=args.preset),
                             preset_values)
             session.start()

@@ -16,6 +16,11 @@ A spec is a TOML file in `web_panels/`:
     folder = "K_P"            # a sub-folder of parameters
     params = ["pd.kp_x", "pd.kp_y"]
     widget = "slider"         # optional, for param and folder entries
+    requires = ["sim"]        # optional, on a panel or an entry: shown only for such a robot
+
+`requires` names robot capabilities (`CAPABILITIES`, see
+`a1studio.session.robot_capabilities`); `visible_panels` drops what the
+session's robot cannot do, so a real robot never shows a payload slider.
 
 Ranges, units, labels and defaults are never written here: they come from
 the parameter registry (`a1studio.params`).
@@ -24,7 +29,7 @@ the parameter registry (`a1studio.params`).
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from a1studio.params import ParamError, SPECS
@@ -35,22 +40,29 @@ WIDGETS_BY_KIND = {
     "bool": ("checkbox",),
     "choice": ("dropdown", "buttons"),
 }
+CAPABILITIES = {
+    "sim": "a simulated robot (payload, pushes, reset of the physics), embedded or behind a bridge",
+    "embedded": "the simulation runs in the studio (speed, pause, single step)",
+}
 
 
 @dataclass(frozen=True)
 class ParamEntry:
     name: str
     widget: str
+    requires: frozenset[str] = frozenset()
 
 
 @dataclass(frozen=True)
 class ActionEntry:
     action: str
+    requires: frozenset[str] = frozenset()
 
 
 @dataclass(frozen=True)
 class BlockEntry:
     block: str
+    requires: frozenset[str] = frozenset()
 
 
 @dataclass(frozen=True)
@@ -58,6 +70,7 @@ class FolderEntry:
     title: str
     params: tuple[ParamEntry, ...]
     expanded: bool = False
+    requires: frozenset[str] = frozenset()
 
 
 Entry = ParamEntry | ActionEntry | BlockEntry | FolderEntry
@@ -71,6 +84,14 @@ class PanelSpec:
     entries: tuple[Entry, ...] = field(default_factory=tuple)
     source: str = ""
     extra: dict = field(default_factory=dict)  # panel-specific tables (e.g. push presets)
+    requires: frozenset[str] = frozenset()
+
+
+def _requires(table: dict, where: str) -> frozenset[str]:
+    names = table.get("requires", [])
+    if not isinstance(names, list) or not all(isinstance(n, str) and n in CAPABILITIES for n in names):
+        raise ParamError(f"{where}: requires must be a list of {', '.join(sorted(CAPABILITIES))}, got {names!r}")
+    return frozenset(names)
 
 
 def _param_entry(name: object, widget: object, where: str) -> ParamEntry:
@@ -88,21 +109,22 @@ def _entry(table: dict, where: str, actions: set[str], blocks: set[str]) -> Entr
     keys = {"param", "action", "block", "folder"} & table.keys()
     if len(keys) != 1:
         raise ParamError(f"{where}: an entry needs exactly one of param, action, block or folder")
+    requires = _requires(table, where)
     if "param" in table:
-        return _param_entry(table["param"], table.get("widget"), where)
+        return replace(_param_entry(table["param"], table.get("widget"), where), requires=requires)
     if "action" in table:
         if table["action"] not in actions:
             raise ParamError(f"{where}: unknown action {table['action']!r} (known: {', '.join(sorted(actions))})")
-        return ActionEntry(table["action"])
+        return ActionEntry(table["action"], requires)
     if "block" in table:
         if table["block"] not in blocks:
             raise ParamError(f"{where}: unknown block {table['block']!r} (known: {', '.join(sorted(blocks))})")
-        return BlockEntry(table["block"])
+        return BlockEntry(table["block"], requires)
     params = table.get("params")
     if not isinstance(params, list) or not params:
         raise ParamError(f"{where}: folder {table['folder']!r} needs a non-empty params list")
     return FolderEntry(str(table["folder"]), tuple(_param_entry(p, table.get("widget"), where) for p in params),
-                       bool(table.get("expanded", False)))
+                       bool(table.get("expanded", False)), requires)
 
 
 def parse_panel(text: str, source: str, actions: set[str], blocks: set[str]) -> PanelSpec:
@@ -116,12 +138,18 @@ def parse_panel(text: str, source: str, actions: set[str], blocks: set[str]) -> 
     if not isinstance(entries, list):
         raise ParamError(f"{source}: entries must be an array of tables [[entries]]")
     parsed = tuple(_entry(e, f"{source} entry {i + 1}", actions, blocks) for i, e in enumerate(entries))
-    extra = {k: v for k, v in doc.items() if k not in ("title", "order", "expanded", "entries")}
+    extra = {k: v for k, v in doc.items() if k not in ("title", "order", "expanded", "entries", "requires")}
     return PanelSpec(doc["title"], float(doc.get("order", 100)), bool(doc.get("expanded", True)), parsed, source,
-                     extra)
+                     extra, _requires(doc, source))
 
 
 def load_panels(actions: set[str], blocks: set[str], directory: Path = PANELS_DIR) -> list[PanelSpec]:
     """Every `*.toml` in `directory`, validated, sorted by order."""
     panels = [parse_panel(p.read_text(), p.name, actions, blocks) for p in sorted(directory.glob("*.toml"))]
     return sorted(panels, key=lambda p: (p.order, p.title))
+
+
+def visible_panels(panels: list[PanelSpec], capabilities: frozenset[str]) -> list[PanelSpec]:
+    """The panels and entries whose `requires` the robot's capabilities satisfy."""
+    return [replace(panel, entries=tuple(e for e in panel.entries if e.requires <= capabilities))
+            for panel in panels if panel.requires <= capabilities]

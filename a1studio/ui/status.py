@@ -1,4 +1,5 @@
-"""The Status panel: loop readout, messages for the page, and the simulation controls."""
+"""The Status panel: loop readout, messages for the page, and the simulation controls (the link's
+readout is in the Robot panel, `ui/robot_link.py`)."""
 
 from __future__ import annotations
 
@@ -24,11 +25,6 @@ def status_markdown(session: Session) -> str:
         f"command vx {session.command.vx_mps:+.2f} m/s, vy {session.command.vy_mps:+.2f} m/s, "
         f"wz {session.command.wz_radps:+.2f} rad/s",
     ]
-    link = getattr(session.robot, "link_status", None)
-    if callable(link):
-        st = link()
-        lines.append(f"link **{st.get('state')}** · rtt {st.get('rtt_ms', 0):.2f} ms · mode {st.get('mode')} · "
-                     f"armed {st.get('armed')} · e-stop {st.get('estopped')}")
     return "  \n".join(lines)
 
 

@@ -1,0 +1,81 @@
+"""The Robot panel: a latching E-STOP, an explicit Arm, Disarm, the link readout, and the deadman.
+
+E-STOP and Disarm act at once (`Session.estop` / `Session.disarm`); Arm is
+the only way to let the controller drive the robot again. The browser that
+armed the robot holds the deadman: when it disconnects, the robot is
+disarmed (damping) immediately. Over a link the readout shows its state
+(connected / stale / lost), the round trip [ms] and the bridge's command age
+[ms], mode and flags.
+"""
+
+from __future__ import annotations
+
+import viser
+
+from a1studio.session import Session
+from a1studio.ui.widgets import Guard
+
+
+def _ms(value: float | None) -> str:
+    return "-" if value is None or value != value or value == float("inf") else f"{value:.1f} ms"
+
+
+def arming_markdown(session: Session) -> str:
+    a = session.arming
+    if a.armed:
+        return "🟢 **ARMED**: the controller drives the robot"
+    if a.estopped:
+        return f"🔴 **E-STOPPED** (latched until Arm): {a.reason}"
+    return f"🟡 **DISARMED** (damping): {a.reason}"
+
+
+def link_markdown(session: Session) -> str:
+    """The link readout, or a note that the robot runs in the studio."""
+    status = session.link_status()
+    if status is None:
+        return f"robot **{session.robot.kind}**, embedded (no link)"
+    marks = {"connected": "🟢", "stale": "🟡", "lost": "🔴"}
+    state = status.get("state")
+    lines = [
+        f"{marks.get(state, '')} link **{state}** · round trip {_ms(status.get('rtt_ms'))} · "
+        f"command age {_ms(status.get('cmd_age_ms'))}",
+        f"robot **{status.get('kind')}** · bridge mode **{status.get('mode')}** · armed {status.get('armed')} · "
+        f"e-stopped {status.get('estopped')}{'' if state == 'connected' else ' (last known)'}",
+    ]
+    if session.link_error:
+        lines.append(f"⛔ {session.link_error} (retrying; {session.link_failures} failure(s))")
+    return "  \n".join(lines)
+
+
+class RobotLinkBlock:
+    """The buttons and readout of the Robot panel; owns the deadman."""
+
+    def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard):
+        self.session = session
+        self.armed_by: int | None = None  # client id of the browser holding the deadman
+        gui.add_button("E-STOP", color="red", icon=viser.Icon.ALERT_OCTAGON,
+                       hint="Emergency stop: damping at once, latched until Arm").on_click(
+            guard("E-STOP", lambda _e: session.estop("E-STOP pressed in the page")))
+        gui.add_button("Arm", color="green", icon=viser.Icon.PLAYER_PLAY,
+                       hint="Let the controller drive the robot (clears an E-STOP). "
+                            "This browser then holds the deadman: closing it disarms the robot.").on_click(
+            guard("Arm", self._arm))
+        gui.add_button("Disarm", icon=viser.Icon.PLAYER_PAUSE, hint="Stop driving the robot: it holds damping").on_click(
+            guard("Disarm", lambda _e: session.disarm("Disarm pressed in the page")))
+        self.arming = gui.add_markdown(arming_markdown(session))
+        self.link = gui.add_markdown(link_markdown(session))
+
+    def _arm(self, event: viser.GuiEvent) -> None:
+        self.session.arm()
+        self.armed_by = event.client.client_id if event.client is not None else None
+
+    def client_left(self, client_id: int) -> None:
+        """Deadman: the browser that armed the robot is gone, so the robot stops being driven."""
+        if self.armed_by is None or client_id != self.armed_by:
+            return
+        self.armed_by = None  # disarm even if the arm is still pending: the stop cancels it
+        self.session.disarm("deadman: the browser that armed the robot disconnected")
+
+    def update(self) -> None:
+        self.arming.content = arming_markdown(self.session)
+        self.link.content = link_markdown(self.session)
