@@ -15,55 +15,22 @@ Numbers, not pass/fail: `a1studio bench` reports them through `bench_figures`.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import queue
 import signal
-import socket
-import subprocess
 import sys
 import threading
 import time
-from typing import Callable, Iterator
+from typing import Callable
 
 import numpy as np
 import zenoh
 
 from a1studio.link.config import LinkConfig, open_session
+from a1studio.processes import free_endpoint, ready_child
 
 PING_KEY, PONG_KEY = "a1studio/bench/ping", "a1studio/bench/pong"
 PAYLOAD_BYTES = 200
 READY_TIMEOUT_S = 30.0
 REPLY_TIMEOUT_S = 1.0
-
-
-def _free_endpoint() -> str:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return f"tcp/127.0.0.1:{s.getsockname()[1]}"
-
-
-@contextlib.contextmanager
-def _child(args: list[str], ready_prefix: str) -> Iterator[subprocess.Popen]:
-    proc = subprocess.Popen([sys.executable, "-m", *args], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                            text=True)
-    lines: queue.Queue[str] = queue.Queue()
-    threading.Thread(target=lambda: [lines.put(line) for line in proc.stdout], daemon=True).start()
-    try:
-        try:
-            line = lines.get(timeout=READY_TIMEOUT_S)
-        except queue.Empty:
-            line = ""
-        if not line.startswith(ready_prefix):
-            raise RuntimeError(f"{' '.join(args)} did not start (got {line!r})")
-        yield proc
-    finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGTERM)
-            try:
-                proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=5)
 
 
 def _echo(listen: str) -> int:
@@ -85,8 +52,8 @@ def _echo(listen: str) -> int:
 
 def zenoh_rtt_us(samples: int = 2000, warmup: int = 100) -> tuple[float, float]:
     """(p50, p99) round trip of a 200-byte message to another process and back [us]."""
-    endpoint = _free_endpoint()
-    with _child(["a1studio.link.bench", "echo", "--listen", endpoint], "echo ready"):
+    endpoint = free_endpoint()
+    with ready_child([sys.executable, "-m", "a1studio.link.bench", "echo", "--listen", endpoint], "echo ready"):
         session = open_session(LinkConfig(connect=[endpoint]))
         try:
             cond = threading.Condition()
@@ -132,9 +99,9 @@ def zenoh_loop_cmd_age_ms_p99(duration_s: float = 10.0) -> float:
     from a1studio.link.client import open_zenoh_robot
     from a1studio.scenarios import Scenario, parameter_values
 
-    endpoint = _free_endpoint()
+    endpoint = free_endpoint()
     bridge = ["a1studio.cli", "bridge", "--sim", "--state-hz", "500", "--listen", endpoint, "--robot-id", "bench"]
-    with _child(bridge, "bridge ready"), open_zenoh_robot([endpoint], [], "bench") as robot:
+    with ready_child([sys.executable, "-m", *bridge], "bridge ready"), open_zenoh_robot([endpoint], [], "bench") as robot:
         controller = Controller(ControllerConfig.from_values(parameter_values(Scenario())))
         command = Command(0.0, 0.0, 0.0, 0.28, "stand")
         state = robot.read_state()

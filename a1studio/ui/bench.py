@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import socket
 import time
 from typing import Callable, Iterator
 
@@ -16,16 +15,11 @@ import mujoco
 import numpy as np
 
 from a1studio.params import ParamStore, load_preset
+from a1studio.processes import free_port
 from a1studio.session import Session, SessionConfig
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig, scene_path
 from a1studio.ui.app import Studio, StudioConfig
 from a1studio.ui.headless import HeadlessClient
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @contextlib.contextmanager
@@ -33,7 +27,7 @@ def _studio(paced: bool) -> Iterator[Studio]:
     values = load_preset("iros2021")
     session = Session(MujocoRobot(SimConfig()), ParamStore(values), SessionConfig(paced=paced))
     studio = Studio(session, mujoco.MjModel.from_xml_path(str(scene_path("flat"))),
-                    StudioConfig(port=_free_port(), preset="iros2021"), values)
+                    StudioConfig(port=free_port(), preset="iros2021"), values)
     client = None
     try:
         client = HeadlessClient(studio.url)
