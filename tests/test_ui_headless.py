@@ -83,3 +83,31 @@ def test_save_preset_validates_the_name_and_shows_differences(studio, client, tm
     wait_until(lambda: (tmp_path / "stiffer_z.toml").exists(), what="the saved preset")
     assert "kd_z = 12.0" in (tmp_path / "stiffer_z.toml").read_text()
     wait_until(lambda: "Same as **stiffer_z**" in studio.presets.diff.content, what="no differences after save")
+
+
+def damping(command) -> bool:
+    return not command.tau_ff_nm.any() and not command.kp_nm_per_rad.any() and command.kd_nms_per_rad.all()
+
+
+def test_estop_holds_the_embedded_sim_in_damping_until_armed_and_the_arming_browser_is_the_deadman(studio):
+    session, robot = studio.session, studio.session.robot
+    assert session.arming.armed  # an embedded sim starts armed: nothing to protect
+    first = HeadlessClient(studio.url)
+    try:
+        first.send_gui_value("E-STOP", True)
+        wait_until(lambda: session.arming.estopped, what="the e-stop to latch")
+        wait_until(lambda: damping(robot.command), what="damping (no torque, kp 0, kd > 0)")
+        tick = session.tick
+        wait_until(lambda: session.tick > tick + 50, what="the sim to keep running in damping")
+        assert damping(robot.command) and session.arming.estopped  # latched
+        first.send_gui_value("Arm", True)
+        wait_until(lambda: session.arming.armed and robot.command.tau_ff_nm.any(), what="re-armed control")
+        second = HeadlessClient(studio.url)
+        second.close()  # a browser that did not arm leaves: nothing happens
+        wait_until(lambda: session.clients == 1, what="the second browser to leave")
+        assert session.arming.armed
+    finally:
+        first.close()
+    wait_until(lambda: not session.arming.armed, what="the deadman to disarm")
+    assert "deadman" in session.arming.reason and not session.arming.estopped
+    wait_until(lambda: damping(robot.command), what="damping after the deadman")

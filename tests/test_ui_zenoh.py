@@ -79,7 +79,7 @@ def test_arm_estop_and_deadman_over_zenoh():
             assert active.armed and session.arming.armed
             view = bridge_status_json(endpoint, rid)
             assert view["armed"] is True and view["mode"] == "active"
-            wait_until(lambda: "ARMED" in studio.robot_link.arming.content, what="the page to show armed")
+            wait_until(lambda: "**ARMED**" in studio.robot_link.arming.content, what="the page to show armed")
 
             client.send_gui_value("E-STOP", True)
             stopped = obs.wait_status(lambda s: s.estopped)
