@@ -103,6 +103,7 @@ def test_estop_holds_the_embedded_sim_in_damping_until_armed_and_the_arming_brow
         first.send_gui_value("Arm", True)
         wait_until(lambda: session.arming.armed and robot.command.tau_ff_nm.any(), what="re-armed control")
         second = HeadlessClient(studio.url)
+        wait_until(lambda: session.clients == 2, what="the second browser")
         second.close()  # a browser that did not arm leaves: nothing happens
         wait_until(lambda: session.clients == 1, what="the second browser to leave")
         assert session.arming.armed
