@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
         if args.robot == "zenoh":
             from a1studio.link.client import open_zenoh_robot
 
-            with open_zenoh_robot(args.connect, args.listen, args.robot_id) as robot:
+            with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=True) as robot:
                 result = run_scenario(scenario, progress=None if args.json else _progress, robot=robot)
         else:
             result = run_scenario(scenario, progress=None if args.json else _progress)

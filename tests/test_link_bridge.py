@@ -138,7 +138,7 @@ class Commander:
 
 @contextlib.contextmanager
 def robot(endpoint: str, robot_id: str) -> Iterator[ZenohRobot]:
-    with open_zenoh_robot([endpoint], [], robot_id) as r:
+    with open_zenoh_robot([endpoint], [], robot_id, auto_arm=True) as r:
         yield r
 
 

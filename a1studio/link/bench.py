@@ -101,7 +101,8 @@ def zenoh_loop_cmd_age_ms_p99(duration_s: float = 10.0) -> float:
 
     endpoint = free_endpoint()
     bridge = ["a1studio.cli", "bridge", "--sim", "--state-hz", "500", "--listen", endpoint, "--robot-id", "bench"]
-    with ready_child([sys.executable, "-m", *bridge], "bridge ready"), open_zenoh_robot([endpoint], [], "bench") as robot:
+    with ready_child([sys.executable, "-m", *bridge], "bridge ready"), \
+            open_zenoh_robot([endpoint], [], "bench", auto_arm=True) as robot:
         controller = Controller(ControllerConfig.from_values(parameter_values(Scenario())))
         command = Command(0.0, 0.0, 0.0, 0.28, "stand")
         state = robot.read_state()
