@@ -8,6 +8,7 @@ high percentile) of many samples, and ratios are taken within one run.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import json
 import sys
@@ -86,8 +87,10 @@ def controller_figures(duration_s: float, log: Callable[[str], None]) -> dict:
 
 
 def _section(module_name: str, log: Callable[[str], None], quick: bool) -> dict:
+    """One section's figures; whatever its servers print goes to stderr, keeping stdout for the JSON."""
     module = importlib.import_module(module_name)
-    return module.bench_figures(quick=quick, log=log)
+    with contextlib.redirect_stdout(sys.stderr):
+        return module.bench_figures(quick=quick, log=log)
 
 
 def run_bench(sections: tuple[str, ...] = SECTIONS, quick: bool = False,

@@ -51,66 +51,13 @@ from a1studio.params import ParamStore, Value, spec
 from a1studio.robot import JointCommand, RobotBackend
 from a1studio.sim.payload import Payload
 from a1studio.sim.push import PUSH_DIRECTIONS, Push
+from a1studio.telemetry import TELEMETRY_COLUMNS, Telemetry
 
 log = logging.getLogger(__name__)
 
 SPEED_MIN, SPEED_MAX = 0.25, 4.0
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
 _LIVE_GROUPS = ("command", "payload", "push")  # read every change; never reconfigure the controller
-
-AXES6 = ("x", "y", "z", "roll", "pitch", "yaw")
-TELEMETRY_COLUMNS: tuple[str, ...] = (
-    ("t",)
-    + tuple(f"eta_{a}" for a in AXES6) + tuple(f"eta_d{a}" for a in AXES6)
-    + tuple(f"eta_hat_{a}" for a in AXES6) + tuple(f"eta_hat_d{a}" for a in AXES6)
-    + tuple(f"theta_hat_{a}" for a in AXES6)
-    + tuple(f"u2_{a}" for a in AXES6)
-    + ("height_des_m", "height_m", "pitch_des_rad", "pitch_rad")
-    + ("fz_FR_n", "fz_FL_n", "fz_RR_n", "fz_RL_n")
-    + ("vx_cmd_mps", "vx_mps", "adaptive", "saturated_joints")
-)
-
-
-class Telemetry:
-    """A fixed-size ring of telemetry rows (one float per `TELEMETRY_COLUMNS` entry).
-
-    The loop writes one row every few ticks; readers get a chronological copy.
-    """
-
-    def __init__(self, capacity_rows: int, columns: tuple[str, ...] = TELEMETRY_COLUMNS):
-        self.columns = columns
-        self.index = {name: i for i, name in enumerate(columns)}
-        self._rows = np.zeros((capacity_rows, len(columns)))
-        self._count = 0
-        self._lock = threading.Lock()
-
-    @property
-    def capacity(self) -> int:
-        return self._rows.shape[0]
-
-    @property
-    def count(self) -> int:
-        """Rows written since the last clear."""
-        return self._count
-
-    def write(self, row: np.ndarray) -> None:
-        with self._lock:
-            self._rows[self._count % self.capacity] = row
-            self._count += 1
-
-    def clear(self) -> None:
-        with self._lock:
-            self._count = 0
-
-    def latest(self, rows: int | None = None) -> np.ndarray:
-        """The newest `rows` rows (all kept rows by default), oldest first."""
-        with self._lock:
-            kept = min(self._count, self.capacity)
-            n = kept if rows is None else min(rows, kept)
-            end = self._count % self.capacity
-            idx = (np.arange(end - n, end)) % self.capacity
-            return self._rows[idx].copy()
-
 
 @dataclass(frozen=True)
 class Frame:

@@ -40,3 +40,12 @@ def test_bad_flag_values_exit_nonzero_with_one_line_naming_the_flag(args, flag):
     assert p.returncode == 2
     lines = [line for line in p.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and flag in lines[0], p.stderr
+
+
+def test_bench_prints_every_controller_figure_as_json():
+    p = run("bench", "--only", "controller", "--quick", "--json")
+    assert p.returncode == 0, p.stderr
+    figures = json.loads(p.stdout)
+    for key in ("qp_solve_us_p50", "baseline_tick_us_p50", "baseline_tick_us_p99", "adaptive_tick_us_p50",
+                "adaptive_tick_us_p99", "closed_loop_rtf"):
+        assert figures[key] > 0, key

@@ -1,7 +1,7 @@
 """Live uPlot charts of the controller internals over a sliding window.
 
 Each plot reads named columns of the session's telemetry ring
-(`a1studio.session.TELEMETRY_COLUMNS`), decimated to about `POINTS` points
+(`a1studio.telemetry.TELEMETRY_COLUMNS`), decimated to about `POINTS` points
 over `WINDOW_S`, and is re-sent whole (uPlot takes full arrays). Six-axis
 plots have an "axes" selector (all, linear x y z, angular roll pitch yaw)
 that hides series; the η plot can show the error e, its rate ė, or the
@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import viser
 
-from a1studio.session import AXES6, Session
+from a1studio.session import Session
+from a1studio.telemetry import AXES6
 from a1studio.ui.widgets import Guard
 
 WINDOW_S = 10.0
