@@ -119,6 +119,8 @@ class GaitScheduler:
         self._ramp_s = 0.0  # time left in a return-to-centre ramp
         self._ramp_total_s = 0.0
         self._transitions = walk_transition_points()
+        self._transition_list = self._transitions.tolist()
+        self._offsets = self.current.offsets.tolist()
         self.backward = False
         self._requested_backward = False
         self.com_shift = 0.5
@@ -128,12 +130,14 @@ class GaitScheduler:
 
     def request(self, gait: str, backward: bool = False) -> None:
         """Ask for a gait; `backward` picks the walk order for walking backward."""
-        pattern(gait)  # validates the name
+        if gait not in GAITS:
+            raise ValueError(f"unknown gait {gait!r} (choose from {', '.join(GAITS)})")
         self.requested = gait
         self._requested_backward = backward
 
     def reset(self) -> None:
         self.current, self.requested, self.phase = pattern("stand"), "stand", 0.0
+        self._offsets = self.current.offsets.tolist()
         self._lead_in_s = self._ramp_s = 0.0
         self._offset = np.zeros(2)
 
@@ -141,7 +145,9 @@ class GaitScheduler:
         previous = self.current.name
         self.backward = self._requested_backward
         self.current = pattern(gait, self.backward)
+        self._offsets = self.current.offsets.tolist()
         self._transitions = walk_transition_points(WALK_ORDER_BACKWARD if self.backward else WALK_ORDER)
+        self._transition_list = self._transitions.tolist()
         self.phase = 0.0
         if gait == "walk":
             self._lead_in_s = self.walk_period_s / 4.0
@@ -164,17 +170,18 @@ class GaitScheduler:
             return self._state(_ALL_STANCE, _NO_PROGRESS, lead_in=True)
         swing_fraction = self.current.swing_fraction
         if swing_fraction > 0:
+            # Plain floats: four legs, every tick.
             self.phase = (self.phase + dt_s / self.period_s()) % 1.0
-            leg_phase = (self.phase - self.current.offsets) % 1.0
-            contact = leg_phase >= swing_fraction
-            progress = np.where(contact, 0.0, leg_phase / swing_fraction)
+            leg_phase = [(self.phase - offset) % 1.0 for offset in self._offsets]
+            contact = np.array([phase >= swing_fraction for phase in leg_phase])
+            progress = np.array([0.0 if phase >= swing_fraction else phase / swing_fraction for phase in leg_phase])
         else:
             contact, progress = _ALL_STANCE, _NO_PROGRESS
         if self.current.name == "walk":
             slot = int(self.phase * 4) % 4
             u = smoothstep(self.phase * 4 - slot)
-            start, end = self._transitions[slot], self._transitions[(slot + 1) % 4]
-            self._offset = self.com_shift * ((1 - u) * start + u * end)
+            (sx, sy), (ex, ey) = self._transition_list[slot], self._transition_list[(slot + 1) % 4]
+            self._offset = np.array([self.com_shift * ((1 - u) * sx + u * ex), self.com_shift * ((1 - u) * sy + u * ey)])
         elif self._ramp_s > 0:
             self._ramp_s = max(self._ramp_s - dt_s, 0.0)
             self._offset = (1 - smoothstep(1 - self._ramp_s / self._ramp_total_s)) * self._offset_from
