@@ -162,3 +162,14 @@ def test_status_reports_the_gate():
 def test_config_is_validated():
     with pytest.raises(ValueError, match="stale-ms"):
         SafetyGate(SafetyConfig(stale_ms=0.0))
+
+
+def test_arming_long_after_an_estop_waits_afresh_for_the_first_command():
+    gate = armed_gate()
+    gate.submit(p.pack_cmd(1, hold()), 0.0)
+    gate.estop(0.01)
+    gate.update(0.5, Q)  # still damping, e-stopped (passive comes 1 s after the last command)
+    gate.arm(5.0)  # re-armed seconds later, while still holding damping
+    assert is_damping(gate.update(5.05, Q)) and gate.armed  # not dropped to passive on the spot
+    assert gate.submit(p.pack_cmd(1, hold(tau=3.0)), 5.1)
+    assert gate.mode == p.MODE_ACTIVE and np.all(gate.update(5.101, Q).tau_ff_nm == 3.0)

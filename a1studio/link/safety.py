@@ -104,6 +104,7 @@ class SafetyGate:
         self.last_cmd_seq = 0
         self._last_valid_s = None
         self._enter(p.MODE_DAMPING, now_s)
+        self._damping_since_s = now_s  # arming restarts the wait for a first command, even from damping
 
     def disarm(self, now_s: float) -> None:
         self.armed = False
