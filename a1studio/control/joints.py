@@ -10,8 +10,6 @@ can be counted. Compiled (runs every tick).
 
 from __future__ import annotations
 
-import numpy as np
-
 from a1studio.control.jit import njit
 from a1studio.control.leg_gravity import leg_gravity_compensation
 from a1studio.control.swing import swing_joints

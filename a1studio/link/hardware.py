@@ -168,4 +168,4 @@ class HardwarePlant:
         self.tick += 1
 
     def close(self) -> None:
-        pass
+        """Nothing to release: the SDK's UDP object closes with the process."""

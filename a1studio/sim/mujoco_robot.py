@@ -122,7 +122,7 @@ class MujocoRobot:
         self.tick += 1
 
     def close(self) -> None:
-        pass
+        """Nothing to release: the model and data go with the object."""
 
     # -- sim-only extras -------------------------------------------------------
     def set_payload(self, payload: Payload) -> None:
