@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import socket
 import time
 from pathlib import Path
 from typing import Iterator
@@ -11,15 +10,11 @@ from typing import Iterator
 import mujoco
 
 from a1studio.params import ParamStore, load_preset
+from a1studio.processes import free_port
+from a1studio.robot import RobotBackend
 from a1studio.session import Session
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig, scene_path
 from a1studio.ui.app import Studio, StudioConfig
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> None:
@@ -32,9 +27,10 @@ def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> N
 
 
 @contextlib.contextmanager
-def running_studio(presets_dir: Path | None = None) -> Iterator[Studio]:
+def studio_on(robot: RobotBackend, presets_dir: Path | None = None) -> Iterator[Studio]:
+    """A running studio (session started) on `robot` with the paper's preset."""
     values = load_preset("iros2021")
-    session = Session(MujocoRobot(SimConfig()), ParamStore(values))
+    session = Session(robot, ParamStore(values))
     config = StudioConfig(port=free_port(), preset="iros2021")
     if presets_dir is not None:
         config = StudioConfig(port=config.port, preset="iros2021", presets_dir=presets_dir)
@@ -47,3 +43,8 @@ def running_studio(presets_dir: Path | None = None) -> Iterator[Studio]:
         session.stop()
         if studio is not None:
             studio.close()
+
+
+def running_studio(presets_dir: Path | None = None) -> contextlib.AbstractContextManager[Studio]:
+    """A running studio on the embedded simulation."""
+    return studio_on(MujocoRobot(SimConfig()), presets_dir)

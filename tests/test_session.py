@@ -10,17 +10,9 @@ import pytest
 from a1studio.params import ParamStore, load_preset
 from a1studio.session import TELEMETRY_COLUMNS, Session, SessionConfig, Telemetry
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+from studio_fixture import wait_until
 
 TIMEOUT_S = 10.0
-
-
-def wait_until(predicate, timeout_s: float = TIMEOUT_S, what: str = "condition") -> None:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if predicate():
-            return
-        time.sleep(0.005)
-    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
 
 
 @pytest.fixture

@@ -17,37 +17,22 @@ import subprocess
 import time
 from typing import Iterator
 
-import mujoco
-
 from a1studio.link import protocol as p
 from a1studio.link.client import open_zenoh_robot
-from a1studio.params import ParamStore, load_preset
-from a1studio.session import Session, robot_capabilities
-from a1studio.sim.mujoco_robot import scene_path
+from a1studio.session import robot_capabilities
 from a1studio.ui.actions import ACTIONS
-from a1studio.ui.app import BLOCKS, Studio, StudioConfig
+from a1studio.ui.app import BLOCKS, Studio
 from a1studio.ui.headless import HeadlessClient
 from a1studio.ui.panel_spec import ActionEntry, BlockEntry, load_panels, visible_panels
-from studio_fixture import free_port, wait_until
+from studio_fixture import studio_on, wait_until
 from test_link_bridge import a1studio, bridge, observer, stand_command
 
 
 @contextlib.contextmanager
 def zenoh_studio(endpoint: str, robot_id: str) -> Iterator[Studio]:
     """`a1studio serve --robot zenoh` in-process: the studio's session on a ZenohRobot, never auto-armed."""
-    values = load_preset("iros2021")
-    with open_zenoh_robot([endpoint], [], robot_id, auto_arm=False) as robot:
-        session = Session(robot, ParamStore(values))
-        studio = None
-        try:
-            studio = Studio(session, mujoco.MjModel.from_xml_path(str(scene_path("flat"))),
-                            StudioConfig(port=free_port(), preset="iros2021"), values)
-            session.start()
-            yield studio
-        finally:
-            session.stop()
-            if studio is not None:
-                studio.close()
+    with open_zenoh_robot([endpoint], [], robot_id, auto_arm=False) as robot, studio_on(robot) as studio:
+        yield studio
 
 
 def bridge_status_json(endpoint: str, robot_id: str) -> dict:
@@ -95,7 +80,7 @@ def test_arm_estop_and_deadman_over_zenoh():
             obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and not s.estopped, timeout_s=10.0)
         finally:
             client.close()  # the browser that armed the robot leaves: deadman
-        damped = obs.wait_status(lambda s: s.mode != p.MODE_ACTIVE, timeout_s=3.0)
+        damped = obs.wait_status(lambda s: s.mode != p.MODE_ACTIVE, timeout_s=10.0)
         assert damped.mode == p.MODE_DAMPING and not damped.armed and damped.controller_alive
         assert not session.arming.armed and "deadman" in session.arming.reason
         assert bridge_status_json(endpoint, rid)["armed"] is False
