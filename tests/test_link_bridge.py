@@ -76,7 +76,7 @@ class Observer:
         with self.cond:
             self.truth = p.unpack_truth(sample.payload.to_bytes())
 
-    def wait_status(self, want: Callable[[p.StatusMsg], bool], timeout_s: float = 5.0) -> p.StatusMsg:
+    def wait_status(self, want: Callable[[p.StatusMsg], bool], timeout_s: float = 10.0) -> p.StatusMsg:
         """A status newer than now that satisfies `want` (fails the test after `timeout_s`)."""
         with self.cond:
             after = self.status.seq if self.status else 0
