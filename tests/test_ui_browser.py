@@ -89,7 +89,7 @@ def test_studio_in_a_real_browser():
             page.wait_for_function("() => window.__viserMutable.nodeRefFromName['/trunk/payload']?.visible === true",
                                    timeout=20_000)
             page.mouse.move(500, 300)  # no tooltip in the screenshot
-            page.get_by_text("Status", exact=True).first.evaluate("e => e.scrollIntoView()")
+            page.get_by_text("Robot", exact=True).first.evaluate("e => e.scrollIntoView()")  # the top: E-STOP
             time.sleep(1.0)  # let the status and plots render
             (ROOT / "artifacts").mkdir(exist_ok=True)
             page.screenshot(path=str(ROOT / "artifacts" / "studio.png"))
