@@ -65,7 +65,8 @@ class Frame:
     qpos layout: trunk position [m], quaternion wxyz, 12 joint angles [rad]),
     foot forces (12, world, ground on foot) [N] with contact flags, the
     desired trunk position [m] and yaw [rad], the active push force [N] and
-    its point name, and the payload on the robot."""
+    its point name, the payload on the robot, and the footholds (4, 3) [m]: where
+    each stance foot is pinned or each swing foot will land."""
 
     time_s: float
     tick: int
@@ -77,6 +78,7 @@ class Frame:
     push_force_n: np.ndarray
     push_point: str
     payload: Payload
+    footholds_m: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -607,7 +609,7 @@ class Session:
         payload = self._payload_sent or Payload()
         return Frame(self._state.time_s, self.tick, self._trunk_qpos(), np.array(out.forces_n),
                      np.array(out.contact), np.array(out.desired_pos_m), float(out.desired_yaw_rad),
-                     push_force, push_point, payload)
+                     push_force, push_point, payload, np.array(out.footholds_m))
 
     def _record(self) -> None:
         out, l1 = self.controller.output, self.controller.l1.state

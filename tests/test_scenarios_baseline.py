@@ -56,3 +56,29 @@ def test_standing_ignores_a_speed_command(scenario):
     r = scenario(vx_mps=0.3, wz_radps=0.5, duration_s=3.0)
     assert not r["fell"]
     assert abs(r["forward_m"]) < 0.03 and abs(r["yaw_change_deg"]) < 2
+
+
+def test_footholds_are_pinned_stance_feet_and_planned_swing_landings():
+    import numpy as np
+
+    from a1studio.control.config import ControllerConfig
+    from a1studio.control.controller import Command, Controller
+    from a1studio.params import load_preset
+    from a1studio.sim.mujoco_robot import MujocoRobot
+
+    robot = MujocoRobot()
+    controller = Controller(ControllerConfig.from_values(load_preset("iros2021")))
+    command = Command(vx_mps=0.1, gait="walk")
+    state = robot.read_state()
+    for _ in range(1000):
+        state = robot.exchange(controller.step(state, command, robot.dt_s))
+        out = controller.output
+        swing = np.flatnonzero(~out.contact)
+        if len(swing) and 0.4 < controller.gait.phase % 0.25 * 4 < 0.6:  # mid-swing
+            break
+    leg = int(swing[0])
+    feet = np.array([robot.data.site(f"{name}_foot").xpos for name in ("FR", "FL", "RR", "RL")])
+    stance = out.contact
+    np.testing.assert_allclose(out.footholds_m[stance], feet[stance], atol=0.02)  # pinned where they stand
+    ahead = out.footholds_m[leg, 0] - feet[leg, 0]
+    assert 0.0 < ahead < 0.25 and abs(out.footholds_m[leg, 2] - 0.02) < 0.01  # ahead, on the ground

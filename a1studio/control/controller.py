@@ -61,6 +61,7 @@ class ControlOutput:
     b_desired: np.ndarray = field(default_factory=lambda: np.zeros(6))
     forces_n: np.ndarray = field(default_factory=lambda: np.zeros(12))
     feet_from_com_m: np.ndarray = field(default_factory=lambda: np.zeros((4, 3)))  # the QP's lever arms
+    footholds_m: np.ndarray = field(default_factory=lambda: np.zeros((4, 3)))  # pinned or planned, odometry
     qp_status: str = ""
     qp_solved: bool = True
     contact: np.ndarray = field(default_factory=lambda: np.ones(4, bool))
@@ -105,6 +106,7 @@ class Controller:
         self.swing_saturations = 0
         self._initialised = False
         self._swing_start = np.zeros((4, 3))
+        self._footholds = np.zeros((4, 3))
         self._was_contact = np.ones(4, bool)
         self.configure(self.config)
 
@@ -185,8 +187,9 @@ class Controller:
             gait.swing_progress, self._swing_start, est.pos_m, est.vel_mps, est.ground_plane,
             desired.base_pos_m[:2], desired.yaw_rad, vel_xy_desired, command.wz_radps, cfg.com_body_m,
             cfg.raibert_k_s, cfg.swing_height_m, gait.swing_duration_s, gait.stance_duration_s,
-            cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad,
-            out.q_des_rad, out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad, out.tau_ff_nm)
+            cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad, est.foot_anchor_m,
+            out.q_des_rad, out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad, out.tau_ff_nm, self._footholds)
+        self.output.footholds_m = self._footholds
         self.output.tau_requested_nm = requested
         self.output.saturated_joints = saturated
         return out

@@ -20,8 +20,9 @@ from a1studio.robot import TORQUE_LIMIT_NM
 def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, swing_start, pos_m, vel_mps,
                   ground_plane, base_xy_m, yaw_rad, vel_xy_desired, wz_radps, com_body_m, raibert_k_s,
                   swing_height_m, swing_duration_s, stance_duration_s, swing_kp, swing_kd, stance_kd,
-                  q_des, dq_des, kp, kd, tau_ff):
-    """Fill q_des, dq_des, kp, kd, tau_ff (12,) in place; return (requested torque (12,), saturated joints)."""
+                  foot_anchor_m, q_des, dq_des, kp, kd, tau_ff, footholds_m):
+    """Fill q_des, dq_des, kp, kd, tau_ff (12,) and footholds_m (4, 3: where each foot is pinned, or where
+    a swing foot will land; odometry frame) in place; return (requested torque (12,), saturated joints)."""
     gravity_body = rot[2] * -9.81  # R^T (0, 0, -g)
     tau_ff[:] = leg_gravity_compensation(q, gravity_body)
     q_des[:] = q
@@ -33,8 +34,9 @@ def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, 
         if contact[leg]:
             force_body = rot.T @ forces[j: j + 3]
             tau_ff[j: j + 3] -= jacobians[leg].T @ force_body
+            footholds_m[leg] = foot_anchor_m[leg]
         else:
-            q_leg, dq_leg = swing_joints(leg, swing_progress[leg], swing_start[leg], base_xy_m, yaw_rad,
+            q_leg, dq_leg, footholds_m[leg] = swing_joints(leg, swing_progress[leg], swing_start[leg], base_xy_m, yaw_rad,
                                          vel_xy_desired, wz_radps, com_body_m, raibert_k_s, swing_height_m,
                                          swing_duration_s, stance_duration_s, ground_plane, pos_m, vel_mps, rot,
                                          jacobians[leg], gyro)

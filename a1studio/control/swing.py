@@ -70,8 +70,8 @@ def swing_joints(leg: int, progress: float, start_m: np.ndarray, base_xy_m: np.n
                  vel_xy_desired: np.ndarray, wz_radps: float, com_body_m: np.ndarray, raibert_k_s: float,
                  height_m: float, swing_duration_s: float, stance_duration_s: float, ground_plane: np.ndarray,
                  pos_m: np.ndarray, vel_mps: np.ndarray, rot: np.ndarray, jacobian: np.ndarray,
-                 gyro_radps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(q_des, dq_des) of a swing `leg` at `progress`, lifted off at `start_m` (world).
+                 gyro_radps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q_des, dq_des, foothold) of a swing `leg` at `progress`, lifted off at `start_m` (world).
 
     base_xy_m, yaw_rad: the desired path without the walk's COM shift; pos_m,
     vel_mps, rot: the estimated trunk state; ground_plane: z = a + b x + c y.
@@ -87,4 +87,4 @@ def swing_joints(leg: int, progress: float, start_m: np.ndarray, base_xy_m: np.n
     pos_w, vel_w = swing_point(start_m, target, progress, height_m, swing_duration_s)
     pos_b = rot.T @ (pos_w - pos_m)
     vel_b = rot.T @ (vel_w - vel_mps) - cross3(gyro_radps, pos_b)
-    return foot_inverse(leg, pos_b), solve3(jacobian, vel_b)
+    return foot_inverse(leg, pos_b), solve3(jacobian, vel_b), target

@@ -158,6 +158,8 @@ class Studio:
             grf.on_update(guard("overlay", lambda e: setattr(overlays, "grf", e.target.value)))
             desired = gui.add_checkbox("Desired trunk frame", initial_value=overlays.desired_frame)
             desired.on_update(guard("overlay", lambda e: setattr(overlays, "desired_frame", e.target.value)))
+            footholds = gui.add_checkbox("Footholds", initial_value=overlays.footholds)
+            footholds.on_update(guard("overlay", lambda e: setattr(overlays, "footholds", e.target.value)))
 
     # -- browsers ---------------------------------------------------------------------------
     def _on_connect(self, client: viser.ClientHandle) -> None:

@@ -10,7 +10,8 @@ stays per browser.
 Scene nodes (for tests and overlays): `/trunk` (the trunk frame; the payload
 box `/trunk/payload` hangs from it), `/push` (arrow of the active push, its
 head at the push point, 1 m per `PUSH_M_PER_N` N), `/grf` (ground reaction
-force per stance foot), `/desired` (desired trunk frame, yaw only).
+force per stance foot), `/desired` (desired trunk frame, yaw only),
+`/footholds` (where each stance foot is pinned and each swing foot will land).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from a1studio.sim.payload import PayloadSlot
 PUSH_M_PER_N = 0.003
 GRF_M_PER_N = 0.002
 PAYLOAD_RGB = (230, 150, 30)
+FOOTHOLD_RGB = (60, 200, 90)
 FOLLOW_DEADBAND_M = 0.002
 CAMERA_OFFSET_M = np.array([-0.9, -1.1, 0.55])
 
@@ -40,6 +42,7 @@ class Overlays:
 
     grf: bool = True
     desired_frame: bool = False
+    footholds: bool = False
 
 
 class StudioScene:
@@ -67,6 +70,9 @@ class StudioScene:
         self.grf_arrows = server.scene.add_arrows("/grf", np.zeros((4, 2, 3)), (40, 140, 230), shaft_radius=0.006,
                                                   head_radius=0.015, head_length=0.03, visible=False)
         self.desired = server.scene.add_frame("/desired", axes_length=0.15, axes_radius=0.006, visible=False)
+        self.footholds = server.scene.add_point_cloud("/footholds", np.zeros((4, 3), np.float32),
+                                                      np.tile(np.array(FOOTHOLD_RGB, np.uint8), (4, 1)),
+                                                      point_size=0.03, point_shape="circle", visible=False)
         self._follow: dict[int, np.ndarray] = {}  # client id -> trunk xy the camera last followed
         self._lock = threading.Lock()
         self.updates = 0
@@ -122,6 +128,7 @@ class StudioScene:
             self._draw_push(frame)
             self._draw_grf(frame)
             self._draw_desired(frame)
+            self._draw_footholds(frame)
             self.mujoco_scene.update_from_mjdata(d)  # sends the bodies and flushes the window
         self.updates += 1
 
@@ -147,6 +154,11 @@ class StudioScene:
             forces = frame.forces_n.reshape(4, 3) * frame.contact[:, None]
             self.grf_arrows.points = np.stack([feet, feet + GRF_M_PER_N * forces], axis=1).astype(np.float32)
         self.grf_arrows.visible = self.overlays.grf
+
+    def _draw_footholds(self, frame: Frame) -> None:
+        if self.overlays.footholds:
+            self.footholds.points = frame.footholds_m.astype(np.float32)
+        self.footholds.visible = self.overlays.footholds
 
     def _draw_desired(self, frame: Frame) -> None:
         if self.overlays.desired_frame:
