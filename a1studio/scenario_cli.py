@@ -67,6 +67,8 @@ def add_robot_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
                         help="zenoh endpoint to listen on (repeatable)")
     parser.add_argument("--robot-id", default="a1", help="robot id in the zenoh key expressions")
+    parser.add_argument("--zenoh-mode", choices=("peer", "client"), default="peer",
+                        help="peer to peer with the bridge, or client of a router (`a1studio router`)")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -113,7 +115,8 @@ def run(args: argparse.Namespace) -> int:
         if args.robot == "zenoh":
             from a1studio.link.client import open_zenoh_robot
 
-            with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=True) as robot:
+            with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=True,
+                                  mode=args.zenoh_mode) as robot:
                 result = run_scenario(scenario, progress=None if args.json else _progress, robot=robot)
         else:
             result = run_scenario(scenario, progress=None if args.json else _progress)

@@ -5,9 +5,10 @@
     a1studio status --connect tcp/127.0.0.1:7447 [--robot-id a1] [--json]
     a1studio estop  --connect tcp/127.0.0.1:7447 [--robot-id a1]
     a1studio arm    --connect tcp/127.0.0.1:7447 [--robot-id a1] [--disarm]
+    a1studio router --listen tcp/127.0.0.1:7447   (for three or more processes: all connect as clients)
 
 The bridge prints one line ``bridge ready <robot_id> <kind>`` on stdout once it
-serves, and stops cleanly on SIGINT / SIGTERM.
+serves, the router ``router ready <endpoints>``; both stop cleanly on SIGINT / SIGTERM.
 """
 
 from __future__ import annotations
@@ -81,6 +82,31 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     a.add_argument("--disarm", action="store_true", help="disarm instead: the bridge holds damping")
     a.add_argument("--timeout", type=float, default=3.0, help="wait this long for the bridge to answer [s]")
     a.set_defaults(func=run_arm)
+
+    r = subparsers.add_parser("router", help="a zenoh router for three or more processes (they connect as clients)")
+    r.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
+                   help="endpoint to serve, e.g. tcp/127.0.0.1:7447 (repeatable)")
+    r.set_defaults(func=run_router)
+
+
+def run_router(args: argparse.Namespace) -> int:
+    """A zenoh router on `--listen`: peers do not relay for each other, so with three or more
+    processes (bridge, controller, status, ...) each connects to this router as a client."""
+    if not args.listen:
+        return _fail("router", "--listen: give the endpoint to serve, e.g. --listen tcp/127.0.0.1:7447")
+    try:
+        session = open_session(LinkConfig(listen=list(args.listen), mode="router"))
+    except ValueError as err:
+        return _fail("router", str(err))
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    try:
+        print(f"router ready {' '.join(args.listen)}", flush=True)
+        stop.wait()
+    finally:
+        session.close()
+    return 0
 
 
 def _fail(command: str, message: str, code: int = 2) -> int:

@@ -278,13 +278,13 @@ class ZenohRobot:
 
 @contextlib.contextmanager
 def open_zenoh_robot(connect: list[str], listen: list[str], robot_id: str, *, reset_sim: bool = True,
-                     auto_arm: bool = False) -> Iterator[ZenohRobot]:
+                     auto_arm: bool = False, mode: str = "peer") -> Iterator[ZenohRobot]:
     """Connect, reset a sim bridge, and disarm on exit. `auto_arm` arms on the first command:
     for scripted runs that are an explicit request (scenarios, benchmarks), never for the studio."""
     if not connect and not listen:
         raise ValueError("--robot zenoh: give the bridge's endpoint with --connect (e.g. tcp/127.0.0.1:7447)")
-    robot = ZenohRobot(ClientConfig(robot_id=robot_id, link=LinkConfig(connect=list(connect), listen=list(listen)),
-                                    auto_arm=auto_arm))
+    link = LinkConfig(connect=list(connect), listen=list(listen), mode=mode)
+    robot = ZenohRobot(ClientConfig(robot_id=robot_id, link=link, auto_arm=auto_arm))
     try:
         if reset_sim and robot.kind == "sim":
             robot.reset()

@@ -4,8 +4,8 @@ Peer mode, multicast scouting off, explicit endpoints (e.g. ``tcp/127.0.0.1:7447
 so sessions only meet the peers they are told about, and a short transport lease
 so a peer that vanishes without closing its link is noticed within ~1 s (a
 killed process on loopback closes its TCP link and is noticed at once). Two
-processes talk peer to peer; for more, connect everyone to a zenohd router
-(`mode="client"` plus `connect`).
+processes talk peer to peer; for more, run a router (`a1studio router`, or
+zenohd) and connect everyone to it as a client (`mode="client"` plus `connect`).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import zenoh
 
-LINK_MODES = ("peer", "client")
+LINK_MODES = ("peer", "client", "router")
 
 
 @dataclass(frozen=True)

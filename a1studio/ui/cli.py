@@ -53,7 +53,8 @@ def open_robot(args: argparse.Namespace) -> Iterator[RobotBackend]:
         from a1studio.link.client import open_zenoh_robot
 
         # The studio arms on an explicit click in the page, never on its own.
-        with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=False) as robot:
+        with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=False,
+                              mode=args.zenoh_mode) as robot:
             yield robot
     else:
         robot = MujocoRobot(SimConfig(terrain=args.terrain, seed=args.seed))
