@@ -38,8 +38,8 @@ def test_switching_adaptive_on_mid_walk_does_not_jolt():
     controller = Controller(ControllerConfig.from_values(load_preset("iros2021")))
     command = Command(vx_mps=0.1, gait="walk")
     state = robot.read_state()
-    switch_tick, torques = 3000, []
-    for k in range(4000):
+    switch_tick, torques = 5000, []  # t = 5 s
+    for k in range(6000):
         if k == switch_tick:
             controller.set_adaptive(True)
         state = robot.exchange(controller.step(state, command, robot.dt_s))
