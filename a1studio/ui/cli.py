@@ -13,6 +13,7 @@ import mujoco
 from a1studio.params import ParamError, ParamStore, load_preset
 from a1studio.robot import RobotBackend
 from a1studio.scenario_cli import add_robot_flags, finite_float
+from a1studio.scenarios import warm_up
 from a1studio.session import SPEED_MAX, SPEED_MIN, Session, SessionConfig
 from a1studio.sim.mujoco_robot import TERRAINS, MujocoRobot, SimConfig, scene_path
 from a1studio.ui.app import Studio, StudioConfig
@@ -77,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
     except ParamError as err:
         sys.stderr.write(f"a1studio serve: --preset: {err}\n")
         return 2
+    sys.stderr.write("a1studio serve: preparing the 1 kHz control path (a first run compiles it, ~20 s)\n")
+    warm_up()
     try:
         with open_robot(args) as robot:
             session = Session(robot, ParamStore(preset_values), SessionConfig(speed=args.speed))
@@ -90,9 +93,6 @@ def run(args: argparse.Namespace) -> int:
             finally:
                 session.stop()
                 studio.close()
-    except ModuleNotFoundError as err:
-        sys.stderr.write(f"a1studio serve: --robot zenoh needs the zenoh link ({err})\n")
-        return 2
     except (OSError, ValueError) as err:
         sys.stderr.write(f"a1studio serve: {err}\n")
         return 2
