@@ -133,10 +133,6 @@ class MujocoRobot:
             raise ValueError(f"unknown push point {push.point!r} (choose from {', '.join(PUSH_POINTS)})")
         self.pushes.append(push)
 
-    def active_push_force_n(self) -> np.ndarray:
-        t = float(self.data.time)
-        return sum((p.force_at(t) for p in self.pushes), np.zeros(3))
-
     def _apply_pushes(self, time_s: float) -> None:
         wrench = np.zeros(6)
         for push in self.pushes:
