@@ -82,3 +82,11 @@ def test_footholds_are_pinned_stance_feet_and_planned_swing_landings():
     np.testing.assert_allclose(out.footholds_m[stance], feet[stance], atol=0.02)  # pinned where they stand
     ahead = out.footholds_m[leg, 0] - feet[leg, 0]
     assert 0.0 < ahead < 0.25 and abs(out.footholds_m[leg, 2] - 0.02) < 0.01  # ahead, on the ground
+
+
+def test_the_trot_preset_keeps_the_trunk_level_where_the_paper_gains_do_not(scenario):
+    paper = scenario(gait="trot", vx_mps=0.3, duration_s=5.0)
+    trot = scenario(gait="trot", vx_mps=0.3, duration_s=5.0, preset="trot")
+    assert not trot["fell"] and trot["forward_m"] > 1.1
+    assert trot["pitch_err_max_deg"] < 12 and trot["roll_err_max_deg"] < 12
+    assert paper["pitch_err_max_deg"] > 2 * trot["pitch_err_max_deg"]
