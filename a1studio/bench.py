@@ -23,7 +23,7 @@ from a1studio.control.qp import BalanceQP
 from a1studio.params import load_preset
 from a1studio.scenarios import warm_up
 from a1studio.sim.mujoco_robot import MujocoRobot
-from a1studio.sim.payload import Payload
+from a1studio.sim_extras import Payload
 
 SECTIONS = ("controller", "studio", "zenoh")
 

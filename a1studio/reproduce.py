@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from a1studio.scenarios import Scenario, Trace, run_scenario
-from a1studio.sim.push import Push
+from a1studio.sim_extras import Push
 
 STAND_LOADS_KG = (0.0, 3.0, 6.0, 9.0, 11.0, 12.0, 14.0)
 WALK_LOADS_KG = (0.0, 3.0, 6.0)

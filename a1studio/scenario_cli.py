@@ -11,7 +11,7 @@ from a1studio.control.gait import GAITS
 from a1studio.params import ParamError, spec
 from a1studio.scenarios import CONTROLLERS, Scenario, run_scenario
 from a1studio.sim.mujoco_robot import TERRAINS
-from a1studio.sim.push import Push
+from a1studio.sim_extras import Push
 
 
 def finite_float(text: str) -> float:

@@ -22,9 +22,9 @@ from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.params import Value, defaults, load_preset
 from a1studio.robot import JointCommand, RobotState
-from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig, TruePose
-from a1studio.sim.payload import Payload
-from a1studio.sim.push import Push
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+from a1studio.sim_extras import Payload, TruePose
+from a1studio.sim_extras import Push
 
 CONTROLLERS = ("baseline", "adaptive")
 

@@ -49,8 +49,8 @@ from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.params import ParamStore, Value, spec
 from a1studio.robot import JointCommand, RobotBackend
-from a1studio.sim.payload import Payload
-from a1studio.sim.push import PUSH_DIRECTIONS, Push
+from a1studio.sim_extras import Payload
+from a1studio.sim_extras import PUSH_DIRECTIONS, Push
 from a1studio.telemetry import TELEMETRY_COLUMNS, Telemetry
 
 log = logging.getLogger(__name__)

@@ -11,7 +11,7 @@ from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.params import load_preset
 from a1studio.sim.mujoco_robot import MujocoRobot
-from a1studio.sim.payload import Payload
+from a1studio.sim_extras import Payload
 
 robot = MujocoRobot()
 robot.set_payload(Payload(mass_kg=6.0))

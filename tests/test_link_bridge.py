@@ -28,7 +28,7 @@ from a1studio.link.config import LinkConfig, open_session
 from a1studio.processes import free_endpoint, free_port, ready_child
 from a1studio.robot import STAND_Q_RAD, JointCommand
 from a1studio.scenarios import Scenario, run_scenario
-from a1studio.sim.payload import Payload
+from a1studio.sim_extras import Payload
 
 PYTHON = sys.executable
 READY_TIMEOUT_S = 30.0

@@ -2,7 +2,7 @@
 
 import pytest
 
-from a1studio.sim.push import Push
+from a1studio.sim_extras import Push
 
 
 def test_stands_still_without_load(scenario):

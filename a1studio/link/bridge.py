@@ -31,8 +31,8 @@ from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.safety import SafetyConfig, SafetyGate
 from a1studio.robot import JOINT_LOWER_RAD, JOINT_UPPER_RAD, TORQUE_LIMIT_NM, JointCommand, RobotState
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
-from a1studio.sim.payload import Payload
-from a1studio.sim.push import Push
+from a1studio.sim_extras import Payload
+from a1studio.sim_extras import Push
 
 RESYNC_BEHIND_S = 0.02  # further behind than this, the pacer stops catching up
 LOCKSTEP_WAIT_S = 0.5  # lockstep: a controller silent this long (wall clock) lets time run again

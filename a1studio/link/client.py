@@ -28,9 +28,8 @@ import zenoh
 from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.robot import JointCommand, RobotState
-from a1studio.sim.mujoco_robot import TruePose
-from a1studio.sim.payload import Payload
-from a1studio.sim.push import Push
+from a1studio.sim_extras import Payload, TruePose
+from a1studio.sim_extras import Push
 
 STALE_AFTER_S = 0.1
 LOST_AFTER_S = 1.0

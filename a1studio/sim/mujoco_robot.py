@@ -16,8 +16,9 @@ import mujoco
 import numpy as np
 
 from a1studio.robot import JOINT_NAMES, LEG_NAMES, JointCommand, RobotState, motor_torque
-from a1studio.sim.payload import Payload, PayloadSlot
-from a1studio.sim.push import PUSH_POINTS, Push, wrench_at_com
+from a1studio.sim.payload import PayloadSlot
+from a1studio.sim.push import wrench_at_com
+from a1studio.sim_extras import PUSH_POINTS, Payload, Push, TruePose
 
 MODELS_DIR = Path(__file__).resolve().parent.parent.parent / "models"
 TERRAINS = {"flat": "scene_flat.xml", "slope": "scene_slope.xml"}
@@ -38,17 +39,6 @@ class SimConfig:
     gyro_noise_radps: float = 0.002  # std of white noise on each gyro axis
     acc_noise_mps2: float = 0.02
     encoder_noise_rad: float = 0.0
-
-
-@dataclass(frozen=True)
-class TruePose:
-    """Ground truth of the trunk frame, world: position [m], quaternion wxyz,
-    linear velocity [m/s], angular velocity [rad/s]."""
-
-    pos_m: np.ndarray
-    quat_wxyz: np.ndarray
-    linvel_mps: np.ndarray
-    angvel_radps: np.ndarray
 
 
 class MujocoRobot:

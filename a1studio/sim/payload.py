@@ -1,4 +1,4 @@
-"""A load strapped to the A1's back, changed at run time.
+"""A load strapped to the A1's back, changed at run time (the MuJoCo side of `sim_extras.Payload`).
 
 The payload is a body welded to the trunk (see models/a1.xml). Its mass,
 position and box inertia are written into the MjModel and `mj_setConst`
@@ -10,26 +10,10 @@ the default spot on the back, in metres.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 
-EMPTY_MASS_KG = 1e-6
-DEFAULT_SIZE_M = (0.20, 0.15, 0.08)  # full box size of the load, x y z
-
-
-@dataclass(frozen=True)
-class Payload:
-    mass_kg: float = 0.0
-    offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    size_m: tuple[float, float, float] = DEFAULT_SIZE_M
-
-    def box_inertia_kgm2(self) -> np.ndarray:
-        """Principal inertia of a solid box of this mass and size."""
-        a, b, c = self.size_m
-        m = max(self.mass_kg, EMPTY_MASS_KG)
-        return m / 12.0 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
+from a1studio.sim_extras import EMPTY_MASS_KG, Payload
 
 
 class PayloadSlot:

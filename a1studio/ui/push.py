@@ -8,7 +8,7 @@ import viser
 
 from a1studio.params import ParamError, spec
 from a1studio.session import Session
-from a1studio.sim.push import Push
+from a1studio.sim_extras import Push
 from a1studio.ui.widgets import Guard
 
 
