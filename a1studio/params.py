@@ -97,9 +97,11 @@ def _axes(prefix: str, defaults: Iterable[float], unit_lin: str, unit_ang: str, 
 
 REGISTRY: tuple[ParamSpec, ...] = tuple(
     # PD law on the error state: u = -K_P e - K_D de (accelerations).
-    _axes("pd.kp", (30, 30, 50, 80, 80, 80), "1/s^2", "1/s^2", 0.0, 500.0, "K_P",
+    # Both gains stay above zero: with K_P or K_D = 0 the error dynamics A_m are not Hurwitz, there is
+    # no Lyapunov P for the L1 law, and the trunk is not held.
+    _axes("pd.kp", (30, 30, 50, 80, 80, 80), "1/s^2", "1/s^2", 1.0, 500.0, "K_P",
           "Proportional gain of the trunk error, acceleration per unit error.", 1.0)
-    + _axes("pd.kd", (10, 10, 10, 50, 50, 50), "1/s", "1/s", 0.0, 200.0, "K_D",
+    + _axes("pd.kd", (10, 10, 10, 50, 50, 50), "1/s", "1/s", 0.5, 200.0, "K_D",
             "Derivative gain of the trunk error rate.", 0.5)
     # Balance QP.
     + _axes("qp.s", (5, 5, 10, 50, 25, 20), "", "", 0.0, 1000.0, "S",

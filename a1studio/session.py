@@ -556,10 +556,22 @@ class Session:
             self.messages.add("error", f"parameter change failed: {err}")
 
     def _apply_values(self, values: dict[str, Value]) -> None:
+        """Apply one version of the parameters. A controller change is all or nothing: when the
+        controller refuses it, its parameters go back to the applied values in the store (so the
+        page shows what runs) and the refusal is reported; live groups (command, payload, push)
+        still apply."""
         changed = {k for k, v in values.items() if self._applied_values.get(k) != v}
+        controller_keys = {k for k in changed if not k.startswith(_LIVE_GROUPS)}
+        if controller_keys:
+            try:
+                self.controller.configure(ControllerConfig.from_values(values))
+            except ValueError as err:
+                kept = {k: self._applied_values[k] for k in controller_keys}
+                values = values | kept
+                self.params.update(kept)
+                self.messages.add("error", f"change of {', '.join(sorted(controller_keys))} refused, "
+                                           f"nothing changed: {err}")
         self._applied_values = values
-        if any(not k.startswith(_LIVE_GROUPS) for k in changed):
-            self.controller.configure(ControllerConfig.from_values(values))
         self.command = _command_from(values)
         if any(k.startswith("payload.") for k in changed):
             self._sync_payload()

@@ -1,13 +1,14 @@
 """Closed-loop scenarios of the adaptive controller (issue 3), at shortened durations."""
 
 import numpy as np
+import pytest
 
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.params import load_preset
 from a1studio.sim.mujoco_robot import MujocoRobot
-from a1studio.sim.payload import Payload
-from a1studio.sim.push import Push
+from a1studio.sim_extras import Payload
+from a1studio.sim_extras import Push
 
 
 def test_adaptive_stands_with_heavy_loads(scenario):
@@ -32,21 +33,31 @@ def test_adaptive_climbs_the_slope_with_a_load_and_a_varying_vertical_force(scen
     assert r["forward_m"] > 1.0
 
 
-def test_switching_adaptive_on_mid_walk_does_not_jolt():
+JOLT_WINDOW_TICKS = 20  # C(s) at 400 rad/s settles in ~10 ms: a jolt from the switch shows here
+JOLT_MARGIN_N = 0.5  # per tick, on top of what the same gait phase did one cycle earlier
+
+
+@pytest.mark.parametrize("switch_s", [4.3, 5.0, 6.1])
+def test_switching_adaptive_on_mid_walk_does_not_jolt(switch_s):
+    """The desired wrench's per-tick change in the ticks after the switch, against the same gait phase
+    one walk cycle earlier: without the predictor re-seed it jumps by ~1.6-2 N per tick."""
     robot = MujocoRobot()
     robot.set_payload(Payload(6.0))
     controller = Controller(ControllerConfig.from_values(load_preset("iros2021")))
     command = Command(vx_mps=0.1, gait="walk")
     state = robot.read_state()
-    switch_tick, torques = 5000, []  # t = 5 s
-    for k in range(6000):
+    switch_tick = int(round(switch_s / robot.dt_s))
+    cycle_ticks = int(round(controller.config.walk_period_s / robot.dt_s))
+    forces = []
+    for k in range(switch_tick + 1000):
         if k == switch_tick:
             controller.set_adaptive(True)
         state = robot.exchange(controller.step(state, command, robot.dt_s))
-        torques.append(robot.data.ctrl.copy())
+        forces.append(controller.output.b_desired[:3].copy())
+    change = np.linalg.norm(np.diff(np.array(forces), axis=0), axis=1)  # change[k]: tick k -> k + 1 [N]
+    after = change[switch_tick - 1: switch_tick - 1 + JOLT_WINDOW_TICKS].max()
+    earlier = switch_tick - 1 - cycle_ticks
+    one_cycle_before = change[earlier: earlier + JOLT_WINDOW_TICKS].max()
+    assert after <= one_cycle_before + JOLT_MARGIN_N, (after, one_cycle_before)
     assert robot.true_pose().pos_m[2] > 0.2
-    change = np.abs(np.diff(np.array(torques), axis=0)).max(axis=1)  # change[k] is tick k -> k+1
-    at_switch = change[switch_tick - 1]
-    around = np.concatenate([change[switch_tick - 500: switch_tick - 1], change[switch_tick + 1: switch_tick + 500]])
-    assert at_switch <= around.max()
     assert controller.output.adaptive and abs(controller.l1.state.theta_hat[2]) > 0.5

@@ -164,3 +164,23 @@ def test_running_loop_keeps_simulated_time_moving(session):
     start = session.stats().sim_time_s
     wait_until(lambda: session.stats().sim_time_s > start + 0.2, what="simulated time to advance")
     assert session.stats().qp_failures == 0
+
+
+def test_a_refused_controller_change_changes_nothing_and_says_so(session):
+    session.update_params({"l1.q_scale": 100.0, "l1.adaptive": True, "command.vx_mps": 0.1})
+    advance(session, 2)
+    assert session.controller.config.l1.q_scale == 1.0 and not session.controller.config.adaptive
+    assert not session.controller.adaptive
+    assert session.params["l1.q_scale"] == 1.0 and session.params["l1.adaptive"] is False  # the page shows it
+    assert session.command.vx_mps == 0.1  # the operator command of the same change still applies
+    assert any("refused" in m.text and "l1.q_scale" in m.text for m in session.messages.latest())
+    session.set_param("pd.kp_z", 60.0)  # the next good change applies
+    advance(session, 1)
+    assert session.controller.config.kp[2] == 60.0 and session.controller.config.l1.q_scale == 1.0
+
+
+def test_a_zero_gain_from_the_page_is_clamped_to_its_lower_bound(session):
+    value, clamped = session.set_param("pd.kp_yaw", 0.0)
+    assert clamped and value > 0
+    advance(session, 1)
+    assert session.controller.config.kp[5] == value

@@ -112,19 +112,31 @@ class Controller:
 
     # -- configuration ----------------------------------------------------------
     def configure(self, config: ControllerConfig) -> None:
-        """Apply a new configuration at a tick boundary."""
+        """Apply a new configuration at a tick boundary, all or nothing.
+
+        The L1 part (P, filter, stability checks) is built and checked first;
+        if it is refused (ValueError) nothing changes: not the gains, not the
+        gait, not the baseline/adaptive switch.
+        """
+        self.l1.configure(config)  # raises before storing anything
         switched = config.adaptive != self.config.adaptive
         self.config = config
         self.gait.walk_period_s = config.walk_period_s
         self.gait.trot_period_s = config.trot_period_s
         self.gait.com_shift = config.com_shift
-        self.l1.configure(config)
         if switched:
             self.set_adaptive(config.adaptive)
 
     def set_adaptive(self, on: bool) -> None:
-        """Switch baseline <-> adaptive at the next tick; the L1 filter state is kept
-        and the predictor is re-seeded to the measured eta (no jolt)."""
+        """Switch baseline <-> adaptive at the next tick, without a jolt.
+
+        Switching on starts the adaptation from rest (theta_hat = 0, filter at
+        rest) with the predictor seeded at the measured eta, so u2 grows from
+        zero; this holds for a re-enable too: estimates from an earlier
+        adaptive spell are dropped (see `L1Adaptation.reseed`). The filter
+        state is carried only while the adaptive controller stays on;
+        switching off removes u2 (the baseline has none).
+        """
         if on and not self.adaptive:
             self.l1.reseed(self.output.eta)
         self.adaptive = on

@@ -133,27 +133,49 @@ class L1Adaptation:
         self.reference_qp = BalanceQP()
         self._gains_key: tuple | None = None
         self._filter_key: tuple | None = None
+        self.dt_s = 0.001  # the control period of the latest tick [s]
         self.configure(config)
 
     def configure(self, config: ControllerConfig) -> None:
-        self.config = config
+        """Take a new configuration, all or nothing.
+
+        P, H^T P and the filter are computed and checked first (P positive
+        definite, the discrete adaptation loop stable at the control period of
+        the latest tick, 1 ms before the first); only when every check passes is
+        anything stored. Raises ValueError, naming the cause, and keeps the old
+        configuration otherwise.
+        """
         key = (tuple(config.kp), tuple(config.kd), config.l1.q_scale, config.l1.q_position)
-        if key != self._gains_key:
-            self.p = lyapunov_p(config.kp, config.kd, lyapunov_q(config.l1.q_scale, config.l1.q_position))
-            self._pt_h = np.ascontiguousarray(self.p[:, 6:].T)  # H^T P (6x12)
-            self._gains_key = key
+        p = self.p if key == self._gains_key else lyapunov_p(
+            config.kp, config.kd, lyapunov_q(config.l1.q_scale, config.l1.q_position))
+        radius = adaptation_spectral_radius(config.kp, config.kd, config.l1.gamma, p, self.dt_s)
+        if radius >= 1.0:
+            raise ValueError(f"the adaptation loop would diverge at a {1e3 * self.dt_s:g} ms tick (spectral radius "
+                             f"{radius:.4f} >= 1): lower Gamma, l1.q_scale or l1.q_position")
+        filter_key = (config.l1.omega_n_radps, config.l1.zeta, self.dt_s)
+        ad, bd = lowpass_zoh(*filter_key)
+        self.config = config
+        self.p, self._pt_h, self._gains_key = p, np.ascontiguousarray(p[:, 6:].T), key  # H^T P (6x12)
+        self._ad, self._bd, self._filter_key = ad, bd, filter_key
 
     def _filter(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
         key = (self.config.l1.omega_n_radps, self.config.l1.zeta, dt_s)
         if key != self._filter_key:
             self._ad, self._bd = lowpass_zoh(*key)
             self._filter_key = key
+            self.dt_s = dt_s
         return self._ad, self._bd
 
     def reseed(self, eta: np.ndarray) -> None:
-        """Start the predictor at the measured state (on switching adaptive on)."""
-        self.state.eta_hat = np.array(eta, dtype=float)
-        self.reference_qp.reset()
+        """Start the adaptation afresh when the adaptive controller is switched on.
+
+        theta_hat = 0 (alpha_hat, beta_hat and the filter at rest) and the
+        predictor at the measured eta, so u2 grows from zero through C(s).
+        Estimates left from an earlier adaptive spell are dropped, never
+        applied: they describe the robot as it was then, and applying them at
+        once would be a step in u2.
+        """
+        self.reset(eta)
 
     def reset(self, eta: np.ndarray | None = None) -> None:
         """Forget the adaptation: theta_hat = 0, filter at rest, predictor at eta."""
