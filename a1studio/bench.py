@@ -20,6 +20,7 @@ import numpy as np
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.qp import BalanceQP
+from a1studio.loop import ClosedLoop
 from a1studio.params import load_preset
 from a1studio.scenarios import warm_up
 from a1studio.sim.mujoco_robot import MujocoRobot
@@ -33,22 +34,17 @@ def _closed_loop(adaptive: bool, duration_s: float, record_qp: list | None = Non
     values = load_preset("iros2021") | {"l1.adaptive": adaptive}
     robot = MujocoRobot()
     robot.set_payload(Payload(6.0))
-    controller = Controller(ControllerConfig.from_values(values))
-    command = Command(vx_mps=0.1, gait="walk")
-    state = robot.read_state()
     ticks = int(duration_s / robot.dt_s)
-    tick_s = np.zeros(ticks)
+    loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(values)), timing_ticks=ticks)
+    command = Command(vx_mps=0.1, gait="walk")
     wall_start = time.perf_counter()
-    for k in range(ticks):
-        t0 = time.perf_counter()
-        joint_command = controller.step(state, command, robot.dt_s)
-        tick_s[k] = time.perf_counter() - t0
-        state = robot.exchange(joint_command)
+    for _ in range(ticks):
+        loop.step(command)
         if record_qp is not None:
-            out = controller.output
+            out = loop.controller.output
             record_qp.append((out.feet_from_com_m.copy(), out.contact.copy(), out.b_desired.copy()))
     rtf = ticks * robot.dt_s / (time.perf_counter() - wall_start)
-    return tick_s, rtf
+    return loop.controller_s.kept().copy(), rtf
 
 
 def qp_solve_us(samples: list, weights) -> np.ndarray:

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from a1studio.provenance import command_line, provenance_line
 from a1studio.scenarios import Scenario, Trace, run_scenario
 from a1studio.sim_extras import Push
 
@@ -69,35 +70,47 @@ def _run(case: Case, controller: str) -> tuple[str, str, dict, np.ndarray]:
     return case.name, controller, result, trace.array()
 
 
+CSV_COLUMNS = ("case", "controller", "fell", "simulated_s", "z_err_max_m", "z_err_final_m", "z_err_rms_m",
+               "pitch_err_max_deg", "roll_err_max_deg", "yaw_err_max_deg", "vx_err_rms_mps", "vy_err_rms_mps",
+               "wz_err_rms_radps", "forward_m", "lateral_m", "yaw_change_deg", "torque_saturation_frac")
+
+
 def _fmt(result: dict, group: str) -> str:
-    if result["fell"]:
+    if result["fell"] and result["z_err_max_m"] is None:
         return f"fell at {result['simulated_s']:.1f} s"
     text = (f"z max {100 * result['z_err_max_m']:.1f} cm, final {100 * result['z_err_final_m']:.1f} cm; "
             f"pitch max {result['pitch_err_max_deg']:.1f} deg, roll max {result['roll_err_max_deg']:.1f} deg")
     if group != "stand":
         text += (f"; moved {result['forward_m']:+.2f} m fwd, {result['lateral_m']:+.2f} m left, "
-                 f"{result['yaw_change_deg']:+.0f} deg")
+                 f"{result['yaw_change_deg']:+.0f} deg; speed error {100 * result['vx_err_rms_mps']:.1f}, "
+                 f"{100 * result['vy_err_rms_mps']:.1f} cm/s")
+    if result["fell"]:
+        text = f"fell at {result['simulated_s']:.1f} s (before: {text})"
     return text
 
 
-def write_report(out_dir: Path, all_cases: list[Case], results: dict, traces: dict, quick: bool) -> None:
-    columns = ["case", "controller", "fell", "simulated_s", "z_err_max_m", "z_err_final_m", "z_err_rms_m",
-               "pitch_err_max_deg", "roll_err_max_deg", "forward_m", "lateral_m", "yaw_change_deg",
-               "torque_saturation_frac"]
+def _csv_value(value: object) -> object:
+    return "nan" if value is None else value  # not measured (a fall before the settle time)
+
+
+def write_report(out_dir: Path, all_cases: list[Case], results: dict, command: str) -> None:
+    """Write `results.csv` (NaN where a fallen run measured nothing) and `report.md`, which names
+    the commit and the command it came from."""
     with open(out_dir / "results.csv", "w", newline="") as f:
         writer = csv.writer(f)
-        writer.writerow(columns)
+        writer.writerow(CSV_COLUMNS)
         for case in all_cases:
             for controller in ("baseline", "adaptive"):
                 r = results[(case.name, controller)]
-                writer.writerow([case.name, controller] + [r[c] for c in columns[2:]])
+                writer.writerow([case.name, controller] + [_csv_value(r[c]) for c in CSV_COLUMNS[2:]])
     lines = [
         "# Reproduction of the paper's comparisons (simulation)",
         "",
-        f"Produced by `a1studio reproduce{' --quick' if quick else ''}`. Errors are measured from MuJoCo's true "
+        f"{provenance_line(command)} Errors are measured from MuJoCo's true "
         "trunk pose against the desired trajectory over t >= 1 s (height above the terrain; roll and pitch "
-        "desired level). Load on the back from t = 0, unknown to both controllers; the paper's gains "
-        "(`presets/iros2021.toml`).",
+        "desired level; speed errors are RMS of the gait-cycle mean velocity against the command). Load on "
+        "the back from t = 0, unknown to both controllers; the paper's gains (`presets/iros2021.toml`). A run "
+        "that fell before t = 1 s measured nothing (NaN in `results.csv`).",
         "",
         "| case | paper | baseline | adaptive |",
         "|---|---|---|---|",
@@ -173,6 +186,6 @@ def run(args: argparse.Namespace) -> int:
             sys.stderr.flush()
     sys.stderr.write("\n")
     write_plots(out_dir, traces)
-    write_report(out_dir, all_cases, results, traces, args.quick)
+    write_report(out_dir, all_cases, results, command_line())
     print(out_dir / "report.md")
     return 0

@@ -14,9 +14,12 @@ the robot advances one tick and the new state is returned.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from a1studio.sim_extras import SimExtras
 
 LEG_NAMES = ("FR", "FL", "RR", "RL")
 JOINT_NAMES = tuple(f"{leg}_{part}" for leg in LEG_NAMES for part in ("hip", "thigh", "calf"))
@@ -80,10 +83,19 @@ def motor_torque(cmd: JointCommand, q_rad: np.ndarray, dq_radps: np.ndarray) -> 
 
 
 class RobotBackend(Protocol):
-    """A robot the control loop can drive, simulated or real."""
+    """A robot the control loop can drive, simulated or real.
+
+    `sim_extras` is the one way to ask "is this a simulation?": the payload,
+    pushes, ground truth and reset of a simulated robot, or None for a real one.
+    """
 
     kind: str  # "sim" or "real"
     dt_s: float
+
+    @property
+    def sim_extras(self) -> SimExtras | None:
+        """The simulation-only side, or None for a real robot."""
+        ...
 
     def read_state(self) -> RobotState:
         """The latest state, without advancing."""
@@ -94,4 +106,5 @@ class RobotBackend(Protocol):
         ...
 
     def close(self) -> None:
+        """Release the robot (sockets, sessions); the backend is not used afterwards."""
         ...

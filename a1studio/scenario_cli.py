@@ -9,7 +9,7 @@ import sys
 
 from a1studio.control.gait import GAITS
 from a1studio.params import ParamError, spec
-from a1studio.scenarios import CONTROLLERS, Scenario, run_scenario
+from a1studio.scenarios import CONTROLLERS, STAND_HEIGHT_M, Scenario, run_scenario
 from a1studio.sim.mujoco_robot import TERRAINS
 from a1studio.sim_extras import Push
 
@@ -78,7 +78,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--vx", type=finite_float, default=0.0, help="forward speed [m/s]")
     p.add_argument("--vy", type=finite_float, default=0.0, help="lateral speed [m/s]")
     p.add_argument("--wz", type=finite_float, default=0.0, help="yaw rate [rad/s]")
-    p.add_argument("--height", type=finite_float, default=0.28, help="body height above the feet [m]")
+    p.add_argument("--height", type=finite_float, default=STAND_HEIGHT_M, help="body height above the feet [m]")
     p.add_argument("--duration", type=finite_float, default=5.0, help="simulated time [s]")
     p.add_argument("--payload", type=finite_float, default=0.0, help="load on the back [kg], 0-15")
     p.add_argument("--payload-offset", type=vector3, default=(0.0, 0.0, 0.0), metavar="X,Y,Z",

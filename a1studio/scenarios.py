@@ -1,59 +1,63 @@
 """Headless closed-loop scenarios: the same path the studio, tests and benchmarks use.
 
-A scenario runs the controller against a robot backend as fast as it can and
-measures the result from MuJoCo's true trunk pose against the controller's
-desired trajectory, over t >= `settle_s` (1 s). All errors are absolute values.
-The height error is the true height of the trunk above the terrain below it
-(a ray cast) minus the desired height; roll and pitch are desired level.
+A scenario runs the controller against a robot backend as fast as it can
+(through the one stepper, `loop.ClosedLoop`) and measures the result from
+the simulation's ground truth over t >= `SETTLE_S` (1 s). All errors are
+absolute values:
+
+- height: the true height of the trunk above the terrain below it (a ray
+  cast) minus the desired height; roll and pitch: desired level;
+- yaw: the true yaw minus the desired yaw of the trajectory;
+- velocity: the true trunk velocity in the heading frame (x forward, y left)
+  and the true yaw rate, each a mean over one gait cycle (the walk moves the
+  trunk between support triangles within a cycle by design), against the
+  command (zero while standing, which ignores the speed command); RMS.
+
+A run that falls before `SETTLE_S` measured nothing: its error metrics are
+None (`null` in the JSON, NaN in a CSV), never 0.
 """
 
 from __future__ import annotations
 
+import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
-
-from typing import Protocol
 
 import numpy as np
 
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
-from a1studio.params import Value, defaults, load_preset
-from a1studio.robot import JointCommand, RobotState
+from a1studio.loop import ClosedLoop
+from a1studio.params import Value, defaults, load_preset, spec
+from a1studio.robot import RobotBackend
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
-from a1studio.sim_extras import Payload, TruePose
-from a1studio.sim_extras import Push
+from a1studio.sim_extras import Payload, Push, SimExtras, TruePose
 
 CONTROLLERS = ("baseline", "adaptive")
-
-
-class SimulatedRobot(Protocol):
-    """A robot backend with the simulation-only extras a scenario needs."""
-
-    dt_s: float
-
-    def read_state(self) -> RobotState: ...
-    def exchange(self, cmd: JointCommand) -> RobotState: ...
-    def set_payload(self, payload: Payload) -> None: ...
-    def add_push(self, push: Push) -> None: ...
-    def true_pose(self) -> TruePose: ...
-    def ground_height_m(self, point_m: np.ndarray) -> float: ...
 FALL_HEIGHT_M = 0.12
 FALL_TILT_DEG = 60.0
 SETTLE_S = 1.0
 FINAL_WINDOW_S = 2.0
+GROUND_RAY_EVERY_TICKS = 20  # the terrain height under the trunk changes slowly: ray-cast this often
+ERROR_METRICS = ("z_err_rms_m", "z_err_max_m", "z_err_final_m", "pitch_err_max_deg", "roll_err_max_deg",
+                 "yaw_err_max_deg", "vx_err_rms_mps", "vy_err_rms_mps", "wz_err_rms_radps")
+
+
+STAND_HEIGHT_M = float(spec("command.height_m").default)
 
 
 @dataclass
 class Scenario:
+    """One headless run: controller, gait and command, duration, load, pushes, terrain, parameters."""
+
     controller: str = "baseline"
     gait: str = "stand"
     vx_mps: float = 0.0
     vy_mps: float = 0.0
     wz_radps: float = 0.0
-    height_m: float = 0.28
+    height_m: float = STAND_HEIGHT_M
     duration_s: float = 5.0
     payload_kg: float = 0.0
     payload_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -66,12 +70,14 @@ class Scenario:
     overrides: dict[str, Value] = field(default_factory=dict)  # parameter values on top of the preset
 
     def validate(self) -> None:
+        """Raise ValueError naming the flag of the first bad field."""
         if self.controller not in CONTROLLERS:
             raise ValueError(f"--controller: expected one of {', '.join(CONTROLLERS)}, got {self.controller!r}")
         if not (0.0 < self.duration_s <= 600.0):
             raise ValueError(f"--duration: expected 0 < seconds <= 600, got {self.duration_s}")
-        if not (0.0 <= self.payload_kg <= 15.0):
-            raise ValueError(f"--payload: expected 0 to 15 kg, got {self.payload_kg}")
+        payload = spec("payload.mass_kg")
+        if not (payload.lo <= self.payload_kg <= payload.hi):
+            raise ValueError(f"--payload: expected {payload.lo:g} to {payload.hi:g} kg, got {self.payload_kg}")
         if self.payload_at_s < 0:
             raise ValueError(f"--payload-at: expected seconds >= 0, got {self.payload_at_s}")
 
@@ -86,10 +92,12 @@ class Trace:
                                 "theta_z", "theta_roll", "theta_pitch", "u2_z", "u2_roll", "u2_pitch")
 
     def array(self) -> np.ndarray:
+        """The rows as an (n, columns) array."""
         return np.array(self.rows) if self.rows else np.zeros((0, len(self.columns)))
 
 
 def parameter_values(scenario: Scenario) -> dict[str, Value]:
+    """The registry's values for a scenario: defaults, then its preset, then its overrides."""
     values = defaults() | load_preset(scenario.preset) | dict(scenario.overrides)
     values["l1.adaptive"] = scenario.controller == "adaptive" and scenario.adaptive_at_s is None
     return values
@@ -101,29 +109,102 @@ def warm_up() -> None:
         run_scenario(Scenario(controller=controller, gait=gait, duration_s=0.05))
 
 
-def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = None,
-                 trace: Trace | None = None, robot: SimulatedRobot | None = None) -> dict:
-    """Run one scenario and return the JSON metrics.
+def _wrap_rad(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
 
-    `robot` defaults to the embedded MuJoCo simulation; any backend with the
-    sim extras (payload, pushes, ground truth) can stand in, e.g. a zenoh link
-    to a simulated bridge.
+
+class _Errors:
+    """Tracking errors against ground truth, collected per tick after the settle time.
+
+    Velocities are means over one gait cycle (`window_ticks`): the walk moves the trunk
+    between support triangles within a cycle by design, which is no tracking error.
+    """
+
+    def __init__(self, window_ticks: int) -> None:
+        self.window_ticks = max(int(window_ticks), 1)
+        self.z_m: list[float] = []
+        self.pitch_deg: list[float] = []
+        self.roll_deg: list[float] = []
+        self.yaw_deg: list[float] = []
+        self.xy_m: list[tuple[float, float]] = []
+        self.yaw_rad: list[float] = []  # unwrapped
+
+    def add(self, z_error_m: float, rpy: np.ndarray, desired_yaw_rad: float, pose: TruePose) -> None:
+        self.z_m.append(abs(z_error_m))
+        self.pitch_deg.append(abs(math.degrees(rpy[1])))
+        self.roll_deg.append(abs(math.degrees(rpy[0])))
+        self.yaw_deg.append(abs(math.degrees(_wrap_rad(rpy[2] - desired_yaw_rad))))
+        self.xy_m.append((float(pose.pos_m[0]), float(pose.pos_m[1])))
+        previous = self.yaw_rad[-1] if self.yaw_rad else float(rpy[2])
+        self.yaw_rad.append(previous + _wrap_rad(float(rpy[2]) - previous))
+
+    def _velocity_rms(self, dt_s: float, command: tuple[float, float, float]) -> np.ndarray:
+        """RMS of (vx, vy, wz) mean over a window minus the command [m/s, m/s, rad/s]."""
+        n = min(self.window_ticks, len(self.xy_m) - 1)
+        if n < 1:
+            return np.zeros(3)
+        xy, yaw = np.array(self.xy_m), np.array(self.yaw_rad)
+        window_s = n * dt_s
+        delta = (xy[n:] - xy[:-n]) / window_s
+        heading = 0.5 * (yaw[n:] + yaw[:-n])
+        c, s = np.cos(heading), np.sin(heading)
+        forward, left = c * delta[:, 0] + s * delta[:, 1], -s * delta[:, 0] + c * delta[:, 1]
+        wz = (yaw[n:] - yaw[:-n]) / window_s
+        errors = np.stack([forward - command[0], left - command[1], wz - command[2]])
+        return np.sqrt(np.mean(errors**2, axis=1))
+
+    def metrics(self, final_n: int, dt_s: float, command: tuple[float, float, float]) -> dict[str, float | None]:
+        """The error metrics; all None when nothing was measured (a fall before the settle time)."""
+        if not self.z_m:
+            return dict.fromkeys(ERROR_METRICS)
+        z = np.array(self.z_m)
+        velocity_rms = self._velocity_rms(dt_s, command)
+        return {
+            "z_err_rms_m": float(np.sqrt(np.mean(z**2))),
+            "z_err_max_m": float(np.max(z)),
+            "z_err_final_m": float(np.mean(z[-final_n:])),
+            "pitch_err_max_deg": float(max(self.pitch_deg)),
+            "roll_err_max_deg": float(max(self.roll_deg)),
+            "yaw_err_max_deg": float(max(self.yaw_deg)),
+            "vx_err_rms_mps": float(velocity_rms[0]),
+            "vy_err_rms_mps": float(velocity_rms[1]),
+            "wz_err_rms_radps": float(velocity_rms[2]),
+        }
+
+
+def _fallen(pose: TruePose, rpy: np.ndarray, ground_z_m: float) -> bool:
+    return bool(pose.pos_m[2] - ground_z_m < FALL_HEIGHT_M
+                or math.degrees(max(abs(rpy[0]), abs(rpy[1]))) > FALL_TILT_DEG)
+
+
+def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = None,
+                 trace: Trace | None = None, robot: RobotBackend | None = None) -> dict:
+    """Run one scenario and return the JSON metrics (see the module docstring).
+
+    `robot` defaults to the embedded MuJoCo simulation; any backend whose
+    `sim_extras` are there (payload, pushes, ground truth) can stand in, e.g.
+    a zenoh link to a simulated bridge. Raises ValueError for a bad scenario
+    or a robot without them.
     """
     scenario.validate()
     values = parameter_values(scenario)
     if robot is None:
         robot = MujocoRobot(SimConfig(terrain=scenario.terrain, seed=scenario.seed))
-    controller = Controller(ControllerConfig.from_values(values))
+    sim: SimExtras | None = robot.sim_extras
+    if sim is None:
+        raise ValueError(f"--robot: a scenario needs a simulated robot (ground truth), this one is {robot.kind!r}")
+    dt = float(robot.dt_s)
+    ticks = int(round(scenario.duration_s / dt))
+    loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(values)), timing_ticks=ticks)
+    controller = loop.controller
     command = Command(scenario.vx_mps, scenario.vy_mps, scenario.wz_radps, scenario.height_m, scenario.gait)
+    moving = scenario.gait != "stand"  # standing ignores the speed command
+    commanded = (scenario.vx_mps * moving, scenario.vy_mps * moving, scenario.wz_radps * moving)
     for push in scenario.pushes:
-        robot.add_push(push)
-    payload = Payload(scenario.payload_kg, tuple(scenario.payload_offset_m))
+        sim.add_push(push)
     payload_on = False
 
-    dt = robot.dt_s
-    ticks = int(round(scenario.duration_s / dt))
-    state = robot.read_state()
-    start_pose = robot.true_pose()
+    start_pose = sim.true_pose()
     start_rot = quat_to_rot(start_pose.quat_wxyz)
     start_yaw = float(rpy_from_rot(start_rot)[2])
     heading_x, heading_y = start_rot[:, 0].copy(), start_rot[:, 1].copy()
@@ -131,38 +212,33 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     heading_x /= np.linalg.norm(heading_x)
     heading_y /= np.linalg.norm(heading_y)
 
-    z_errors, pitch_errors, roll_errors, tick_s = [], [], [], np.zeros(ticks)
+    cycle_s = controller.config.trot_period_s if scenario.gait == "trot" else controller.config.walk_period_s
+    errors = _Errors(int(round(cycle_s / dt)))
     fz_totals = np.zeros(ticks)
-    saturated_ticks, fell, ground_z, ticks_done = 0, False, 0.0, 0
+    fell, ground_z, ticks_done = False, 0.0, 0
     wall_start = time.perf_counter()
     for k in range(ticks):
         t = k * dt
         if not payload_on and scenario.payload_kg > 0 and t >= scenario.payload_at_s:
-            robot.set_payload(payload)
+            sim.set_payload(Payload(scenario.payload_kg, tuple(scenario.payload_offset_m)))
             payload_on = True
         if scenario.adaptive_at_s is not None and t >= scenario.adaptive_at_s and not controller.adaptive:
             controller.set_adaptive(True)
-        t0 = time.perf_counter()
-        joint_command = controller.step(state, command, dt)
-        tick_s[k] = time.perf_counter() - t0
-        state = robot.exchange(joint_command)
+        loop.step(command)
         ticks_done = k + 1
         out = controller.output
-        saturated_ticks += out.saturated_joints > 0
         fz_totals[k] = out.forces_n[2::3].sum()
 
-        pose = robot.true_pose()
+        pose = sim.true_pose()
         rpy = rpy_from_rot(quat_to_rot(pose.quat_wxyz))
-        if k % 20 == 0:
-            ground_z = robot.ground_height_m(pose.pos_m) if scenario.terrain != "flat" else 0.0
-        if pose.pos_m[2] - ground_z < FALL_HEIGHT_M or np.degrees(max(abs(rpy[0]), abs(rpy[1]))) > FALL_TILT_DEG:
+        if k % GROUND_RAY_EVERY_TICKS == 0:
+            ground_z = sim.ground_height_m(pose.pos_m) if scenario.terrain != "flat" else 0.0
+        if _fallen(pose, rpy, ground_z):
             fell = True
             break
         z_error = pose.pos_m[2] - ground_z - out.desired_height_m
         if t + dt >= SETTLE_S:
-            z_errors.append(abs(z_error))
-            pitch_errors.append(abs(np.degrees(rpy[1])))
-            roll_errors.append(abs(np.degrees(rpy[0])))
+            errors.add(z_error, rpy, out.desired_yaw_rad, pose)
         if trace is not None and k % trace.every == 0:
             l1 = controller.l1.state
             trace.rows.append([t, z_error, np.degrees(rpy[1]), np.degrees(rpy[0]), float(out.forces_n[2::3].sum()),
@@ -173,12 +249,10 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     if progress is not None:
         progress(1.0)
 
-    end_pose = robot.true_pose()
+    end_pose = sim.true_pose()
     displacement = end_pose.pos_m - start_pose.pos_m
     end_yaw = float(rpy_from_rot(quat_to_rot(end_pose.quat_wxyz))[2])
-    z_arr = np.array(z_errors) if z_errors else np.zeros(1)
     final_n = max(1, int(FINAL_WINDOW_S / dt))
-    ticks_measured = tick_s[:ticks_done]
     l1_state = controller.l1.state
     return {
         "controller": scenario.controller,
@@ -188,17 +262,13 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "duration_s": scenario.duration_s,
         "simulated_s": round(ticks_done * dt, 4),
         "fell": fell,
-        "z_err_rms_m": float(np.sqrt(np.mean(z_arr**2))),
-        "z_err_max_m": float(np.max(z_arr)),
-        "z_err_final_m": float(np.mean(z_arr[-final_n:])),
-        "pitch_err_max_deg": float(max(pitch_errors, default=0.0)),
-        "roll_err_max_deg": float(max(roll_errors, default=0.0)),
+        **errors.metrics(final_n, dt, commanded),
         "forward_m": float(displacement @ heading_x),
         "lateral_m": float(displacement @ heading_y),
-        "yaw_change_deg": float(np.degrees((end_yaw - start_yaw + np.pi) % (2 * np.pi) - np.pi)),
-        "torque_saturation_frac": saturated_ticks / max(ticks_done, 1),
-        "tick_us_p50": float(np.percentile(ticks_measured, 50) * 1e6),
-        "tick_us_p99": float(np.percentile(ticks_measured, 99) * 1e6),
+        "yaw_change_deg": float(np.degrees(_wrap_rad(end_yaw - start_yaw))),
+        "torque_saturation_frac": loop.counters.saturation_ticks / max(ticks_done, 1),
+        "tick_us_p50": loop.controller_s.percentile_us(50),
+        "tick_us_p99": loop.controller_s.percentile_us(99),
         "real_time_factor": ticks_done * dt / wall_s if wall_s > 0 else 0.0,
         "fz_total_final_n": float(np.mean(fz_totals[max(ticks_done - final_n, 0):ticks_done])),
         "theta_hat_final": [float(x) for x in l1_state.theta_hat],

@@ -33,6 +33,7 @@ from a1studio.control.joints import joint_targets
 from a1studio.control.qp import BalanceQP, QPResult
 from a1studio.control.rotation import log_so3, yaw_of
 from a1studio.control.trajectory import Desired, DesiredTrajectory
+from a1studio.params import spec
 from a1studio.robot import GRAVITY_MPS2, JointCommand, RobotState
 
 GRAVITY_WRENCH_UNIT = np.array([0.0, 0.0, GRAVITY_MPS2, 0.0, 0.0, 0.0])
@@ -47,7 +48,7 @@ class Command:
     vx_mps: float = 0.0
     vy_mps: float = 0.0
     wz_radps: float = 0.0
-    height_m: float = 0.28
+    height_m: float = float(spec("command.height_m").default)
     gait: str = "stand"
 
 

@@ -97,23 +97,20 @@ def zenoh_loop_cmd_age_ms_p99(duration_s: float = 10.0) -> float:
     from a1studio.control.config import ControllerConfig
     from a1studio.control.controller import Command, Controller
     from a1studio.link.client import open_zenoh_robot
+    from a1studio.loop import ClosedLoop
     from a1studio.scenarios import Scenario, parameter_values
 
     endpoint = free_endpoint()
     bridge = ["a1studio.cli", "bridge", "--sim", "--state-hz", "500", "--listen", endpoint, "--robot-id", "bench"]
     with ready_child([sys.executable, "-m", *bridge], "bridge ready"), \
             open_zenoh_robot([endpoint], [], "bench", auto_arm=True) as robot:
-        controller = Controller(ControllerConfig.from_values(parameter_values(Scenario())))
-        command = Command(0.0, 0.0, 0.0, 0.28, "stand")
-        state = robot.read_state()
         ticks = int(round(duration_s / robot.dt_s))
-        age_s = np.zeros(ticks)
-        for k in range(ticks):
-            joint_command = controller.step(state, command, robot.dt_s)
-            t0 = time.perf_counter()
-            state = robot.exchange(joint_command)
-            age_s[k] = time.perf_counter() - t0
-    return float(np.percentile(1e3 * age_s, 99))
+        loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(parameter_values(Scenario()))),
+                          timing_ticks=ticks)
+        command = Command()  # stand
+        for _ in range(ticks):
+            loop.step(command)
+    return loop.exchange_s.percentile_us(99) / 1e3
 
 
 def bench_figures(quick: bool = False, log: Callable[[str], None] = lambda _: None) -> dict:

@@ -29,6 +29,7 @@ import zenoh
 from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.safety import SafetyConfig, SafetyGate
+from a1studio.params import spec
 from a1studio.robot import JOINT_LOWER_RAD, JOINT_UPPER_RAD, TORQUE_LIMIT_NM, JointCommand, RobotState
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from a1studio.sim_extras import Payload
@@ -204,8 +205,9 @@ class Bridge:
     def _sim_payload(self, r: dict) -> dict:
         payload = Payload(float(r["mass_kg"]), tuple(r.get("offset_m", (0.0, 0.0, 0.0))),
                           tuple(r.get("size_m", Payload().size_m)))
-        if not (0.0 <= payload.mass_kg <= 15.0) or not np.all(np.isfinite(payload.offset_m)):
-            raise ValueError(f"payload: expected 0 to 15 kg and a finite offset, got {r}")
+        mass = spec("payload.mass_kg")
+        if not (mass.lo <= payload.mass_kg <= mass.hi) or not np.all(np.isfinite(payload.offset_m)):
+            raise ValueError(f"payload: expected {mass.lo:g} to {mass.hi:g} kg and a finite offset, got {r}")
         self.plant.robot.set_payload(payload)
         return {"mass_kg": payload.mass_kg}
 

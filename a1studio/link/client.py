@@ -212,6 +212,11 @@ class ZenohRobot:
                         f"e-stopped {st.get('estopped')})")
 
     # -- sim-only extras ------------------------------------------------------------------
+    @property
+    def sim_extras(self) -> ZenohRobot | None:
+        """This robot's `SimExtras` when the bridge serves a simulation, None for a real robot."""
+        return self if self.kind == "sim" else None
+
     def _sim(self, name: str, request: dict) -> dict:
         if self.kind != "sim":
             raise LinkError(f"{name}: the robot behind this bridge is {self.kind!r}; sim extras only exist in a sim")

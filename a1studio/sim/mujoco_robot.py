@@ -114,6 +114,11 @@ class MujocoRobot:
     def close(self) -> None:
         """Nothing to release: the model and data go with the object."""
 
+    @property
+    def sim_extras(self) -> MujocoRobot:
+        """This robot is a simulation: it offers the `SimExtras` itself."""
+        return self
+
     # -- sim-only extras -------------------------------------------------------
     def set_payload(self, payload: Payload) -> None:
         self.payload.apply(self.data, payload)

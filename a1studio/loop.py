@@ -1,0 +1,107 @@
+"""The one closed-loop stepper: controller -> robot exchange, timed and counted, one tick per call.
+
+`run_scenario`, the studio `Session`, `a1studio bench` and the zenoh link
+benchmark all drive a robot through `ClosedLoop`, so a tick is stepped,
+timed and counted in exactly one place:
+
+- `step(command)`: the controller computes the joint command from the
+  latest state, the robot applies it and advances one tick;
+- `hold()`: no controller, the robot holds damping for one tick (an
+  embedded simulation while disarmed);
+- `poll()`: read the latest state without advancing (a linked robot while
+  disarmed).
+
+Timing: `controller_s` (the controller's step) and `exchange_s` (the robot
+exchange: physics in process, or the round trip to a bridge) keep the last
+`timing_ticks` ticks [s]. Counters: ticks advanced, QP failures and ticks
+with a saturated joint (controller ticks only).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from a1studio.control.controller import Command, Controller
+from a1studio.robot import JointCommand, RobotBackend, RobotState
+
+
+class TimingRing:
+    """The last `capacity` durations [s], for percentiles."""
+
+    def __init__(self, capacity: int):
+        self._values = np.zeros(max(int(capacity), 1))
+        self.count = 0
+
+    def add(self, seconds: float) -> None:
+        """Record one duration [s]."""
+        self._values[self.count % len(self._values)] = seconds
+        self.count += 1
+
+    def kept(self) -> np.ndarray:
+        """The recorded durations [s] still kept (unordered once the ring has wrapped)."""
+        return self._values[: min(self.count, len(self._values))]
+
+    def percentile_us(self, q: float) -> float:
+        """The q-th percentile [us] of the kept durations (0 before any)."""
+        kept = self.kept()
+        return float(np.percentile(kept, q) * 1e6) if kept.size else 0.0
+
+    def clear(self) -> None:
+        """Forget every duration."""
+        self.count = 0
+
+
+@dataclass
+class LoopCounters:
+    """Ticks advanced (controller or damping), QP failures and ticks with a saturated joint."""
+
+    ticks: int = 0
+    controller_ticks: int = 0
+    qp_failures: int = 0
+    saturation_ticks: int = 0
+
+
+class ClosedLoop:
+    """One controller driving one robot backend (see module docstring)."""
+
+    def __init__(self, robot: RobotBackend, controller: Controller, timing_ticks: int = 2000):
+        self.robot = robot
+        self.controller = controller
+        self.dt_s = float(robot.dt_s)
+        self.state: RobotState = robot.read_state()
+        self.counters = LoopCounters()
+        self.controller_s = TimingRing(timing_ticks)
+        self.exchange_s = TimingRing(timing_ticks)
+
+    def step(self, command: Command) -> RobotState:
+        """One controller tick: step the controller on the latest state, exchange, return the new state."""
+        t0 = time.perf_counter()
+        joint_command = self.controller.step(self.state, command, self.dt_s)
+        t1 = time.perf_counter()
+        self.state = self.robot.exchange(joint_command)
+        t2 = time.perf_counter()
+        self.controller_s.add(t1 - t0)
+        self.exchange_s.add(t2 - t1)
+        out = self.controller.output
+        c = self.counters
+        c.ticks += 1
+        c.controller_ticks += 1
+        c.qp_failures += not out.qp_solved
+        c.saturation_ticks += out.saturated_joints > 0
+        return self.state
+
+    def hold(self) -> RobotState:
+        """One tick of damping without the controller (q_des = q, kp = 0, small kd), as the bridge holds."""
+        t0 = time.perf_counter()
+        self.state = self.robot.exchange(JointCommand.damping(self.state.q_rad))
+        self.exchange_s.add(time.perf_counter() - t0)
+        self.counters.ticks += 1
+        return self.state
+
+    def poll(self) -> RobotState:
+        """Read the latest state without advancing the robot."""
+        self.state = self.robot.read_state()
+        return self.state
