@@ -11,10 +11,12 @@ timed and counted in exactly one place:
 - `poll()`: read the latest state without advancing (a linked robot while
   disarmed).
 
-Timing: `controller_s` (the controller's step) and `exchange_s` (the robot
-exchange: physics in process, or the round trip to a bridge) keep the last
-`timing_ticks` ticks [s]. Counters: ticks advanced, QP failures and ticks
-with a saturated joint (controller ticks only).
+Timing: `controller_s` (the controller's step), `exchange_s` (the robot
+exchange: physics in process, or the round trip to a bridge) and `tick_s`
+(both) keep the last `timing_ticks` ticks [s]. Counters: ticks advanced,
+QP failures and ticks with a saturated joint (controller ticks only).
+
+`Pacer` maps wall time to the simulated time a paced loop should have reached.
 """
 
 from __future__ import annotations
@@ -75,6 +77,7 @@ class ClosedLoop:
         self.counters = LoopCounters()
         self.controller_s = TimingRing(timing_ticks)
         self.exchange_s = TimingRing(timing_ticks)
+        self.tick_s = TimingRing(timing_ticks)
 
     def step(self, command: Command) -> RobotState:
         """One controller tick: step the controller on the latest state, exchange, return the new state."""
@@ -85,6 +88,7 @@ class ClosedLoop:
         t2 = time.perf_counter()
         self.controller_s.add(t1 - t0)
         self.exchange_s.add(t2 - t1)
+        self.tick_s.add(t2 - t0)
         out = self.controller.output
         c = self.counters
         c.ticks += 1
@@ -97,7 +101,9 @@ class ClosedLoop:
         """One tick of damping without the controller (q_des = q, kp = 0, small kd), as the bridge holds."""
         t0 = time.perf_counter()
         self.state = self.robot.exchange(JointCommand.damping(self.state.q_rad))
-        self.exchange_s.add(time.perf_counter() - t0)
+        elapsed_s = time.perf_counter() - t0
+        self.exchange_s.add(elapsed_s)
+        self.tick_s.add(elapsed_s)
         self.counters.ticks += 1
         return self.state
 
@@ -105,3 +111,21 @@ class ClosedLoop:
         """Read the latest state without advancing the robot."""
         self.state = self.robot.read_state()
         return self.state
+
+
+@dataclass
+class Pacer:
+    """Maps wall time to the simulated time [s] a loop running at `speed` x real time should have reached."""
+
+    speed: float
+    wall_anchor_s: float = 0.0
+    sim_anchor_s: float = 0.0
+
+    def rebase(self, sim_time_s: float) -> None:
+        """Start pacing afresh from `sim_time_s` now (after a pause, a lag, a speed change)."""
+        self.wall_anchor_s = time.perf_counter()
+        self.sim_anchor_s = sim_time_s
+
+    def due_s(self) -> float:
+        """The simulated time the loop should be at now."""
+        return self.sim_anchor_s + self.speed * (time.perf_counter() - self.wall_anchor_s)

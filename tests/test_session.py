@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from a1studio.params import ParamStore, load_preset
-from a1studio.session import TELEMETRY_COLUMNS, Session, SessionConfig, Telemetry
+from a1studio.session import Session, SessionConfig
+from a1studio.telemetry import TELEMETRY_COLUMNS, Telemetry
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from studio_fixture import wait_until
 
@@ -150,7 +151,7 @@ def test_telemetry_records_controller_internals(session):
 
 
 def test_telemetry_ring_wraps_in_order():
-    ring = Telemetry(4, columns=("t", "x"))
+    ring = Telemetry(4, fields=(("t", ("t",)), ("x", ("x",))))
     for i in range(10):
         ring.write(np.array([i, 10 * i]))
     assert ring.latest()[:, 0].tolist() == [6, 7, 8, 9]

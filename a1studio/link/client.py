@@ -66,6 +66,7 @@ class ZenohRobot:
         self._other_seq = 0
         self._rtt_ms: float | None = None
         self._returned_state_seq = 0
+        self._stops = 0  # counts this client's disarms and e-stops: an exchange in flight ends at once
         self._session = open_session(config.link)
         try:
             self._declare()
@@ -160,8 +161,16 @@ class ZenohRobot:
             self._cmd_seq = 0  # arming opens a fresh sequence window
         return status
 
+    def _stopping(self) -> None:
+        """This client stops driving the robot: an exchange waiting for its acknowledgement ends now
+        (the bridge will not accept that command), instead of after the state timeout."""
+        with self._cond:
+            self._stops += 1
+            self._cond.notify_all()
+
     def disarm(self) -> p.StatusMsg:
         """Stop accepting commands; the bridge holds damping."""
+        self._stopping()
         status = p.unpack_status(self._query(self.keys["arm"], p.pack_arm(self._next_seq(), False)))
         with self._cond:
             self._status = status
@@ -169,6 +178,7 @@ class ZenohRobot:
 
     def estop(self, source: str = "client") -> None:
         """Latch the bridge's e-stop (damping until `arm`)."""
+        self._stopping()
         self._session.put(self.keys["estop"], p.pack_estop(self._next_seq(), source),
                           congestion_control=zenoh.CongestionControl.BLOCK, priority=zenoh.Priority.REAL_TIME)
 
@@ -180,16 +190,24 @@ class ZenohRobot:
             return self._state.state
 
     def exchange(self, cmd: JointCommand) -> RobotState:
+        """Publish `cmd` and return the first state that acknowledges it (see module docstring).
+
+        Raises LinkError when no state acknowledges it in time, or at once when this
+        client disarms or e-stops the robot while it waits.
+        """
         if self.config.auto_arm and self._cmd_seq == 0 and not (self._status and self._status.armed):
             self.arm()
         self._cmd_seq += 1
-        seq = self._cmd_seq
+        seq, stops = self._cmd_seq, self._stops
         t0 = time.monotonic()
         self._cmd_pub.put(p.pack_cmd(seq, cmd))
         with self._cond:
-            acked = self._cond.wait_for(lambda: self._acked(seq), self.config.ack_timeout_s)
-            if not acked:
-                self._raise_unacked(seq, t0)
+            done = self._cond.wait_for(lambda: self._acked(seq) or self._stops != stops, self.config.ack_timeout_s)
+            if not done:
+                self._raise_unacked(seq, stops, t0)
+            if not self._acked(seq):
+                raise LinkError("the exchange ended: this client disarmed or e-stopped the robot")
+            assert self._state is not None
             self._rtt_ms = 1000.0 * (time.monotonic() - t0)
             self._returned_state_seq = self._state.seq
             return self._state.state
@@ -200,10 +218,10 @@ class ZenohRobot:
             return False
         return self.kind != "sim" or (self._truth is not None and self._truth.tick >= s.state.tick)
 
-    def _raise_unacked(self, seq: int, t0: float) -> None:
+    def _raise_unacked(self, seq: int, stops: int, t0: float) -> None:
         wait_s = self.config.state_timeout_s - self.config.ack_timeout_s
-        self._cond.wait_for(lambda: self._acked(seq), max(wait_s, 0.0))
-        if self._acked(seq):
+        self._cond.wait_for(lambda: self._acked(seq) or self._stops != stops, max(wait_s, 0.0))
+        if self._acked(seq) or self._stops != stops:
             return
         if self._state is None or self._state_rx_s < t0:
             raise LinkError(f"no state from the bridge within {self.config.state_timeout_s:g} s")

@@ -171,8 +171,7 @@ class Studio:
         self.scene.follow(client, True)
 
     def _on_disconnect(self, client: viser.ClientHandle) -> None:
-        if self.robot_link is not None:
-            self.guard("deadman", self.robot_link.client_left)(client.client_id)
+        self.guard("deadman", self.session.client_left)(client.client_id)
         self.scene.forget(client.client_id)
         self.session.clients = len(self.server.get_clients())
 

@@ -2,8 +2,9 @@
 
 E-STOP and Disarm act at once (`Session.estop` / `Session.disarm`); Arm is
 the only way to let the controller drive the robot again. The browser that
-armed the robot holds the deadman: when it disconnects, the robot is
-disarmed (damping) immediately. Over a link the readout shows its state
+armed the robot holds the deadman (`Session.client_left`, see
+`a1studio/arming.py`): when it disconnects, the robot is disarmed (damping)
+immediately. Over a link the readout shows its state
 (connected / stale / lost), the round trip [ms] and the bridge's command age
 [ms], mode and flags.
 """
@@ -48,11 +49,10 @@ def link_markdown(session: Session) -> str:
 
 
 class RobotLinkBlock:
-    """The buttons and readout of the Robot panel; owns the deadman."""
+    """The buttons and readout of the Robot panel (the deadman itself is the session's `ArmingControl`)."""
 
     def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard):
         self.session = session
-        self.armed_by: int | None = None  # client id of the browser holding the deadman
         gui.add_button("E-STOP", color="red", icon=viser.Icon.ALERT_OCTAGON,
                        hint="Emergency stop: damping at once, latched until Arm").on_click(
             guard("E-STOP", lambda _e: session.estop("E-STOP pressed in the page")))
@@ -66,16 +66,10 @@ class RobotLinkBlock:
         self.link = gui.add_markdown(link_markdown(session))
 
     def _arm(self, event: viser.GuiEvent) -> None:
-        self.session.arm()
-        self.armed_by = event.client.client_id if event.client is not None else None
-
-    def client_left(self, client_id: int) -> None:
-        """Deadman: the browser that armed the robot is gone, so the robot stops being driven."""
-        if self.armed_by is None or client_id != self.armed_by:
-            return
-        self.armed_by = None  # disarm even if the arm is still pending: the stop cancels it
-        self.session.disarm("deadman: the browser that armed the robot disconnected")
+        """Arm on a click; the clicking browser holds the deadman."""
+        self.session.arm(holder=event.client.client_id if event.client is not None else None)
 
     def update(self) -> None:
+        """Refresh the arming and link readouts."""
         self.arming.content = arming_markdown(self.session)
         self.link.content = link_markdown(self.session)

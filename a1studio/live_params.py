@@ -1,0 +1,84 @@
+"""Parameter changes between UI threads and the control loop, applied at tick boundaries, all or nothing.
+
+UI threads write into the `ParamStore` (`set`, `update`); the loop calls
+`take_change` at a tick boundary and `apply` with what it got: one version
+of the values at once. The controller's part of a change is all or nothing:
+when the controller refuses it (ValueError), its parameters are put back in
+the store (so the page shows what runs), the refusal is reported, and the
+live groups (operator command, payload, push) of the same change still apply.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+
+from a1studio.control.config import ControllerConfig
+from a1studio.control.controller import Command, Controller
+from a1studio.params import ParamStore, Value, spec
+
+LIVE_GROUPS = ("command", "payload", "push")  # read every change; never reconfigure the controller
+
+
+def command_from(values: dict[str, Value]) -> Command:
+    """The operator command in a set of parameter values."""
+    return Command(float(values["command.vx_mps"]), float(values["command.vy_mps"]),
+                   float(values["command.wz_radps"]), float(values["command.height_m"]), str(values["command.gait"]))
+
+
+class LiveParams:
+    """The store, the values the loop applied, and the latency of the latest change [ticks]."""
+
+    def __init__(self, store: ParamStore, report: Callable[[str, str], None]):
+        self.store = store
+        self._report = report
+        self._lock = threading.Lock()
+        self.applied: dict[str, Value] = store.snapshot()
+        self._seen_version = store.version
+        self._set_tick = 0
+        self.apply_ticks = 0  # control ticks from the latest change to its application
+
+    def set(self, name: str, value: object, tick: int) -> tuple[Value, bool]:
+        """Change one parameter (numbers clamped into range, and said so); raises ParamError."""
+        with self._lock:
+            accepted, clamped = self.store.set(name, value)
+            self._set_tick = tick
+        if clamped:
+            s = spec(name)
+            self._report("warning", f"{s.label or s.name}: {value} is outside {s.range_text()}; "
+                                    f"set to {accepted:g}")
+        return accepted, clamped
+
+    def update(self, values: dict[str, Value], tick: int) -> None:
+        """Change several validated parameters in one step (e.g. a preset)."""
+        with self._lock:
+            self.store.update(values)
+            self._set_tick = tick
+
+    def take_change(self, tick: int) -> dict[str, Value] | None:
+        """The values of a new version since the last call, or None (loop thread)."""
+        with self._lock:
+            version, values = self.store.snapshot_if_changed(self._seen_version)
+            set_tick = self._set_tick
+        if values is None:
+            return None
+        self._seen_version = version
+        self.apply_ticks = tick - set_tick
+        return values
+
+    def apply(self, values: dict[str, Value], controller: Controller) -> set[str]:
+        """Apply `values` to `controller` (all or nothing) and return the names that changed."""
+        changed = {k for k, v in values.items() if self.applied.get(k) != v}
+        controller_keys = {k for k in changed if not k.startswith(LIVE_GROUPS)}
+        if controller_keys:
+            try:
+                controller.configure(ControllerConfig.from_values(values))
+            except ValueError as err:
+                kept = {k: self.applied[k] for k in controller_keys}
+                values = values | kept
+                changed -= controller_keys
+                self.store.update(kept)
+                self._report("error", f"change of {', '.join(sorted(controller_keys))} refused, "
+                                      f"nothing changed: {err}")
+        self.applied = values
+        return changed
