@@ -49,8 +49,8 @@ from a1studio.messages import MessageLog
 from a1studio.params import ParamStore, Value, spec
 from a1studio.robot import RobotBackend
 from a1studio.session_views import Frame, SessionStats, make_frame, robot_capabilities, telemetry_values
-from a1studio.sim_controls import SimControls
-from a1studio.sim_extras import PUSH_DIRECTIONS, Push
+from a1studio.sim_controls import SimControls, push_settings
+from a1studio.sim_extras import Push
 from a1studio.telemetry import Telemetry
 
 log = logging.getLogger(__name__)
@@ -233,23 +233,9 @@ class Session:
 
     def push(self, direction: str | None = None, force_n: float | None = None, duration_s: float | None = None,
              point: str | None = None) -> None:
-        """Push the trunk now; arguments left out come from the `push.*` parameters."""
-        values = self.params.snapshot()
-        unit = PUSH_DIRECTIONS[str(spec("push.direction").check(direction or values["push.direction"]))]
-        point = str(spec("push.point").check(point or values["push.point"]))
-        force = float(spec("push.force_n").check(values["push.force_n"] if force_n is None else force_n))
-        duration = float(spec("push.duration_s").check(values["push.duration_s"] if duration_s is None else duration_s))
-        vector = (force * unit[0], force * unit[1], force * unit[2])
-        self.post("push", lambda: self.sim_controls.push(Push(vector, self.loop.state.time_s, duration, point)))
-
-    def stand_up(self) -> None:
-        """Command the standing height."""
-        self.set_param("command.height_m", spec("command.height_m").default)
-
-    def sit_down(self) -> None:
-        """Stand still at the lowest height."""
-        self.update_params({"command.gait": "stand", "command.vx_mps": 0.0, "command.vy_mps": 0.0,
-                            "command.wz_radps": 0.0, "command.height_m": spec("command.height_m").lo})
+        """Push the trunk now; arguments left out come from the `push.*` parameters (ParamError if bad)."""
+        force, duration, point = push_settings(self.params.snapshot(), direction, force_n, duration_s, point)
+        self.post("push", lambda: self.sim_controls.push(Push(force, self.loop.state.time_s, duration, point)))
 
     def stats(self) -> SessionStats:
         """The status readout now."""

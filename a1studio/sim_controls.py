@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import collections
 
-from a1studio.params import Value
+from a1studio.params import Value, spec
 from a1studio.robot import RobotState
-from a1studio.sim_extras import Payload, Push, SimExtras
+from a1studio.sim_extras import PUSH_DIRECTIONS, Payload, Push, SimExtras
 
 
 class SimControls:
@@ -57,3 +57,15 @@ class SimControls:
     def payload(self) -> Payload:
         """The payload on the robot (none when unknown)."""
         return self.payload_sent or Payload()
+
+
+def push_settings(values: dict[str, Value], direction: str | None = None, force_n: float | None = None,
+                  duration_s: float | None = None, point: str | None = None
+                  ) -> tuple[tuple[float, float, float], float, str]:
+    """(force vector [N, world], duration [s], point) of a push; what is left out comes from the
+    `push.*` values. Raises ParamError for a bad direction, point, force or duration."""
+    unit = PUSH_DIRECTIONS[str(spec("push.direction").check(direction or values["push.direction"]))]
+    point = str(spec("push.point").check(point or values["push.point"]))
+    force = float(spec("push.force_n").check(values["push.force_n"] if force_n is None else force_n))
+    duration = float(spec("push.duration_s").check(values["push.duration_s"] if duration_s is None else duration_s))
+    return (force * unit[0], force * unit[1], force * unit[2]), duration, point

@@ -9,6 +9,7 @@ import pytest
 
 from a1studio.params import ParamStore, load_preset
 from a1studio.session import Session, SessionConfig
+from a1studio.ui.actions import sit_down, stand_up
 from a1studio.telemetry import TELEMETRY_COLUMNS, Telemetry
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from studio_fixture import wait_until
@@ -123,10 +124,10 @@ def test_reset_returns_the_robot_to_the_start(session):
 
 
 def test_stand_up_and_sit_down_set_the_height_command(session):
-    session.sit_down()
+    sit_down(session)
     advance(session, 1)
     assert session.command.height_m == 0.15 and session.command.gait == "stand"
-    session.stand_up()
+    stand_up(session)
     advance(session, 1)
     assert session.command.height_m == 0.28
 
