@@ -23,6 +23,8 @@ from typing import Iterable, Mapping
 
 import tomli_w
 
+from a1studio.resources import data_dir
+
 Value = float | bool | str
 
 
@@ -211,7 +213,7 @@ def validate(values: Mapping[str, object]) -> dict[str, Value]:
 
 
 PRESET_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_\-]{0,63}$")
-PRESETS_DIR = Path(__file__).resolve().parent.parent / "presets"
+PRESETS_DIR = data_dir("a1studio.presets")
 
 
 def flatten_preset(document: Mapping[str, object], source: str = "preset") -> dict[str, object]:

@@ -15,12 +15,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from a1studio.resources import data_dir
 from a1studio.robot import JOINT_NAMES, LEG_NAMES, JointCommand, RobotState, motor_torque
 from a1studio.sim.payload import PayloadSlot
 from a1studio.sim.push import wrench_at_com
 from a1studio.sim_extras import PUSH_POINTS, Payload, Push, TruePose
 
-MODELS_DIR = Path(__file__).resolve().parent.parent.parent / "models"
+MODELS_DIR = data_dir("a1studio.models")
 TERRAINS = {"flat": "scene_flat.xml", "slope": "scene_slope.xml"}
 _DOWN = np.array([0.0, 0.0, -1.0])
 _TERRAIN_GROUP = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)

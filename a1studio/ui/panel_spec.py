@@ -32,9 +32,10 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from a1studio.params import ParamError, SPECS
+from a1studio.params import SPECS, ParamError
+from a1studio.resources import data_dir
 
-PANELS_DIR = Path(__file__).resolve().parent.parent.parent / "web_panels"
+PANELS_DIR = data_dir("a1studio.web_panels")
 WIDGETS_BY_KIND = {
     "float": ("slider", "number"),
     "bool": ("checkbox",),

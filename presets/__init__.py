@@ -1,0 +1,1 @@
+"""Parameter presets (TOML), shipped inside the package as `a1studio.presets`."""
