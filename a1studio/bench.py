@@ -13,7 +13,7 @@ import importlib
 import json
 import sys
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -59,6 +59,8 @@ def qp_solve_us(samples: list, weights) -> np.ndarray:
 
 
 def controller_figures(duration_s: float, log: Callable[[str], None]) -> dict:
+    """Closed-loop walks (baseline, adaptive) and the QP alone on their recorded inputs: tick times [us] and real-
+    time factors."""
     log("baseline closed loop (walk, 6 kg)")
     samples: list = []
     baseline_s, rtf = _closed_loop(False, duration_s, samples)
@@ -91,6 +93,7 @@ def _section(module_name: str, log: Callable[[str], None], quick: bool) -> dict:
 
 def run_bench(sections: tuple[str, ...] = SECTIONS, quick: bool = False,
               log: Callable[[str], None] = lambda _: None) -> dict:
+    """Warm up, then measure `sections` (controller, studio, zenoh); returns {figure: value}."""
     log("warming up (numba compiles the control path on a first run)")
     warm_up()
     figures: dict = {}
@@ -104,6 +107,7 @@ def run_bench(sections: tuple[str, ...] = SECTIONS, quick: bool = False,
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `a1studio bench` to the command line."""
     p = subparsers.add_parser("bench", help="measure controller, closed-loop, studio and zenoh speed")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quick", action="store_true", help="short runs (for a smoke test)")
@@ -113,8 +117,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run `a1studio bench`: figures as JSON, a table, or BENCHMARKS.md (`--markdown`)."""
     sections = tuple(args.only) if args.only else SECTIONS
-    figures = run_bench(sections, args.quick, log=lambda text: sys.stderr.write(f"bench: {text}\n"))
+    def log(text: str) -> None:
+        sys.stderr.write(f"bench: {text}\n")
+    figures = run_bench(sections, args.quick, log=log)
     if args.json:
         print(json.dumps(figures))
     else:

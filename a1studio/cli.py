@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from typing import NoReturn
 
 COMMAND_MODULES = (
     "a1studio.scenario_cli",
@@ -24,12 +25,14 @@ COMMAND_MODULES = (
 class OneLineParser(argparse.ArgumentParser):
     """argparse that reports errors as one line on stderr, exit code 2."""
 
-    def error(self, message: str) -> None:  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
+        """Print one line naming the problem and exit with code 2."""
         sys.stderr.write(f"a1studio: error: {message}\n")
         raise SystemExit(2)
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The `a1studio` parser with every sub-command registered."""
     parser = OneLineParser(prog="a1studio", description=__doc__.splitlines()[0])
     subparsers = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     for name in COMMAND_MODULES:
@@ -38,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -11,7 +11,7 @@ live groups (operator command, payload, push) of the same change still apply.
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Set
 
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
@@ -66,7 +66,7 @@ class LiveParams:
         self.apply_ticks = tick - set_tick
         return values
 
-    def apply(self, values: dict[str, Value], controller: Controller) -> set[str]:
+    def apply(self, values: dict[str, Value], controller: Controller) -> Set[str]:
         """Apply `values` to `controller` (all or nothing) and return the names that changed."""
         changed = {k for k, v in values.items() if self.applied.get(k) != v}
         controller_keys = {k for k in changed if not k.startswith(LIVE_GROUPS)}

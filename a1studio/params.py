@@ -17,9 +17,9 @@ import math
 import re
 import threading
 import tomllib
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Mapping
 
 import tomli_w
 
@@ -50,13 +50,16 @@ class ParamSpec:
 
     @property
     def group(self) -> str:
+        """The group of the name (`pd` of `pd.kp_z`)."""
         return self.name.split(".", 1)[0]
 
     @property
     def key(self) -> str:
+        """The key within the group (`kp_z` of `pd.kp_z`)."""
         return self.name.split(".", 1)[1]
 
     def range_text(self) -> str:
+        """The allowed values as text, with the unit."""
         if self.kind == "bool":
             return "true or false"
         if self.kind == "choice":
@@ -91,7 +94,7 @@ class ParamSpec:
 def _axes(prefix: str, defaults: Iterable[float], unit_lin: str, unit_ang: str, lo: float, hi: float,
           label: str, doc: str, step: float) -> list[ParamSpec]:
     specs = []
-    for axis, default in zip(("x", "y", "z", "roll", "pitch", "yaw"), defaults):
+    for axis, default in zip(("x", "y", "z", "roll", "pitch", "yaw"), defaults, strict=True):
         unit = unit_lin if axis in ("x", "y", "z") else unit_ang
         specs.append(ParamSpec(f"{prefix}_{axis}", default, unit, lo, hi, f"{label} {axis}", doc, step=step))
     return specs
@@ -180,8 +183,8 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
                   persist=False),
         # Simulation-only: payload and pushes (the controller is never told).
         ParamSpec("payload.mass_kg", 0.0, "kg", 0.0, 15.0, "Payload", "Mass of the load on the back.", step=0.1),
-        ParamSpec("payload.offset_x_m", 0.0, "m", -0.12, 0.12, "Payload offset x", "From the default spot, trunk frame.",
-                  step=0.005),
+        ParamSpec("payload.offset_x_m", 0.0, "m", -0.12, 0.12, "Payload offset x",
+                  "From the default spot, trunk frame.", step=0.005),
         ParamSpec("payload.offset_y_m", 0.0, "m", -0.08, 0.08, "Payload offset y", step=0.005),
         ParamSpec("payload.offset_z_m", 0.0, "m", -0.03, 0.15, "Payload offset z", step=0.005),
         ParamSpec("push.force_n", 60.0, "N", 0.0, 400.0, "Push force", step=1.0),
@@ -197,6 +200,7 @@ SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in REGISTRY}
 
 
 def spec(name: str) -> ParamSpec:
+    """The spec of parameter `name`; raises ParamError for an unknown name."""
     try:
         return SPECS[name]
     except KeyError:
@@ -204,6 +208,7 @@ def spec(name: str) -> ParamSpec:
 
 
 def defaults() -> dict[str, Value]:
+    """Every parameter's default value."""
     return {s.name: s.default for s in REGISTRY}
 
 
@@ -262,6 +267,7 @@ def load_preset(name_or_path: str) -> dict[str, Value]:
 
 
 def preset_document(values: Mapping[str, Value], description: str = "") -> dict[str, dict[str, Value]]:
+    """The TOML document (one table per group) of the persisted values, with an optional description."""
     document: dict[str, dict[str, Value]] = {}
     if description:
         document["meta"] = {"description": description}
@@ -304,13 +310,14 @@ class ParamStore:
 
     @property
     def version(self) -> int:
+        """Grows by one with every change (set or update)."""
         return self._version
 
     def set(self, name: str, value: object) -> tuple[Value, bool]:
         """Set one value, clamping numbers into range. Returns (value set, was clamped)."""
         s = spec(name)
         accepted = s.clamp(value)
-        clamped = s.kind == "float" and accepted != float(value)  # type: ignore[arg-type]
+        clamped = s.kind == "float" and isinstance(value, (int, float)) and accepted != float(value)
         with self._lock:
             self._values[name] = accepted
             self._version += 1
@@ -324,10 +331,12 @@ class ParamStore:
             self._version += 1
 
     def snapshot(self) -> dict[str, Value]:
+        """A copy of all current values."""
         with self._lock:
             return dict(self._values)
 
     def snapshot_if_changed(self, seen_version: int) -> tuple[int, dict[str, Value] | None]:
+        """(version, a copy of the values) if the version moved past `seen_version`, else (version, None)."""
         with self._lock:
             if self._version == seen_version:
                 return seen_version, None

@@ -12,7 +12,7 @@ import signal
 import socket
 import subprocess
 import threading
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 READY_TIMEOUT_S = 30.0
 
@@ -47,7 +47,13 @@ def ready_child(argv: list[str], ready_prefix: str, timeout_s: float = READY_TIM
     """Start `argv`, wait for a stdout line starting with `ready_prefix`, stop it on exit."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=stderr, text=True, preexec_fn=preexec_fn)
     lines: queue.Queue[str] = queue.Queue()
-    threading.Thread(target=lambda: [lines.put(line) for line in proc.stdout], daemon=True).start()
+    stdout = proc.stdout
+    assert stdout is not None  # stdout=PIPE
+
+    def forward() -> None:
+        for line in stdout:
+            lines.put(line)
+    threading.Thread(target=forward, daemon=True).start()
     try:
         try:
             line = lines.get(timeout=timeout_s)

@@ -34,6 +34,7 @@ DIRECTIONS = {  # name: (vx, vy, wz)
 
 @dataclass(frozen=True)
 class Case:
+    """One comparison: its name, group (stand, walk, slope, directions), what the paper reports, and the scenario."""
     name: str
     group: str
     paper: str  # what the paper reports for this case
@@ -41,6 +42,7 @@ class Case:
 
 
 def cases(quick: bool) -> list[Case]:
+    """Every comparison of the paper (`quick`: shorter runs)."""
     stand_s, walk_s, slope_s, direction_s = (3.0, 6.0, 8.0, 4.0) if quick else (6.0, 20.0, 16.0, 10.0)
     out: list[Case] = []
     for load in STAND_LOADS_KG:
@@ -57,7 +59,8 @@ def cases(quick: bool) -> list[Case]:
                     Scenario(gait="walk", vx_mps=0.15, payload_kg=6.0, terrain="slope", duration_s=slope_s,
                              pushes=[Push((0.0, 0.0, -30.0), 2.0, slope_s, wave_hz=0.5)])))
     for name, (vx, vy, wz) in DIRECTIONS.items():
-        out.append(Case(f"all directions: {name} 6 kg", "directions", "hardware: adaptive walks in all directions with 6 kg",
+        out.append(Case(f"all directions: {name} 6 kg", "directions",
+                        "hardware: adaptive walks in all directions with 6 kg",
                         Scenario(gait="walk", vx_mps=vx, vy_mps=vy, wz_radps=wz, payload_kg=6.0,
                                  duration_s=direction_s)))
     return out
@@ -125,6 +128,7 @@ def write_report(out_dir: Path, all_cases: list[Case], results: dict, command: s
 
 
 def write_plots(out_dir: Path, traces: dict) -> None:
+    """PNG plots like the paper's figures: z and pitch error over time, theta_hat of the adaptive run."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -159,6 +163,7 @@ def write_plots(out_dir: Path, traces: dict) -> None:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `a1studio reproduce` to the command line."""
     p = subparsers.add_parser("reproduce", help="run the paper's comparisons and write a report")
     p.add_argument("--out", default="out/reproduction", help="output directory")
     p.add_argument("--quick", action="store_true", help="shorter runs")
@@ -167,6 +172,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run every comparison with both controllers in worker processes and write the report."""
     if args.workers < 1:
         sys.stderr.write("a1studio reproduce: --workers must be at least 1\n")
         return 2

@@ -67,7 +67,7 @@ class JointCommand:
     tau_ff_nm: np.ndarray = field(default_factory=lambda: _zeros(12))
 
     @classmethod
-    def damping(cls, q_rad: np.ndarray, kd_nms_per_rad: float = 1.5) -> "JointCommand":
+    def damping(cls, q_rad: np.ndarray, kd_nms_per_rad: float = 1.5) -> JointCommand:
         """Hold nothing, damp everything: q_des = q, kp = 0, kd small."""
         return cls(q_des_rad=np.array(q_rad, dtype=float), kd_nms_per_rad=np.full(12, kd_nms_per_rad))
 

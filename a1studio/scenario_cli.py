@@ -15,6 +15,7 @@ from a1studio.sim_extras import Push
 
 
 def finite_float(text: str) -> float:
+    """argparse type: a finite number."""
     try:
         value = float(text)
     except ValueError:
@@ -25,6 +26,7 @@ def finite_float(text: str) -> float:
 
 
 def vector3(text: str) -> tuple[float, float, float]:
+    """argparse type: X,Y,Z, three finite numbers."""
     parts = text.split(",")
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(f"expected X,Y,Z, got {text!r}")
@@ -33,6 +35,7 @@ def vector3(text: str) -> tuple[float, float, float]:
 
 
 def push_spec(text: str) -> Push:
+    """argparse type: a push `FX,FY,FZ@T:DUR[~HZ]`."""
     try:
         return Push.parse(text)
     except ValueError as err:
@@ -72,6 +75,7 @@ def add_robot_flags(parser: argparse.ArgumentParser) -> None:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `a1studio scenario` to the command line."""
     p = subparsers.add_parser("scenario", help="run one headless closed-loop scenario")
     p.add_argument("--controller", choices=CONTROLLERS, default="baseline")
     p.add_argument("--gait", choices=GAITS, default="stand")
@@ -99,6 +103,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """The scenario the flags describe."""
     return Scenario(
         controller=args.controller, gait=args.gait, vx_mps=args.vx, vy_mps=args.vy, wz_radps=args.wz,
         height_m=args.height, duration_s=args.duration, payload_kg=args.payload,
@@ -109,6 +114,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run `a1studio scenario` and print its JSON; bad values exit with 2 and one line."""
     scenario = scenario_from_args(args)
     try:
         scenario.validate()

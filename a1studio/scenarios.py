@@ -220,7 +220,8 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     for k in range(ticks):
         t = k * dt
         if not payload_on and scenario.payload_kg > 0 and t >= scenario.payload_at_s:
-            sim.set_payload(Payload(scenario.payload_kg, tuple(scenario.payload_offset_m)))
+            x, y, z = scenario.payload_offset_m
+            sim.set_payload(Payload(scenario.payload_kg, (float(x), float(y), float(z))))
             payload_on = True
         if scenario.adaptive_at_s is not None and t >= scenario.adaptive_at_s and not controller.adaptive:
             controller.set_adaptive(True)

@@ -46,7 +46,7 @@ from a1studio.control.controller import Controller
 from a1studio.live_params import LiveParams, command_from
 from a1studio.loop import ClosedLoop, Pacer
 from a1studio.messages import MessageLog
-from a1studio.params import ParamStore, Value, spec
+from a1studio.params import ParamStore, Value
 from a1studio.robot import RobotBackend
 from a1studio.session_views import Frame, SessionStats, make_frame, robot_capabilities, telemetry_values
 from a1studio.sim_controls import SimControls, push_settings

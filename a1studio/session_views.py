@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
@@ -86,7 +87,7 @@ def robot_capabilities(kind: str, embedded: bool) -> frozenset[str]:
     return frozenset({"sim"} if kind == "sim" else set()) | frozenset({"embedded"} if embedded else set())
 
 
-def telemetry_values(controller: Controller, state: RobotState, command: Command) -> dict[str, object]:
+def telemetry_values(controller: Controller, state: RobotState, command: Command) -> dict[str, ArrayLike]:
     """One telemetry row by field name (see `telemetry.TELEMETRY_FIELDS`)."""
     out, est, l1 = controller.output, controller.estimator, controller.l1.state
     _, pitch, yaw = rpy_from_rot(quat_to_rot(state.quat_wxyz))

@@ -80,7 +80,7 @@ class Telemetry:
         """Rows written since the last clear."""
         return self._count
 
-    def write_fields(self, values: Mapping[str, ArrayLike | object]) -> None:
+    def write_fields(self, values: Mapping[str, ArrayLike]) -> None:
         """Write one row from {field: value(s)}; every field of the schema must be given."""
         if values.keys() != self.slices.keys():
             missing, extra = self.slices.keys() - values.keys(), values.keys() - self.slices.keys()

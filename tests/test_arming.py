@@ -12,6 +12,7 @@ from __future__ import annotations
 import threading
 
 import pytest
+from studio_fixture import wait_until
 
 from a1studio.arming import ArmingControl
 from a1studio.link.client import LinkError
@@ -19,7 +20,6 @@ from a1studio.params import ParamStore, load_preset
 from a1studio.robot import JointCommand, RobotState
 from a1studio.session import Session
 from a1studio.sim.mujoco_robot import MujocoRobot
-from studio_fixture import wait_until
 
 
 class FakeLink:

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from a1studio.control.gait import GaitScheduler, walk_transition_points, NOMINAL_FEET_XY_M, WALK_ORDER
+from a1studio.control.gait import NOMINAL_FEET_XY_M, WALK_ORDER, GaitScheduler, walk_transition_points
 
 
 def run(scheduler, seconds, dt=0.001):
@@ -17,7 +17,7 @@ def test_walk_has_exactly_three_stance_legs_after_the_lead_in():
     assert len(walking) > 4000
     assert all(int(s.contact.sum()) == 3 for s in walking)
     # Every leg swings, once per cycle, in the order FR, FL, RL, RR.
-    swing_sequence = []
+    swing_sequence: list[int] = []
     for s in walking:
         leg = int(np.flatnonzero(~s.contact)[0])
         if not swing_sequence or swing_sequence[-1] != leg:
@@ -82,4 +82,4 @@ def test_walking_backward_uses_the_mirror_order_and_changes_order_at_a_boundary(
     lifted = [int(np.flatnonzero(~s.contact)[0]) for s in states[-900:] if not s.lead_in]
     order = [leg for i, leg in enumerate(lifted) if i == 0 or lifted[i - 1] != leg]
     successor = {WALK_ORDER[i]: WALK_ORDER[(i + 1) % 4] for i in range(4)}
-    assert len(order) >= 3 and all(successor[a] == b for a, b in zip(order, order[1:]))
+    assert len(order) >= 3 and all(successor[a] == b for a, b in zip(order, order[1:], strict=False))

@@ -4,8 +4,16 @@ import numpy as np
 import pytest
 
 from a1studio.control.config import ControllerConfig
-from a1studio.control.l1 import (L1Adaptation, adaptation_spectral_radius, adaptation_stiffness,
-                                 closed_loop_matrix, lowpass_zoh, lyapunov_p, lyapunov_q, projection)
+from a1studio.control.l1 import (
+    L1Adaptation,
+    adaptation_spectral_radius,
+    adaptation_stiffness,
+    closed_loop_matrix,
+    lowpass_zoh,
+    lyapunov_p,
+    lyapunov_q,
+    projection,
+)
 from a1studio.params import load_preset
 
 DT = 0.001

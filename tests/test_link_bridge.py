@@ -16,7 +16,7 @@ import subprocess
 import sys
 import threading
 import time
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 import pytest
@@ -82,7 +82,7 @@ class Observer:
             after = self.status.seq if self.status else 0
             ok = self.cond.wait_for(lambda: self.status is not None and self.status.seq > after
                                     and want(self.status), timeout_s)
-            assert ok, f"no matching status within {timeout_s} s; last: {self.status}"
+            assert ok and self.status is not None, f"no matching status within {timeout_s} s; last: {self.status}"
             return self.status
 
     def put(self, key: str, data: bytes) -> None:
@@ -126,7 +126,7 @@ class Commander:
         except LinkError as err:
             self.error = err
 
-    def __enter__(self) -> "Commander":
+    def __enter__(self) -> Commander:
         self.thread.start()
         return self
 
@@ -167,7 +167,8 @@ def test_info_status_and_sim_extras():
 
 def test_bad_commands_are_rejected_and_counted_while_the_robot_stands():
     rid = "badcmd"
-    with bridge(rid, "--pace", "lockstep") as (endpoint, proc), robot(endpoint, rid) as r, observer(endpoint, rid) as obs:
+    with bridge(rid, "--pace", "lockstep") as (endpoint, proc), robot(endpoint, rid) as r, \
+            observer(endpoint, rid) as obs:
         with Commander(r, stand_command()) as commander:
             before = obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > 300)
             height_before = trunk_height_m(r)
@@ -294,13 +295,13 @@ def test_sigkill_of_the_controller_damps_within_100_ms_and_the_robot_settles(pac
                                          *scenario_args(60.0)), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 preexec_fn=real_time_priority)
         try:
-            walking = obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > 1000
+            walking = obs.wait_status(lambda s: (s.mode == p.MODE_ACTIVE and s.accepted > 1000)
                                       or s.stale_trips > 0 or ctrl.poll() is not None, timeout_s=60.0)
             if pace == "realtime":
                 skip_if_starved(walking, "real-time walk before the kill")
             assert walking.mode == p.MODE_ACTIVE and walking.controller_alive, walking
             with obs.cond:
-                assert obs.truth.pos_m[2] > 0.2, "the robot must be walking, not down, when the controller dies"
+                assert obs.truth is not None and obs.truth.pos_m[2] > 0.2, "the robot must be walking, not down, when the controller dies"
             os.kill(ctrl.pid, signal.SIGKILL)
             ctrl.wait(timeout=5)
         finally:

@@ -11,11 +11,11 @@ from __future__ import annotations
 import threading
 
 import pytest
+from test_link_bridge import bridge, observer, stand_command
 
 from a1studio.link import protocol as p
 from a1studio.link.client import ClientConfig, LinkError, ZenohRobot
 from a1studio.link.config import LinkConfig
-from test_link_bridge import bridge, observer, stand_command
 
 
 @pytest.mark.parametrize("stop", ["disarm", "estop"])

@@ -11,8 +11,16 @@ from types import SimpleNamespace
 import numpy as np
 
 from a1studio.link import protocol as p
-from a1studio.link.hardware import (A1LowCmd, A1LowState, HardwarePlant, MODE_SERVO, POS_STOP_F, VEL_STOP_F,
-                                    fill_low_cmd, read_low_state)
+from a1studio.link.hardware import (
+    MODE_SERVO,
+    POS_STOP_F,
+    VEL_STOP_F,
+    A1LowCmd,
+    A1LowState,
+    HardwarePlant,
+    fill_low_cmd,
+    read_low_state,
+)
 from a1studio.robot import JointCommand
 
 HEAD_BYTES = 1 + 2 + 2 + 4 + 1  # levelFlag, commVersion, robotID, SN, bandWidth

@@ -10,8 +10,9 @@ from __future__ import annotations
 import json
 import subprocess
 
-from a1studio.processes import free_endpoint, ready_child
 from test_link_bridge import READY_TIMEOUT_S, a1studio, real_time_priority
+
+from a1studio.processes import free_endpoint, ready_child
 
 
 def test_bridge_controller_and_status_meet_through_a_router():

@@ -2,7 +2,7 @@
 
 import pytest
 
-from a1studio.params import (REGISTRY, ParamError, ParamStore, defaults, load_preset, save_preset, spec)
+from a1studio.params import REGISTRY, ParamError, ParamStore, defaults, load_preset, save_preset, spec
 
 
 def write(tmp_path, text, name="bad.toml"):
@@ -24,7 +24,7 @@ def test_unknown_key_is_named(tmp_path):
 
 
 def test_wrong_type_is_named(tmp_path):
-    with pytest.raises(ParamError, match=r"pd.kp_z: expected a number in \[0, 500\]"):
+    with pytest.raises(ParamError, match=r"pd.kp_z: expected a number in \[1, 500\]"):
         load_preset(write(tmp_path, '[pd]\nkp_z = "fifty"\n'))
     with pytest.raises(ParamError, match="l1.adaptive: expected true or false"):
         load_preset(write(tmp_path, "[l1]\nadaptive = 1\n"))

@@ -7,8 +7,7 @@ from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.params import load_preset
 from a1studio.sim.mujoco_robot import MujocoRobot
-from a1studio.sim_extras import Payload
-from a1studio.sim_extras import Push
+from a1studio.sim_extras import Payload, Push
 
 
 def test_adaptive_stands_with_heavy_loads(scenario):

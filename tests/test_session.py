@@ -6,13 +6,13 @@ import time
 
 import numpy as np
 import pytest
+from studio_fixture import wait_until
 
 from a1studio.params import ParamStore, load_preset
 from a1studio.session import Session, SessionConfig
-from a1studio.ui.actions import sit_down, stand_up
-from a1studio.telemetry import TELEMETRY_COLUMNS, Telemetry
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
-from studio_fixture import wait_until
+from a1studio.telemetry import TELEMETRY_COLUMNS, Telemetry
+from a1studio.ui.actions import sit_down, stand_up
 
 TIMEOUT_S = 10.0
 

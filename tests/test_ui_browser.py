@@ -9,8 +9,9 @@ from pathlib import Path
 from urllib.parse import urlparse
 
 import pytest
-
 from studio_fixture import running_studio, wait_until
+
+from a1studio.sim.mujoco_robot import MujocoRobot
 
 CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -83,8 +84,10 @@ def test_studio_in_a_real_browser():
             slider.scroll_into_view_if_needed()
             box = slider.bounding_box()
             page.mouse.click(box["x"] + 0.4 * box["width"], box["y"] + box["height"] / 2)  # about 6 kg
-            wait_until(lambda: session.robot.payload.current.mass_kg > 1.0, what="a payload on the robot")
-            assert session.robot.model.body_mass[session.robot.payload.body_id] > 1.0
+            sim = session.robot
+            assert isinstance(sim, MujocoRobot)
+            wait_until(lambda: sim.payload.current.mass_kg > 1.0, what="a payload on the robot")
+            assert sim.model.body_mass[sim.payload.body_id] > 1.0
 
             page.wait_for_function("() => window.__viserMutable.nodeRefFromName['/trunk/payload']?.visible === true",
                                    timeout=20_000)
@@ -99,5 +102,5 @@ def test_studio_in_a_real_browser():
             press_until(page, "W", lambda: session.command.vx_mps > 0.0)
         finally:
             browser.close()
-    hosts = {urlparse(u).hostname for u in requests if urlparse(u).scheme in ("http", "https", "ws", "wss")}
+    hosts = {str(urlparse(u).hostname) for u in requests if urlparse(u).scheme in ("http", "https", "ws", "wss")}
     assert hosts == {"127.0.0.1"}, f"requests left the machine: {sorted(hosts)}"

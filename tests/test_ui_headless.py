@@ -5,10 +5,10 @@ from __future__ import annotations
 import shutil
 
 import pytest
+from studio_fixture import running_studio, wait_until
 
 from a1studio.params import PRESETS_DIR
 from a1studio.ui.headless import HeadlessClient
-from studio_fixture import running_studio, wait_until
 
 
 @pytest.fixture
@@ -42,7 +42,7 @@ def test_three_clients_all_receive_pose_updates(studio):
     try:
         wait_until(lambda: studio.session.clients == 3, what="3 connected clients")
         start = [c.pose_updates() for c in clients]
-        wait_until(lambda: all(c.pose_updates() >= s + 20 for c, s in zip(clients, start)),
+        wait_until(lambda: all(c.pose_updates() >= s + 20 for c, s in zip(clients, start, strict=True)),
                    what="pose updates on every client")
         assert all(c.pose_updates("/trunk") > 0 for c in clients)
     finally:

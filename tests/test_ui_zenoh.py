@@ -15,17 +15,19 @@ import os
 import signal
 import subprocess
 import time
-from typing import Iterator
+from collections.abc import Iterator
+
+from studio_fixture import studio_on, wait_until
+from test_link_bridge import a1studio, bridge, observer, stand_command
 
 from a1studio.link import protocol as p
 from a1studio.link.client import open_zenoh_robot
-from a1studio.session import robot_capabilities
+from a1studio.session import Session, robot_capabilities
 from a1studio.ui.actions import ACTIONS
 from a1studio.ui.app import BLOCKS, Studio
 from a1studio.ui.headless import HeadlessClient
 from a1studio.ui.panel_spec import ActionEntry, BlockEntry, load_panels, visible_panels
-from studio_fixture import studio_on, wait_until
-from test_link_bridge import a1studio, bridge, observer, stand_command
+from a1studio.ui.robot_link import RobotLinkBlock
 
 
 @contextlib.contextmanager
@@ -33,6 +35,17 @@ def zenoh_studio(endpoint: str, robot_id: str) -> Iterator[Studio]:
     """`a1studio serve --robot zenoh` in-process: the studio's session on a ZenohRobot, never auto-armed."""
     with open_zenoh_robot([endpoint], [], robot_id, auto_arm=False) as robot, studio_on(robot) as studio:
         yield studio
+
+
+def link_state(session: Session) -> str:
+    status = session.link_status()
+    assert status is not None, "the session has no link"
+    return str(status["state"])
+
+
+def robot_link(studio: Studio) -> RobotLinkBlock:
+    assert studio.robot_link is not None, "the page has no Robot panel"
+    return studio.robot_link
 
 
 def bridge_status_json(endpoint: str, robot_id: str) -> dict:
@@ -49,8 +62,8 @@ def test_arm_estop_and_deadman_over_zenoh():
         session = studio.session
         client = HeadlessClient(studio.url)
         try:
-            wait_until(lambda: session.link_status()["state"] == "connected", what="the link to connect")
-            wait_until(lambda: "link **connected**" in studio.robot_link.link.content, what="the page to show it")
+            wait_until(lambda: link_state(session) == "connected", what="the link to connect")
+            wait_until(lambda: "link **connected**" in robot_link(studio).link.content, what="the page to show it")
             for label in ("E-STOP", "Arm", "Payload [kg]", "Push", "Reset robot"):  # the bridge says sim
                 client.wait_for_label(label)
             assert "Speed" not in client.gui_uuid  # the clock is the bridge's: no speed, pause or step
@@ -64,7 +77,7 @@ def test_arm_estop_and_deadman_over_zenoh():
             assert active.armed and session.arming.armed
             view = bridge_status_json(endpoint, rid)
             assert view["armed"] is True and view["mode"] == "active"
-            wait_until(lambda: "**ARMED**" in studio.robot_link.arming.content, what="the page to show armed")
+            wait_until(lambda: "**ARMED**" in robot_link(studio).arming.content, what="the page to show armed")
 
             client.send_gui_value("E-STOP", True)
             stopped = obs.wait_status(lambda s: s.estopped)
@@ -74,7 +87,7 @@ def test_arm_estop_and_deadman_over_zenoh():
             refused = obs.wait_status(lambda s: s.rejected["estopped"] >= 1)
             assert refused.estopped and refused.mode == p.MODE_DAMPING
             assert refused.accepted == stopped.accepted  # the studio sends nothing while e-stopped
-            wait_until(lambda: "E-STOPPED" in studio.robot_link.arming.content, what="the page to show the e-stop")
+            wait_until(lambda: "E-STOPPED" in robot_link(studio).arming.content, what="the page to show the e-stop")
 
             client.send_gui_value("Arm", True)
             obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and not s.estopped, timeout_s=10.0)
@@ -98,11 +111,11 @@ def test_a_lost_link_is_shown_and_retried_while_the_page_stays_alive():
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=5)
         killed_s = time.monotonic()
-        wait_until(lambda: session.link_status()["state"] == "lost", timeout_s=5.0, what="the link to be lost")
-        wait_until(lambda: "link **lost**" in studio.robot_link.link.content, timeout_s=5.0, what="lost in the page")
+        wait_until(lambda: link_state(session) == "lost", timeout_s=5.0, what="the link to be lost")
+        wait_until(lambda: "link **lost**" in robot_link(studio).link.content, timeout_s=5.0, what="lost in the page")
         wait_until(lambda: session.link_error != "", timeout_s=10.0, what="the failed exchange in the page")
         assert any("robot link" in m.text for m in session.messages.latest())
-        wait_until(lambda: "retrying" in studio.robot_link.link.content, timeout_s=5.0, what="the retry in the page")
+        wait_until(lambda: "retrying" in robot_link(studio).link.content, timeout_s=5.0, what="the retry in the page")
         elapsed_s = time.monotonic() - killed_s
         assert session.running
         assert session.link_failures <= 1 + elapsed_s / session.config.retry_s  # retried, not spinning

@@ -4,6 +4,7 @@ folder outside the checkout (the model, presets and panel specs must come with t
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -19,7 +20,10 @@ def _run(argv: list[str], cwd: Path, timeout_s: float = 600) -> subprocess.Compl
 
 @pytest.mark.slow
 def test_the_wheel_installs_into_a_fresh_venv_and_runs_outside_the_checkout(tmp_path):
-    built = _run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(tmp_path / "dist"), str(ROOT)],
+    source = tmp_path / "source"  # a copy: setuptools writes build/ and *.egg-info next to the sources
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(".venv", ".git", "build", "dist", "*.egg-info",
+                                                                 "__pycache__", "out", "artifacts"))
+    built = _run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(tmp_path / "dist"), str(source)],
                  tmp_path)
     assert built.returncode == 0, built.stderr
     wheel = next((tmp_path / "dist").glob("a1studio-*.whl"))

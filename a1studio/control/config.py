@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 import numpy as np
 
@@ -55,7 +55,8 @@ class ControllerConfig:
     l1: L1Config
 
     @classmethod
-    def from_values(cls, values: Mapping[str, Value] | None = None) -> "ControllerConfig":
+    def from_values(cls, values: Mapping[str, Value] | None = None) -> ControllerConfig:
+        """The configuration for a set of registry values (defaults for anything missing)."""
         v = defaults() | dict(values or {})
         return cls(
             kp=_axes(v, "pd.kp"),
@@ -76,6 +77,7 @@ class ControllerConfig:
             stance_kd_nms_per_rad=float(v["swing.stance_kd_nms_per_rad"]),
             adaptive=bool(v["l1.adaptive"]),
             l1=L1Config(_axes(v, "l1.gamma"), float(v["l1.omega_n_radps"]), float(v["l1.zeta"]),
-                        float(v["l1.q_scale"]), float(v["l1.q_position"]), float(v["l1.alpha_bound"]), float(v["l1.beta_bound"]),
+                        float(v["l1.q_scale"]), float(v["l1.q_position"]), float(v["l1.alpha_bound"]),
+                        float(v["l1.beta_bound"]),
                         bool(v["l1.reference_qp"])),
         )

@@ -27,9 +27,9 @@ import numpy as np
 from a1studio.control.config import ControllerConfig
 from a1studio.control.estimator import Estimate, StateEstimator
 from a1studio.control.gait import GaitScheduler, GaitState
-from a1studio.control.l1 import L1Adaptation
 from a1studio.control.jit import njit
 from a1studio.control.joints import joint_targets
+from a1studio.control.l1 import L1Adaptation
 from a1studio.control.qp import BalanceQP, QPResult
 from a1studio.control.rotation import log_so3, yaw_of
 from a1studio.control.trajectory import Desired, DesiredTrajectory
@@ -143,9 +143,11 @@ class Controller:
         self.adaptive = on
 
     def reset_adaptation(self) -> None:
+        """Forget the L1 estimates (theta_hat = 0, filter at rest), the predictor at the measured eta."""
         self.l1.reset(self.output.eta)
 
     def reset(self) -> None:
+        """Start afresh: gait standing, estimator, QP warm start and adaptation reset."""
         self.gait.reset()
         self.estimator.reset()
         self.qp.reset()
@@ -155,6 +157,7 @@ class Controller:
 
     # -- the control law ---------------------------------------------------------
     def step(self, state: RobotState, command: Command, dt_s: float) -> JointCommand:
+        """One control tick: the joint command for `state` under `command`; every internal lands in `output`."""
         cfg = self.config
         self.gait.request(command.gait, backward=command.vx_mps < -BACKWARD_WALK_MPS)
         gait = self.gait.step(dt_s)

@@ -14,11 +14,13 @@ import os
 
 if os.environ.get("A1STUDIO_NO_JIT") == "1":
     def njit(function=None, **_options):
+        """No compilation (A1STUDIO_NO_JIT=1): the plain Python function."""
         return function if function is not None else (lambda f: f)
 else:
     import numba
 
     def njit(function=None, **options):
+        """numba.njit, cached on disk and without the GIL; usable bare or with options."""
         options = {"cache": True, "nogil": True, **options}
         if function is None:
             return lambda f: numba.njit(**options)(f)

@@ -128,6 +128,8 @@ class L1State:
 class L1Adaptation:
     """The state predictor, adaptation law and filter of the L1 controller."""
 
+    p: np.ndarray  # the Lyapunov P (12x12) of the current gains
+
     def __init__(self, config: ControllerConfig):
         self.state = L1State()
         self.reference_qp = BalanceQP()

@@ -47,6 +47,7 @@ class QPWeights:
 
 @dataclass
 class QPResult:
+    """One QP solve: forces [N, world, ground on foot] (12,), OSQP status, whether it solved, iterations."""
     forces_n: np.ndarray  # (12,) world frame
     status: str
     solved: bool
@@ -84,6 +85,7 @@ def qp_terms(r_feet_m: np.ndarray, s: np.ndarray, gamma1: float, gamma2: float, 
 
 
 def friction_matrix(mu: float) -> sp.csc_matrix:
+    """The friction pyramid rows |F_x|, |F_y| <= mu F_z of all four feet (sparse, 16 x 12)."""
     rows = []
     for leg in range(4):
         block = np.zeros((ROWS_PER_LEG, NUM_FORCES))
@@ -127,6 +129,7 @@ class BalanceQP:
         self.previous_n = np.zeros(NUM_FORCES)
 
     def reset(self, forces_n: np.ndarray | None = None) -> None:
+        """Forget the previous forces (the gamma_2 term), or start from `forces_n`."""
         self.previous_n = np.zeros(NUM_FORCES) if forces_n is None else np.array(forces_n, dtype=float)
 
     def solve(self, r_feet_m: np.ndarray, contact: np.ndarray, b_desired: np.ndarray, w: QPWeights) -> QPResult:

@@ -35,6 +35,7 @@ def skew(v: np.ndarray) -> np.ndarray:
 
 @njit
 def quat_to_rot(q_wxyz: np.ndarray) -> np.ndarray:
+    """Rotation matrix (body -> world) of a quaternion wxyz (normalised first)."""
     w, x, y, z = q_wxyz[0], q_wxyz[1], q_wxyz[2], q_wxyz[3]
     norm = math.sqrt(w * w + x * x + y * y + z * z)
     w, x, y, z = w / norm, x / norm, y / norm, z / norm
@@ -47,6 +48,7 @@ def quat_to_rot(q_wxyz: np.ndarray) -> np.ndarray:
 
 @njit
 def rot_z(yaw_rad: float) -> np.ndarray:
+    """Rotation about world z by `yaw_rad`."""
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
@@ -93,4 +95,5 @@ def rpy_from_rot(r: np.ndarray) -> np.ndarray:
 
 @njit
 def yaw_of(r: np.ndarray) -> float:
+    """Yaw [rad] of a rotation matrix (atan2 of its first column)."""
     return math.atan2(r[1, 0], r[0, 0])

@@ -20,6 +20,8 @@ from a1studio.control.rotation import rot_z
 
 @dataclass
 class Desired:
+    """The desired trunk state of one tick (odometry frame): position [m], velocity [m/s], the path without the COM
+    shift, yaw [rad], yaw rate [rad/s], rotation and height above the ground [m]."""
     pos_m: np.ndarray  # trunk origin including the walk's COM shift
     vel_mps: np.ndarray
     base_pos_m: np.ndarray  # the path without the COM shift
@@ -30,10 +32,12 @@ class Desired:
 
     @property
     def omega_radps(self) -> np.ndarray:
+        """Desired angular velocity [rad/s], world frame (level: yaw rate only)."""
         return np.array([0.0, 0.0, self.yaw_rate_radps])
 
 
 class DesiredTrajectory:
+    """Integrates the operator's command into a desired trajectory (see module docstring)."""
     def __init__(self, height_rate_mps: float = 0.15, max_position_error_m: float = 0.12,
                  max_yaw_error_rad: float = 0.3, ground_tau_s: float = 0.25):
         self.height_rate_mps = height_rate_mps
@@ -48,6 +52,7 @@ class DesiredTrajectory:
         self._started = False
 
     def reset(self, pos_m: np.ndarray, yaw_rad: float, ground_m: float) -> None:
+        """Start the trajectory at the trunk's position [m], yaw [rad] and the ground height below [m]."""
         self.base_xy_m = np.array(pos_m[:2], dtype=float)
         self.yaw_rad = yaw_rad
         self.height_m = float(pos_m[2] - ground_m)
@@ -57,6 +62,9 @@ class DesiredTrajectory:
 
     def step(self, vx_mps: float, vy_mps: float, wz_radps: float, height_m: float, com_offset_m: np.ndarray,
              ground_m: float, actual_pos_m: np.ndarray, actual_yaw_rad: float, dt_s: float) -> Desired:
+        """Advance by `dt_s` under the command (heading-frame vx, vy [m/s], yaw rate [rad/s], height [m]);
+        `com_offset_m` is the gait's trunk shift (heading frame), `actual_*` the estimate the desired point is
+        kept within reach of."""
         # Plain floats: this runs every tick and numpy's per-call cost dominates at this size.
         c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
         vel_x, vel_y = c * vx_mps - s * vy_mps, s * vx_mps + c * vy_mps

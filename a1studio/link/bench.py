@@ -15,11 +15,12 @@ Numbers, not pass/fail: `a1studio bench` reports them through `bench_figures`.
 from __future__ import annotations
 
 import argparse
+import functools
 import signal
 import sys
 import threading
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import zenoh
@@ -67,7 +68,7 @@ def zenoh_rtt_us(samples: int = 2000, warmup: int = 100) -> tuple[float, float]:
             sub = session.declare_subscriber(PONG_KEY, on_pong)
             ping = session.declare_publisher(PING_KEY, priority=zenoh.Priority.REAL_TIME, express=True)
             try:
-                rtt_s = []
+                rtt_s: list[float] = []
                 deadline = time.monotonic() + READY_TIMEOUT_S
                 k = 0
                 while len(rtt_s) < samples:
@@ -77,7 +78,7 @@ def zenoh_rtt_us(samples: int = 2000, warmup: int = 100) -> tuple[float, float]:
                     t0 = time.perf_counter()
                     ping.put(k.to_bytes(8, "little") + bytes(PAYLOAD_BYTES - 8))
                     with cond:
-                        ok = cond.wait_for(lambda: k in got, REPLY_TIMEOUT_S)
+                        ok = cond.wait_for(functools.partial(list.__contains__, got, k), REPLY_TIMEOUT_S)
                         got.clear()
                     if ok and k > warmup:
                         rtt_s.append(time.perf_counter() - t0)
@@ -123,6 +124,7 @@ def bench_figures(quick: bool = False, log: Callable[[str], None] = lambda _: No
 
 
 def main(argv: list[str] | None = None) -> int:
+    """`python -m a1studio.link.bench echo|run`."""
     parser = argparse.ArgumentParser(prog="python -m a1studio.link.bench")
     sub = parser.add_subparsers(dest="what", required=True)
     echo = sub.add_parser("echo", help="serve the far end of the ping-pong")

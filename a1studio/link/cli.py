@@ -47,6 +47,7 @@ def _link_config(args: argparse.Namespace) -> LinkConfig:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `bridge`, `status`, `estop`, `arm` and `router` to the command line."""
     b = subparsers.add_parser("bridge", help="serve a simulated or real A1 over zenoh, with the safety gate")
     target = b.add_mutually_exclusive_group(required=True)
     target.add_argument("--sim", action="store_true", help="a MuJoCo A1 at 1 kHz, paced to real time")
@@ -115,12 +116,14 @@ def _fail(command: str, message: str, code: int = 2) -> int:
 
 
 def run_bridge(args: argparse.Namespace) -> int:
-    from a1studio.link.bridge import Bridge, BridgeConfig, SimPlant
+    """`a1studio bridge`: serve a simulated or real A1 until SIGINT / SIGTERM."""
+    from a1studio.link.bridge import Bridge, BridgeConfig, Plant, SimPlant
     from a1studio.sim.mujoco_robot import SimConfig
 
     try:
         config = BridgeConfig(robot_id=args.robot_id, link=_link_config(args), state_hz=args.state_hz, pace=args.pace,
                               safety=SafetyConfig(stale_ms=args.stale_ms, passive_after_ms=args.passive_after_ms))
+        plant: Plant
         if args.sim:
             if args.live:
                 raise ValueError("--live: only with --hardware")
@@ -181,6 +184,7 @@ def _wait_status(session: zenoh.Session, robot_id: str, timeout_s: float, want=l
 
 
 def run_status(args: argparse.Namespace) -> int:
+    """`a1studio status`: print one status of a bridge."""
     try:
         session = _session(args)
     except ValueError as err:
@@ -202,6 +206,7 @@ def run_status(args: argparse.Namespace) -> int:
 
 
 def run_estop(args: argparse.Namespace) -> int:
+    """`a1studio estop`: latch a bridge's e-stop, re-sent until the bridge confirms it."""
     try:
         session = _session(args)
     except ValueError as err:
@@ -223,6 +228,7 @@ def run_estop(args: argparse.Namespace) -> int:
 
 
 def run_arm(args: argparse.Namespace) -> int:
+    """`a1studio arm`: arm (or `--disarm`) a bridge."""
     try:
         session = _session(args)
     except ValueError as err:

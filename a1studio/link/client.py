@@ -19,8 +19,9 @@ import contextlib
 import json
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
+from typing import Protocol
 
 import numpy as np
 import zenoh
@@ -28,11 +29,18 @@ import zenoh
 from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.robot import JointCommand, RobotState
-from a1studio.sim_extras import Payload, TruePose
-from a1studio.sim_extras import Push
+from a1studio.sim_extras import Payload, Push, TruePose
 
 STALE_AFTER_S = 0.1
 LOST_AFTER_S = 1.0
+
+
+class Undeclarable(Protocol):
+    """A declared zenoh entity (publisher, subscriber, token)."""
+
+    def undeclare(self) -> None:
+        """Withdraw it from the session."""
+        ...
 
 
 class LinkError(ValueError):
@@ -41,6 +49,7 @@ class LinkError(ValueError):
 
 @dataclass(frozen=True)
 class ClientConfig:
+    """How to reach a bridge, and the waits [s] before a missing answer is an error."""
     robot_id: str = "a1"
     link: LinkConfig = LinkConfig()
     connect_timeout_s: float = 5.0
@@ -82,9 +91,9 @@ class ZenohRobot:
 
     def _declare(self) -> None:
         s, k = self._session, self.keys
-        fast = dict(congestion_control=zenoh.CongestionControl.DROP, priority=zenoh.Priority.REAL_TIME, express=True)
-        self._cmd_pub = s.declare_publisher(k["cmd"], **fast)
-        self._entities = [
+        self._cmd_pub = s.declare_publisher(k["cmd"], congestion_control=zenoh.CongestionControl.DROP,
+                                            priority=zenoh.Priority.REAL_TIME, express=True)
+        self._entities: list[Undeclarable] = [
             self._cmd_pub,
             s.declare_subscriber(k["state"], self._on_state),
             s.declare_subscriber(f"{k['sim']}/truth", self._on_truth),
@@ -130,10 +139,12 @@ class ZenohRobot:
     def _query(self, key: str, payload: bytes | str | None = None, timeout_s: float | None = None) -> bytes:
         timeout_s = self.config.query_timeout_s if timeout_s is None else timeout_s
         t0 = time.monotonic()
-        kwargs = {"timeout": timeout_s} | ({"payload": payload} if payload is not None else {})
-        for reply in self._session.get(key, **kwargs):
+        replies = (self._session.get(key, timeout=timeout_s) if payload is None
+                   else self._session.get(key, timeout=timeout_s, payload=payload))
+        for reply in replies:
             if reply.ok is None:
-                raise LinkError(f"{key}: {reply.err.payload.to_string()}")
+                error = reply.err.payload.to_string() if reply.err is not None else "no reply"
+                raise LinkError(f"{key}: {error}")
             self._rtt_ms = 1000.0 * (time.monotonic() - t0)
             return reply.ok.payload.to_bytes()
         raise LinkError(f"no reply from {key} within {timeout_s:g} s (is the bridge running and reachable?)")
@@ -184,9 +195,11 @@ class ZenohRobot:
 
     # -- the robot interface --------------------------------------------------------------
     def read_state(self) -> RobotState:
+        """The latest state from the bridge (waits up to `state_timeout_s` for the first)."""
         with self._cond:
             if not self._cond.wait_for(lambda: self._state is not None, self.config.state_timeout_s):
                 raise LinkError(f"no state on {self.keys['state']} within {self.config.state_timeout_s:g} s")
+            assert self._state is not None
             return self._state.state
 
     def exchange(self, cmd: JointCommand) -> RobotState:
@@ -251,17 +264,21 @@ class ZenohRobot:
                                         self.config.state_timeout_s)
             if not fresh:
                 raise LinkError("no state from the bridge after the sim reset")
+            assert self._state is not None
             return self._state.state
 
     def set_payload(self, payload: Payload) -> None:
+        """Put `payload` on the simulated robot (sim bridge only)."""
         self._sim("payload", {"mass_kg": payload.mass_kg, "offset_m": list(payload.offset_m),
                               "size_m": list(payload.size_m)})
 
     def add_push(self, push: Push) -> None:
+        """Schedule `push` in the bridge's simulation time (sim bridge only)."""
         self._sim("push", {"force_n": list(push.force_n), "start_s": push.start_s, "duration_s": push.duration_s,
                            "point": push.point, "wave_hz": push.wave_hz})
 
     def true_pose(self) -> TruePose:
+        """The latest ground truth the sim bridge published."""
         with self._cond:
             if self.kind != "sim" or self._truth is None:
                 raise LinkError("true_pose: no ground truth (only a sim bridge publishes it)")
@@ -269,6 +286,7 @@ class ZenohRobot:
             return TruePose(t.pos_m.copy(), t.quat_wxyz.copy(), t.linvel_mps.copy(), t.angvel_radps.copy())
 
     def ground_height_m(self, point_m: np.ndarray) -> float:
+        """Terrain height [m] below a world point: the bridge's own ray cast under the trunk, or a query."""
         with self._cond:
             t = self._truth
         if t is not None and np.allclose(np.asarray(point_m)[:2], t.pos_m[:2], atol=1e-9):
@@ -277,6 +295,8 @@ class ZenohRobot:
 
     # -- for the page -----------------------------------------------------------------------
     def link_status(self) -> dict:
+        """The link's health for the page: state (connected / stale / lost), rtt_ms, the bridge's command age, mode
+        and flags."""
         with self._cond:
             age_s = time.monotonic() - self._state_rx_s if self._state is not None else float("inf")
             if not self._bridge_alive or age_s > LOST_AFTER_S:
@@ -291,6 +311,7 @@ class ZenohRobot:
                     "kind": self.kind}
 
     def close(self) -> None:
+        """Undeclare everything and close the zenoh session."""
         try:
             for entity in reversed(self._entities):
                 entity.undeclare()

@@ -20,6 +20,7 @@ LINK_MODES = ("peer", "client", "router")
 
 @dataclass(frozen=True)
 class LinkConfig:
+    """A zenoh session: endpoints to connect to and listen on, and the mode (peer, client, router)."""
     connect: list[str] = field(default_factory=list)
     listen: list[str] = field(default_factory=list)
     mode: str = "peer"
@@ -28,6 +29,7 @@ class LinkConfig:
     multicast_scouting: bool = False
 
     def validate(self) -> None:
+        """Raise ValueError naming the flag of a bad endpoint or mode."""
         if self.mode not in LINK_MODES:
             raise ValueError(f"zenoh mode: expected one of {', '.join(LINK_MODES)}, got {self.mode!r}")
         for endpoint in [*self.connect, *self.listen]:
@@ -38,6 +40,7 @@ class LinkConfig:
             raise ValueError(f"zenoh lease: expected >= 100 ms, got {self.lease_ms}")
 
     def to_zenoh(self) -> zenoh.Config:
+        """The zenoh configuration: these endpoints only, multicast scouting off."""
         self.validate()
         config = zenoh.Config()
         config.insert_json5("mode", json.dumps(self.mode))

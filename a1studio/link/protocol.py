@@ -118,18 +118,21 @@ def _finite(values: tuple, what: str) -> None:
 # -- state ---------------------------------------------------------------------
 @dataclass(frozen=True)
 class StateMsg:
+    """A state message: sequence number, the robot's state, the last command it applied."""
     seq: int
     state: RobotState
     last_cmd_seq: int
 
 
 def pack_state(seq: int, state: RobotState, last_cmd_seq: int) -> bytes:
+    """Bytes of a state message."""
     arrays = np.concatenate([state.q_rad, state.dq_radps, state.tau_est_nm, state.quat_wxyz,
                              state.gyro_radps, state.acc_mps2, state.foot_force_n])
     return _pack(MSG_STATE, seq, STATE_BODY.pack(state.tick, state.time_s, last_cmd_seq, *arrays.tolist()))
 
 
 def unpack_state(data: bytes) -> StateMsg:
+    """The state message in `data`; raises ProtocolError (with its cause) for anything else."""
     seq, fields = _unpack_header(data, MSG_STATE, STATE_BODY)
     tick, time_s, last_cmd_seq = fields[:3]
     _finite(fields[1:], "state")
@@ -142,6 +145,7 @@ def unpack_state(data: bytes) -> StateMsg:
 # -- cmd -----------------------------------------------------------------------
 @dataclass(frozen=True)
 class CmdMsg:
+    """A command message: sequence number, mode, time to live [ms] (0: the bridge's default) and the joint command."""
     seq: int
     mode: int
     ttl_ms: int
@@ -149,12 +153,14 @@ class CmdMsg:
 
 
 def pack_cmd(seq: int, command: JointCommand, mode: int = MODE_ACTIVE, ttl_ms: int = 0) -> bytes:
+    """Bytes of a command message."""
     arrays = np.concatenate([command.q_des_rad, command.dq_des_radps, command.kp_nm_per_rad,
                              command.kd_nms_per_rad, command.tau_ff_nm])
     return _pack(MSG_CMD, seq, CMD_BODY.pack(mode, ttl_ms, *arrays.tolist()))
 
 
 def unpack_cmd(data: bytes) -> CmdMsg:
+    """The command message in `data`; raises ProtocolError (format, version, size, non-finite values)."""
     seq, fields = _unpack_header(data, MSG_CMD, CMD_BODY)
     mode, ttl_ms = fields[:2]
     if mode >= len(MODES):
@@ -169,6 +175,7 @@ def unpack_cmd(data: bytes) -> CmdMsg:
 # -- status --------------------------------------------------------------------
 @dataclass(frozen=True)
 class StatusMsg:
+    """The bridge's status: mode, flags, command age [ms], counters and the last watchdog trip."""
     seq: int = 0
     mode: int = MODE_PASSIVE
     armed: bool = False
@@ -201,6 +208,7 @@ class StatusMsg:
 
 
 def pack_status(status: StatusMsg) -> bytes:
+    """Bytes of a status message."""
     flags = int(status.armed) | int(status.estopped) << 1 | int(status.controller_alive) << 2
     body = STATUS_BODY.pack(status.mode, flags, status.tick, status.last_cmd_seq, status.cmd_age_ms, status.accepted,
                             status.clipped, status.stale_trips, status.liveliness_trips, status.overruns,
@@ -210,11 +218,12 @@ def pack_status(status: StatusMsg) -> bytes:
 
 
 def unpack_status(data: bytes) -> StatusMsg:
+    """The status message in `data`; raises ProtocolError."""
     seq, f = _unpack_header(data, MSG_STATUS, STATUS_BODY)
     mode, flags, tick, last_cmd_seq, age = f[:5]
     accepted, clipped, stale, live, overruns = f[5:10]
     n = len(REJECT_CAUSES)
-    rejected = dict(zip(REJECT_CAUSES, f[10:10 + n]))
+    rejected = dict(zip(REJECT_CAUSES, f[10:10 + n], strict=True))
     trip, trip_age = f[10 + n:]
     if mode >= len(MODES) or trip >= len(TRIP_CAUSES):
         raise ProtocolError("malformed", f"status mode {mode} / trip cause {trip} out of range")
@@ -227,6 +236,7 @@ def unpack_status(data: bytes) -> StatusMsg:
 
 # -- estop and arm -------------------------------------------------------------
 def pack_estop(seq: int, source: str = "unknown") -> bytes:
+    """Bytes of an e-stop message from `source` (one of ESTOP_SOURCES)."""
     return _pack(MSG_ESTOP, seq, ESTOP_BODY.pack(ESTOP_SOURCES.index(source)))
 
 
@@ -239,10 +249,12 @@ def unpack_estop(data: bytes) -> str:
 
 
 def pack_arm(seq: int, arm: bool) -> bytes:
+    """Bytes of an arm (True) or disarm (False) request."""
     return _pack(MSG_ARM, seq, ARM_BODY.pack(int(arm)))
 
 
 def unpack_arm(data: bytes) -> bool:
+    """Whether `data` asks to arm (True) or disarm (False); raises ProtocolError."""
     _, (action,) = _unpack_header(data, MSG_ARM, ARM_BODY)
     if action > 1:
         raise ProtocolError("malformed", f"arm action {action}, expected 0 (disarm) or 1 (arm)")
@@ -270,11 +282,14 @@ class TruthMsg:
 
 
 def pack_truth(seq: int, tick: int, pos_m, quat_wxyz, linvel_mps, angvel_radps, ground_z_m: float) -> bytes:
+    """Bytes of a ground-truth message (sim bridges): trunk pose and velocity, world frame, and the terrain height
+    below [m]."""
     values = np.concatenate([pos_m, quat_wxyz, linvel_mps, angvel_radps, [ground_z_m]])
     return _pack(MSG_TRUTH, seq, TRUTH_BODY.pack(tick, *values.tolist()))
 
 
 def unpack_truth(data: bytes) -> TruthMsg:
+    """The ground-truth message in `data`; raises ProtocolError."""
     seq, fields = _unpack_header(data, MSG_TRUTH, TRUTH_BODY)
     _finite(fields[1:], "truth")
     a = np.array(fields[1:])

@@ -33,6 +33,8 @@ class PayloadSlot:
         return np.array([0.0, 0.0, self._trunk_top_m + payload.size_m[2] / 2])
 
     def apply(self, data: mujoco.MjData, payload: Payload) -> None:
+        """Write `payload` into the model (mass, box inertia, position) and recompute its derived quantities, keeping
+        the live state."""
         m = self.model
         m.body_pos[self.body_id] = self.default_spot_m(payload) + np.asarray(payload.offset_m)
         m.body_mass[self.body_id] = max(payload.mass_kg, EMPTY_MASS_KG)

@@ -28,8 +28,16 @@ from a1studio.params import PRESETS_DIR, Value
 from a1studio.session import Session
 from a1studio.ui.actions import ACTIONS
 from a1studio.ui.drive import DriveInput, build_joystick
-from a1studio.ui.panel_spec import (PANELS_DIR, ActionEntry, BlockEntry, FolderEntry, ParamEntry, PanelSpec,
-                                    load_panels, visible_panels)
+from a1studio.ui.panel_spec import (
+    PANELS_DIR,
+    ActionEntry,
+    BlockEntry,
+    FolderEntry,
+    PanelSpec,
+    ParamEntry,
+    load_panels,
+    visible_panels,
+)
 from a1studio.ui.plots import Plots
 from a1studio.ui.presets import PresetsBlock
 from a1studio.ui.push import PushPresetsBlock
@@ -45,11 +53,17 @@ BLOCKS = {"status", "messages", "simulation", "joystick", "payload_toggle", "pus
 
 
 class Updatable(Protocol):
-    def update(self) -> None: ...
+    """A page block refreshed by the streamer at the status rate."""
+
+    def update(self) -> None:
+        """Refresh what the block shows."""
+        ...
 
 
 @dataclass(frozen=True)
 class StudioConfig:
+    """Where and how fast the studio serves: address, port, stream rates [Hz], panel and preset folders, the loaded
+    preset."""
     host: str = "127.0.0.1"
     port: int = 8080  # a taken port moves on to the next free one; see `Studio.port`
     scene_hz: float = 30.0
@@ -92,18 +106,21 @@ class Studio:
 
     @property
     def port(self) -> int:
+        """The port the server got (the next free one if the asked one was taken)."""
         return self.server.get_port()
 
     @property
     def url(self) -> str:
+        """The page's address."""
         return f"http://{self.config.host}:{self.port}"
 
     def close(self) -> None:
+        """Stop the streamer and the server."""
         self._stop.set()
         self._thread.join(5.0)
         self.server.stop()
 
-    def __enter__(self) -> "Studio":
+    def __enter__(self) -> Studio:
         return self
 
     def __exit__(self, *exc) -> None:

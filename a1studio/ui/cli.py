@@ -6,7 +6,7 @@ import argparse
 import contextlib
 import sys
 import threading
-from typing import Iterator
+from collections.abc import Iterator
 
 import mujoco
 
@@ -20,6 +20,7 @@ from a1studio.ui.app import Studio, StudioConfig
 
 
 def port_number(text: str) -> int:
+    """argparse type: a TCP port 1..65535."""
     try:
         port = int(text)
     except ValueError:
@@ -30,6 +31,7 @@ def port_number(text: str) -> int:
 
 
 def speed_factor(text: str) -> float:
+    """argparse type: a simulation speed factor within the session's range."""
     speed = finite_float(text)
     if not SPEED_MIN <= speed <= SPEED_MAX:
         raise argparse.ArgumentTypeError(f"expected {SPEED_MIN:g} to {SPEED_MAX:g}, got {speed:g}")
@@ -37,6 +39,7 @@ def speed_factor(text: str) -> float:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `a1studio serve` to the command line."""
     p = subparsers.add_parser("serve", help="start the browser studio")
     p.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1)")
     p.add_argument("--port", type=port_number, default=8080, help="port; a taken port moves on to the next")
@@ -50,6 +53,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 @contextlib.contextmanager
 def open_robot(args: argparse.Namespace) -> Iterator[RobotBackend]:
+    """The robot the flags name: the embedded simulation or a bridge over zenoh (never armed here)."""
     if args.robot == "zenoh":
         from a1studio.link.client import open_zenoh_robot
 
@@ -58,21 +62,24 @@ def open_robot(args: argparse.Namespace) -> Iterator[RobotBackend]:
                               mode=args.zenoh_mode) as robot:
             yield robot
     else:
-        robot = MujocoRobot(SimConfig(terrain=args.terrain, seed=args.seed))
+        sim_robot = MujocoRobot(SimConfig(terrain=args.terrain, seed=args.seed))
         try:
-            yield robot
+            yield sim_robot
         finally:
-            robot.close()
+            sim_robot.close()
 
 
 def scene_terrain(args: argparse.Namespace, robot: RobotBackend) -> str:
     """The terrain to draw: the sim bridge's own (from its `info`), flat for a real robot."""
-    if args.robot != "zenoh":
-        return args.terrain
-    return str(robot.info.get("terrain", "flat"))  # type: ignore[attr-defined]
+    from a1studio.link.client import ZenohRobot
+
+    if not isinstance(robot, ZenohRobot):
+        return str(args.terrain)
+    return str(robot.info.get("terrain", "flat"))
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run `a1studio serve` until Ctrl-C."""
     try:
         preset_values = load_preset(args.preset)
     except ParamError as err:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass
+from typing import Literal
 
 import viser
 
@@ -24,7 +25,7 @@ from a1studio.ui.widgets import Guard
 
 AXIS_PARAMS = {"vx": "command.vx_mps", "vy": "command.vy_mps", "wz": "command.wz_radps"}
 # (label, hotkey, axis, sign)
-KEYS = (
+KEYS: tuple[tuple[str, Literal["W", "S", "A", "D", "Q", "E"], str, int], ...] = (
     ("Forward", "W", "vx", +1), ("Back", "S", "vx", -1),
     ("Left", "A", "vy", +1), ("Right", "D", "vy", -1),
     ("Turn left", "Q", "wz", +1), ("Turn right", "E", "wz", -1),
@@ -36,6 +37,7 @@ PAD_ICONS = {"Forward": viser.Icon.ARROW_UP, "Back": viser.Icon.ARROW_DOWN, "Lef
 
 @dataclass(frozen=True)
 class DriveConfig:
+    """How the drive input behaves (see module docstring)."""
     key_step_fraction: float = 0.25  # of the axis limit, per key-down
     pad_fraction: float = 0.6  # of the axis limit, while a pad button is held
     hold_s: float = 0.4
@@ -66,6 +68,7 @@ class DriveInput:
         self._set(axis, sign * self.config.pad_fraction * spec(AXIS_PARAMS[axis]).hi, now_s)
 
     def stop(self) -> None:
+        """Zero the speed command and drop any held key or button."""
         with self._lock:
             self._last_input_s.clear()
         self.session.update_params({name: 0.0 for name in AXIS_PARAMS.values()})
@@ -102,7 +105,7 @@ def build_joystick(gui: viser.GuiApi, drive: DriveInput, guard: Guard) -> None:
     gui.add_markdown("Hold a pad button, or press **W/S** (forward/back), **A/D** (sideways), "
                      "**Q/E** (turn), **Space** (stop).")
     for label, hotkey, axis, sign in KEYS:
-        command = gui.add_command(f"Drive: {label.lower()}", hotkey=hotkey,  # type: ignore[arg-type]
+        command = gui.add_command(f"Drive: {label.lower()}", hotkey=hotkey,
                                   description=f"{axis} {'+' if sign > 0 else '-'} one step")
         command.on_trigger(guard(f"key {hotkey}", lambda _e, a=axis, s=sign: drive.key(a, s)))
     gui.add_command("Drive: stop", hotkey="space", description="zero the speed command").on_trigger(

@@ -19,6 +19,7 @@ import msgspec
 import viser
 import websockets
 import zstandard
+from websockets.typing import Subprotocol
 
 
 def decode_frame(frame: bytes) -> list[dict[str, Any]]:
@@ -63,7 +64,7 @@ class HeadlessClient:
             self._error = err
 
     async def _receive(self) -> None:
-        async with websockets.connect(self.url, subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
+        async with websockets.connect(self.url, subprotocols=[Subprotocol(f"viser-v{viser.__version__}")],
                                       max_size=None, compression=None, close_timeout=0.5) as ws:
             self._ws = ws
             # The server counts a client as connected once it reports its camera.
@@ -90,6 +91,7 @@ class HeadlessClient:
             return sum(n for name, n in self.scene_updates.items() if name.startswith(prefix))
 
     def wait_for_label(self, label: str, timeout_s: float = 10.0) -> str:
+        """Wait until a GUI element with `label` exists; returns its uuid (AssertionError after `timeout_s`)."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             with self._lock:

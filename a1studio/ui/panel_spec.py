@@ -49,6 +49,7 @@ CAPABILITIES = {
 
 @dataclass(frozen=True)
 class ParamEntry:
+    """A registry parameter shown with a widget (slider, number, checkbox, dropdown, buttons)."""
     name: str
     widget: str
     requires: frozenset[str] = frozenset()
@@ -56,18 +57,21 @@ class ParamEntry:
 
 @dataclass(frozen=True)
 class ActionEntry:
+    """A button that runs one of `ui.actions.ACTIONS`."""
     action: str
     requires: frozenset[str] = frozenset()
 
 
 @dataclass(frozen=True)
 class BlockEntry:
+    """A block built in code (status, plots, joystick, ...)."""
     block: str
     requires: frozenset[str] = frozenset()
 
 
 @dataclass(frozen=True)
 class FolderEntry:
+    """A sub-folder of parameters."""
     title: str
     params: tuple[ParamEntry, ...]
     expanded: bool = False
@@ -79,6 +83,7 @@ Entry = ParamEntry | ActionEntry | BlockEntry | FolderEntry
 
 @dataclass(frozen=True)
 class PanelSpec:
+    """One panel of the page: title, order, what the robot must offer (`requires`), entries and extra tables."""
     title: str
     order: float
     expanded: bool
@@ -129,6 +134,7 @@ def _entry(table: dict, where: str, actions: set[str], blocks: set[str]) -> Entr
 
 
 def parse_panel(text: str, source: str, actions: set[str], blocks: set[str]) -> PanelSpec:
+    """Parse one panel spec (TOML text); raises ParamError naming `source` and the bad entry."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import viser
+from viser.uplot import Series
 
 from a1studio.session import Session
 from a1studio.telemetry import AXES6
@@ -28,6 +29,7 @@ ETA_SIGNALS = {"e (pose error)": "eta_{}", "ė (rate error)": "eta_d{}", "η̂ (
 
 @dataclass
 class PlotSpec:
+    """One plot: title, unit and the telemetry columns it draws."""
     title: str
     columns: tuple[str, ...]
     labels: tuple[str, ...]
@@ -50,6 +52,7 @@ PLOTS = (
 
 
 class Plot:
+    """One uPlot in the page, fed from the telemetry ring."""
     def __init__(self, gui: viser.GuiApi, spec: PlotSpec, guard: Guard):
         self.spec = spec
         self.columns = spec.columns
@@ -68,9 +71,9 @@ class Plot:
             aspect=1.8,
         )
 
-    def _series(self) -> tuple[dict, ...]:
-        return ({"label": "t [s]"},) + tuple(
-            {"label": label, "stroke": COLORS[i % len(COLORS)], "width": 1.5, "show": label in self.shown}
+    def _series(self) -> tuple[Series, ...]:
+        return (Series(label="t [s]"),) + tuple(
+            Series(label=label, stroke=COLORS[i % len(COLORS)], width=1.5, show=label in self.shown)
             for i, label in enumerate(self.spec.labels))
 
     def _set_axes(self, axes: tuple[str, ...]) -> None:
@@ -81,6 +84,7 @@ class Plot:
         self.columns = tuple(pattern.format(a) for a in AXES6)
 
     def update(self, rows: np.ndarray, index: dict[str, int]) -> None:
+        """Redraw from telemetry `rows` (decimated), with `index` mapping column names to positions."""
         self.handle.data = (rows[:, 0],) + tuple(rows[:, index[c]] for c in self.columns)
 
 
@@ -96,6 +100,7 @@ class Plots:
         self._seen = -1
 
     def update(self) -> None:
+        """Redraw every plot from the latest telemetry window."""
         telemetry = self.session.telemetry
         if telemetry.count == self._seen:
             return

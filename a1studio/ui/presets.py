@@ -18,10 +18,12 @@ MAX_DIFF_LINES = 12
 
 
 def preset_names(directory: Path) -> tuple[str, ...]:
+    """Names of the presets in `directory`."""
     return tuple(sorted(p.stem for p in directory.glob("*.toml")))
 
 
 class PresetsBlock:
+    """The Presets panel: load, save under a new name, and what differs from the loaded preset."""
     def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard, directory: Path,
                  loaded: str | None, loaded_values: dict[str, Value] | None):
         self.session = session
@@ -38,6 +40,7 @@ class PresetsBlock:
         self._seen_version: tuple[int, str] | None = None
 
     def load(self, name: str | None = None) -> None:
+        """Load preset `name` (the dropdown's by default) into the session; a bad file changes nothing."""
         name = name or self.choice.value
         try:
             values = load_preset(str(self.directory / f"{name}.toml"))
@@ -49,6 +52,7 @@ class PresetsBlock:
         self.session.messages.add("info", f"preset {name!r} loaded ({len(values)} values)")
 
     def save(self, name: str | None = None) -> None:
+        """Save the current setting as preset `name` (the text field's by default)."""
         name = (name if name is not None else self.new_name.value).strip()
         try:
             path = save_preset(name, self.session.params.snapshot(), self.directory,
@@ -57,7 +61,7 @@ class PresetsBlock:
             self.session.messages.add("error", f"preset not saved: {err}")
             return
         self.choice.options = preset_names(self.directory)
-        self.choice.value = name
+        self.choice.value = name  # type: ignore[misc]  # viser's value setter is not next to its getter: mypy reads it read-only
         self.loaded, self.reference = name, defaults() | load_preset(str(path))
         self.session.messages.add("info", f"preset saved as {path.name}")
 
@@ -73,6 +77,7 @@ class PresetsBlock:
         return "\n".join(lines)
 
     def update(self) -> None:
+        """Refresh the differences readout when the values or the loaded preset changed."""
         version = (self.session.params.version, self.loaded)
         if version != self._seen_version:
             self._seen_version = version

@@ -14,6 +14,7 @@ from a1studio.ui.widgets import Guard
 
 @dataclass(frozen=True)
 class PushPreset:
+    """A push button of the Push panel: label, direction, force [N], duration [s], point."""
     label: str
     direction: str
     force_n: float
@@ -21,7 +22,8 @@ class PushPreset:
     point: str
 
     @classmethod
-    def from_table(cls, table: dict, where: str) -> "PushPreset":
+    def from_table(cls, table: dict, where: str) -> PushPreset:
+        """A preset from a panel spec table; raises ParamError naming `where`."""
         try:
             return cls(str(table["label"]), str(spec("push.direction").check(table["direction"])),
                        float(spec("push.force_n").check(table["force_n"])),
@@ -48,6 +50,7 @@ class PushPresetsBlock:
         self._seen: Push | None = None
 
     def update(self) -> None:
+        """Show the latest push."""
         pushes = list(self.session.push_log)
         if not pushes or pushes[-1] is self._seen:
             return

@@ -22,6 +22,7 @@ def _ms(value: float | None) -> str:
 
 
 def arming_markdown(session: Session) -> str:
+    """The arming readout: armed, e-stopped (latched) or disarmed, and why."""
     a = session.arming
     if a.armed:
         return "🟢 **ARMED**: the controller drives the robot"
@@ -36,7 +37,7 @@ def link_markdown(session: Session) -> str:
     if status is None:
         return f"robot **{session.robot.kind}**, embedded (no link)"
     marks = {"connected": "🟢", "stale": "🟡", "lost": "🔴"}
-    state = status.get("state")
+    state = str(status.get("state"))
     lines = [
         f"{marks.get(state, '')} link **{state}** · round trip {_ms(status.get('rtt_ms'))} · "
         f"command age {_ms(status.get('cmd_age_ms'))}",
@@ -60,7 +61,8 @@ class RobotLinkBlock:
                        hint="Let the controller drive the robot (clears an E-STOP). "
                             "This browser then holds the deadman: closing it disarms the robot.").on_click(
             guard("Arm", self._arm))
-        gui.add_button("Disarm", icon=viser.Icon.PLAYER_PAUSE, hint="Stop driving the robot: it holds damping").on_click(
+        gui.add_button("Disarm", icon=viser.Icon.PLAYER_PAUSE,
+                       hint="Stop driving the robot: it holds damping").on_click(
             guard("Disarm", lambda _e: session.disarm("Disarm pressed in the page")))
         self.arming = gui.add_markdown(arming_markdown(session))
         self.link = gui.add_markdown(link_markdown(session))

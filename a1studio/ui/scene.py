@@ -83,6 +83,7 @@ class StudioScene:
 
     # -- per-browser camera ----------------------------------------------------------
     def follow(self, client: viser.ClientHandle, on: bool) -> None:
+        """Move this browser's camera with the robot (`on`) or leave it free."""
         with self._lock:
             if on:
                 self._follow[client.client_id] = self.data.xpos[self._trunk_id, :2].copy()
@@ -90,6 +91,7 @@ class StudioScene:
                 self._follow.pop(client.client_id, None)
 
     def forget(self, client_id: int) -> None:
+        """Drop a browser that left."""
         with self._lock:
             self._follow.pop(client_id, None)
 
@@ -136,7 +138,8 @@ class StudioScene:
         payload = frame.payload
         on = payload.mass_kg > 0
         if on:
-            self.payload_box.dimensions = tuple(float(x) for x in payload.size_m)
+            sx, sy, sz = payload.size_m
+            self.payload_box.dimensions = (float(sx), float(sy), float(sz))
             self.payload_box.position = self._payload_slot.default_spot_m(payload) + np.asarray(payload.offset_m)
         self.payload_box.visible = on
 

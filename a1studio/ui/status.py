@@ -12,6 +12,7 @@ SPEED_LABELS = {f"{s:g}x": s for s in SPEEDS}
 
 
 def status_markdown(session: Session) -> str:
+    """The status readout: controller, time, real-time factor, tick times, QP, payload, command."""
     s = session.stats()
     gait = session.command.gait
     lines = [
@@ -29,6 +30,7 @@ def status_markdown(session: Session) -> str:
 
 
 def messages_markdown(session: Session) -> str:
+    """The latest messages, newest first."""
     latest = session.messages.latest(4)
     if not latest:
         return "_No messages._"
@@ -37,21 +39,25 @@ def messages_markdown(session: Session) -> str:
 
 
 class StatusBlock:
+    """The status readout of the page."""
     def __init__(self, gui: viser.GuiApi, session: Session):
         self.session = session
         self.handle = gui.add_markdown(status_markdown(session))
 
     def update(self) -> None:
+        """Refresh the readout."""
         self.handle.content = status_markdown(self.session)
 
 
 class MessagesBlock:
+    """The messages of the page."""
     def __init__(self, gui: viser.GuiApi, session: Session):
         self.session = session
         self.handle = gui.add_markdown(messages_markdown(session))
         self._seen = session.messages.count
 
     def update(self) -> None:
+        """Refresh when a message came in."""
         if self.session.messages.count != self._seen:
             self._seen = self.session.messages.count
             self.handle.content = messages_markdown(self.session)

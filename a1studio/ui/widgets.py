@@ -10,7 +10,8 @@ widgets through `ParamBinder.sync`, called a few times per second.
 from __future__ import annotations
 
 import logging
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import viser
 
@@ -27,6 +28,7 @@ def widget_label(s: ParamSpec) -> str:
 
 
 def slider_step(s: ParamSpec) -> float:
+    """A widget's step: the registry's, or a hundredth of the range."""
     return s.step if s.step > 0 else (s.hi - s.lo) / 100.0
 
 
@@ -37,6 +39,7 @@ class Guard:
         self.session = session
 
     def __call__(self, what: str, func: Callable[..., Any]) -> Callable[..., None]:
+        """`func` wrapped: an exception is logged and shown in the page as `what: error`."""
         def guarded(*args: Any) -> None:
             try:
                 func(*args)
@@ -55,10 +58,12 @@ class ParamBinder:
         self.handles: dict[str, list[Any]] = {}
 
     def add(self, gui: viser.GuiApi, name: str, widget: str) -> Any:
+        """Add the widget for parameter `name` under `gui` and keep it in step with the store."""
         s = spec(name)
         value = self.session.params[name]
         label = widget_label(s)
         hint = f"{s.doc} Range {s.range_text()}, default {s.default}.".strip()
+        handle: Any
         if widget == "slider":
             handle = gui.add_slider(label, min=s.lo, max=s.hi, step=slider_step(s), initial_value=float(value),
                                     hint=hint)
