@@ -301,7 +301,8 @@ def test_sigkill_of_the_controller_damps_within_100_ms_and_the_robot_settles(pac
                 skip_if_starved(walking, "real-time walk before the kill")
             assert walking.mode == p.MODE_ACTIVE and walking.controller_alive, walking
             with obs.cond:
-                assert obs.truth is not None and obs.truth.pos_m[2] > 0.2, "the robot must be walking, not down, when the controller dies"
+                assert obs.truth is not None and obs.truth.pos_m[2] > 0.2, \
+                    "the robot must be walking, not down, when the controller dies"
             os.kill(ctrl.pid, signal.SIGKILL)
             ctrl.wait(timeout=5)
         finally:

@@ -42,6 +42,7 @@ NOMINAL_FEET_XY_M = HIP_OFFSETS_M[:, :2] + np.outer(LEG_SIDE, [0.0, HIP_LENGTH_M
 
 @dataclass(frozen=True)
 class GaitPattern:
+    """A gait: its name, each leg's phase offset (4,) and the swing fraction of the cycle (0 for stand)."""
     name: str
     offsets: np.ndarray  # (4,) phase offset of each leg
     swing_fraction: float  # 0 for stand
@@ -53,6 +54,7 @@ class GaitPattern:
 
 
 def pattern(name: str, backward: bool = False) -> GaitPattern:
+    """The pattern of gait `name` (stand, walk, trot); `backward` selects the walk's mirror order."""
     if name == "stand":
         return GaitPattern("stand", np.zeros(4), 0.0)
     if name == "walk":
@@ -107,6 +109,7 @@ class GaitState:
 
 
 class GaitScheduler:
+    """The contact schedule over time: cycle phase, gait changes at swing boundaries, the walk's trunk shift."""
     def __init__(self, walk_period_s: float = 1.2, trot_period_s: float = 0.36):
         self.walk_period_s = walk_period_s
         self.trot_period_s = trot_period_s
@@ -126,6 +129,7 @@ class GaitScheduler:
         self.com_shift = 0.5
 
     def period_s(self) -> float:
+        """The cycle period [s] of the current gait."""
         return self.walk_period_s if self.current.name == "walk" else self.trot_period_s
 
     def request(self, gait: str, backward: bool = False) -> None:
@@ -136,6 +140,7 @@ class GaitScheduler:
         self._requested_backward = backward
 
     def reset(self) -> None:
+        """Back to standing at phase 0."""
         self.current, self.requested, self.phase = pattern("stand"), "stand", 0.0
         self._offsets = self.current.offsets.tolist()
         self._lead_in_s = self._ramp_s = 0.0
@@ -181,7 +186,8 @@ class GaitScheduler:
             slot = int(self.phase * 4) % 4
             u = smoothstep(self.phase * 4 - slot)
             (sx, sy), (ex, ey) = self._transition_list[slot], self._transition_list[(slot + 1) % 4]
-            self._offset = np.array([self.com_shift * ((1 - u) * sx + u * ex), self.com_shift * ((1 - u) * sy + u * ey)])
+            self._offset = np.array([self.com_shift * ((1 - u) * sx + u * ex),
+                                     self.com_shift * ((1 - u) * sy + u * ey)])
         elif self._ramp_s > 0:
             self._ramp_s = max(self._ramp_s - dt_s, 0.0)
             self._offset = (1 - smoothstep(1 - self._ramp_s / self._ramp_total_s)) * self._offset_from

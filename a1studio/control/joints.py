@@ -36,8 +36,8 @@ def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, 
             tau_ff[j: j + 3] -= jacobians[leg].T @ force_body
             footholds_m[leg] = foot_anchor_m[leg]
         else:
-            q_leg, dq_leg, footholds_m[leg] = swing_joints(leg, swing_progress[leg], swing_start[leg], base_xy_m, yaw_rad,
-                                         vel_xy_desired, wz_radps, com_body_m, raibert_k_s, swing_height_m,
+            q_leg, dq_leg, footholds_m[leg] = swing_joints(leg, swing_progress[leg], swing_start[leg], base_xy_m,
+                                         yaw_rad, vel_xy_desired, wz_radps, com_body_m, raibert_k_s, swing_height_m,
                                          swing_duration_s, stance_duration_s, ground_plane, pos_m, vel_mps, rot,
                                          jacobians[leg], gyro)
             q_des[j: j + 3] = q_leg

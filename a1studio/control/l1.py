@@ -113,6 +113,8 @@ def adaptation_spectral_radius(kp: np.ndarray, kd: np.ndarray, gamma: np.ndarray
 
 @dataclass
 class L1State:
+    """The L1 internals of one tick: predictor eta_hat, estimates alpha_hat, beta_hat, theta_hat, the filter state,
+    eta_tilde, u2, u1_hat and the reference QP's forces."""
     eta_hat: np.ndarray = field(default_factory=lambda: np.zeros(12))
     alpha_hat: np.ndarray = field(default_factory=lambda: np.zeros(6))
     beta_hat: np.ndarray = field(default_factory=lambda: np.zeros(6))

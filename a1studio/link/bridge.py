@@ -17,11 +17,13 @@ since the last reset).
 
 from __future__ import annotations
 
+import functools
 import json
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import zenoh
@@ -31,9 +33,10 @@ from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.safety import SafetyConfig, SafetyGate
 from a1studio.params import spec
 from a1studio.robot import JOINT_LOWER_RAD, JOINT_UPPER_RAD, TORQUE_LIMIT_NM, JointCommand, RobotState
-from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
-from a1studio.sim_extras import Payload
-from a1studio.sim_extras import Push
+from a1studio.sim_extras import Payload, Push
+
+if TYPE_CHECKING:
+    from a1studio.sim.mujoco_robot import SimConfig
 
 RESYNC_BEHIND_S = 0.02  # further behind than this, the pacer stops catching up
 LOCKSTEP_WAIT_S = 0.5  # lockstep: a controller silent this long (wall clock) lets time run again
@@ -45,12 +48,27 @@ class Plant(Protocol):
 
     kind: str  # "sim" or "real"
     dt_s: float
-    tick: int  # steps since start (or the last sim reset)
 
-    def read_state(self) -> RobotState: ...  # the state after the last step
-    def step(self, cmd: JointCommand, mode: int) -> None: ...  # mode: the gate's (protocol.MODES)
-    def describe(self) -> dict: ...  # extra fields for `info`
-    def close(self) -> None: ...
+    @property
+    def tick(self) -> int:
+        """Steps since start (or the last sim reset)."""
+        ...
+
+    def read_state(self) -> RobotState:
+        """The state after the last step."""
+        ...
+
+    def step(self, cmd: JointCommand, mode: int) -> None:
+        """Apply `cmd` for one tick; `mode` is the gate's (protocol.MODES)."""
+        ...
+
+    def describe(self) -> dict:
+        """Extra fields for `info`."""
+        ...
+
+    def close(self) -> None:
+        """Release the robot."""
+        ...
 
 
 class SimPlant:
@@ -59,21 +77,27 @@ class SimPlant:
     kind = "sim"
 
     def __init__(self, config: SimConfig):
+        from a1studio.sim.mujoco_robot import MujocoRobot  # only a simulated plant needs MuJoCo
+
         self.robot = MujocoRobot(config)
         self.dt_s = self.robot.dt_s
         self.paused = False
 
     @property
     def tick(self) -> int:
+        """Physics steps since start (or the last reset)."""
         return self.robot.tick
 
     def read_state(self) -> RobotState:
+        """The simulated sensors now."""
         return self.robot.read_state()
 
     def describe(self) -> dict:
+        """The terrain, for `info`."""
         return {"terrain": self.robot.config.terrain}
 
     def step(self, cmd: JointCommand, mode: int) -> None:
+        """One physics tick under `cmd` (a reset sim waits for the first active command)."""
         if self.paused and mode != p.MODE_ACTIVE:
             return
         self.paused = False
@@ -81,16 +105,19 @@ class SimPlant:
         self.robot.step_physics()
 
     def reset(self) -> None:
+        """Stand keyframe, no payload, clock paused until the next active command."""
         self.robot.set_payload(Payload())
         self.robot.reset()
         self.paused = True
 
     def close(self) -> None:
+        """Release the simulation."""
         self.robot.close()
 
 
 @dataclass(frozen=True)
 class BridgeConfig:
+    """The bridge's robot id, link, safety gate, control and status rates [Hz] and pace."""
     robot_id: str = "a1"
     link: LinkConfig = field(default_factory=lambda: LinkConfig(listen=["tcp/127.0.0.1:7447"]))
     safety: SafetyConfig = field(default_factory=SafetyConfig)
@@ -99,6 +126,7 @@ class BridgeConfig:
     pace: str = "realtime"  # or "lockstep" (sim only, see `Bridge`)
 
     def validate(self, dt_s: float) -> None:
+        """Raise ValueError naming the flag of a bad setting (`dt_s`: the plant's tick)."""
         p.keys(self.robot_id)
         self.link.validate()
         self.safety.validate()
@@ -128,7 +156,8 @@ class Bridge:
 
     def __init__(self, plant: Plant, config: BridgeConfig):
         config.validate(plant.dt_s)
-        if config.pace == "lockstep" and not isinstance(plant, SimPlant):
+        self.sim: SimPlant | None = plant if isinstance(plant, SimPlant) else None  # the one "is it a sim?"
+        if config.pace == "lockstep" and self.sim is None:
             raise ValueError("--pace lockstep: only a simulated robot can wait for its controller")
         self.plant = plant
         self.config = config
@@ -208,29 +237,31 @@ class Bridge:
         mass = spec("payload.mass_kg")
         if not (mass.lo <= payload.mass_kg <= mass.hi) or not np.all(np.isfinite(payload.offset_m)):
             raise ValueError(f"payload: expected {mass.lo:g} to {mass.hi:g} kg and a finite offset, got {r}")
-        self.plant.robot.set_payload(payload)
+        self._sim_plant().robot.set_payload(payload)
         return {"mass_kg": payload.mass_kg}
 
     def _sim_push(self, r: dict) -> dict:
-        push = Push(tuple(float(f) for f in r["force_n"]), float(r["start_s"]), float(r["duration_s"]),
+        fx, fy, fz = (float(f) for f in r["force_n"])
+        push = Push((fx, fy, fz), float(r["start_s"]), float(r["duration_s"]),
                     str(r.get("point", "center")), float(r.get("wave_hz", 0.0)))
         if not np.all(np.isfinite([*push.force_n, push.start_s, push.duration_s, push.wave_hz])):
             raise ValueError(f"push: expected finite numbers, got {r}")
-        self.plant.robot.add_push(push)
+        self._sim_plant().robot.add_push(push)
         return {"start_s": push.start_s}
 
     def _sim_reset(self, r: dict) -> dict:
-        self.plant.reset()
+        self._sim_plant().reset()
         return {"tick": self.plant.tick}
 
     def _sim_ground(self, r: dict) -> dict:
         point = np.array([float(x) for x in r["point_m"]])
         if point.shape != (3,) or not np.all(np.isfinite(point)):
             raise ValueError(f"ground: expected a finite point_m [x, y, z], got {r}")
-        return {"height_m": self.plant.robot.ground_height_m(point)}
+        return {"height_m": self._sim_plant().robot.ground_height_m(point)}
 
     # -- the loop -------------------------------------------------------------------------------
     def run(self, stop: threading.Event, on_ready: Callable[[], None] | None = None) -> None:
+        """Open the zenoh session and serve until `stop` is set; `on_ready` runs once everything is declared."""
         session = open_session(self.config.link)
         try:
             self._serve(session, stop, on_ready)
@@ -238,12 +269,15 @@ class Bridge:
             session.close()
 
     def _serve(self, session: zenoh.Session, stop: threading.Event, on_ready: Callable[[], None] | None) -> None:
-        k, sim = self.keys, isinstance(self.plant, SimPlant)
-        fast = dict(congestion_control=zenoh.CongestionControl.DROP, priority=zenoh.Priority.REAL_TIME, express=True)
-        state_pub = session.declare_publisher(k["state"], **fast)
-        truth_pub = session.declare_publisher(f"{k['sim']}/truth", **fast) if sim else None
+        k, sim = self.keys, self.sim is not None
+
+        def fast_publisher(key: str) -> zenoh.Publisher:
+            return session.declare_publisher(key, congestion_control=zenoh.CongestionControl.DROP,
+                                             priority=zenoh.Priority.REAL_TIME, express=True)
+        state_pub = fast_publisher(k["state"])
+        truth_pub = fast_publisher(f"{k['sim']}/truth") if sim else None
         status_pub = session.declare_publisher(k["status"], congestion_control=zenoh.CongestionControl.DROP)
-        entities = [state_pub, status_pub,
+        entities: list[Any] = [state_pub, status_pub,
                     session.declare_subscriber(k["cmd"], self._on_cmd),
                     session.declare_subscriber(k["estop"], self._on_estop),
                     session.declare_queryable(k["arm"], self._on_arm),
@@ -276,9 +310,7 @@ class Bridge:
             with self.lock:
                 if wait_next:
                     wait_next = False
-                    if not self.changed.wait_for(
-                            lambda: self.gate.last_cmd_seq != applied_seq or self.gate.mode != p.MODE_ACTIVE,
-                            LOCKSTEP_WAIT_S):
+                    if not self.changed.wait_for(functools.partial(self._moved_on, applied_seq), LOCKSTEP_WAIT_S):
                         locked = False  # a silent controller: let time run so the watchdog sees it
                 self.plant.step(self.gate.update(self._now(), state.q_rad), self.gate.mode)
                 publish = self.plant.tick % publish_every == 0
@@ -310,7 +342,16 @@ class Bridge:
                 self.overruns += 1
                 next_s = time.monotonic()
 
+    def _moved_on(self, applied_seq: int) -> bool:
+        """Lockstep: a new command came in, or the gate left active (hold the lock)."""
+        return self.gate.last_cmd_seq != applied_seq or self.gate.mode != p.MODE_ACTIVE
+
+    def _sim_plant(self) -> SimPlant:
+        if self.sim is None:
+            raise ValueError("sim extras: this bridge serves a real robot")
+        return self.sim
+
     def _truth(self) -> tuple:
-        pose = self.plant.robot.true_pose()
+        pose = self._sim_plant().robot.true_pose()
         return (pose.pos_m, pose.quat_wxyz, pose.linvel_mps, pose.angvel_radps,
-                self.plant.robot.ground_height_m(pose.pos_m))
+                self._sim_plant().robot.ground_height_m(pose.pos_m))

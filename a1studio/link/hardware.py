@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import ctypes
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 
@@ -49,37 +50,44 @@ class _Packed(ctypes.LittleEndianStructure):
 
 
 class MotorCmd(_Packed):
+    """One motor's command in the SDK's low-level layout."""
     _fields_ = [("mode", ctypes.c_uint8), ("q", ctypes.c_float), ("dq", ctypes.c_float), ("tau", ctypes.c_float),
                 ("Kp", ctypes.c_float), ("Kd", ctypes.c_float), ("reserve", ctypes.c_uint32 * 3)]
 
 
 class LED(_Packed):
+    """An LED colour in the SDK's layout."""
     _fields_ = [("r", ctypes.c_uint8), ("g", ctypes.c_uint8), ("b", ctypes.c_uint8)]
 
 
-_HEAD = [("levelFlag", ctypes.c_uint8), ("commVersion", ctypes.c_uint16), ("robotID", ctypes.c_uint16),
-         ("SN", ctypes.c_uint32), ("bandWidth", ctypes.c_uint8)]
-_TAIL = [("wirelessRemote", ctypes.c_uint8 * 40), ("reserve", ctypes.c_uint32), ("crc", ctypes.c_uint32)]
+_HEAD: list[tuple[str, Any]] = [("levelFlag", ctypes.c_uint8), ("commVersion", ctypes.c_uint16),
+                                 ("robotID", ctypes.c_uint16), ("SN", ctypes.c_uint32), ("bandWidth", ctypes.c_uint8)]
+_TAIL: list[tuple[str, Any]] = [("wirelessRemote", ctypes.c_uint8 * 40), ("reserve", ctypes.c_uint32),
+                                 ("crc", ctypes.c_uint32)]
 
 
 class A1LowCmd(_Packed):
-    _fields_ = _HEAD + [("motorCmd", MotorCmd * 20), ("led", LED * 4)] + _TAIL
+    """The SDK's LowCmd for the A1."""
+    _fields_ = [*_HEAD, ("motorCmd", MotorCmd * 20), ("led", LED * 4), *_TAIL]
 
 
 class MotorState(_Packed):
+    """One motor's state in the SDK's layout."""
     _fields_ = [("mode", ctypes.c_uint8), ("q", ctypes.c_float), ("dq", ctypes.c_float), ("ddq", ctypes.c_float),
                 ("tauEst", ctypes.c_float), ("q_raw", ctypes.c_float), ("dq_raw", ctypes.c_float),
                 ("ddq_raw", ctypes.c_float), ("temperature", ctypes.c_int8), ("reserve", ctypes.c_uint32 * 2)]
 
 
 class IMU(_Packed):
+    """The IMU block of the SDK's LowState."""
     _fields_ = [("quaternion", ctypes.c_float * 4), ("gyroscope", ctypes.c_float * 3),
                 ("accelerometer", ctypes.c_float * 3), ("rpy", ctypes.c_float * 3), ("temperature", ctypes.c_int8)]
 
 
 class A1LowState(_Packed):
-    _fields_ = _HEAD + [("imu", IMU), ("motorState", MotorState * 20), ("footForce", ctypes.c_int16 * 4),
-                        ("footForceEst", ctypes.c_int16 * 4), ("tick", ctypes.c_uint32)] + _TAIL
+    """The SDK's LowState for the A1."""
+    _fields_ = [*_HEAD, ("imu", IMU), ("motorState", MotorState * 20), ("footForce", ctypes.c_int16 * 4),
+                ("footForceEst", ctypes.c_int16 * 4), ("tick", ctypes.c_uint32), *_TAIL]
 
 
 def fill_low_cmd(low_cmd, cmd: JointCommand, mode: int) -> None:
@@ -134,7 +142,8 @@ class HardwarePlant:
         self.packed = 0
 
     @classmethod
-    def open(cls, live: bool) -> "HardwarePlant":
+    def open(cls, live: bool) -> HardwarePlant:
+        """Open the robot through the SDK binding (`live`: really send torques); raises ImportError without it."""
         try:
             import robot_interface  # unitree_legged_sdk's python_wrapper
         except ImportError:
@@ -144,6 +153,7 @@ class HardwarePlant:
         return cls(robot_interface, live)
 
     def describe(self) -> dict:
+        """Whether torques are sent, for `info`."""
         return {"live": self.live}
 
     def read_state(self) -> RobotState:

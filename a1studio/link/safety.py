@@ -33,6 +33,7 @@ from a1studio.robot import JOINT_LOWER_RAD, JOINT_UPPER_RAD, TORQUE_LIMIT_NM, Jo
 
 @dataclass(frozen=True)
 class SafetyConfig:
+    """The watchdog's times [ms], the damping gain and the clipping limits of accepted commands."""
     stale_ms: float = 50.0
     passive_after_ms: float = 1000.0
     damping_kd: float = 1.5  # N m s/rad
@@ -41,6 +42,7 @@ class SafetyConfig:
     dq_max_radps: float = 21.0
 
     def validate(self) -> None:
+        """Raise ValueError naming the flag of a bad setting."""
         if not (1.0 <= self.stale_ms <= 1000.0):
             raise ValueError(f"--stale-ms: expected 1 to 1000 ms, got {self.stale_ms}")
         if not (0.0 <= self.passive_after_ms <= 60000.0):
@@ -49,6 +51,7 @@ class SafetyConfig:
 
 @dataclass
 class Counters:
+    """Accepted, clipped and rejected (by cause) commands and watchdog trips."""
     accepted: int = 0
     clipped: int = 0
     stale_trips: int = 0
@@ -57,6 +60,7 @@ class Counters:
 
 
 class SafetyGate:
+    """The command gate and watchdog (see module docstring)."""
     def __init__(self, config: SafetyConfig = SafetyConfig()):
         config.validate()
         self.config = config
@@ -99,6 +103,7 @@ class SafetyGate:
         return True
 
     def arm(self, now_s: float) -> None:
+        """Accept commands again (clears a latched e-stop); damping until the first one."""
         self.estopped = False
         self.armed = True
         self.last_cmd_seq = 0
@@ -107,10 +112,12 @@ class SafetyGate:
         self._damping_since_s = now_s  # arming restarts the wait for a first command, even from damping
 
     def disarm(self, now_s: float) -> None:
+        """Stop accepting commands: damping."""
         self.armed = False
         self._enter(p.MODE_DAMPING, now_s)
 
     def estop(self, now_s: float) -> None:
+        """Latch the e-stop: damping, disarmed, until `arm`."""
         self.estopped = True
         self.armed = False
         self._trip("estop", now_s)
@@ -143,9 +150,11 @@ class SafetyGate:
 
     # -- views -------------------------------------------------------------------
     def cmd_age_s(self, now_s: float) -> float:
+        """Seconds since the last accepted command (inf before any)."""
         return float("inf") if self._last_valid_s is None else now_s - self._last_valid_s
 
     def status(self, seq: int, tick: int, now_s: float, overruns: int = 0) -> p.StatusMsg:
+        """The status message for the bridge to publish."""
         c = self.counters
         return p.StatusMsg(seq=seq, mode=self.mode, armed=self.armed, estopped=self.estopped,
                            controller_alive=self.controller_alive, tick=tick, last_cmd_seq=self.last_cmd_seq,
@@ -182,5 +191,5 @@ class SafetyGate:
         changed = not np.array_equal(cmd.q_des_rad[held], clipped.q_des_rad[held]) or any(
             not np.array_equal(a, b) for a, b in zip(
                 (cmd.dq_des_radps, cmd.kp_nm_per_rad, cmd.kd_nms_per_rad, cmd.tau_ff_nm),
-                (clipped.dq_des_radps, clipped.kp_nm_per_rad, clipped.kd_nms_per_rad, clipped.tau_ff_nm)))
+                (clipped.dq_des_radps, clipped.kp_nm_per_rad, clipped.kd_nms_per_rad, clipped.tau_ff_nm), strict=True))
         return clipped, changed

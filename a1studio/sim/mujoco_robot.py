@@ -28,6 +28,7 @@ _TERRAIN_GROUP = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
 
 
 def scene_path(terrain: str) -> Path:
+    """The scene file of `terrain` (flat, slope); raises ValueError for another name."""
     if terrain not in TERRAINS:
         raise ValueError(f"unknown terrain {terrain!r} (choose from {', '.join(TERRAINS)})")
     return MODELS_DIR / TERRAINS[terrain]
@@ -35,6 +36,8 @@ def scene_path(terrain: str) -> Path:
 
 @dataclass(frozen=True)
 class SimConfig:
+    """The simulation: terrain, sensor-noise seed and noise levels (gyro [rad/s], accelerometer [m/s^2], encoders
+    [rad])."""
     terrain: str = "flat"
     seed: int = 0
     gyro_noise_radps: float = 0.002  # std of white noise on each gyro axis
@@ -55,7 +58,8 @@ class MujocoRobot:
         self.payload = PayloadSlot(self.model)
         self.trunk_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
         self._push_sites = {
-            point: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "imu" if point == "center" else f"push_{point}")
+            point: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE,
+                                     "imu" if point == "center" else f"push_{point}")
             for point in PUSH_POINTS
         }
         self._sensor = {name: self._sensor_slice(name) for name in ("imu_quat", "imu_gyro", "imu_acc")}
@@ -71,6 +75,7 @@ class MujocoRobot:
 
     # -- the robot interface -------------------------------------------------
     def reset(self, keyframe: str = "stand") -> RobotState:
+        """Back to the keyframe (standing), clock at zero, no pushes, the payload kept."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(keyframe).id)
         self.payload.apply(self.data, self.payload.current)
         mujoco.mj_forward(self.model, self.data)
@@ -81,6 +86,7 @@ class MujocoRobot:
         return self.read_state()
 
     def read_state(self) -> RobotState:
+        """The sensors now (see module docstring), with their noise."""
         d, c = self.data, self.config
         sd = d.sensordata
         gyro = sd[self._sensor["imu_gyro"]] + c.gyro_noise_radps * self.rng.standard_normal(3)
@@ -101,11 +107,13 @@ class MujocoRobot:
         )
 
     def exchange(self, cmd: JointCommand) -> RobotState:
+        """Apply `cmd` through the motor law, advance one tick and return the new state."""
         self.command = cmd
         self.step_physics()
         return self.read_state()
 
     def step_physics(self) -> None:
+        """One physics tick under the latest command and the active pushes."""
         d = self.data
         d.ctrl[:] = motor_torque(self.command, d.qpos[7:19], d.qvel[6:18])
         self._apply_pushes(float(d.time))
@@ -122,9 +130,11 @@ class MujocoRobot:
 
     # -- sim-only extras -------------------------------------------------------
     def set_payload(self, payload: Payload) -> None:
+        """Put `payload` on the trunk (see `sim.payload.PayloadSlot.apply`)."""
         self.payload.apply(self.data, payload)
 
     def add_push(self, push: Push) -> None:
+        """Schedule `push` (its window in simulation time); raises ValueError for an unknown point."""
         if push.point not in self._push_sites:
             raise ValueError(f"unknown push point {push.point!r} (choose from {', '.join(PUSH_POINTS)})")
         self.pushes.append(push)
@@ -145,6 +155,7 @@ class MujocoRobot:
         return float(point_m[2] - distance) if distance >= 0 else 0.0
 
     def true_pose(self) -> TruePose:
+        """The trunk's true pose and velocity now (angular velocity in the world frame)."""
         d = self.data
         return TruePose(d.qpos[0:3].copy(), d.qpos[3:7].copy(), d.qvel[0:3].copy(),
                         d.xmat[self.trunk_id].reshape(3, 3) @ d.qvel[3:6])
