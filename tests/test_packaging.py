@@ -63,3 +63,12 @@ def test_every_imported_package_is_declared():
     test_code = _third_party(_imported_top_level(list((ROOT / "tests").glob("*.py"))))
     for module, dists in test_code.items():
         assert dists & (runtime | test_extra), f"tests import {module!r} ({', '.join(dists)}): not declared"
+
+
+def test_the_robot_side_of_the_link_imports_no_mujoco():
+    """The bridge for the real A1 runs on the robot's computer, where MuJoCo need not be installed."""
+    code = ("import sys, a1studio.link.bridge, a1studio.link.hardware, a1studio.link.safety, a1studio.sim_extras; "
+            "print('mujoco' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False"
