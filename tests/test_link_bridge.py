@@ -271,10 +271,10 @@ def test_adaptive_walks_6kg_over_zenoh_like_in_process(pace):
                                       *scenario_args(10.0)), capture_output=True, text=True, timeout=180,
                              preexec_fn=real_time_priority)
         after = obs.wait_status(lambda s: not s.controller_alive, timeout_s=10.0)
-    remote = json.loads(out.stdout) if out.returncode == 0 else {"fell": True}
+    assert out.returncode == 0, out.stderr  # a crash is a failure, starved or not
+    remote = json.loads(out.stdout)
     if pace == "realtime" and remote["fell"]:
         skip_if_starved(after, "real-time walk")
-    assert out.returncode == 0, out.stderr
     assert not remote["fell"] and remote["simulated_s"] == pytest.approx(10.0)
     assert after.rejected == dict.fromkeys(p.REJECT_CAUSES, 0) and after.liveliness_trips == 0
     local = run_scenario(Scenario(controller="adaptive", gait="walk", vx_mps=0.1, payload_kg=6.0, duration_s=10.0))
@@ -297,7 +297,7 @@ def test_sigkill_of_the_controller_damps_within_100_ms_and_the_robot_settles(pac
         try:
             walking = obs.wait_status(lambda s: (s.mode == p.MODE_ACTIVE and s.accepted > 1000)
                                       or s.stale_trips > 0 or ctrl.poll() is not None, timeout_s=60.0)
-            if pace == "realtime":
+            if pace == "realtime" and ctrl.poll() in (None, 0):  # skip only a clean run the machine starved
                 skip_if_starved(walking, "real-time walk before the kill")
             assert walking.mode == p.MODE_ACTIVE and walking.controller_alive, walking
             with obs.cond:
