@@ -9,17 +9,17 @@ from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot
 from a1studio.params import load_preset
-from a1studio.sim.mujoco_robot import MujocoRobot
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from a1studio.sim_extras import Payload
 
 
 @pytest.mark.parametrize("gait, vx, payload_kg, velocity_mps, height_m, drift_m", [
     ("stand", 0.0, 0.0, 0.01, 0.005, 0.01),
     ("walk", 0.1, 6.0, 0.05, 0.02, 0.05),  # quasi-static: three feet down, leg odometry holds
-    ("trot", 0.3, 0.0, 0.2, 0.02, 0.25),  # two feet down and foot impacts: the velocity filter lags, odometry drifts
+    ("trot", 0.3, 0.0, 0.2, 0.03, 0.25),  # two feet down and foot impacts: the velocity filter lags, odometry drifts
 ])
 def test_the_estimate_follows_the_true_trunk(gait, vx, payload_kg, velocity_mps, height_m, drift_m):
-    robot = MujocoRobot()
+    robot = MujocoRobot(SimConfig(acc_noise_mps2=0.3, gyro_noise_radps=0.01))  # noisier than the default sensors
     robot.set_payload(Payload(payload_kg))
     controller = Controller(ControllerConfig.from_values(load_preset("iros2021")))
     command = Command(vx_mps=vx, gait=gait)
@@ -32,7 +32,7 @@ def test_the_estimate_follows_the_true_trunk(gait, vx, payload_kg, velocity_mps,
             continue  # let the filters settle
         truth, est = robot.true_pose(), controller.estimator
         velocity_errors.append(est.vel_mps - truth.linvel_mps)
-        height_errors.append(est.pos_m[2] - est.ground_height_m() - truth.pos_m[2])  # above the (flat) ground
+        height_errors.append(est.pos_m[2] - truth.pos_m[2])
         rotation_errors.append(np.abs(quat_to_rot(state.quat_wxyz) - quat_to_rot(truth.quat_wxyz)).max())
         drift.append(np.linalg.norm(est.pos_m[:2] - (truth.pos_m[:2] - start[:2])))  # odometry starts at 0
     velocity_rms = np.sqrt(np.mean(np.square(velocity_errors), axis=0))
