@@ -96,9 +96,10 @@ def _csv_value(value: object) -> object:
     return "nan" if value is None else value  # not measured (a fall before the settle time)
 
 
-def write_report(out_dir: Path, all_cases: list[Case], results: dict, command: str) -> None:
+def write_report(out_dir: Path, all_cases: list[Case], results: dict, command: str,
+                 provenance: str | None = None) -> None:
     """Write `results.csv` (NaN where a fallen run measured nothing) and `report.md`, which names
-    the commit and the command it came from."""
+    the commit and the command it came from (`provenance`, taken now unless given)."""
     with open(out_dir / "results.csv", "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(CSV_COLUMNS)
@@ -109,7 +110,7 @@ def write_report(out_dir: Path, all_cases: list[Case], results: dict, command: s
     lines = [
         "# Reproduction of the paper's comparisons (simulation)",
         "",
-        f"{provenance_line(command)} Errors are measured from MuJoCo's true "
+        f"{provenance or provenance_line(command)} Errors are measured from MuJoCo's true "
         "trunk pose against the desired trajectory over t >= 1 s (height above the terrain; roll and pitch "
         "desired level; speed errors are RMS of the gait-cycle mean velocity against the command). Load on "
         "the back from t = 0, unknown to both controllers; the paper's gains (`presets/iros2021.toml`). A run "
@@ -179,6 +180,7 @@ def run(args: argparse.Namespace) -> int:
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     all_cases = cases(args.quick)
+    provenance = provenance_line(command_line())  # the code as it was when the run started
     jobs = [(case, controller) for case in all_cases for controller in ("baseline", "adaptive")]
     results, traces = {}, {}
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
@@ -192,6 +194,6 @@ def run(args: argparse.Namespace) -> int:
             sys.stderr.flush()
     sys.stderr.write("\n")
     write_plots(out_dir, traces)
-    write_report(out_dir, all_cases, results, command_line())
+    write_report(out_dir, all_cases, results, command_line(), provenance)
     print(out_dir / "report.md")
     return 0
