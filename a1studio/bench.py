@@ -14,6 +14,7 @@ import json
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -110,6 +111,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add `a1studio bench` to the command line."""
     p = subparsers.add_parser("bench", help="measure controller, closed-loop, studio and zenoh speed")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--markdown", action="store_true",
+                   help="write BENCHMARKS.md and the raw BENCHMARKS.json (into --out)")
+    p.add_argument("--out", default=".", help="with --markdown: the folder to write into (default: here)")
     p.add_argument("--quick", action="store_true", help="short runs (for a smoke test)")
     p.add_argument("--only", action="append", choices=SECTIONS, default=None,
                    help="measure only this section (repeatable)")
@@ -122,6 +126,11 @@ def run(args: argparse.Namespace) -> int:
     def log(text: str) -> None:
         sys.stderr.write(f"bench: {text}\n")
     figures = run_bench(sections, args.quick, log=log)
+    if args.markdown:
+        from a1studio.bench_report import write
+        from a1studio.provenance import command_line
+
+        log(f"wrote {write(Path(args.out), figures, command_line())}")
     if args.json:
         print(json.dumps(figures))
     else:

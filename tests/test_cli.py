@@ -49,3 +49,15 @@ def test_bench_prints_every_controller_figure_as_json():
     for key in ("qp_solve_us_p50", "baseline_tick_us_p50", "baseline_tick_us_p99", "adaptive_tick_us_p50",
                 "adaptive_tick_us_p99", "closed_loop_rtf"):
         assert figures[key] > 0, key
+
+
+def test_bench_markdown_writes_the_report_and_the_raw_json_beside_it(tmp_path):
+    p = run("bench", "--only", "controller", "--quick", "--markdown", "--out", str(tmp_path))
+    assert p.returncode == 0, p.stderr
+    raw = json.loads((tmp_path / "BENCHMARKS.json").read_text())
+    report = (tmp_path / "BENCHMARKS.md").read_text()
+    assert raw["command"].startswith("a1studio bench") and "--markdown" in raw["command"]
+    assert f"`{raw['command']}`" in report and raw["commit"] in report  # provenance: commit and command
+    for key in raw["figures"]:
+        assert f"| `{key}` |" in report, key
+    assert f"{raw['figures']['closed_loop_rtf']:.1f} ×" in report  # the table is the JSON's, not typed
