@@ -13,17 +13,19 @@ import importlib
 import json
 import sys
 import time
-from typing import Callable
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.qp import BalanceQP
+from a1studio.loop import ClosedLoop
 from a1studio.params import load_preset
 from a1studio.scenarios import warm_up
 from a1studio.sim.mujoco_robot import MujocoRobot
-from a1studio.sim.payload import Payload
+from a1studio.sim_extras import Payload
 
 SECTIONS = ("controller", "studio", "zenoh")
 
@@ -33,22 +35,17 @@ def _closed_loop(adaptive: bool, duration_s: float, record_qp: list | None = Non
     values = load_preset("iros2021") | {"l1.adaptive": adaptive}
     robot = MujocoRobot()
     robot.set_payload(Payload(6.0))
-    controller = Controller(ControllerConfig.from_values(values))
-    command = Command(vx_mps=0.1, gait="walk")
-    state = robot.read_state()
     ticks = int(duration_s / robot.dt_s)
-    tick_s = np.zeros(ticks)
+    loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(values)), timing_ticks=ticks)
+    command = Command(vx_mps=0.1, gait="walk")
     wall_start = time.perf_counter()
-    for k in range(ticks):
-        t0 = time.perf_counter()
-        joint_command = controller.step(state, command, robot.dt_s)
-        tick_s[k] = time.perf_counter() - t0
-        state = robot.exchange(joint_command)
+    for _ in range(ticks):
+        loop.step(command)
         if record_qp is not None:
-            out = controller.output
+            out = loop.controller.output
             record_qp.append((out.feet_from_com_m.copy(), out.contact.copy(), out.b_desired.copy()))
     rtf = ticks * robot.dt_s / (time.perf_counter() - wall_start)
-    return tick_s, rtf
+    return loop.controller_s.kept().copy(), rtf
 
 
 def qp_solve_us(samples: list, weights) -> np.ndarray:
@@ -63,6 +60,8 @@ def qp_solve_us(samples: list, weights) -> np.ndarray:
 
 
 def controller_figures(duration_s: float, log: Callable[[str], None]) -> dict:
+    """Closed-loop walks (baseline, adaptive) and the QP alone on their recorded inputs: tick times [us] and real-
+    time factors."""
     log("baseline closed loop (walk, 6 kg)")
     samples: list = []
     baseline_s, rtf = _closed_loop(False, duration_s, samples)
@@ -95,6 +94,7 @@ def _section(module_name: str, log: Callable[[str], None], quick: bool) -> dict:
 
 def run_bench(sections: tuple[str, ...] = SECTIONS, quick: bool = False,
               log: Callable[[str], None] = lambda _: None) -> dict:
+    """Warm up, then measure `sections` (controller, studio, zenoh); returns {figure: value}."""
     log("warming up (numba compiles the control path on a first run)")
     warm_up()
     figures: dict = {}
@@ -108,8 +108,12 @@ def run_bench(sections: tuple[str, ...] = SECTIONS, quick: bool = False,
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `a1studio bench` to the command line."""
     p = subparsers.add_parser("bench", help="measure controller, closed-loop, studio and zenoh speed")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--markdown", action="store_true",
+                   help="write BENCHMARKS.md and the raw BENCHMARKS.json (into --out)")
+    p.add_argument("--out", default=".", help="with --markdown: the folder to write into (default: here)")
     p.add_argument("--quick", action="store_true", help="short runs (for a smoke test)")
     p.add_argument("--only", action="append", choices=SECTIONS, default=None,
                    help="measure only this section (repeatable)")
@@ -117,8 +121,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run `a1studio bench`: figures as JSON, a table, or BENCHMARKS.md (`--markdown`)."""
     sections = tuple(args.only) if args.only else SECTIONS
-    figures = run_bench(sections, args.quick, log=lambda text: sys.stderr.write(f"bench: {text}\n"))
+    def log(text: str) -> None:
+        sys.stderr.write(f"bench: {text}\n")
+    figures = run_bench(sections, args.quick, log=log)
+    if args.markdown:
+        from a1studio.bench_report import write
+        from a1studio.provenance import command_line
+
+        log(f"wrote {write(Path(args.out), figures, command_line())}")
     if args.json:
         print(json.dumps(figures))
     else:

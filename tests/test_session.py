@@ -6,11 +6,13 @@ import time
 
 import numpy as np
 import pytest
+from studio_fixture import wait_until
 
 from a1studio.params import ParamStore, load_preset
-from a1studio.session import TELEMETRY_COLUMNS, Session, SessionConfig, Telemetry
+from a1studio.session import Session, SessionConfig
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
-from studio_fixture import wait_until
+from a1studio.telemetry import TELEMETRY_COLUMNS, Telemetry
+from a1studio.ui.actions import sit_down, stand_up
 
 TIMEOUT_S = 10.0
 
@@ -122,10 +124,10 @@ def test_reset_returns_the_robot_to_the_start(session):
 
 
 def test_stand_up_and_sit_down_set_the_height_command(session):
-    session.sit_down()
+    sit_down(session)
     advance(session, 1)
     assert session.command.height_m == 0.15 and session.command.gait == "stand"
-    session.stand_up()
+    stand_up(session)
     advance(session, 1)
     assert session.command.height_m == 0.28
 
@@ -150,7 +152,7 @@ def test_telemetry_records_controller_internals(session):
 
 
 def test_telemetry_ring_wraps_in_order():
-    ring = Telemetry(4, columns=("t", "x"))
+    ring = Telemetry(4, fields=(("t", ("t",)), ("x", ("x",))))
     for i in range(10):
         ring.write(np.array([i, 10 * i]))
     assert ring.latest()[:, 0].tolist() == [6, 7, 8, 9]
@@ -164,3 +166,23 @@ def test_running_loop_keeps_simulated_time_moving(session):
     start = session.stats().sim_time_s
     wait_until(lambda: session.stats().sim_time_s > start + 0.2, what="simulated time to advance")
     assert session.stats().qp_failures == 0
+
+
+def test_a_refused_controller_change_changes_nothing_and_says_so(session):
+    session.update_params({"l1.q_scale": 100.0, "l1.adaptive": True, "command.vx_mps": 0.1})
+    advance(session, 2)
+    assert session.controller.config.l1.q_scale == 1.0 and not session.controller.config.adaptive
+    assert not session.controller.adaptive
+    assert session.params["l1.q_scale"] == 1.0 and session.params["l1.adaptive"] is False  # the page shows it
+    assert session.command.vx_mps == 0.1  # the operator command of the same change still applies
+    assert any("refused" in m.text and "l1.q_scale" in m.text for m in session.messages.latest())
+    session.set_param("pd.kp_z", 60.0)  # the next good change applies
+    advance(session, 1)
+    assert session.controller.config.kp[2] == 60.0 and session.controller.config.l1.q_scale == 1.0
+
+
+def test_a_zero_gain_from_the_page_is_clamped_to_its_lower_bound(session):
+    value, clamped = session.set_param("pd.kp_yaw", 0.0)
+    assert clamped and value > 0
+    advance(session, 1)
+    assert session.controller.config.kp[5] == value

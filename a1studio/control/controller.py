@@ -27,12 +27,13 @@ import numpy as np
 from a1studio.control.config import ControllerConfig
 from a1studio.control.estimator import Estimate, StateEstimator
 from a1studio.control.gait import GaitScheduler, GaitState
-from a1studio.control.l1 import L1Adaptation
 from a1studio.control.jit import njit
 from a1studio.control.joints import joint_targets
+from a1studio.control.l1 import L1Adaptation
 from a1studio.control.qp import BalanceQP, QPResult
 from a1studio.control.rotation import log_so3, yaw_of
 from a1studio.control.trajectory import Desired, DesiredTrajectory
+from a1studio.params import spec
 from a1studio.robot import GRAVITY_MPS2, JointCommand, RobotState
 
 GRAVITY_WRENCH_UNIT = np.array([0.0, 0.0, GRAVITY_MPS2, 0.0, 0.0, 0.0])
@@ -47,7 +48,7 @@ class Command:
     vx_mps: float = 0.0
     vy_mps: float = 0.0
     wz_radps: float = 0.0
-    height_m: float = 0.28
+    height_m: float = float(spec("command.height_m").default)
     gait: str = "stand"
 
 
@@ -112,27 +113,41 @@ class Controller:
 
     # -- configuration ----------------------------------------------------------
     def configure(self, config: ControllerConfig) -> None:
-        """Apply a new configuration at a tick boundary."""
+        """Apply a new configuration at a tick boundary, all or nothing.
+
+        The L1 part (P, filter, stability checks) is built and checked first;
+        if it is refused (ValueError) nothing changes: not the gains, not the
+        gait, not the baseline/adaptive switch.
+        """
+        self.l1.configure(config)  # raises before storing anything
         switched = config.adaptive != self.config.adaptive
         self.config = config
         self.gait.walk_period_s = config.walk_period_s
         self.gait.trot_period_s = config.trot_period_s
         self.gait.com_shift = config.com_shift
-        self.l1.configure(config)
         if switched:
             self.set_adaptive(config.adaptive)
 
     def set_adaptive(self, on: bool) -> None:
-        """Switch baseline <-> adaptive at the next tick; the L1 filter state is kept
-        and the predictor is re-seeded to the measured eta (no jolt)."""
+        """Switch baseline <-> adaptive at the next tick, without a jolt.
+
+        Switching on starts the adaptation from rest (theta_hat = 0, filter at
+        rest) with the predictor seeded at the measured eta, so u2 grows from
+        zero; this holds for a re-enable too: estimates from an earlier
+        adaptive spell are dropped (see `L1Adaptation.reseed`). The filter
+        state is carried only while the adaptive controller stays on;
+        switching off removes u2 (the baseline has none).
+        """
         if on and not self.adaptive:
             self.l1.reseed(self.output.eta)
         self.adaptive = on
 
     def reset_adaptation(self) -> None:
+        """Forget the L1 estimates (theta_hat = 0, filter at rest), the predictor at the measured eta."""
         self.l1.reset(self.output.eta)
 
     def reset(self) -> None:
+        """Start afresh: gait standing, estimator, QP warm start and adaptation reset."""
         self.gait.reset()
         self.estimator.reset()
         self.qp.reset()
@@ -142,6 +157,7 @@ class Controller:
 
     # -- the control law ---------------------------------------------------------
     def step(self, state: RobotState, command: Command, dt_s: float) -> JointCommand:
+        """One control tick: the joint command for `state` under `command`; every internal lands in `output`."""
         cfg = self.config
         self.gait.request(command.gait, backward=command.vx_mps < -BACKWARD_WALK_MPS)
         gait = self.gait.step(dt_s)

@@ -15,11 +15,12 @@ Numbers, not pass/fail: `a1studio bench` reports them through `bench_figures`.
 from __future__ import annotations
 
 import argparse
+import functools
 import signal
 import sys
 import threading
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import zenoh
@@ -67,7 +68,7 @@ def zenoh_rtt_us(samples: int = 2000, warmup: int = 100) -> tuple[float, float]:
             sub = session.declare_subscriber(PONG_KEY, on_pong)
             ping = session.declare_publisher(PING_KEY, priority=zenoh.Priority.REAL_TIME, express=True)
             try:
-                rtt_s = []
+                rtt_s: list[float] = []
                 deadline = time.monotonic() + READY_TIMEOUT_S
                 k = 0
                 while len(rtt_s) < samples:
@@ -77,7 +78,7 @@ def zenoh_rtt_us(samples: int = 2000, warmup: int = 100) -> tuple[float, float]:
                     t0 = time.perf_counter()
                     ping.put(k.to_bytes(8, "little") + bytes(PAYLOAD_BYTES - 8))
                     with cond:
-                        ok = cond.wait_for(lambda: k in got, REPLY_TIMEOUT_S)
+                        ok = cond.wait_for(functools.partial(list.__contains__, got, k), REPLY_TIMEOUT_S)
                         got.clear()
                     if ok and k > warmup:
                         rtt_s.append(time.perf_counter() - t0)
@@ -97,23 +98,20 @@ def zenoh_loop_cmd_age_ms_p99(duration_s: float = 10.0) -> float:
     from a1studio.control.config import ControllerConfig
     from a1studio.control.controller import Command, Controller
     from a1studio.link.client import open_zenoh_robot
+    from a1studio.loop import ClosedLoop
     from a1studio.scenarios import Scenario, parameter_values
 
     endpoint = free_endpoint()
     bridge = ["a1studio.cli", "bridge", "--sim", "--state-hz", "500", "--listen", endpoint, "--robot-id", "bench"]
     with ready_child([sys.executable, "-m", *bridge], "bridge ready"), \
             open_zenoh_robot([endpoint], [], "bench", auto_arm=True) as robot:
-        controller = Controller(ControllerConfig.from_values(parameter_values(Scenario())))
-        command = Command(0.0, 0.0, 0.0, 0.28, "stand")
-        state = robot.read_state()
         ticks = int(round(duration_s / robot.dt_s))
-        age_s = np.zeros(ticks)
-        for k in range(ticks):
-            joint_command = controller.step(state, command, robot.dt_s)
-            t0 = time.perf_counter()
-            state = robot.exchange(joint_command)
-            age_s[k] = time.perf_counter() - t0
-    return float(np.percentile(1e3 * age_s, 99))
+        loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(parameter_values(Scenario()))),
+                          timing_ticks=ticks)
+        command = Command()  # stand
+        for _ in range(ticks):
+            loop.step(command)
+    return loop.exchange_s.percentile_us(99) / 1e3
 
 
 def bench_figures(quick: bool = False, log: Callable[[str], None] = lambda _: None) -> dict:
@@ -126,6 +124,7 @@ def bench_figures(quick: bool = False, log: Callable[[str], None] = lambda _: No
 
 
 def main(argv: list[str] | None = None) -> int:
+    """`python -m a1studio.link.bench echo|run`."""
     parser = argparse.ArgumentParser(prog="python -m a1studio.link.bench")
     sub = parser.add_subparsers(dest="what", required=True)
     echo = sub.add_parser("echo", help="serve the far end of the ping-pong")
