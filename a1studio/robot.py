@@ -31,6 +31,10 @@ STAND_Q_RAD = np.tile([0.0, 0.9, -1.8], 4)
 GRAVITY_MPS2 = 9.81
 
 
+class RobotUnavailable(Exception):
+    """The robot stopped answering or accepting commands (a link's watchdog tripped, the bridge is gone)."""
+
+
 def _zeros(n: int) -> np.ndarray:
     return np.zeros(n)
 

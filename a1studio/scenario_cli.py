@@ -132,6 +132,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.json:
         sys.stderr.write("\n")
     print(json.dumps(result))
+    if result["stopped_by_robot"]:
+        sys.stderr.write(f"a1studio scenario: the robot ended the run at {result['simulated_s']:g} s: "
+                         f"{result['stopped_by_robot']}\n")
+        return 1
     return 0
 
 

@@ -14,7 +14,9 @@ absolute values:
   command (zero while standing, which ignores the speed command); RMS.
 
 A run that falls before `SETTLE_S` measured nothing: its error metrics are
-None (`null` in the JSON, NaN in a CSV), never 0.
+None (`null` in the JSON, NaN in a CSV), never 0. A robot that stops
+accepting commands (over a link: its watchdog tripped) ends the run early;
+`stopped_by_robot` says why.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.loop import ClosedLoop
 from a1studio.params import Value, defaults, load_preset, spec
-from a1studio.robot import RobotBackend
+from a1studio.robot import RobotBackend, RobotUnavailable
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from a1studio.sim_extras import Payload, Push, SimExtras, TruePose
 
@@ -215,7 +217,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     cycle_s = controller.config.trot_period_s if scenario.gait == "trot" else controller.config.walk_period_s
     errors = _Errors(int(round(cycle_s / dt)))
     fz_totals = np.zeros(ticks)
-    fell, ground_z, ticks_done = False, 0.0, 0
+    fell, ground_z, ticks_done, stopped = False, 0.0, 0, None
     wall_start = time.perf_counter()
     for k in range(ticks):
         t = k * dt
@@ -225,7 +227,11 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
             payload_on = True
         if scenario.adaptive_at_s is not None and t >= scenario.adaptive_at_s and not controller.adaptive:
             controller.set_adaptive(True)
-        loop.step(command)
+        try:
+            loop.step(command)
+        except RobotUnavailable as err:  # e.g. a bridge's watchdog stopped a starved controller
+            stopped = str(err)
+            break
         ticks_done = k + 1
         out = controller.output
         fz_totals[k] = out.forces_n[2::3].sum()
@@ -263,6 +269,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "duration_s": scenario.duration_s,
         "simulated_s": round(ticks_done * dt, 4),
         "fell": fell,
+        "stopped_by_robot": stopped,  # why the robot ended the run early (over a link), None if it did not
         **errors.metrics(final_n, dt, commanded),
         "forward_m": float(displacement @ heading_x),
         "lateral_m": float(displacement @ heading_y),

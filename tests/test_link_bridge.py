@@ -271,10 +271,11 @@ def test_adaptive_walks_6kg_over_zenoh_like_in_process(pace):
                                       *scenario_args(10.0)), capture_output=True, text=True, timeout=180,
                              preexec_fn=real_time_priority)
         after = obs.wait_status(lambda s: not s.controller_alive, timeout_s=10.0)
-    assert out.returncode == 0, out.stderr  # a crash is a failure, starved or not
-    remote = json.loads(out.stdout)
-    if pace == "realtime" and remote["fell"]:
+    assert out.returncode in (0, 1) and out.stdout, out.stderr  # a crash is a failure, starved or not
+    remote = json.loads(out.stdout)  # a clean end: the JSON, with why the robot ended it early if it did
+    if pace == "realtime" and (remote["fell"] or remote["stopped_by_robot"]):
         skip_if_starved(after, "real-time walk")
+    assert out.returncode == 0 and remote["stopped_by_robot"] is None, out.stderr
     assert not remote["fell"] and remote["simulated_s"] == pytest.approx(10.0)
     assert after.rejected == dict.fromkeys(p.REJECT_CAUSES, 0) and after.liveliness_trips == 0
     local = run_scenario(Scenario(controller="adaptive", gait="walk", vx_mps=0.1, payload_kg=6.0, duration_s=10.0))

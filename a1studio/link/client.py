@@ -28,7 +28,7 @@ import zenoh
 
 from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
-from a1studio.robot import JointCommand, RobotState
+from a1studio.robot import JointCommand, RobotState, RobotUnavailable
 from a1studio.sim_extras import Payload, Push, TruePose
 
 STALE_AFTER_S = 0.1
@@ -43,7 +43,7 @@ class Undeclarable(Protocol):
         ...
 
 
-class LinkError(ValueError):
+class LinkError(RobotUnavailable, ValueError):
     """The bridge did not answer, refused, or stopped the robot."""
 
 
