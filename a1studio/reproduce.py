@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from a1studio.scenarios import Scenario, Trace, run_scenario
+from a1studio.sim.model_flag import add_model_flag
+from a1studio.sim.model_loader import robot_facts
 from a1studio.sim.push import Push
 
 STAND_LOADS_KG = (0.0, 3.0, 6.0, 9.0, 11.0, 12.0, 14.0)
@@ -62,8 +64,8 @@ def cases(quick: bool) -> list[Case]:
     return out
 
 
-def _run(case: Case, controller: str) -> tuple[str, str, dict, np.ndarray]:
-    scenario = Scenario(**{**case.scenario.__dict__, "controller": controller})
+def _run(case: Case, controller: str, model_path: str | None) -> tuple[str, str, dict, np.ndarray]:
+    scenario = Scenario(**{**case.scenario.__dict__, "controller": controller, "model_path": model_path})
     trace = Trace(every=10)
     result = run_scenario(scenario, trace=trace)
     return case.name, controller, result, trace.array()
@@ -80,7 +82,8 @@ def _fmt(result: dict, group: str) -> str:
     return text
 
 
-def write_report(out_dir: Path, all_cases: list[Case], results: dict, traces: dict, quick: bool) -> None:
+def write_report(out_dir: Path, all_cases: list[Case], results: dict, traces: dict, quick: bool,
+                 model_path: str | None = None) -> None:
     columns = ["case", "controller", "fell", "simulated_s", "z_err_max_m", "z_err_final_m", "z_err_rms_m",
                "pitch_err_max_deg", "roll_err_max_deg", "forward_m", "lateral_m", "yaw_change_deg",
                "torque_saturation_frac"]
@@ -94,7 +97,8 @@ def write_report(out_dir: Path, all_cases: list[Case], results: dict, traces: di
     lines = [
         "# Reproduction of the paper's comparisons (simulation)",
         "",
-        f"Produced by `a1studio reproduce{' --quick' if quick else ''}`. Errors are measured from MuJoCo's true "
+        f"Produced by `a1studio reproduce{' --quick' if quick else ''}{f' --model {model_path}' if model_path else ''}`"
+        f" (robot model: {model_path or 'models/a1.xml'}). Errors are measured from MuJoCo's true "
         "trunk pose against the desired trajectory over t >= 1 s (height above the terrain; roll and pitch "
         "desired level). Load on the back from t = 0, unknown to both controllers; the paper's gains "
         "(`presets/iros2021.toml`).",
@@ -150,6 +154,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="out/reproduction", help="output directory")
     p.add_argument("--quick", action="store_true", help="shorter runs")
     p.add_argument("--workers", type=int, default=max(1, min(2, os.cpu_count() or 1)))
+    add_model_flag(p)
     p.set_defaults(func=run)
 
 
@@ -157,13 +162,18 @@ def run(args: argparse.Namespace) -> int:
     if args.workers < 1:
         sys.stderr.write("a1studio reproduce: --workers must be at least 1\n")
         return 2
+    try:
+        robot_facts(args.model)  # a file that is no A1 fails here, not in every worker
+    except ValueError as err:
+        sys.stderr.write(f"a1studio reproduce: --model: {err}\n")
+        return 2
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     all_cases = cases(args.quick)
     jobs = [(case, controller) for case in all_cases for controller in ("baseline", "adaptive")]
     results, traces = {}, {}
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        futures = [pool.submit(_run, case, controller) for case, controller in jobs]
+        futures = [pool.submit(_run, case, controller, args.model) for case, controller in jobs]
         for done, future in enumerate(as_completed(futures), 1):
             name, controller, result, trace = future.result()
             results[(name, controller)], traces[(name, controller)] = result, trace
@@ -173,6 +183,6 @@ def run(args: argparse.Namespace) -> int:
             sys.stderr.flush()
     sys.stderr.write("\n")
     write_plots(out_dir, traces)
-    write_report(out_dir, all_cases, results, traces, args.quick)
+    write_report(out_dir, all_cases, results, traces, args.quick, args.model)
     print(out_dir / "report.md")
     return 0

@@ -10,7 +10,8 @@ import sys
 from a1studio.control.gait import GAITS
 from a1studio.params import ParamError, spec
 from a1studio.scenarios import CONTROLLERS, Scenario, run_scenario
-from a1studio.sim.mujoco_robot import TERRAINS
+from a1studio.sim.model_flag import add_model_flag
+from a1studio.sim.model_loader import TERRAINS
 from a1studio.sim.push import Push
 
 
@@ -89,6 +90,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--adaptive-at", type=finite_float, default=None, metavar="T",
                    help="start with the baseline and switch the adaptive controller on at T [s]")
     p.add_argument("--terrain", choices=tuple(TERRAINS), default="flat")
+    add_model_flag(p, "; with --robot zenoh, what the controller drives")
     p.add_argument("--preset", default="iros2021", help="preset name in presets/ or a path to a .toml file")
     p.add_argument("--set", type=override, action="append", default=[], metavar="KEY=VALUE",
                    help="override one parameter, e.g. pd.kp_z=60 (repeatable)")
@@ -104,7 +106,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         height_m=args.height, duration_s=args.duration, payload_kg=args.payload,
         payload_offset_m=args.payload_offset, payload_at_s=args.payload_at, pushes=list(args.push),
         terrain=args.terrain, preset=args.preset, seed=args.seed, adaptive_at_s=args.adaptive_at,
-        overrides=dict(args.set),
+        overrides=dict(args.set), model_path=args.model,
     )
 
 

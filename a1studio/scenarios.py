@@ -19,9 +19,11 @@ import numpy as np
 
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
+from a1studio.control.model_facts import RobotFacts, default_facts
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.params import Value, defaults, load_preset
 from a1studio.robot import JointCommand, RobotState
+from a1studio.sim.model_loader import robot_facts
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig, TruePose
 from a1studio.sim.payload import Payload
 from a1studio.sim.push import Push
@@ -64,6 +66,7 @@ class Scenario:
     seed: int = 0
     adaptive_at_s: float | None = None  # switch the adaptive controller on at this time
     overrides: dict[str, Value] = field(default_factory=dict)  # parameter values on top of the preset
+    model_path: str | None = None  # the A1 description simulated and driven (None: models/a1.xml)
 
     def validate(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -89,8 +92,10 @@ class Trace:
         return np.array(self.rows) if self.rows else np.zeros((0, len(self.columns)))
 
 
-def parameter_values(scenario: Scenario) -> dict[str, Value]:
-    values = defaults() | load_preset(scenario.preset) | dict(scenario.overrides)
+def parameter_values(scenario: Scenario, facts: RobotFacts | None = None) -> dict[str, Value]:
+    """Registry defaults, the robot's nominal model (`facts`, default models/a1.xml), the preset, the overrides."""
+    facts = facts or default_facts()
+    values = defaults() | facts.nominal_values() | load_preset(scenario.preset) | dict(scenario.overrides)
     values["l1.adaptive"] = scenario.controller == "adaptive" and scenario.adaptive_at_s is None
     return values
 
@@ -105,15 +110,19 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
                  trace: Trace | None = None, robot: SimulatedRobot | None = None) -> dict:
     """Run one scenario and return the JSON metrics.
 
-    `robot` defaults to the embedded MuJoCo simulation; any backend with the
-    sim extras (payload, pushes, ground truth) can stand in, e.g. a zenoh link
-    to a simulated bridge.
+    `robot` defaults to the embedded MuJoCo simulation of `scenario.model_path`;
+    any backend with the sim extras (payload, pushes, ground truth) can stand
+    in, e.g. a zenoh link to a simulated bridge (the controller then drives it
+    as the robot of `scenario.model_path`).
     """
     scenario.validate()
-    values = parameter_values(scenario)
     if robot is None:
-        robot = MujocoRobot(SimConfig(terrain=scenario.terrain, seed=scenario.seed))
-    controller = Controller(ControllerConfig.from_values(values))
+        sim = MujocoRobot(SimConfig(terrain=scenario.terrain, seed=scenario.seed, model_path=scenario.model_path))
+        robot, facts = sim, sim.facts
+    else:
+        facts = robot_facts(scenario.model_path)
+    values = parameter_values(scenario, facts)
+    controller = Controller(ControllerConfig.from_values(values), facts)
     command = Command(scenario.vx_mps, scenario.vy_mps, scenario.wz_radps, scenario.height_m, scenario.gait)
     for push in scenario.pushes:
         robot.add_push(push)
@@ -184,6 +193,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "controller": scenario.controller,
         "gait": scenario.gait,
         "terrain": scenario.terrain,
+        "model": scenario.model_path or "models/a1.xml",
         "payload_kg": scenario.payload_kg,
         "duration_s": scenario.duration_s,
         "simulated_s": round(ticks_done * dt, 4),

@@ -46,6 +46,7 @@ import numpy as np
 
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
+from a1studio.control.model_facts import RobotFacts
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.params import ParamStore, Value, spec
 from a1studio.robot import JointCommand, RobotBackend
@@ -199,7 +200,9 @@ class _LoopCounters:
 class Session:
     """Owns the robot, the parameters and the controller; runs the control loop."""
 
-    def __init__(self, robot: RobotBackend, params: ParamStore, config: SessionConfig = SessionConfig()):
+    def __init__(self, robot: RobotBackend, params: ParamStore, config: SessionConfig = SessionConfig(),
+                 facts: RobotFacts | None = None):
+        """`facts`: the robot's body as the controller sees it (default: models/a1.xml)."""
         if not SPEED_MIN <= config.speed <= SPEED_MAX:
             raise ValueError(f"speed {config.speed:g} is outside [{SPEED_MIN:g}, {SPEED_MAX:g}]")
         self.robot = robot
@@ -221,7 +224,7 @@ class Session:
         self.link_error = ""  # the last robot I/O failure, "" once exchanges work again
         self.link_failures = 0
         values = params.snapshot()
-        self.controller = Controller(ControllerConfig.from_values(values))
+        self.controller = Controller(ControllerConfig.from_values(values), facts)
         self.command = _command_from(values)
         self._applied_values = values
         self._seen_version = params.version

@@ -7,9 +7,18 @@
   FR, FL, RR, RL x (hip abduction about x, thigh about y, calf about y),
   index 0..11, Unitree's order. Actuators are torque motors (N m at the joint).
 
-  The payload body sits on the trunk's back. Its mass, inertia and position
-  are changed at run time by a1studio.sim.payload (followed by mj_setConst).
-  It starts with a negligible mass so the robot is unloaded by default.
+  Inertias are full tensors (fullinertia: ixx iyy izz ixy ixz iyz, kg m^2, about
+  each link's centre of mass, in the link's frame) with the products of inertia
+  of Unitree's published A1 description, mirrored per leg (left legs flip ixy and
+  iyz and the COM's y; rear hips flip ixy and ixz and the COM's x). The thigh's
+  COM sits 22 mm inboard: +0.022327 m on the right legs, -0.022327 m on the left.
+  The calf is the published calf (0.166 kg) and foot (0.06 kg) as one rigid
+  link: 0.226 kg, COM and inertia combined by the parallel-axis theorem (its
+  principal moments are 3.40e-3, 3.39e-3, 3.5e-5 kg m^2).
+
+  The studio loads this file like any other A1 description
+  (a1studio.sim.model_loader): it adds the payload body on the trunk's back,
+  the push sites, the stand keyframe and the scene around it.
 -->
 <mujoco model="a1">
   <compiler angle="radian" autolimits="true"/>
@@ -46,27 +55,20 @@
       <geom name="trunk_visual" type="box" size="0.1335 0.097 0.057" rgba="0.55 0.55 0.6 1"/>
       <geom name="trunk_collision" class="collision" type="box" size="0.1335 0.097 0.057"/>
       <site name="imu" pos="0 0 0" size="0.01"/>
-      <site name="push_front" pos="0.1335 0 0" size="0.005"/>
-      <site name="push_back" pos="-0.1335 0 0" size="0.005"/>
-      <site name="push_left" pos="0 0.097 0" size="0.005"/>
-      <site name="push_right" pos="0 -0.097 0" size="0.005"/>
-      <site name="push_top" pos="0 0 0.057" size="0.005"/>
-
-      <body name="payload" pos="0 0 0.097">
-        <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
-        <geom name="payload" type="box" size="0.1 0.075 0.04" rgba="0.9 0.6 0.1 0"/>
-      </body>
 
       <body name="FR_hip" pos="0.183 -0.047 0">
-        <inertial pos="-0.0033 -0.0006 0" mass="0.696" diaginertia="4.69e-4 8.08e-4 5.53e-4"/>
+        <inertial pos="-0.003311 -0.000635 3.1e-05" mass="0.696"
+                  fullinertia="4.69246e-4 8.0749e-4 5.52929e-4 9.409e-6 -3.42e-7 4.66e-7"/>
         <joint name="FR_hip_joint" class="abduction"/>
         <geom type="cylinder" size="0.046 0.02" euler="1.5708 0 0"/>
         <body name="FR_thigh" pos="0 -0.08505 0">
-          <inertial pos="-0.0032 -0.0223 -0.0273" mass="1.013" diaginertia="5.56e-3 5.14e-3 1.34e-3"/>
+          <inertial pos="-0.003237 0.022327 -0.027326" mass="1.013"
+                    fullinertia="5.529065e-3 5.139339e-3 1.367788e-3 -4.825e-6 3.43869e-4 -2.2448e-5"/>
           <joint name="FR_thigh_joint" class="thigh"/>
           <geom type="capsule" size="0.018" fromto="0 0 0 0 0 -0.2"/>
           <body name="FR_calf" pos="0 0 -0.2">
-            <inertial pos="0.0047 0 -0.132" mass="0.226" diaginertia="3.40e-3 3.39e-3 3.5e-5"/>
+            <inertial pos="0.0047266 0 -0.1319753" mass="0.226"
+                      fullinertia="3.3855665e-3 3.4034414e-3 4.3850938e-5 0 -1.6742735e-4 0"/>
             <joint name="FR_calf_joint" class="calf"/>
             <geom type="capsule" size="0.012" fromto="0 0 0 0 0 -0.2"/>
             <geom name="FR_foot" class="foot" pos="0 0 -0.2"/>
@@ -76,15 +78,18 @@
       </body>
 
       <body name="FL_hip" pos="0.183 0.047 0">
-        <inertial pos="-0.0033 0.0006 0" mass="0.696" diaginertia="4.69e-4 8.08e-4 5.53e-4"/>
+        <inertial pos="-0.003311 0.000635 3.1e-05" mass="0.696"
+                  fullinertia="4.69246e-4 8.0749e-4 5.52929e-4 -9.409e-6 -3.42e-7 -4.66e-7"/>
         <joint name="FL_hip_joint" class="abduction"/>
         <geom type="cylinder" size="0.046 0.02" euler="1.5708 0 0"/>
         <body name="FL_thigh" pos="0 0.08505 0">
-          <inertial pos="-0.0032 0.0223 -0.0273" mass="1.013" diaginertia="5.56e-3 5.14e-3 1.34e-3"/>
+          <inertial pos="-0.003237 -0.022327 -0.027326" mass="1.013"
+                    fullinertia="5.529065e-3 5.139339e-3 1.367788e-3 4.825e-6 3.43869e-4 2.2448e-5"/>
           <joint name="FL_thigh_joint" class="thigh"/>
           <geom type="capsule" size="0.018" fromto="0 0 0 0 0 -0.2"/>
           <body name="FL_calf" pos="0 0 -0.2">
-            <inertial pos="0.0047 0 -0.132" mass="0.226" diaginertia="3.40e-3 3.39e-3 3.5e-5"/>
+            <inertial pos="0.0047266 0 -0.1319753" mass="0.226"
+                      fullinertia="3.3855665e-3 3.4034414e-3 4.3850938e-5 0 -1.6742735e-4 0"/>
             <joint name="FL_calf_joint" class="calf"/>
             <geom type="capsule" size="0.012" fromto="0 0 0 0 0 -0.2"/>
             <geom name="FL_foot" class="foot" pos="0 0 -0.2"/>
@@ -94,15 +99,18 @@
       </body>
 
       <body name="RR_hip" pos="-0.183 -0.047 0">
-        <inertial pos="0.0033 -0.0006 0" mass="0.696" diaginertia="4.69e-4 8.08e-4 5.53e-4"/>
+        <inertial pos="0.003311 -0.000635 3.1e-05" mass="0.696"
+                  fullinertia="4.69246e-4 8.0749e-4 5.52929e-4 -9.409e-6 3.42e-7 4.66e-7"/>
         <joint name="RR_hip_joint" class="abduction"/>
         <geom type="cylinder" size="0.046 0.02" euler="1.5708 0 0"/>
         <body name="RR_thigh" pos="0 -0.08505 0">
-          <inertial pos="-0.0032 -0.0223 -0.0273" mass="1.013" diaginertia="5.56e-3 5.14e-3 1.34e-3"/>
+          <inertial pos="-0.003237 0.022327 -0.027326" mass="1.013"
+                    fullinertia="5.529065e-3 5.139339e-3 1.367788e-3 -4.825e-6 3.43869e-4 -2.2448e-5"/>
           <joint name="RR_thigh_joint" class="thigh"/>
           <geom type="capsule" size="0.018" fromto="0 0 0 0 0 -0.2"/>
           <body name="RR_calf" pos="0 0 -0.2">
-            <inertial pos="0.0047 0 -0.132" mass="0.226" diaginertia="3.40e-3 3.39e-3 3.5e-5"/>
+            <inertial pos="0.0047266 0 -0.1319753" mass="0.226"
+                      fullinertia="3.3855665e-3 3.4034414e-3 4.3850938e-5 0 -1.6742735e-4 0"/>
             <joint name="RR_calf_joint" class="calf"/>
             <geom type="capsule" size="0.012" fromto="0 0 0 0 0 -0.2"/>
             <geom name="RR_foot" class="foot" pos="0 0 -0.2"/>
@@ -112,15 +120,18 @@
       </body>
 
       <body name="RL_hip" pos="-0.183 0.047 0">
-        <inertial pos="0.0033 0.0006 0" mass="0.696" diaginertia="4.69e-4 8.08e-4 5.53e-4"/>
+        <inertial pos="0.003311 0.000635 3.1e-05" mass="0.696"
+                  fullinertia="4.69246e-4 8.0749e-4 5.52929e-4 9.409e-6 3.42e-7 -4.66e-7"/>
         <joint name="RL_hip_joint" class="abduction"/>
         <geom type="cylinder" size="0.046 0.02" euler="1.5708 0 0"/>
         <body name="RL_thigh" pos="0 0.08505 0">
-          <inertial pos="-0.0032 0.0223 -0.0273" mass="1.013" diaginertia="5.56e-3 5.14e-3 1.34e-3"/>
+          <inertial pos="-0.003237 -0.022327 -0.027326" mass="1.013"
+                    fullinertia="5.529065e-3 5.139339e-3 1.367788e-3 4.825e-6 3.43869e-4 2.2448e-5"/>
           <joint name="RL_thigh_joint" class="thigh"/>
           <geom type="capsule" size="0.018" fromto="0 0 0 0 0 -0.2"/>
           <body name="RL_calf" pos="0 0 -0.2">
-            <inertial pos="0.0047 0 -0.132" mass="0.226" diaginertia="3.40e-3 3.39e-3 3.5e-5"/>
+            <inertial pos="0.0047266 0 -0.1319753" mass="0.226"
+                      fullinertia="3.3855665e-3 3.4034414e-3 4.3850938e-5 0 -1.6742735e-4 0"/>
             <joint name="RL_calf_joint" class="calf"/>
             <geom type="capsule" size="0.012" fromto="0 0 0 0 0 -0.2"/>
             <geom name="RL_foot" class="foot" pos="0 0 -0.2"/>
@@ -167,8 +178,4 @@
     <jointactuatorfrc name="RL_thigh_tau" joint="RL_thigh_joint"/>
     <jointactuatorfrc name="RL_calf_tau" joint="RL_calf_joint"/>
   </sensor>
-
-  <keyframe>
-    <key name="stand" qpos="0 0 0.2686 1 0 0 0  0 0.9 -1.8  0 0.9 -1.8  0 0.9 -1.8  0 0.9 -1.8"/>
-  </keyframe>
 </mujoco>

@@ -1,6 +1,5 @@
 <!-- The A1 on flat ground. Timestep 1 ms: one physics step per control tick. -->
 <mujoco model="a1 flat">
-  <include file="a1.xml"/>
   <option timestep="0.001" integrator="implicitfast"/>
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>

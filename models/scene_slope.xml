@@ -4,7 +4,6 @@
   (1-2.5 cm boards and bumps) on it, then a plateau. Boxes only.
 -->
 <mujoco model="a1 slope">
-  <include file="a1.xml"/>
   <option timestep="0.001" integrator="implicitfast"/>
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>

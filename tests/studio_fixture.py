@@ -7,13 +7,12 @@ import time
 from pathlib import Path
 from typing import Iterator
 
-import mujoco
-
 from a1studio.params import ParamStore, load_preset
 from a1studio.processes import free_port
 from a1studio.robot import RobotBackend
 from a1studio.session import Session
-from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig, scene_path
+from a1studio.sim.model_loader import load_scene
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from a1studio.ui.app import Studio, StudioConfig
 
 
@@ -36,7 +35,7 @@ def studio_on(robot: RobotBackend, presets_dir: Path | None = None) -> Iterator[
         config = StudioConfig(port=config.port, preset="iros2021", presets_dir=presets_dir)
     studio = None
     try:
-        studio = Studio(session, mujoco.MjModel.from_xml_path(str(scene_path("flat"))), config, values)
+        studio = Studio(session, load_scene().model, config, values)
         session.start()
         yield studio
     finally:

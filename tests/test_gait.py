@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from a1studio.control.gait import GaitScheduler, walk_transition_points, NOMINAL_FEET_XY_M, WALK_ORDER
+from a1studio.control.gait import GaitScheduler, walk_transition_points, WALK_ORDER
+from a1studio.control.model_facts import default_facts
 
 
 def run(scheduler, seconds, dt=0.001):
@@ -40,7 +41,7 @@ def test_walk_com_path_stays_inside_the_support_triangle():
     for s in run(scheduler, 2.4):
         if s.lead_in:
             continue
-        feet = NOMINAL_FEET_XY_M[s.contact]
+        feet = scheduler.feet_xy_m[s.contact]
         c = s.com_offset_m
         signs = []
         for i in range(3):
@@ -61,7 +62,7 @@ def test_switching_back_to_stand_waits_for_the_swing_to_land():
 
 
 def test_transition_points_are_inside_both_neighbouring_triangles():
-    points = walk_transition_points()
+    points = walk_transition_points(WALK_ORDER, default_facts().nominal_feet_xy_m)
     assert points.shape == (4, 2)
     assert np.all(np.linalg.norm(points, axis=1) > 0.03)
 

@@ -1,4 +1,13 @@
-"""Leg kinematics and leg gravity against MuJoCo's own computations."""
+"""Leg kinematics and leg gravity from the derived model facts, against MuJoCo's own computations.
+
+Run on three robots: models/a1.xml, the public-style test A1 (other hip and
+thigh offsets, a separate foot body with its own mass) and a stretched
+variant of it (longer thigh and calf, bigger feet), so nothing depends on
+figures compiled into the controller.
+"""
+
+import re
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -8,12 +17,34 @@ from a1studio.control.kinematics import foot_inverse, foot_jacobian, foot_positi
 from a1studio.control.leg_gravity import leg_gravity_compensation
 from a1studio.control.rotation import quat_to_rot
 from a1studio.robot import LEG_NAMES
-from a1studio.sim.mujoco_robot import MujocoRobot
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+
+PUBLIC_STYLE = str(Path(__file__).parent / "data" / "a1_public_style.xml")
 
 
-@pytest.fixture(scope="module")
-def robot():
-    return MujocoRobot()
+def stretched_model(tmp_path_factory) -> str:
+    """The public-style A1 with a 0.22 m thigh, a 0.23 m calf and 22 mm feet."""
+    text = open(PUBLIC_STYLE).read()
+    text = re.sub(r'(<body name="\w\w_calf" pos=")0 0 -0.2"', r'\g<1>0 0 -0.22"', text)
+    text = re.sub(r'(<body name="\w\w_foot" pos=")0 0 -0.2"', r'\g<1>0 0 -0.23"', text)
+    text = text.replace('<geom type="sphere" size="0.02"', '<geom type="sphere" size="0.022"')
+    path = tmp_path_factory.mktemp("models") / "a1_stretched.xml"
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.fixture(scope="module", params=["models/a1.xml", "public style", "stretched"])
+def robot(request, tmp_path_factory):
+    path = {"models/a1.xml": None, "public style": PUBLIC_STYLE}.get(request.param)
+    if request.param == "stretched":
+        path = stretched_model(tmp_path_factory)
+    return MujocoRobot(SimConfig(model_path=path))
+
+
+def test_the_stretched_robot_is_really_different(tmp_path_factory):
+    facts = MujocoRobot(SimConfig(model_path=stretched_model(tmp_path_factory))).facts
+    np.testing.assert_allclose(facts.leg_geometry[:, 4:], [[0.22, 0.23]] * 4)
+    assert facts.foot_radius_m == pytest.approx(0.022)
 
 
 def random_pose(rng, robot):
@@ -32,10 +63,11 @@ def random_pose(rng, robot):
 def test_foot_position_and_jacobian_match_mujoco(robot):
     rng = np.random.default_rng(0)
     m, d = robot.model, robot.data
+    geometry = robot.facts.leg_geometry
     for _ in range(20):
         q, quat = random_pose(rng, robot)
         rot = quat_to_rot(quat)
-        feet, jacobians = leg_kinematics(q)
+        feet, jacobians = leg_kinematics(q, geometry)
         for leg, name in enumerate(LEG_NAMES):
             site = m.site(f"{name}_foot").id
             # MuJoCo gives world-frame quantities: bring them into the trunk frame.
@@ -45,24 +77,26 @@ def test_foot_position_and_jacobian_match_mujoco(robot):
             leg_jac_trunk = rot.T @ jacp[:, 6 + 3 * leg: 9 + 3 * leg]
             np.testing.assert_allclose(feet[leg], foot_in_trunk, atol=1e-10)
             np.testing.assert_allclose(jacobians[leg], leg_jac_trunk, atol=1e-10)
-            np.testing.assert_allclose(foot_position(leg, q[3 * leg: 3 * leg + 3]), feet[leg])
-            np.testing.assert_allclose(foot_jacobian(leg, q[3 * leg: 3 * leg + 3]), jacobians[leg])
+            np.testing.assert_allclose(foot_position(leg, q[3 * leg: 3 * leg + 3], geometry), feet[leg])
+            np.testing.assert_allclose(foot_jacobian(leg, q[3 * leg: 3 * leg + 3], geometry), jacobians[leg])
 
 
-def test_inverse_kinematics_round_trip():
+def test_inverse_kinematics_round_trip(robot):
     rng = np.random.default_rng(1)
+    geometry = robot.facts.leg_geometry
     for _ in range(200):
         leg = int(rng.integers(4))
         q = rng.uniform([-0.6, -0.8, -2.6], [0.6, 2.0, -1.0])
-        p = foot_position(leg, q)
-        np.testing.assert_allclose(foot_position(leg, foot_inverse(leg, p)), p, atol=1e-9)
+        p = foot_position(leg, q, geometry)
+        np.testing.assert_allclose(foot_position(leg, foot_inverse(leg, p, geometry), geometry), p, atol=1e-9)
 
 
 def test_leg_gravity_equals_mujoco_bias_at_rest(robot):
     rng = np.random.default_rng(2)
+    facts = robot.facts
     for _ in range(20):
         q, quat = random_pose(rng, robot)
         gravity_body = quat_to_rot(quat).T @ np.array([0.0, 0.0, -9.81])
         # At zero velocity qfrc_bias of the leg joints is the gravity force on them.
-        np.testing.assert_allclose(leg_gravity_compensation(q, gravity_body), robot.data.qfrc_bias[6:18],
-                                   atol=1e-10)
+        np.testing.assert_allclose(leg_gravity_compensation(q, gravity_body, facts.leg_geometry, facts.leg_links),
+                                   robot.data.qfrc_bias[6:18], atol=1e-10)

@@ -8,13 +8,24 @@ from typing import Mapping
 import numpy as np
 
 from a1studio.control.qp import QPWeights
-from a1studio.params import Value, defaults
+from a1studio.params import ParamError, Value, defaults
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 
 def _axes(values: Mapping[str, Value], prefix: str) -> np.ndarray:
     return np.array([float(values[f"{prefix}_{axis}"]) for axis in AXES])
+
+
+def nominal_inertia(values: Mapping[str, Value]) -> np.ndarray:
+    """The nominal inertia tensor (3, 3) [kg m^2] from the `model.i*` values; ParamError unless positive definite."""
+    i = {key: float(values[f"model.i{key}_kgm2"]) for key in ("xx", "yy", "zz", "xy", "xz", "yz")}
+    tensor = np.array([[i["xx"], i["xy"], i["xz"]], [i["xy"], i["yy"], i["yz"]], [i["xz"], i["yz"], i["zz"]]])
+    smallest = float(np.linalg.eigvalsh(tensor)[0])
+    if smallest <= 0:
+        raise ParamError(f"model.i*: the nominal inertia tensor must be positive definite "
+                         f"(its smallest principal moment is {smallest:.3g} kg m^2)")
+    return tensor
 
 
 @dataclass(frozen=True)
@@ -63,8 +74,7 @@ class ControllerConfig:
             qp=QPWeights(_axes(v, "qp.s"), float(v["qp.gamma1"]), float(v["qp.gamma2"]), float(v["qp.mu"]),
                          float(v["qp.fz_min_n"]), float(v["qp.fz_max_n"])),
             mass_kg=float(v["model.mass_kg"]),
-            inertia_body_kgm2=np.diag([float(v["model.ixx_kgm2"]), float(v["model.iyy_kgm2"]),
-                                       float(v["model.izz_kgm2"])]),
+            inertia_body_kgm2=nominal_inertia(v),
             com_body_m=np.array([float(v["model.com_x_m"]), float(v["model.com_y_m"]), float(v["model.com_z_m"])]),
             walk_period_s=float(v["gait.walk_period_s"]),
             trot_period_s=float(v["gait.trot_period_s"]),

@@ -15,6 +15,9 @@ Conventions (world / odometry frame unless said otherwise):
 - F (12,) is the force the ground applies on each foot; stance joint torques
   are tau = -J^T R^T F (J in the trunk frame), plus every leg's own gravity
   torque (the QP's legs are massless; the A1's weigh 1.9 kg each).
+- The robot's body (link offsets and lengths, leg masses and COMs, foot
+  radius) is `RobotFacts`, derived from its model once at start
+  (a1studio.control.model_facts); it never changes with the parameters.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from a1studio.control.gait import GaitScheduler, GaitState
 from a1studio.control.l1 import L1Adaptation
 from a1studio.control.jit import njit
 from a1studio.control.joints import joint_targets
+from a1studio.control.model_facts import RobotFacts, default_facts
 from a1studio.control.qp import BalanceQP, QPResult
 from a1studio.control.rotation import log_so3, yaw_of
 from a1studio.control.trajectory import Desired, DesiredTrajectory
@@ -94,10 +98,12 @@ def control_law(pos_m, rot, vel_mps, omega_radps, feet_rel_m, pos_desired_m, rot
 class Controller:
     """Pure control law with its own small state; `step` does no I/O."""
 
-    def __init__(self, config: ControllerConfig | None = None):
+    def __init__(self, config: ControllerConfig | None = None, facts: RobotFacts | None = None):
+        """`facts`: the robot driven (default: models/a1.xml); `config`: everything tunable."""
         self.config = config or ControllerConfig.from_values()
-        self.gait = GaitScheduler()
-        self.estimator = StateEstimator()
+        self.facts = facts or default_facts()
+        self.gait = GaitScheduler(feet_xy_m=self.facts.nominal_feet_xy_m)
+        self.estimator = StateEstimator(facts=self.facts)
         self.trajectory = DesiredTrajectory()
         self.qp = BalanceQP()
         self.l1 = L1Adaptation(self.config)
@@ -173,7 +179,7 @@ class Controller:
 
     def _joint_command(self, state: RobotState, est: Estimate, gait: GaitState, desired: Desired,
                        command: Command, result: QPResult) -> JointCommand:
-        cfg = self.config
+        cfg, facts = self.config, self.facts
         contact = gait.contact
         lifted = self._was_contact & ~contact
         if lifted.any():
@@ -188,7 +194,8 @@ class Controller:
             desired.base_pos_m[:2], desired.yaw_rad, vel_xy_desired, command.wz_radps, cfg.com_body_m,
             cfg.raibert_k_s, cfg.swing_height_m, gait.swing_duration_s, gait.stance_duration_s,
             cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad, est.foot_anchor_m,
-            out.q_des_rad, out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad, out.tau_ff_nm, self._footholds)
+            facts.leg_geometry, facts.leg_links, facts.nominal_feet_xy_m, facts.foot_radius_m, out.q_des_rad,
+            out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad, out.tau_ff_nm, self._footholds)
         self.output.footholds_m = self._footholds
         self.output.tau_requested_nm = requested
         self.output.saturated_joints = saturated

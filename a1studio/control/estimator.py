@@ -18,8 +18,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from a1studio.control.kinematics import FOOT_RADIUS_M, leg_kinematics
+from a1studio.control.kinematics import leg_kinematics
 from a1studio.control.jit import njit
+from a1studio.control.model_facts import RobotFacts, default_facts
 from a1studio.control.rotation import cross3, quat_to_rot
 from a1studio.robot import GRAVITY_MPS2, RobotState
 
@@ -56,15 +57,15 @@ class Estimate:
         return self.pos_m + self.feet_rel_m
 
 
-def fit_ground_plane(anchors_m: np.ndarray) -> np.ndarray:
+def fit_ground_plane(anchors_m: np.ndarray, foot_radius_m: float) -> np.ndarray:
     """Least-squares plane z = a + b x + c y through the foot contact points (4, 3), minus the foot radius."""
     design = np.column_stack([np.ones(len(anchors_m)), anchors_m[:, 0], anchors_m[:, 1]])
     normal = design.T @ design + 1e-9 * np.eye(3)
-    return np.linalg.solve(normal, design.T @ (anchors_m[:, 2] - FOOT_RADIUS_M))
+    return np.linalg.solve(normal, design.T @ (anchors_m[:, 2] - foot_radius_m))
 
 
 @njit
-def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, contact_force_n,
+def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, contact_force_n, geometry,
               pos, vel, anchor, was_contact):
     """One estimator tick; updates pos, vel, anchor and was_contact in place.
 
@@ -72,7 +73,7 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, c
     whether a foot landed this tick.
     """
     rot = quat_to_rot(quat)
-    feet_body, jacobians = leg_kinematics(q)
+    feet_body, jacobians = leg_kinematics(q, geometry)
     feet_rel = feet_body @ rot.T
     # Velocity: accelerometer prediction, corrected by leg odometry (stance feet still).
     vel += (rot @ acc + GRAVITY_VECTOR) * dt_s
@@ -106,7 +107,9 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, c
 
 
 class StateEstimator:
-    def __init__(self, velocity_tau_s: float = 0.02, contact_force_n: float = 5.0):
+    def __init__(self, velocity_tau_s: float = 0.02, contact_force_n: float = 5.0, facts: RobotFacts | None = None):
+        """`facts`: the robot's leg geometry and foot radius (default: models/a1.xml)."""
+        self.facts = facts or default_facts()
         self.velocity_tau_s = velocity_tau_s
         self.contact_force_n = contact_force_n
         self.pos_m = np.zeros(3)
@@ -124,9 +127,9 @@ class StateEstimator:
 
     def update(self, state: RobotState, contact: np.ndarray, dt_s: float) -> Estimate:
         if not self._initialised:
-            feet_body, _ = leg_kinematics(state.q_rad)
+            feet_body, _ = leg_kinematics(state.q_rad, self.facts.leg_geometry)
             feet_rel = feet_body @ quat_to_rot(state.quat_wxyz).T
-            self.pos_m = np.array([0.0, 0.0, FOOT_RADIUS_M - feet_rel[:, 2].mean()])
+            self.pos_m = np.array([0.0, 0.0, self.facts.foot_radius_m - feet_rel[:, 2].mean()])
             self.vel_mps = np.zeros(3)
             self.anchor_m = self.pos_m + feet_rel
             self._was_contact = np.ones(4, bool)
@@ -134,10 +137,10 @@ class StateEstimator:
         rot, omega, feet_body, feet_rel, jacobians, landed = _estimate(
             state.q_rad, state.dq_radps, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n,
             np.asarray(contact, bool), dt_s, min(dt_s / self.velocity_tau_s, 1.0), self.contact_force_n,
-            self.pos_m, self.vel_mps, self.anchor_m, self._was_contact)
+            self.facts.leg_geometry, self.pos_m, self.vel_mps, self.anchor_m, self._was_contact)
         if landed or not self._plane_ready:
-            self.ground_plane = fit_ground_plane(self.anchor_m)
-            self._ground_m = float(self.anchor_m[:, 2].mean() - FOOT_RADIUS_M)
+            self.ground_plane = fit_ground_plane(self.anchor_m, self.facts.foot_radius_m)
+            self._ground_m = float(self.anchor_m[:, 2].mean() - self.facts.foot_radius_m)
             self._plane_ready = True
         return Estimate(self.pos_m.copy(), self.vel_mps.copy(), rot, omega, feet_body, feet_rel, jacobians,
                         self.anchor_m, self.ground_plane)

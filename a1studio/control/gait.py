@@ -19,6 +19,8 @@ phase is below the swing fraction and stands for the rest of the cycle.
 Gait changes (and walk order changes) wait for the next swing boundary, so
 no foot is dropped mid-swing. Entering the walk, the trunk first shifts over
 the first intersection with all four feet down (a lead-in of a quarter cycle).
+The support triangles are laid out on the nominal feet of the robot's model
+(`RobotFacts.nominal_feet_xy_m`: under the thigh joints, trunk frame).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from a1studio.control.kinematics import HIP_LENGTH_M, HIP_OFFSETS_M, LEG_SIDE
+from a1studio.control.model_facts import default_facts
 
 GAITS = ("stand", "walk", "trot")
 _ALL_STANCE = np.ones(4, bool)
@@ -37,7 +39,6 @@ _NO_PROGRESS = np.zeros(4)
 _NO_PROGRESS.setflags(write=False)
 WALK_ORDER = (0, 1, 3, 2)  # FR, FL, RL, RR
 WALK_ORDER_BACKWARD = (2, 3, 1, 0)  # RR, RL, FL, FR
-NOMINAL_FEET_XY_M = HIP_OFFSETS_M[:, :2] + np.outer(LEG_SIDE, [0.0, HIP_LENGTH_M])
 
 
 @dataclass(frozen=True)
@@ -70,9 +71,8 @@ def _incentre(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     return (la * a + lb * b + lc * c) / (la + lb + lc)
 
 
-def walk_transition_points(order: tuple[int, ...] = WALK_ORDER,
-                           feet_xy_m: np.ndarray = NOMINAL_FEET_XY_M) -> np.ndarray:
-    """(4, 2) trunk offsets at the start of each walk slot (body frame, m).
+def walk_transition_points(order: tuple[int, ...], feet_xy_m: np.ndarray) -> np.ndarray:
+    """(4, 2) trunk offsets at the start of each walk slot (body frame, m), feet at `feet_xy_m` (4, 2).
 
     Slot k starts when leg order[k-1] lands and order[k] lifts; the
     safe region is the triangle of the two other feet and the body centre.
@@ -107,7 +107,9 @@ class GaitState:
 
 
 class GaitScheduler:
-    def __init__(self, walk_period_s: float = 1.2, trot_period_s: float = 0.36):
+    def __init__(self, walk_period_s: float = 1.2, trot_period_s: float = 0.36, feet_xy_m: np.ndarray | None = None):
+        """`feet_xy_m` (4, 2): the nominal feet, trunk frame [m] (default: those of models/a1.xml)."""
+        self.feet_xy_m = default_facts().nominal_feet_xy_m if feet_xy_m is None else np.asarray(feet_xy_m)
         self.walk_period_s = walk_period_s
         self.trot_period_s = trot_period_s
         self.current = pattern("stand")
@@ -118,7 +120,7 @@ class GaitScheduler:
         self._offset = np.zeros(2)
         self._ramp_s = 0.0  # time left in a return-to-centre ramp
         self._ramp_total_s = 0.0
-        self._transitions = walk_transition_points()
+        self._transitions = walk_transition_points(WALK_ORDER, self.feet_xy_m)
         self._transition_list = self._transitions.tolist()
         self._offsets = self.current.offsets.tolist()
         self.backward = False
@@ -146,7 +148,8 @@ class GaitScheduler:
         self.backward = self._requested_backward
         self.current = pattern(gait, self.backward)
         self._offsets = self.current.offsets.tolist()
-        self._transitions = walk_transition_points(WALK_ORDER_BACKWARD if self.backward else WALK_ORDER)
+        self._transitions = walk_transition_points(WALK_ORDER_BACKWARD if self.backward else WALK_ORDER,
+                                                   self.feet_xy_m)
         self._transition_list = self._transitions.tolist()
         self.phase = 0.0
         if gait == "walk":

@@ -5,7 +5,10 @@ x and y and a sin^2 bump of `height_m` in z, so position and velocity are
 continuous at lift-off and touchdown. Footholds follow the Raibert
 heuristic: under the hip at mid-stance, corrected by the velocity error,
 laid out around the nominal COM so support lines pass under it. The joint
-targets come from analytic inverse kinematics. Compiled (runs every tick).
+targets come from analytic inverse kinematics. The robot's figures come from
+its model (a1studio.control.model_facts: `geometry` is
+`RobotFacts.leg_geometry`, `nominal_feet_xy_m` its `nominal_feet_xy_m`).
+Compiled (runs every tick).
 """
 
 from __future__ import annotations
@@ -14,9 +17,8 @@ import math
 
 import numpy as np
 
-from a1studio.control.gait import NOMINAL_FEET_XY_M
 from a1studio.control.jit import njit
-from a1studio.control.kinematics import FOOT_RADIUS_M, foot_inverse
+from a1studio.control.kinematics import foot_inverse
 from a1studio.control.rotation import cross3
 
 
@@ -70,21 +72,22 @@ def swing_joints(leg: int, progress: float, start_m: np.ndarray, base_xy_m: np.n
                  vel_xy_desired: np.ndarray, wz_radps: float, com_body_m: np.ndarray, raibert_k_s: float,
                  height_m: float, swing_duration_s: float, stance_duration_s: float, ground_plane: np.ndarray,
                  pos_m: np.ndarray, vel_mps: np.ndarray, rot: np.ndarray, jacobian: np.ndarray,
-                 gyro_radps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 gyro_radps: np.ndarray, geometry: np.ndarray, nominal_feet_xy_m: np.ndarray,
+                 foot_radius_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(q_des, dq_des, foothold) of a swing `leg` at `progress`, lifted off at `start_m` (world).
 
     base_xy_m, yaw_rad: the desired path without the walk's COM shift; pos_m,
     vel_mps, rot: the estimated trunk state; ground_plane: z = a + b x + c y.
     """
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-    local = NOMINAL_FEET_XY_M[leg] + com_body_m[:2]
+    local = nominal_feet_xy_m[leg] + com_body_m[:2]
     nominal = np.array([c * local[0] - s * local[1], s * local[0] + c * local[1]])
     remaining_s = (1.0 - progress) * swing_duration_s
     hip_xy = base_xy_m + nominal + vel_xy_desired * remaining_s
     xy = raibert_foothold(hip_xy, vel_mps[:2], vel_xy_desired, stance_duration_s, raibert_k_s, wz_radps, nominal)
     ground_z = ground_plane[0] + ground_plane[1] * xy[0] + ground_plane[2] * xy[1]
-    target = np.array([xy[0], xy[1], ground_z + FOOT_RADIUS_M])
+    target = np.array([xy[0], xy[1], ground_z + foot_radius_m])
     pos_w, vel_w = swing_point(start_m, target, progress, height_m, swing_duration_s)
     pos_b = rot.T @ (pos_w - pos_m)
     vel_b = rot.T @ (vel_w - vel_mps) - cross3(gyro_radps, pos_b)
-    return foot_inverse(leg, pos_b), solve3(jacobian, vel_b), target
+    return foot_inverse(leg, pos_b, geometry), solve3(jacobian, vel_b), target

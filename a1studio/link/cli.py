@@ -1,6 +1,6 @@
 """`a1studio bridge`, `status`, `estop` and `arm`: the zenoh link from the command line.
 
-    a1studio bridge --sim [--listen tcp/127.0.0.1:7447] [--robot-id a1] [--terrain flat|slope]
+    a1studio bridge --sim [--listen tcp/127.0.0.1:7447] [--robot-id a1] [--terrain flat|slope] [--model PATH]
     a1studio bridge --hardware [--live] ...
     a1studio status --connect tcp/127.0.0.1:7447 [--robot-id a1] [--json]
     a1studio estop  --connect tcp/127.0.0.1:7447 [--robot-id a1]
@@ -25,7 +25,8 @@ import zenoh
 from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.safety import SafetyConfig
-from a1studio.sim.mujoco_robot import TERRAINS
+from a1studio.sim.model_flag import add_model_flag
+from a1studio.sim.model_loader import TERRAINS
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
@@ -53,6 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     target.add_argument("--hardware", action="store_true", help="the real A1 over unitree_legged_sdk")
     b.add_argument("--live", action="store_true", help="with --hardware: really send torques (default: dry run)")
     b.add_argument("--terrain", choices=tuple(TERRAINS), default="flat", help="with --sim")
+    add_model_flag(b, "; with --sim")
     b.add_argument("--seed", type=int, default=0, help="with --sim: sensor noise seed")
     b.add_argument("--state-hz", type=float, default=500.0,
                    help="state publish (= control) rate [Hz]: 500 (default) or 1000; physics runs at 1 kHz")
@@ -124,8 +126,10 @@ def run_bridge(args: argparse.Namespace) -> int:
         if args.sim:
             if args.live:
                 raise ValueError("--live: only with --hardware")
-            plant = SimPlant(SimConfig(terrain=args.terrain, seed=args.seed))
+            plant = SimPlant(SimConfig(terrain=args.terrain, seed=args.seed, model_path=args.model))
         else:
+            if args.model:
+                raise ValueError("--model: only with --sim (the real A1 is what it is)")
             from a1studio.link.hardware import HardwarePlant
 
             plant = HardwarePlant.open(live=args.live)

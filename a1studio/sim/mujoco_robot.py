@@ -10,31 +10,24 @@ pushes, and ground truth (`true_pose`) for measuring errors.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from a1studio.robot import JOINT_NAMES, LEG_NAMES, JointCommand, RobotState, motor_torque
+from a1studio.sim.model_loader import load_scene
 from a1studio.sim.payload import Payload, PayloadSlot
 from a1studio.sim.push import PUSH_POINTS, Push, wrench_at_com
 
-MODELS_DIR = Path(__file__).resolve().parent.parent.parent / "models"
-TERRAINS = {"flat": "scene_flat.xml", "slope": "scene_slope.xml"}
 _DOWN = np.array([0.0, 0.0, -1.0])
 _TERRAIN_GROUP = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
-
-
-def scene_path(terrain: str) -> Path:
-    if terrain not in TERRAINS:
-        raise ValueError(f"unknown terrain {terrain!r} (choose from {', '.join(TERRAINS)})")
-    return MODELS_DIR / TERRAINS[terrain]
 
 
 @dataclass(frozen=True)
 class SimConfig:
     terrain: str = "flat"
     seed: int = 0
+    model_path: str | None = None  # an A1 MJCF (a1studio.sim.model_loader); None: models/a1.xml
     gyro_noise_radps: float = 0.002  # std of white noise on each gyro axis
     acc_noise_mps2: float = 0.02
     encoder_noise_rad: float = 0.0
@@ -58,7 +51,9 @@ class MujocoRobot:
 
     def __init__(self, config: SimConfig = SimConfig()):
         self.config = config
-        self.model = mujoco.MjModel.from_xml_path(str(scene_path(config.terrain)))
+        loaded = load_scene(config.model_path, config.terrain)
+        self.model = loaded.model
+        self.facts = loaded.facts  # what the robot is, for the controller that drives it
         self.data = mujoco.MjData(self.model)
         self.dt_s = float(self.model.opt.timestep)
         self.payload = PayloadSlot(self.model)

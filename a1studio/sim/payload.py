@@ -1,6 +1,7 @@
 """A load strapped to the A1's back, changed at run time.
 
-The payload is a body welded to the trunk (see models/a1.xml). Its mass,
+The payload is a body welded to the trunk, placed by the model loader at the
+centre of the trunk's top face (a1studio.sim.model_loader). Its mass,
 position and box inertia are written into the MjModel and `mj_setConst`
 recomputes the derived quantities (subtree masses, ...), without which they
 stay stale (MuJoCo issues #609, #764); mj_setConst also moves MjData to
@@ -39,14 +40,13 @@ class PayloadSlot:
         self.model = model
         self.body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "payload")
         self.geom_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "payload")
-        trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "trunk_visual")
-        self._trunk_top_m = float(model.geom_size[trunk][2])
+        self._mount_m = model.body_pos[self.body_id].copy()  # where the loader put it: the trunk's top face
         self._rgba = np.array([0.9, 0.6, 0.1, 1.0])
         self.current = Payload()
 
     def default_spot_m(self, payload: Payload) -> np.ndarray:
         """Centre of a load resting on the trunk's top face, trunk frame [m]."""
-        return np.array([0.0, 0.0, self._trunk_top_m + payload.size_m[2] / 2])
+        return self._mount_m + np.array([0.0, 0.0, payload.size_m[2] / 2])
 
     def apply(self, data: mujoco.MjData, payload: Payload) -> None:
         m = self.model

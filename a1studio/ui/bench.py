@@ -11,13 +11,13 @@ import dataclasses
 import time
 from typing import Callable, Iterator
 
-import mujoco
 import numpy as np
 
 from a1studio.params import ParamStore, load_preset
 from a1studio.processes import free_port
 from a1studio.session import Session, SessionConfig
-from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig, scene_path
+from a1studio.sim.model_loader import load_scene
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from a1studio.ui.app import Studio, StudioConfig
 from a1studio.ui.headless import HeadlessClient
 
@@ -26,7 +26,7 @@ from a1studio.ui.headless import HeadlessClient
 def _studio(paced: bool) -> Iterator[Studio]:
     values = load_preset("iros2021")
     session = Session(MujocoRobot(SimConfig()), ParamStore(values), SessionConfig(paced=paced))
-    studio = Studio(session, mujoco.MjModel.from_xml_path(str(scene_path("flat"))),
+    studio = Studio(session, load_scene().model,
                     StudioConfig(port=free_port(), preset="iros2021"), values)
     client = None
     try:

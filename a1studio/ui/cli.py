@@ -8,14 +8,14 @@ import sys
 import threading
 from typing import Iterator
 
-import mujoco
-
 from a1studio.params import ParamError, ParamStore, load_preset
 from a1studio.robot import RobotBackend
 from a1studio.scenario_cli import add_robot_flags, finite_float
 from a1studio.scenarios import warm_up
 from a1studio.session import SPEED_MAX, SPEED_MIN, Session, SessionConfig
-from a1studio.sim.mujoco_robot import TERRAINS, MujocoRobot, SimConfig, scene_path
+from a1studio.sim.model_flag import add_model_flag
+from a1studio.sim.model_loader import TERRAINS, load_scene, robot_facts
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from a1studio.ui.app import Studio, StudioConfig
 
 
@@ -41,6 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1)")
     p.add_argument("--port", type=port_number, default=8080, help="port; a taken port moves on to the next")
     p.add_argument("--terrain", choices=tuple(TERRAINS), default="flat")
+    add_model_flag(p, "; with --robot zenoh, what the controller drives and the page draws")
     p.add_argument("--preset", default="iros2021", help="preset name in presets/ or a path to a .toml file")
     p.add_argument("--speed", type=speed_factor, default=1.0, help="simulated seconds per second, 0.25 to 4")
     p.add_argument("--seed", type=int, default=0)
@@ -58,7 +59,7 @@ def open_robot(args: argparse.Namespace) -> Iterator[RobotBackend]:
                               mode=args.zenoh_mode) as robot:
             yield robot
     else:
-        robot = MujocoRobot(SimConfig(terrain=args.terrain, seed=args.seed))
+        robot = MujocoRobot(SimConfig(terrain=args.terrain, seed=args.seed, model_path=args.model))
         try:
             yield robot
         finally:
@@ -78,14 +79,21 @@ def run(args: argparse.Namespace) -> int:
     except ParamError as err:
         sys.stderr.write(f"a1studio serve: --preset: {err}\n")
         return 2
+    try:
+        robot_facts(args.model)  # a file that is no A1 fails now, before the warm-up
+    except ValueError as err:
+        sys.stderr.write(f"a1studio serve: --model: {err}\n")
+        return 2
     sys.stderr.write("a1studio serve: preparing the 1 kHz control path (a first run compiles it, ~20 s)\n")
     warm_up()
     try:
         with open_robot(args) as robot:
-            session = Session(robot, ParamStore(preset_values), SessionConfig(speed=args.speed))
-            model = mujoco.MjModel.from_xml_path(str(scene_path(scene_terrain(args, robot))))
-            studio = Studio(session, model, StudioConfig(host=args.host, port=args.port, preset=args.preset),
-                            preset_values)
+            # The robot's model is drawn from its own compiled copy; its facts tell the controller what it drives.
+            scene = load_scene(args.model, scene_terrain(args, robot))
+            start_values = scene.facts.nominal_values() | preset_values
+            session = Session(robot, ParamStore(start_values), SessionConfig(speed=args.speed), scene.facts)
+            studio = Studio(session, scene.model, StudioConfig(host=args.host, port=args.port, preset=args.preset),
+                            start_values)
             session.start()
             try:
                 print(f"A1 Studio on {studio.url}  (robot: {robot.kind}; Ctrl-C to stop)", flush=True)
