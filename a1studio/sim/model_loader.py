@@ -300,7 +300,7 @@ def _add_sites_and_sensors(spec: mujoco.MjSpec, robot: mujoco.MjModel, box: tupl
 def _add_payload(spec: mujoco.MjSpec, box: tuple[np.ndarray, np.ndarray]) -> None:
     """Step 4 for the payload: a body at the centre of the trunk's top face, its mount point
     (a1studio.sim.payload sets its mass, size and place); empty: 1 mg, invisible."""
-    body = spec.body("trunk").add_body(name=PAYLOAD_BODY, pos=[0, 0, box[1][2]], mass=1e-6,
+    body = spec.body("trunk").add_body(name=PAYLOAD_BODY, pos=[0, 0, box[1][2]], ipos=[0, 0, 0], mass=1e-6,
                                        inertia=[1e-9, 1e-9, 1e-9], explicitinertial=True)
     body.add_geom(name=PAYLOAD_BODY, type=mujoco.mjtGeom.mjGEOM_BOX, size=np.asarray(DEFAULT_SIZE_M) / 2,
                   contype=0, conaffinity=0, group=2, rgba=[0.9, 0.6, 0.1, 0.0], mass=0)

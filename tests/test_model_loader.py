@@ -1,0 +1,157 @@
+"""The A1 model loader and the model facts the controller derives from it."""
+
+import json
+import logging
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from a1studio.control.config import ControllerConfig
+from a1studio.control.model_facts import COM_X, COM_Z, MASS, ModelError, default_facts
+from a1studio.params import ParamError, defaults
+from a1studio.sim.model_loader import load_robot, load_scene
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+
+DATA = Path(__file__).parent / "data"
+PUBLIC_STYLE = DATA / "a1_public_style.xml"
+RIGHT_LEGS, LEFT_LEGS = (0, 2), (1, 3)
+
+
+def test_facts_of_models_a1_are_the_published_figures():
+    """Today's figures (DESIGN section 3), rounded to 0.1 mm, with the thigh COM inboard."""
+    facts = load_robot().facts
+    side = np.array([-1.0, 1.0, -1.0, 1.0])  # right, left, right, left
+    front = np.array([1.0, 1.0, -1.0, -1.0])
+    np.testing.assert_allclose(facts.leg_geometry[:, :3], np.column_stack([0.183 * front, 0.047 * side, np.zeros(4)]))
+    np.testing.assert_allclose(facts.leg_geometry[:, 3], 0.08505 * side)
+    np.testing.assert_allclose(facts.leg_geometry[:, 4:], 0.2)
+    assert facts.foot_radius_m == pytest.approx(0.02)
+    np.testing.assert_allclose(facts.leg_links[:, :, MASS], [[0.696, 1.013, 0.226]] * 4)
+    coms = facts.leg_links[:, :, COM_X:COM_Z + 1]
+    np.testing.assert_allclose(coms[:, 0], np.column_stack([-0.0033 * front, 0.0006 * side, np.zeros(4)]), atol=1e-4)
+    # The thigh's lateral offset points inboard: +y on the right legs, -y on the left.
+    np.testing.assert_allclose(coms[:, 1], np.column_stack([np.full(4, -0.0032), -0.0223 * side, np.full(4, -0.0273)]),
+                               atol=1e-4)
+    assert all(coms[leg, 1, 1] > 0.02 for leg in RIGHT_LEGS) and all(coms[leg, 1, 1] < -0.02 for leg in LEFT_LEGS)
+    np.testing.assert_allclose(coms[:, 2], [[0.0047, 0.0, -0.132]] * 4, atol=1e-4)
+    assert facts.mass_kg == pytest.approx(4.713 + 4 * (0.696 + 1.013 + 0.226))
+    assert facts.stand_height_m == pytest.approx(0.02 + 0.4 * np.cos(0.9))
+
+
+def test_registry_nominal_model_defaults_are_the_facts_of_models_a1():
+    registry, derived = defaults(), default_facts().nominal_values()
+    for name, value in derived.items():
+        tolerance = 5e-4 if name == "model.mass_kg" else 5e-5 if "com" in name else 1e-4
+        assert registry[name] == pytest.approx(value, abs=tolerance), name
+
+
+@pytest.mark.parametrize("model_path", [None, PUBLIC_STYLE])
+def test_nominal_mass_com_and_inertia_match_mujocos_mass_matrix(model_path):
+    """Legs locked at the stand pose, the free joint's 6x6 block of MuJoCo's mass matrix is the
+    whole robot's spatial inertia about the trunk origin (angular part in the trunk frame)."""
+    loaded = load_scene(model_path)
+    m, facts = loaded.model, loaded.facts
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("stand").id)
+    d.qpos[:7] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    mass = full[0, 0]
+    com = d.subtree_com[m.body("trunk").id]
+    about_com = full[3:6, 3:6] - mass * (com @ com * np.eye(3) - np.outer(com, com))
+    assert facts.mass_kg == pytest.approx(mass, abs=1e-5)  # MuJoCo's includes the 1 mg empty payload
+    np.testing.assert_allclose(facts.com_body_m, com, atol=1e-6)
+    np.testing.assert_allclose(facts.inertia_body_kgm2, about_com, atol=1e-6)
+
+
+def test_an_indefinite_nominal_inertia_is_refused():
+    with pytest.raises(ParamError, match="positive definite"):
+        ControllerConfig.from_values({"model.ixx_kgm2": 0.01, "model.izz_kgm2": 0.01, "model.ixz_kgm2": 0.05})
+
+
+def test_models_a1_keeps_its_own_sensors_and_gains_the_studio_fixtures():
+    m = load_scene().model
+    assert m.nsensor == 19 and m.nu == 12 and m.opt.timestep == pytest.approx(0.001)
+    for name in ("payload", "trunk"):
+        assert m.body(name).id > 0
+    for site in ("imu", "push_front", "push_top", "FR_foot", "RL_foot"):
+        assert m.site(site).id >= 0
+    # The payload rests on the trunk box's top face.
+    np.testing.assert_allclose(m.body_pos[m.body("payload").id], [0.0, 0.0, 0.057])
+
+
+def test_a_public_style_a1_loads_as_the_torque_driven_studio_a1(caplog):
+    with caplog.at_level(logging.WARNING, logger="a1studio.sim.model_loader"):
+        robot = MujocoRobot(SimConfig(model_path=str(PUBLIC_STYLE)))
+    warnings = [r.getMessage() for r in caplog.records]
+    assert len(warnings) == 1 and "dropped the 13 visual geom(s)" in warnings[0] and "trunk.obj" in warnings[0]
+    m, facts = robot.model, robot.facts
+    side = np.array([-1.0, 1.0, -1.0, 1.0])
+    np.testing.assert_allclose(facts.leg_geometry[:, 0], [0.1805, 0.1805, -0.1805, -0.1805])
+    np.testing.assert_allclose(facts.leg_geometry[:, 3], 0.0838 * side)
+    # The foot body (60 g at the foot centre) is lumped into the calf (166 g).
+    np.testing.assert_allclose(facts.leg_links[:, 2, MASS], 0.226)
+    calf_com_z = (0.166 * -0.107388 + 0.06 * -0.2) / 0.226
+    np.testing.assert_allclose(facts.leg_links[:, 2, COM_Z], calf_com_z)
+    # Torque motors, the studio's timestep and sensors; the file's own world, keyframe and options are gone.
+    assert m.nu == 12 and m.opt.timestep == pytest.approx(0.001)
+    np.testing.assert_allclose(m.actuator_gainprm[:, 0], 1.0)
+    np.testing.assert_allclose(m.actuator_biasprm[:, :3], 0.0)
+    np.testing.assert_allclose(m.actuator_ctrlrange, [[-33.5, 33.5]] * 12)
+    assert [m.actuator(i).name for i in range(12)][:3] == ["FR_hip", "FR_thigh", "FR_calf"]
+    for name in ("imu_quat", "imu_gyro", "imu_acc", "FR_touch", "RL_calf_tau", "body_gyro"):
+        assert m.sensor(name).id >= 0
+    with pytest.raises(KeyError):
+        m.sensor("FR_hip_position")  # read the replaced position actuator
+    with pytest.raises(KeyError):
+        m.geom("ground")
+    assert m.nkey == 1 and m.key(0).name == "stand"
+    # Collision geometry and inertia untouched: 13 collision geoms and 4 feet, the file's masses.
+    colliding = [g for g in range(m.ngeom) if m.geom_contype[g] and m.geom_bodyid[g] > 0]
+    assert len(colliding) == 17
+    assert m.body_mass[m.body("trunk").id] == pytest.approx(4.713)
+    assert m.body_mass[m.body("RL_foot").id] == pytest.approx(0.06)
+    np.testing.assert_allclose(m.dof_damping[6:], 1.0)
+
+
+def test_a_collision_geom_with_a_missing_mesh_is_refused(tmp_path):
+    text = PUBLIC_STYLE.read_text().replace(
+        '<geom class="collision" type="box" size="0.1335 0.097 0.057"/>',
+        '<geom class="collision" type="mesh" mesh="trunk_mesh"/>')
+    path = tmp_path / "collision_mesh.xml"
+    path.write_text(text)
+    with pytest.raises(ModelError, match="collision geom .* on trunk uses mesh .trunk_mesh."):
+        load_robot(path)
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "a1studio.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize("flags", [("--duration", "4"), ("--gait", "walk", "--vx", "0.1", "--duration", "5")],
+                         ids=["stand", "walk"])
+def test_the_public_style_a1_stands_and_walks_from_the_cli(flags):
+    run = _cli("scenario", "--model", str(PUBLIC_STYLE), *flags, "--json")
+    assert run.returncode == 0, run.stderr
+    result = json.loads(run.stdout)
+    assert not result["fell"]
+    assert result["z_err_rms_m"] < 0.01
+    assert max(result["roll_err_max_deg"], result["pitch_err_max_deg"]) < 5.0
+    if "walk" in flags:
+        assert result["forward_m"] > 0.3
+    assert "dropped the 13 visual geom(s)" in run.stderr
+
+
+def test_a_file_that_is_not_an_a1_gets_one_line_naming_what_is_missing(tmp_path):
+    path = tmp_path / "no_rl_calf.xml"
+    path.write_text(PUBLIC_STYLE.read_text().replace('<joint name="RL_calf_joint" class="calf"/>', ""))
+    run = _cli("scenario", "--model", str(path), "--json")
+    assert run.returncode == 2
+    assert run.stdout == ""
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and "missing joint RL_calf_joint" in lines[0], run.stderr
