@@ -6,43 +6,28 @@ variant of it (longer thigh and calf, bigger feet), so nothing depends on
 figures compiled into the controller.
 """
 
-import re
-from pathlib import Path
-
 import mujoco
 import numpy as np
 import pytest
 
+from a1_models import PUBLIC_STYLE, write_stretched
 from a1studio.control.kinematics import foot_inverse, foot_jacobian, foot_position, leg_kinematics
 from a1studio.control.leg_gravity import leg_gravity_compensation
 from a1studio.control.rotation import quat_to_rot
 from a1studio.robot import LEG_NAMES
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 
-PUBLIC_STYLE = str(Path(__file__).parent / "data" / "a1_public_style.xml")
-
-
-def stretched_model(tmp_path_factory) -> str:
-    """The public-style A1 with a 0.22 m thigh, a 0.23 m calf and 22 mm feet."""
-    text = open(PUBLIC_STYLE).read()
-    text = re.sub(r'(<body name="\w\w_calf" pos=")0 0 -0.2"', r'\g<1>0 0 -0.22"', text)
-    text = re.sub(r'(<body name="\w\w_foot" pos=")0 0 -0.2"', r'\g<1>0 0 -0.23"', text)
-    text = text.replace('<geom type="sphere" size="0.02"', '<geom type="sphere" size="0.022"')
-    path = tmp_path_factory.mktemp("models") / "a1_stretched.xml"
-    path.write_text(text)
-    return str(path)
-
 
 @pytest.fixture(scope="module", params=["models/a1.xml", "public style", "stretched"])
 def robot(request, tmp_path_factory):
-    path = {"models/a1.xml": None, "public style": PUBLIC_STYLE}.get(request.param)
+    path = {"models/a1.xml": None, "public style": str(PUBLIC_STYLE)}.get(request.param)
     if request.param == "stretched":
-        path = stretched_model(tmp_path_factory)
+        path = str(write_stretched(tmp_path_factory.mktemp("models")))
     return MujocoRobot(SimConfig(model_path=path))
 
 
-def test_the_stretched_robot_is_really_different(tmp_path_factory):
-    facts = MujocoRobot(SimConfig(model_path=stretched_model(tmp_path_factory))).facts
+def test_the_stretched_robot_is_really_different(tmp_path):
+    facts = MujocoRobot(SimConfig(model_path=str(write_stretched(tmp_path)))).facts
     np.testing.assert_allclose(facts.leg_geometry[:, 4:], [[0.22, 0.23]] * 4)
     assert facts.foot_radius_m == pytest.approx(0.022)
 

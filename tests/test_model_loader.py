@@ -4,20 +4,18 @@ import json
 import logging
 import subprocess
 import sys
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
+from a1_models import PUBLIC_STYLE, write_stretched
 from a1studio.control.config import ControllerConfig
 from a1studio.control.model_facts import COM_X, COM_Z, MASS, ModelError, default_facts
 from a1studio.params import ParamError, defaults
 from a1studio.sim.model_loader import load_robot, load_scene
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 
-DATA = Path(__file__).parent / "data"
-PUBLIC_STYLE = DATA / "a1_public_style.xml"
 RIGHT_LEGS, LEFT_LEGS = (0, 2), (1, 3)
 
 
@@ -133,10 +131,16 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "a1studio.cli", *args], capture_output=True, text=True, timeout=300)
 
 
-@pytest.mark.parametrize("flags", [("--duration", "4"), ("--gait", "walk", "--vx", "0.1", "--duration", "5")],
-                         ids=["stand", "walk"])
-def test_the_public_style_a1_stands_and_walks_from_the_cli(flags):
-    run = _cli("scenario", "--model", str(PUBLIC_STYLE), *flags, "--json")
+@pytest.mark.parametrize("model, flags", [
+    ("public style", ("--duration", "4")),
+    ("public style", ("--gait", "walk", "--vx", "0.1", "--duration", "5")),
+    ("stretched", ("--gait", "walk", "--vx", "0.1", "--duration", "5")),
+], ids=["public style stand", "public style walk", "stretched walk"])
+def test_other_a1_models_stand_and_walk_from_the_cli(model, flags, tmp_path):
+    """Closed loop on models the controller was not written for; the stretched one (3 and 2 cm longer
+    links, bigger feet) rolls 12 degrees if the controller drives it with the figures of models/a1.xml."""
+    path = PUBLIC_STYLE if model == "public style" else write_stretched(tmp_path)
+    run = _cli("scenario", "--model", str(path), *flags, "--json")
     assert run.returncode == 0, run.stderr
     result = json.loads(run.stdout)
     assert not result["fell"]
