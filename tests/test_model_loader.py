@@ -13,6 +13,7 @@ from a1_models import PUBLIC_STYLE, write_stretched
 from a1studio.control.config import ControllerConfig
 from a1studio.control.model_facts import COM_X, COM_Z, MASS, ModelError, default_facts
 from a1studio.params import ParamError, defaults
+from a1studio.processes import free_endpoint, ready_child
 from a1studio.sim.model_loader import load_robot, load_scene
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 
@@ -159,3 +160,30 @@ def test_a_file_that_is_not_an_a1_gets_one_line_naming_what_is_missing(tmp_path)
     assert run.stdout == ""
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and "missing joint RL_calf_joint" in lines[0], run.stderr
+
+
+@pytest.mark.parametrize("command", [["scenario"], ["serve", "--port", "1"], ["reproduce", "--quick"],
+                                     ["bridge", "--sim", "--listen", "tcp/127.0.0.1:1"]],
+                         ids=lambda c: c[0])
+def test_every_command_that_takes_a_model_refuses_one_that_is_not_an_a1(command, tmp_path):
+    path = tmp_path / "no_rl_calf.xml"
+    path.write_text(PUBLIC_STYLE.read_text().replace('<joint name="RL_calf_joint" class="calf"/>', ""))
+    run = _cli(*command, "--model", str(path))
+    assert run.returncode == 2, run.stderr
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and "missing joint RL_calf_joint" in lines[0], run.stderr
+
+
+@pytest.mark.slow
+def test_a_controller_over_zenoh_drives_the_public_style_a1_of_a_bridge():
+    """(That the bridge really loads --model: the refusal test above, for `bridge --sim`.)"""
+    endpoint = free_endpoint()
+    bridge = [sys.executable, "-m", "a1studio.cli", "bridge", "--sim", "--pace", "lockstep", "--listen", endpoint,
+              "--robot-id", "model", "--model", str(PUBLIC_STYLE)]
+    with ready_child(bridge, "bridge ready model sim"):
+        run = _cli("scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", "model",
+                   "--model", str(PUBLIC_STYLE), "--gait", "walk", "--vx", "0.1", "--duration", "3", "--json")
+    assert run.returncode == 0, run.stderr
+    result = json.loads(run.stdout)
+    assert not result["fell"] and result["forward_m"] > 0.15
+    assert result["model"] == str(PUBLIC_STYLE)  # what the controller believed it drove
