@@ -110,9 +110,13 @@ def test_a_public_style_a1_loads_as_the_torque_driven_studio_a1(caplog):
     with pytest.raises(KeyError):
         m.geom("ground")
     assert m.nkey == 1 and m.key(0).name == "stand"
-    # Collision geometry and inertia untouched: 13 collision geoms and 4 feet, the file's masses.
+    # Collision geometry and inertia untouched: 13 collision geoms and 4 feet, the file's masses; the
+    # bodies that lost their meshes are drawn by massless, non-colliding copies of their collision shapes.
     colliding = [g for g in range(m.ngeom) if m.geom_contype[g] and m.geom_bodyid[g] > 0]
     assert len(colliding) == 17
+    drawn = [g for g in range(m.ngeom) if m.geom_group[g] == 2 and not m.geom_contype[g] and not m.geom_conaffinity[g]]
+    assert len(drawn) == 13 + 1  # and the payload
+    assert "the 13 bodies left without one are drawn by their collision shapes" in warnings[0]
     assert m.body_mass[m.body("trunk").id] == pytest.approx(4.713)
     assert m.body_mass[m.body("RL_foot").id] == pytest.approx(0.06)
     np.testing.assert_allclose(m.dof_damping[6:], 1.0)

@@ -56,6 +56,7 @@ TERRAINS = {"flat": "scene_flat.xml", "slope": "scene_slope.xml"}
 TIMESTEP_S = 0.001  # one physics step per control tick
 FOOT_SITE_MARGIN_M = 0.005  # the touch zone reaches this far beyond the foot sphere
 FOOT_SITE_TOLERANCE_M = 0.001
+VISUAL_RGBA = (0.55, 0.55, 0.6, 1.0)  # a body drawn by its collision shapes
 PUSH_FACES = ("front", "back", "left", "right", "top")
 
 
@@ -186,18 +187,22 @@ def _drop_missing_assets(spec: mujoco.MjSpec, source: Path) -> tuple[str, ...]:
     if missing_meshes:
         geoms = [g for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_MESH and g.meshname in missing_meshes]
         for geom in geoms:
-            if geom.contype or geom.conaffinity:
+            if not _is_visual(geom):
                 raise ModelError(f"model {source.name}: collision geom {geom.name or '(unnamed)'} on "
                                  f"{geom.parent.name} uses mesh {geom.meshname!r}, whose file is missing")
             if _gives_inertia(spec, geom):
                 raise ModelError(f"model {source.name}: geom {geom.name or '(unnamed)'} gives {geom.parent.name} "
                                  f"its inertia and uses mesh {geom.meshname!r}, whose file is missing")
+        bare = {geom.parent.name for geom in geoms}
         for geom in geoms:
             spec.delete(geom)
         for mesh in [m for m in spec.meshes if m.name in missing_meshes]:
             spec.delete(mesh)
+        drawn = _draw_collision_geoms(spec, bare)
         notes.append(f"{len(missing_files)} mesh file(s) not found ({', '.join(sorted(missing_files))}): "
-                     f"dropped the {len(geoms)} visual geom(s) that use them; collision and inertia unchanged")
+                     f"dropped the {len(geoms)} visual geom(s) that use them; collision and inertia unchanged"
+                     + (f"; the {len(drawn)} bodies left without one are drawn by their collision shapes"
+                        if drawn else ""))
     missing_textures, missing_files = set(), set()
     for texture in list(spec.textures):
         if not texture.file:
@@ -215,6 +220,29 @@ def _drop_missing_assets(spec: mujoco.MjSpec, source: Path) -> tuple[str, ...]:
         notes.append(f"{len(missing_files)} texture file(s) not found ({', '.join(sorted(missing_files))}): "
                      "drawn without them")
     return tuple(notes)
+
+
+def _is_visual(geom: mujoco.MjsGeom) -> bool:
+    return not (geom.contype or geom.conaffinity)
+
+
+def _draw_collision_geoms(spec: mujoco.MjSpec, body_names: set[str]) -> list[str]:
+    """Bodies left without a visual geom get a massless, non-colliding copy of each collision geom
+    (drawn in group 2, as visual geoms are), so the page still shows them. Returns those bodies."""
+    drawn = []
+    for name in sorted(body_names):
+        body = spec.body(name)
+        if any(_is_visual(g) for g in body.geoms):
+            continue
+        for geom in [g for g in body.geoms if not _is_visual(g)]:
+            copy = body.add_geom(type=geom.type, size=geom.size, pos=geom.pos, quat=geom.quat, fromto=geom.fromto,
+                                 meshname=geom.meshname, contype=0, conaffinity=0, group=2, mass=0, density=0,
+                                 rgba=VISUAL_RGBA)
+            copy.alt = geom.alt
+            if geom.frame is not None:
+                copy.set_frame(geom.frame)
+        drawn.append(name)
+    return drawn
 
 
 def _gives_inertia(spec: mujoco.MjSpec, geom: mujoco.MjsGeom) -> bool:
