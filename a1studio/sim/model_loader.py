@@ -82,15 +82,19 @@ def robot_facts(model_path: str | Path | None = None) -> RobotFacts:
 
 
 def load_robot(model_path: str | Path | None = None) -> LoadedRobot:
-    """The robot alone, prepared as described above (no ground): for its facts and a look at it."""
+    """The robot alone, prepared as described above (no ground), for its facts; its warnings are
+    returned, not logged (the scene that simulates or draws it logs them)."""
     spec, facts, notes, source = _prepare(model_path)
     return LoadedRobot(_compile(spec, source), facts, source, notes)
 
 
 def load_scene(model_path: str | Path | None = None, terrain: str = "flat") -> LoadedRobot:
-    """The robot prepared as described above, standing in the terrain scene; 1 ms timestep."""
+    """The robot prepared as described above, standing in the terrain scene; 1 ms timestep.
+    What loading it warns about (missing meshes) is logged."""
     path = scene_path(terrain)
     robot, facts, notes, source = _prepare(model_path)
+    for note in notes:
+        log.warning("model %s: %s", source.name, note)
     scene = mujoco.MjSpec.from_file(str(path))
     scene.option.timestep = TIMESTEP_S
     with _quiet_mujoco():  # MuJoCo warns about attaching without a name prefix; we never save the result
@@ -133,8 +137,6 @@ def _prepare(model_path: str | Path | None) -> tuple[mujoco.MjSpec, RobotFacts, 
     _add_payload(spec, box)
     spec.add_key(name="stand", qpos=np.concatenate([[0.0, 0.0, facts.stand_height_m, 1.0, 0.0, 0.0, 0.0],
                                                     STAND_Q_RAD]))
-    for note in notes:
-        log.warning("model %s: %s", source.name, note)
     return spec, facts, notes, source
 
 

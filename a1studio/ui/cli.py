@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import copy
 import sys
 import threading
 from typing import Iterator
@@ -88,11 +89,15 @@ def run(args: argparse.Namespace) -> int:
     warm_up()
     try:
         with open_robot(args) as robot:
-            # The robot's model is drawn from its own compiled copy; its facts tell the controller what it drives.
-            scene = load_scene(args.model, scene_terrain(args, robot))
-            start_values = scene.facts.nominal_values() | preset_values
-            session = Session(robot, ParamStore(start_values), SessionConfig(speed=args.speed), scene.facts)
-            studio = Studio(session, scene.model, StudioConfig(host=args.host, port=args.port, preset=args.preset),
+            # The page draws the robot from its own copy of the model; the facts tell the controller what it drives.
+            if isinstance(robot, MujocoRobot):
+                model, facts = copy.deepcopy(robot.model), robot.facts
+            else:
+                scene = load_scene(args.model, scene_terrain(args, robot))
+                model, facts = scene.model, scene.facts
+            start_values = facts.nominal_values() | preset_values
+            session = Session(robot, ParamStore(start_values), SessionConfig(speed=args.speed), facts)
+            studio = Studio(session, model, StudioConfig(host=args.host, port=args.port, preset=args.preset),
                             start_values)
             session.start()
             try:
