@@ -191,3 +191,20 @@ def test_a_controller_over_zenoh_drives_the_public_style_a1_of_a_bridge():
     result = json.loads(run.stdout)
     assert not result["fell"] and result["forward_m"] > 0.15
     assert result["model"] == str(PUBLIC_STYLE)  # what the controller believed it drove
+
+
+def test_a_missing_texture_file_leaves_its_material_untextured(tmp_path, caplog):
+    text = PUBLIC_STYLE.read_text().replace(
+        '<mesh name="trunk_mesh" file="trunk.obj"/>',
+        '<mesh name="trunk_mesh" file="trunk.obj"/>\n    <texture name="skin" type="2d" file="skin.png"/>\n'
+        '    <material name="painted" texture="skin"/>').replace(
+        '<geom class="collision" type="box" size="0.1335 0.097 0.057"/>',
+        '<geom class="collision" type="box" size="0.1335 0.097 0.057" material="painted"/>')
+    path = tmp_path / "textured.xml"
+    path.write_text(text)
+    with caplog.at_level(logging.WARNING, logger="a1studio.sim.model_loader"):
+        m = load_scene(path).model
+    assert any("1 texture file(s) not found (skin.png)" in r.getMessage() for r in caplog.records)
+    assert m.material("painted").id >= 0 and m.mat_texid[m.material("painted").id].max() == -1
+    with pytest.raises(KeyError):
+        m.texture("skin")

@@ -165,63 +165,60 @@ def _quiet_mujoco() -> Iterator[None]:
         mujoco.set_mju_user_warning(previous)
 
 
-def _asset_file(spec: mujoco.MjSpec, source: Path, directory: str, file: str) -> Path:
-    path = Path(file)
-    if path.is_absolute():
-        return path
+def _split_by_file(assets: list, directory: str, source: Path) -> tuple[set[str], set[str]]:
+    """Make the file of every asset that exists absolute (it must still load once the robot sits in a
+    scene from another directory); return the names and files of those whose file is missing."""
     base = Path(directory) if Path(directory).is_absolute() else source.parent / directory
-    return base / path
+    names, files = set(), set()
+    for asset in assets:
+        if not asset.file:
+            continue
+        path = Path(asset.file) if Path(asset.file).is_absolute() else base / asset.file
+        if path.is_file():
+            asset.file = str(path)
+        else:
+            names.add(asset.name)
+            files.add(asset.file)
+    return names, files
 
 
 def _drop_missing_assets(spec: mujoco.MjSpec, source: Path) -> tuple[str, ...]:
     """Step 1 of the module docstring; returns the warnings."""
-    notes = []
-    missing_meshes, missing_files = set(), set()
-    for mesh in list(spec.meshes):
-        if not mesh.file:
-            continue
-        path = _asset_file(spec, source, spec.meshdir, mesh.file)
-        if path.is_file():
-            mesh.file = str(path)  # absolute: the mesh still loads once the robot sits in another file's scene
-        else:
-            missing_meshes.add(mesh.name)
-            missing_files.add(mesh.file)
-    if missing_meshes:
-        geoms = [g for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_MESH and g.meshname in missing_meshes]
-        for geom in geoms:
-            if not _is_visual(geom):
-                raise ModelError(f"model {source.name}: collision geom {geom.name or '(unnamed)'} on "
-                                 f"{geom.parent.name} uses mesh {geom.meshname!r}, whose file is missing")
-            if _gives_inertia(spec, geom):
-                raise ModelError(f"model {source.name}: geom {geom.name or '(unnamed)'} gives {geom.parent.name} "
-                                 f"its inertia and uses mesh {geom.meshname!r}, whose file is missing")
-        bare = {geom.parent.name for geom in geoms}
-        for geom in geoms:
-            spec.delete(geom)
-        for mesh in [m for m in spec.meshes if m.name in missing_meshes]:
-            spec.delete(mesh)
-        drawn = _draw_collision_geoms(spec, bare)
-        notes.append(f"{len(missing_files)} mesh file(s) not found ({', '.join(sorted(missing_files))}): "
-                     f"dropped the {len(geoms)} visual geom(s) that use them; collision and inertia unchanged"
-                     + (f"; the {len(drawn)} bodies left without one are drawn by their collision shapes"
-                        if drawn else ""))
-    missing_textures, missing_files = set(), set()
-    for texture in list(spec.textures):
-        if not texture.file:
-            continue
-        path = _asset_file(spec, source, spec.texturedir, texture.file)
-        if path.is_file():
-            texture.file = str(path)
-        else:
-            missing_textures.add(texture.name)
-            missing_files.add(texture.file)
-            spec.delete(texture)
-    if missing_textures:
-        for material in spec.materials:
-            material.textures = ["" if name in missing_textures else name for name in material.textures]
-        notes.append(f"{len(missing_files)} texture file(s) not found ({', '.join(sorted(missing_files))}): "
-                     "drawn without them")
-    return tuple(notes)
+    return tuple(note for note in (_drop_missing_meshes(spec, source), _drop_missing_textures(spec, source)) if note)
+
+
+def _drop_missing_meshes(spec: mujoco.MjSpec, source: Path) -> str:
+    missing_meshes, missing_files = _split_by_file(list(spec.meshes), spec.meshdir, source)
+    if not missing_meshes:
+        return ""
+    geoms = [g for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_MESH and g.meshname in missing_meshes]
+    for geom in geoms:
+        if not _is_visual(geom):
+            raise ModelError(f"model {source.name}: collision geom {geom.name or '(unnamed)'} on "
+                             f"{geom.parent.name} uses mesh {geom.meshname!r}, whose file is missing")
+        if _gives_inertia(spec, geom):
+            raise ModelError(f"model {source.name}: geom {geom.name or '(unnamed)'} gives {geom.parent.name} "
+                             f"its inertia and uses mesh {geom.meshname!r}, whose file is missing")
+    bare = {geom.parent.name for geom in geoms}
+    for geom in geoms:
+        spec.delete(geom)
+    for mesh in [m for m in spec.meshes if m.name in missing_meshes]:
+        spec.delete(mesh)
+    drawn = _draw_collision_geoms(spec, bare)
+    return (f"{len(missing_files)} mesh file(s) not found ({', '.join(sorted(missing_files))}): "
+            f"dropped the {len(geoms)} visual geom(s) that use them; collision and inertia unchanged"
+            + (f"; the {len(drawn)} bodies left without one are drawn by their collision shapes" if drawn else ""))
+
+
+def _drop_missing_textures(spec: mujoco.MjSpec, source: Path) -> str:
+    missing_textures, missing_files = _split_by_file(list(spec.textures), spec.texturedir, source)
+    if not missing_textures:
+        return ""
+    for texture in [x for x in spec.textures if x.name in missing_textures]:
+        spec.delete(texture)
+    for material in spec.materials:
+        material.textures = ["" if name in missing_textures else name for name in material.textures]
+    return f"{len(missing_files)} texture file(s) not found ({', '.join(sorted(missing_files))}): drawn without them"
 
 
 def _is_visual(geom: mujoco.MjsGeom) -> bool:
