@@ -13,9 +13,11 @@ from a1studio.params import load_preset
 from a1studio.sim.mujoco_robot import MujocoRobot
 from a1studio.sim.payload import Payload
 
-robot = MujocoRobot()
+robot = MujocoRobot()  # MujocoRobot(SimConfig(model_path=...)) for another A1 description
 robot.set_payload(Payload(mass_kg=6.0))
-controller = Controller(ControllerConfig.from_values(load_preset("iros2021")))
+# The controller drives the robot the model describes; its nominal model starts at the model's figures.
+values = robot.facts.nominal_values() | load_preset("iros2021")
+controller = Controller(ControllerConfig.from_values(values), robot.facts)
 command = Command(vx_mps=0.1, gait="walk")
 state = robot.read_state()
 for tick in range(10_000):
