@@ -19,6 +19,8 @@ import numpy as np
 
 from a1studio.provenance import command_line, provenance_line
 from a1studio.scenarios import Scenario, Trace, run_scenario
+from a1studio.sim.model_flag import add_model_flag
+from a1studio.sim.model_loader import robot_facts
 from a1studio.sim_extras import Push
 
 STAND_LOADS_KG = (0.0, 3.0, 6.0, 9.0, 11.0, 12.0, 14.0)
@@ -66,8 +68,8 @@ def cases(quick: bool) -> list[Case]:
     return out
 
 
-def _run(case: Case, controller: str) -> tuple[str, str, dict, np.ndarray]:
-    scenario = Scenario(**{**case.scenario.__dict__, "controller": controller})
+def _run(case: Case, controller: str, model_path: str | None) -> tuple[str, str, dict, np.ndarray]:
+    scenario = Scenario(**{**case.scenario.__dict__, "controller": controller, "model_path": model_path})
     trace = Trace(every=10)
     result = run_scenario(scenario, trace=trace)
     return case.name, controller, result, trace.array()
@@ -97,9 +99,9 @@ def _csv_value(value: object) -> object:
 
 
 def write_report(out_dir: Path, all_cases: list[Case], results: dict, command: str,
-                 provenance: str | None = None) -> None:
+                 provenance: str | None = None, model_path: str | None = None) -> None:
     """Write `results.csv` (NaN where a fallen run measured nothing) and `report.md`, which names
-    the commit and the command it came from (`provenance`, taken now unless given)."""
+    the commit and the command it came from (`provenance`, taken now unless given) and the robot model."""
     with open(out_dir / "results.csv", "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(CSV_COLUMNS)
@@ -110,7 +112,8 @@ def write_report(out_dir: Path, all_cases: list[Case], results: dict, command: s
     lines = [
         "# Reproduction of the paper's comparisons (simulation)",
         "",
-        f"{provenance or provenance_line(command)} Errors are measured from MuJoCo's true "
+        f"{provenance or provenance_line(command)} Robot model: {model_path or 'models/a1.xml'}. "
+        "Errors are measured from MuJoCo's true "
         "trunk pose against the desired trajectory over t >= 1 s (height above the terrain; roll and pitch "
         "desired level; speed errors are RMS of the gait-cycle mean velocity against the command). Load on "
         "the back from t = 0, unknown to both controllers; the paper's gains (`presets/iros2021.toml`). A run "
@@ -169,6 +172,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="out/reproduction", help="output directory")
     p.add_argument("--quick", action="store_true", help="shorter runs")
     p.add_argument("--workers", type=int, default=max(1, min(2, os.cpu_count() or 1)))
+    add_model_flag(p)
     p.set_defaults(func=run)
 
 
@@ -177,6 +181,11 @@ def run(args: argparse.Namespace) -> int:
     if args.workers < 1:
         sys.stderr.write("a1studio reproduce: --workers must be at least 1\n")
         return 2
+    try:
+        robot_facts(args.model)  # a file that is no A1 fails here, not in every worker
+    except ValueError as err:
+        sys.stderr.write(f"a1studio reproduce: --model: {err}\n")
+        return 2
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     all_cases = cases(args.quick)
@@ -184,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
     jobs = [(case, controller) for case in all_cases for controller in ("baseline", "adaptive")]
     results, traces = {}, {}
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        futures = [pool.submit(_run, case, controller) for case, controller in jobs]
+        futures = [pool.submit(_run, case, controller, args.model) for case, controller in jobs]
         for done, future in enumerate(as_completed(futures), 1):
             name, controller, result, trace = future.result()
             results[(name, controller)], traces[(name, controller)] = result, trace
@@ -194,6 +203,6 @@ def run(args: argparse.Namespace) -> int:
             sys.stderr.flush()
     sys.stderr.write("\n")
     write_plots(out_dir, traces)
-    write_report(out_dir, all_cases, results, command_line(), provenance)
+    write_report(out_dir, all_cases, results, command_line(), provenance, args.model)
     print(out_dir / "report.md")
     return 0

@@ -30,10 +30,12 @@ import numpy as np
 
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
+from a1studio.control.model_facts import RobotFacts, default_facts
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.loop import ClosedLoop
 from a1studio.params import Value, defaults, load_preset, spec
 from a1studio.robot import RobotBackend, RobotUnavailable
+from a1studio.sim.model_loader import robot_facts
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from a1studio.sim_extras import Payload, Push, SimExtras, TruePose
 
@@ -70,6 +72,7 @@ class Scenario:
     seed: int = 0
     adaptive_at_s: float | None = None  # switch the adaptive controller on at this time
     overrides: dict[str, Value] = field(default_factory=dict)  # parameter values on top of the preset
+    model_path: str | None = None  # the A1 description simulated and driven (None: models/a1.xml)
 
     def validate(self) -> None:
         """Raise ValueError naming the flag of the first bad field."""
@@ -98,9 +101,10 @@ class Trace:
         return np.array(self.rows) if self.rows else np.zeros((0, len(self.columns)))
 
 
-def parameter_values(scenario: Scenario) -> dict[str, Value]:
-    """The registry's values for a scenario: defaults, then its preset, then its overrides."""
-    values = defaults() | load_preset(scenario.preset) | dict(scenario.overrides)
+def parameter_values(scenario: Scenario, facts: RobotFacts | None = None) -> dict[str, Value]:
+    """Registry defaults, the robot's nominal model (`facts`, default models/a1.xml), the preset, the overrides."""
+    facts = facts or default_facts()
+    values = defaults() | facts.nominal_values() | load_preset(scenario.preset) | dict(scenario.overrides)
     values["l1.adaptive"] = scenario.controller == "adaptive" and scenario.adaptive_at_s is None
     return values
 
@@ -183,21 +187,26 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
                  trace: Trace | None = None, robot: RobotBackend | None = None) -> dict:
     """Run one scenario and return the JSON metrics (see the module docstring).
 
-    `robot` defaults to the embedded MuJoCo simulation; any backend whose
-    `sim_extras` are there (payload, pushes, ground truth) can stand in, e.g.
-    a zenoh link to a simulated bridge. Raises ValueError for a bad scenario
-    or a robot without them.
+    `robot` defaults to the embedded MuJoCo simulation of `scenario.model_path`;
+    any backend whose `sim_extras` are there (payload, pushes, ground truth)
+    can stand in, e.g. a zenoh link to a simulated bridge (the controller then
+    drives it as the robot of `scenario.model_path`). Raises ValueError for a
+    bad scenario or a robot without them.
     """
     scenario.validate()
-    values = parameter_values(scenario)
     if robot is None:
-        robot = MujocoRobot(SimConfig(terrain=scenario.terrain, seed=scenario.seed))
+        simulated = MujocoRobot(SimConfig(terrain=scenario.terrain, seed=scenario.seed,
+                                          model_path=scenario.model_path))
+        robot, facts = simulated, simulated.facts
+    else:
+        facts = robot_facts(scenario.model_path)
     sim: SimExtras | None = robot.sim_extras
     if sim is None:
         raise ValueError(f"--robot: a scenario needs a simulated robot (ground truth), this one is {robot.kind!r}")
+    values = parameter_values(scenario, facts)
     dt = float(robot.dt_s)
     ticks = int(round(scenario.duration_s / dt))
-    loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(values)), timing_ticks=ticks)
+    loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(values), facts), timing_ticks=ticks)
     controller = loop.controller
     command = Command(scenario.vx_mps, scenario.vy_mps, scenario.wz_radps, scenario.height_m, scenario.gait)
     moving = scenario.gait != "stand"  # standing ignores the speed command
@@ -265,6 +274,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "controller": scenario.controller,
         "gait": scenario.gait,
         "terrain": scenario.terrain,
+        "model": scenario.model_path or "models/a1.xml",
         "payload_kg": scenario.payload_kg,
         "duration_s": scenario.duration_s,
         "simulated_s": round(ticks_done * dt, 4),

@@ -43,6 +43,7 @@ import numpy as np
 from a1studio.arming import ArmingControl, LinkedRobot
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Controller
+from a1studio.control.model_facts import RobotFacts
 from a1studio.live_params import LiveParams, command_from
 from a1studio.loop import ClosedLoop, Pacer
 from a1studio.messages import MessageLog
@@ -76,7 +77,9 @@ class SessionConfig:
 class Session:
     """Owns the robot, the parameters and the controller; runs the control loop (see module docstring)."""
 
-    def __init__(self, robot: RobotBackend, params: ParamStore, config: SessionConfig = SessionConfig()):
+    def __init__(self, robot: RobotBackend, params: ParamStore, config: SessionConfig = SessionConfig(),
+                 facts: RobotFacts | None = None):
+        """`facts`: the robot's body as the controller sees it (default: models/a1.xml)."""
         _check_speed(config.speed)
         self.robot, self.params, self.config = robot, params, config
         self.sim = robot.sim_extras
@@ -91,7 +94,7 @@ class Session:
         self.link_failures = 0
         self.overruns = 0
         self.live = LiveParams(params, self.messages.add)
-        self.loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(self.live.applied)))
+        self.loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(self.live.applied), facts))
         self.controller = self.loop.controller
         self.command = command_from(self.live.applied)
         self._actions: queue.SimpleQueue[tuple[str, Callable[[], None]]] = queue.SimpleQueue()
