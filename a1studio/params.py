@@ -25,6 +25,13 @@ import tomli_w
 
 Value = float | bool | str
 
+PRESETS_DIR = Path(__file__).resolve().parent.parent / "presets"
+WORLDS_DIR = PRESETS_DIR / "worlds"
+# The simulated world when none is named: the `sim.*` defaults below are read from
+# presets/worlds/<DEFAULT_WORLD>.toml. "ideal" is today's simulation; "realistic"
+# once the controller holds there (see presets/worlds/).
+DEFAULT_WORLD = "ideal"
+
 
 class ParamError(ValueError):
     """A parameter value or preset that cannot be accepted."""
@@ -93,6 +100,20 @@ def _axes(prefix: str, defaults: Iterable[float], unit_lin: str, unit_ang: str, 
         unit = unit_lin if axis in ("x", "y", "z") else unit_ang
         specs.append(ParamSpec(f"{prefix}_{axis}", default, unit, lo, hi, f"{label} {axis}", doc, step=step))
     return specs
+
+
+def _default_world_file() -> dict:
+    """The `[sim]` table of the default world, where the `sim.*` defaults come from."""
+    path = WORLDS_DIR / f"{DEFAULT_WORLD}.toml"
+    return tomllib.loads(path.read_text()).get("sim", {})
+
+
+_DEFAULT_WORLD_SIM = _default_world_file()
+
+
+def _sim(key: str, unit: str, lo: float, hi: float, label: str, doc: str, step: float) -> ParamSpec:
+    """A simulation-realism parameter; its default is the default world's value."""
+    return ParamSpec(f"sim.{key}", _DEFAULT_WORLD_SIM[key], unit, lo, hi, label, doc, step=step)
 
 
 REGISTRY: tuple[ParamSpec, ...] = tuple(
@@ -186,6 +207,43 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
                   label="Push direction"),
         ParamSpec("push.point", "center", kind="choice", choices=("center", "front", "back", "left", "right", "top"),
                   label="Push point"),
+        # Simulation-only realism (see a1studio/sim/world.py and presets/worlds/); the controller is never told.
+        _sim("joint_damping_nms_per_rad", "N m s/rad", 0.0, 10.0, "Joint damping (thigh, calf)",
+             "Viscous damping of the thigh and calf joints (motor and gearbox).", 0.05),
+        _sim("abduction_damping_nms_per_rad", "N m s/rad", 0.0, 10.0, "Joint damping (abduction)",
+             "Viscous damping of the hip abduction joints.", 0.05),
+        _sim("joint_friction_nm", "N m", 0.0, 5.0, "Joint friction loss",
+             "Coulomb friction torque of every joint (MuJoCo frictionloss).", 0.01),
+        _sim("armature_kgm2", "kg m^2", 0.0, 0.1, "Armature",
+             "Rotor inertia reflected through the gearbox, added to every joint.", 0.001),
+        ParamSpec("sim.foot_contact", _DEFAULT_WORLD_SIM["foot_contact"], kind="choice",
+                  choices=("stiff", "compliant"), label="Foot contact",
+                  doc="stiff: the contact as the model file sets it (MuJoCo's default: about 0.5 mm under the "
+                      "standing load); compliant: a linear spring-damper of the stiffness and damping below."),
+        _sim("foot_stiffness_n_per_m", "N/m", 500.0, 200000.0, "Foot stiffness",
+             "Compliant feet: normal force per metre the foot sinks in; the standing robot sinks about "
+             "weight / (4 stiffness).", 100.0),
+        _sim("foot_damping_ratio", "", 0.05, 3.0, "Foot damping ratio",
+             "Compliant feet: damping ratio of the trunk bouncing on its four feet (1: critically damped).", 0.05),
+        _sim("foot_friction", "", 0.1, 2.0, "Foot friction",
+             "Sliding friction coefficient between the feet and the ground.", 0.05),
+        _sim("latency_ticks", "ticks", 0.0, 20.0, "Actuation latency",
+             "Whole simulation ticks (1 ms) from a command to the motors applying it.", 1.0),
+        _sim("gyro_noise_radps", "rad/s", 0.0, 0.1, "Gyro noise", "Standard deviation of white noise per axis.",
+             0.0005),
+        _sim("gyro_bias_walk_radps_per_sqrts", "rad/s/sqrt(s)", 0.0, 0.01, "Gyro bias drift",
+             "Random walk of the gyro bias: its standard deviation after 1 s (zero at reset).", 0.00005),
+        _sim("acc_noise_mps2", "m/s^2", 0.0, 1.0, "Accelerometer noise",
+             "Standard deviation of white noise per axis.", 0.005),
+        _sim("acc_bias_walk_mps2_per_sqrts", "m/s^2/sqrt(s)", 0.0, 0.1, "Accelerometer bias drift",
+             "Random walk of the accelerometer bias: its standard deviation after 1 s (zero at reset).", 0.0005),
+        _sim("encoder_noise_rad", "rad", 0.0, 0.01, "Encoder noise",
+             "Standard deviation of white noise on each joint angle.", 0.00005),
+        _sim("trunk_mass_scale", "", 0.5, 1.5, "Trunk mass scale",
+             "True trunk mass and inertia relative to the model file (the controller's nominal model is not "
+             "changed).", 0.01),
+        _sim("bump_height_m", "m", 0.0, 0.05, "Bump height",
+             "Terrain `rough` only: height of the tallest bump (bumps are 30-100 % of it).", 0.001),
     ]
 )
 
@@ -209,7 +267,6 @@ def validate(values: Mapping[str, object]) -> dict[str, Value]:
 
 
 PRESET_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_\-]{0,63}$")
-PRESETS_DIR = Path(__file__).resolve().parent.parent / "presets"
 
 
 def flatten_preset(document: Mapping[str, object], source: str = "preset") -> dict[str, object]:

@@ -3,24 +3,29 @@
 One `exchange` = one control tick of `dt_s` (1 ms): the motor law is applied
 to the latest command, physics advances, and the sensors are read (IMU
 orientation, gyro and accelerometer in the body frame, joint encoders, motor
-torque, foot touch force). Sim-only extras live here too: the payload,
-pushes, and ground truth (`true_pose`) for measuring errors.
+torque, foot touch force). The world (`SimConfig.world`, see
+`a1studio.sim.world`) sets how far it is from ideal: joint damping and
+friction, the feet, latency, sensor noise and drift; `set_world` changes it
+live. Sim-only extras live here too: the payload, pushes, and ground truth
+(`true_pose`) for measuring errors.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from a1studio.robot import JOINT_NAMES, LEG_NAMES, JointCommand, RobotState, motor_torque
+from a1studio.sim.imperfections import CommandDelay, ImuErrors
 from a1studio.sim.payload import Payload, PayloadSlot
 from a1studio.sim.push import PUSH_POINTS, Push, wrench_at_com
+from a1studio.sim.world import WorldConfig, WorldSlot, recompute_constants
 
 MODELS_DIR = Path(__file__).resolve().parent.parent.parent / "models"
-TERRAINS = {"flat": "scene_flat.xml", "slope": "scene_slope.xml"}
+TERRAINS = {"flat": "scene_flat.xml", "slope": "scene_slope.xml", "rough": "scene_rough.xml"}
 _DOWN = np.array([0.0, 0.0, -1.0])
 _TERRAIN_GROUP = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
 
@@ -34,10 +39,8 @@ def scene_path(terrain: str) -> Path:
 @dataclass(frozen=True)
 class SimConfig:
     terrain: str = "flat"
-    seed: int = 0
-    gyro_noise_radps: float = 0.002  # std of white noise on each gyro axis
-    acc_noise_mps2: float = 0.02
-    encoder_noise_rad: float = 0.0
+    seed: int = 0  # sensor noise, and where the bumps of the rough terrain lie
+    world: WorldConfig = field(default_factory=WorldConfig.default)
 
 
 @dataclass(frozen=True)
@@ -72,6 +75,10 @@ class MujocoRobot:
         self._tau = [self._sensor_slice(f"{joint}_tau") for joint in JOINT_NAMES]
         self.pushes: list[Push] = []
         self.command = JointCommand()
+        self.world_slot = WorldSlot(self.model)
+        self.world_slot.lay_out_bumps(config.seed)
+        self.world = config.world
+        self._write_world(config.world)
         self.reset()
 
     def _sensor_slice(self, name: str) -> slice:
@@ -81,22 +88,23 @@ class MujocoRobot:
     # -- the robot interface -------------------------------------------------
     def reset(self, keyframe: str = "stand") -> RobotState:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(keyframe).id)
-        self.payload.apply(self.data, self.payload.current)
-        mujoco.mj_forward(self.model, self.data)
+        self.set_payload(self.payload.current)
         self.rng = np.random.default_rng(self.config.seed)
+        self.imu = ImuErrors(self.rng)
         self.pushes = []
         self.command = JointCommand.damping(self.data.qpos[7:19])
+        self.delay = CommandDelay(self.world.latency, self.command)
         self.tick = 0
         return self.read_state()
 
     def read_state(self) -> RobotState:
-        d, c = self.data, self.config
+        d, w = self.data, self.world
         sd = d.sensordata
-        gyro = sd[self._sensor["imu_gyro"]] + c.gyro_noise_radps * self.rng.standard_normal(3)
-        acc = sd[self._sensor["imu_acc"]] + c.acc_noise_mps2 * self.rng.standard_normal(3)
+        gyro = self.imu.gyro(sd[self._sensor["imu_gyro"]], w.gyro_noise_radps)
+        acc = self.imu.accelerometer(sd[self._sensor["imu_acc"]], w.acc_noise_mps2)
         q = d.qpos[7:19].copy()
-        if c.encoder_noise_rad:
-            q += c.encoder_noise_rad * self.rng.standard_normal(12)
+        if w.encoder_noise_rad:
+            q += w.encoder_noise_rad * self.rng.standard_normal(12)
         return RobotState(
             time_s=float(d.time),
             tick=self.tick,
@@ -115,10 +123,11 @@ class MujocoRobot:
         return self.read_state()
 
     def step_physics(self) -> None:
-        d = self.data
-        d.ctrl[:] = motor_torque(self.command, d.qpos[7:19], d.qvel[6:18])
+        d, w = self.data, self.world
+        d.ctrl[:] = motor_torque(self.delay.push(self.command), d.qpos[7:19], d.qvel[6:18])
         self._apply_pushes(float(d.time))
         mujoco.mj_step(self.model, d)
+        self.imu.drift(self.dt_s, w.gyro_bias_walk_radps_per_sqrts, w.acc_bias_walk_mps2_per_sqrts)
         self.tick += 1
 
     def close(self) -> None:
@@ -127,6 +136,19 @@ class MujocoRobot:
     # -- sim-only extras -------------------------------------------------------
     def set_payload(self, payload: Payload) -> None:
         self.payload.apply(self.data, payload)
+        self.world_slot.apply_contact(self.world)  # the foot mapping depends on the masses
+
+    def set_world(self, world: WorldConfig) -> None:
+        """Change the world live: the model's fields now, the latency from the next tick."""
+        self._write_world(world)
+        if world.latency != self.world.latency:
+            self.delay = CommandDelay(world.latency, self.command)
+        self.world = world
+
+    def _write_world(self, world: WorldConfig) -> None:
+        self.world_slot.apply_bodies(world)
+        recompute_constants(self.model, self.data)
+        self.world_slot.apply_contact(world)
 
     def add_push(self, push: Push) -> None:
         if push.point not in self._push_sites:

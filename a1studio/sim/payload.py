@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from a1studio.sim.world import recompute_constants
+
 EMPTY_MASS_KG = 1e-6
 DEFAULT_SIZE_M = (0.20, 0.15, 0.08)  # full box size of the load, x y z
 
@@ -57,9 +59,5 @@ class PayloadSlot:
         m.geom_size[self.geom_id] = np.asarray(payload.size_m) / 2
         self._rgba[3] = 1.0 if payload.mass_kg > 0 else 0.0
         m.geom_rgba[self.geom_id] = self._rgba
-        # mj_setConst works from qpos0 and leaves MjData there: keep the live state.
-        saved = (data.time, data.qpos.copy(), data.qvel.copy(), data.act.copy(), data.ctrl.copy())
-        mujoco.mj_setConst(m, data)
-        data.time, data.qpos[:], data.qvel[:], data.act[:], data.ctrl[:] = saved
-        mujoco.mj_forward(m, data)
+        recompute_constants(m, data)
         self.current = payload

@@ -1,0 +1,259 @@
+"""How far the simulated A1 is from the ideal one: the `sim.*` parameters, world files, and applying them to MuJoCo.
+
+A *world* is one value for every `sim.*` registry parameter: joint damping,
+friction loss and armature, the foot contact, actuation latency, IMU and
+encoder errors, the trunk's true mass and the bumps of the `rough` terrain.
+World files are `presets/worlds/NAME.toml` (or any path) with one `[sim]`
+table; `ideal` is the model file's own physics, `realistic` the real A1's
+known imperfections. The controller is never told any of it.
+
+`WorldSlot` writes a world into a live MjModel (joint and body fields, then
+`mj_setConst`, then the foot contact, which depends on constants that
+`mj_setConst` computes); sensor noise, bias drift and latency live in
+`a1studio.sim.imperfections`.
+
+Compliant feet, the mapping to MuJoCo (see MuJoCo's "Solver parameters").
+With a constant impedance d (solimp = (d, d, ...)), direct solref
+(-S, -B), an elliptic cone and the foot's priority, a contact whose normal
+force is F at rest satisfies R F = -(S/d) r, with the regulariser
+R = (1 - d)/d * w and w the translational inverse weight of the foot's body
+(`body_invweight0`, from mj_setConst). So the foot behaves as a spring and a
+damper in N/m and N s/m:
+
+    F = k s + c v,   S = k (1 - d) w,   B = c (1 - d) w,
+
+s the depth the foot sinks in, v its speed into the ground. The damping c
+gives the trunk bouncing on its four feet the damping ratio zeta:
+c = 2 zeta sqrt(k M / 4), M the robot's whole mass. A robot of weight W
+standing still on four feet sinks W / (4 k) on average. The elliptic cone
+with impratio 100 (as MuJoCo Menagerie's A1) keeps friction from creeping;
+d = 0.3 keeps the constraint's own acceleration term (a "virtual mass"
+d / ((1 - d) w), 0.26 kg per foot here) small against the ~3 kg each foot carries.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Mapping
+
+import mujoco
+import numpy as np
+
+from a1studio.params import REGISTRY, WORLDS_DIR, ParamError, Value, validate
+from a1studio.robot import GRAVITY_MPS2, LEG_NAMES
+
+FOOT_IMPEDANCE = 0.3  # the constant solimp d of compliant feet
+COMPLIANT_IMPRATIO = 100.0  # friction-to-normal impedance ratio with compliant feet
+SIM_GROUP = "sim"
+BUMP_PREFIX = "bump"  # geoms of the rough terrain (models/scene_rough.xml)
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """One world: every `sim.*` parameter, in its registry unit."""
+
+    joint_damping_nms_per_rad: float
+    abduction_damping_nms_per_rad: float
+    joint_friction_nm: float
+    armature_kgm2: float
+    foot_contact: str  # "stiff" (as the model file has it) or "compliant"
+    foot_stiffness_n_per_m: float
+    foot_damping_ratio: float
+    foot_friction: float
+    latency_ticks: float  # whole ticks of the simulation step
+    gyro_noise_radps: float
+    gyro_bias_walk_radps_per_sqrts: float
+    acc_noise_mps2: float
+    acc_bias_walk_mps2_per_sqrts: float
+    encoder_noise_rad: float
+    trunk_mass_scale: float
+    bump_height_m: float
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Value]) -> "WorldConfig":
+        """From registry values (`sim.KEY`); missing keys take the registry's default."""
+        sim = validate(world_defaults() | {k: v for k, v in values.items() if k.startswith(SIM_GROUP + ".")})
+        world = cls(**{f.name: sim[f"{SIM_GROUP}.{f.name}"] for f in fields(cls)})
+        if world.latency_ticks != int(world.latency_ticks):
+            raise ParamError(f"sim.latency_ticks: expected a whole number of ticks, got {world.latency_ticks:g}")
+        return world
+
+    @classmethod
+    def default(cls) -> "WorldConfig":
+        return cls.from_values({})
+
+    @property
+    def latency(self) -> int:
+        return int(self.latency_ticks)
+
+    def values(self) -> dict[str, Value]:
+        return {f"sim.{f.name}": getattr(self, f.name) for f in fields(self)}
+
+
+def world_defaults() -> dict[str, Value]:
+    """The registry's `sim.*` defaults (the default world)."""
+    return {s.name: s.default for s in REGISTRY if s.group == SIM_GROUP}
+
+
+def world_names() -> tuple[str, ...]:
+    return tuple(sorted(p.stem for p in WORLDS_DIR.glob("*.toml")))
+
+
+def resolve_world(name_or_path: str) -> Path:
+    """A world name (file in presets/worlds/) or a path to a TOML file."""
+    path = Path(name_or_path)
+    candidate = path if path.suffix == ".toml" or path.exists() else WORLDS_DIR / f"{name_or_path}.toml"
+    if not candidate.is_file():
+        raise ParamError(f"world {name_or_path!r} not found (known worlds: {', '.join(world_names())}, or a path "
+                         f"to a .toml file with a [sim] table)")
+    return candidate
+
+
+def load_world(name_or_path: str) -> dict[str, Value]:
+    """Every `sim.*` value of a world file (keys it leaves out: the default world's)."""
+    path = resolve_world(name_or_path)
+    try:
+        document = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise ParamError(f"{path.name}: not valid TOML ({err})") from None
+    stray = sorted(set(document) - {"meta", SIM_GROUP})
+    if stray:
+        raise ParamError(f"{path.name}: a world file holds only [meta] and [sim], not {', '.join(stray)}")
+    table = document.get(SIM_GROUP, {})
+    if not isinstance(table, dict):
+        raise ParamError(f"{path.name}: 'sim' must be a table like [sim]")
+    values = {f"{SIM_GROUP}.{key}": value for key, value in table.items()}
+    unknown = sorted(k for k in values if k not in world_defaults())
+    if unknown:
+        raise ParamError(f"{path.name}: unknown parameter {unknown[0]!r}")
+    try:
+        merged = world_defaults() | validate(values)
+        WorldConfig.from_values(merged)
+    except ParamError as err:
+        raise ParamError(f"{path.name}: {err}") from None
+    return merged
+
+
+def foot_spring_solref(stiffness_n_per_m: float, damping_nms_per_m: float, inverse_weight: float,
+                       impedance: float = FOOT_IMPEDANCE) -> tuple[float, float]:
+    """Direct solref (-S, -B) making a contact a spring k [N/m] and damper c [N s/m] (module docstring)."""
+    scale = (1.0 - impedance) * inverse_weight
+    return -stiffness_n_per_m * scale, -damping_nms_per_m * scale
+
+
+def foot_damping_nms_per_m(stiffness_n_per_m: float, damping_ratio: float, robot_mass_kg: float) -> float:
+    """Damping per foot for the trunk bouncing on four feet at `damping_ratio`: 2 zeta sqrt(k M / 4)."""
+    return 2.0 * damping_ratio * math.sqrt(stiffness_n_per_m * robot_mass_kg / 4.0)
+
+
+def standing_sink_m(robot_mass_kg: float, stiffness_n_per_m: float) -> float:
+    """The mean depth four compliant feet sink in under the robot's weight: W / (4 k)."""
+    return robot_mass_kg * GRAVITY_MPS2 / (4.0 * stiffness_n_per_m)
+
+
+def recompute_constants(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """`mj_setConst` (after changing masses, inertias or armature; MuJoCo issues #609, #764), keeping the
+    live state: mj_setConst works from qpos0 and leaves MjData there."""
+    saved = (data.time, data.qpos.copy(), data.qvel.copy(), data.act.copy(), data.ctrl.copy())
+    mujoco.mj_setConst(model, data)
+    data.time, data.qpos[:], data.qvel[:], data.act[:], data.ctrl[:] = saved
+    mujoco.mj_forward(model, data)
+
+
+def _foot_geoms(model: mujoco.MjModel) -> list[int]:
+    """The foot geom of each leg: `{leg}_foot`, else the colliding sphere on `{leg}_calf`."""
+    feet = []
+    for leg in LEG_NAMES:
+        geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot")
+        if geom < 0:
+            calf = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{leg}_calf")
+            spheres = [g for g in range(model.ngeom) if model.geom_bodyid[g] == calf
+                       and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE
+                       and (model.geom_contype[g] or model.geom_conaffinity[g])]
+            if calf < 0 or not spheres:
+                raise ValueError(f"the model has no foot for leg {leg} (a geom {leg}_foot or a sphere on {leg}_calf)")
+            geom = spheres[-1]
+        feet.append(geom)
+    return feet
+
+
+class WorldSlot:
+    """Owns the realism fields of one MjModel. What the model file set is kept, so the
+    `stiff` contact and the mass scale always start from it."""
+
+    def __init__(self, model: mujoco.MjModel):
+        self.model = model
+        joint = lambda name: int(model.jnt_dofadr[model.joint(name).id])  # noqa: E731
+        self.abduction_dofs = np.array([joint(f"{leg}_hip_joint") for leg in LEG_NAMES])
+        self.leg_dofs = np.array([joint(f"{leg}_{part}_joint") for leg in LEG_NAMES for part in ("thigh", "calf")])
+        self.trunk_id = model.body("trunk").id
+        self.feet = _foot_geoms(model)
+        self.foot_bodies = [int(model.geom_bodyid[g]) for g in self.feet]
+        self._trunk_mass_kg = float(model.body_mass[self.trunk_id])
+        self._trunk_inertia = model.body_inertia[self.trunk_id].copy()
+        self._stiff_contact = (model.geom_solref[self.feet].copy(), model.geom_solimp[self.feet].copy(),
+                               int(model.opt.cone), float(model.opt.impratio))
+        self._bumps = [g for g in range(model.ngeom) if (model.geom(g).name or "").startswith(BUMP_PREFIX)]
+        self._bump_layout = np.zeros((len(self._bumps), 4))  # x, y, half size x, half size y [m]
+        self._bump_heights = np.zeros(len(self._bumps))  # fraction of the bump height
+
+    def apply_bodies(self, world: WorldConfig) -> None:
+        """Joint damping, friction loss, armature and the trunk's mass: call `recompute_constants` next."""
+        m = self.model
+        m.dof_damping[self.leg_dofs] = world.joint_damping_nms_per_rad
+        m.dof_damping[self.abduction_dofs] = world.abduction_damping_nms_per_rad
+        dofs = np.concatenate([self.abduction_dofs, self.leg_dofs])
+        m.dof_frictionloss[dofs] = world.joint_friction_nm
+        m.dof_armature[dofs] = world.armature_kgm2
+        m.body_mass[self.trunk_id] = self._trunk_mass_kg * world.trunk_mass_scale
+        m.body_inertia[self.trunk_id] = self._trunk_inertia * world.trunk_mass_scale
+        self._place_bumps(world.bump_height_m)
+
+    def apply_contact(self, world: WorldConfig) -> None:
+        """Foot friction and contact (after `recompute_constants`: the mapping uses `body_invweight0`)."""
+        m = self.model
+        m.geom_priority[self.feet] = 1  # the foot's friction and contact parameters decide
+        m.geom_friction[self.feet, 0] = world.foot_friction
+        if world.foot_contact == "stiff":
+            solref, solimp, cone, impratio = self._stiff_contact
+            m.geom_solref[self.feet], m.geom_solimp[self.feet] = solref, solimp
+            m.opt.cone, m.opt.impratio = cone, impratio
+            return
+        robot_mass_kg = float(m.body_subtreemass[self.trunk_id])
+        damping = foot_damping_nms_per_m(world.foot_stiffness_n_per_m, world.foot_damping_ratio, robot_mass_kg)
+        for geom, body in zip(self.feet, self.foot_bodies):
+            m.geom_solref[geom] = foot_spring_solref(world.foot_stiffness_n_per_m, damping,
+                                                     float(m.body_invweight0[body, 0]))
+            m.geom_solimp[geom] = (FOOT_IMPEDANCE, FOOT_IMPEDANCE, 0.001, 0.5, 2.0)
+        m.opt.cone, m.opt.impratio = mujoco.mjtCone.mjCONE_ELLIPTIC, COMPLIANT_IMPRATIO
+
+    # -- the bumps of the rough terrain ----------------------------------------------------------
+    def lay_out_bumps(self, seed: int) -> None:
+        """Where the bumps of the rough terrain lie (from `seed`): boxes of 8-30 cm scattered over
+        x in [-2, 6] m, y in [-2, 2] m, none within the robot's starting footprint."""
+        if not self._bumps:
+            return
+        rng = np.random.default_rng([seed, 0xB0])
+        n = len(self._bumps)
+        layout = np.zeros((n, 4))
+        for i in range(n):
+            while True:
+                x, y = rng.uniform(-2.0, 6.0), rng.uniform(-2.0, 2.0)
+                hx, hy = rng.uniform(0.04, 0.15, size=2)
+                if abs(x) > 0.4 + hx or abs(y) > 0.3 + hy:  # clear of the feet at the start
+                    break
+            layout[i] = (x, y, hx, hy)
+        self._bump_layout = layout
+        self._bump_heights = rng.uniform(0.3, 1.0, size=n)
+
+    def _place_bumps(self, bump_height_m: float) -> None:
+        m = self.model
+        for geom, (x, y, hx, hy), fraction in zip(self._bumps, self._bump_layout, self._bump_heights):
+            hz = max(0.5 * fraction * bump_height_m, 1e-4)
+            m.geom_pos[geom] = (x, y, hz if bump_height_m > 0 else -1.0)  # a zero height buries them
+            m.geom_size[geom] = (hx, hy, hz)
+            m.geom_aabb[geom] = (0.0, 0.0, 0.0, hx, hy, hz)
+            m.geom_rbound[geom] = math.sqrt(hx * hx + hy * hy + hz * hz)
