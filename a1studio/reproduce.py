@@ -17,7 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+from a1studio.provenance import command_line, commit_description
 from a1studio.scenarios import Scenario, Trace, run_scenario
+from a1studio.sim.options import add_world_flag, chosen_world
 from a1studio.sim.push import Push
 
 STAND_LOADS_KG = (0.0, 3.0, 6.0, 9.0, 11.0, 12.0, 14.0)
@@ -62,8 +64,8 @@ def cases(quick: bool) -> list[Case]:
     return out
 
 
-def _run(case: Case, controller: str) -> tuple[str, str, dict, np.ndarray]:
-    scenario = Scenario(**{**case.scenario.__dict__, "controller": controller})
+def _run(case: Case, controller: str, world: str) -> tuple[str, str, dict, np.ndarray]:
+    scenario = Scenario(**{**case.scenario.__dict__, "controller": controller, "world": world})
     trace = Trace(every=10)
     result = run_scenario(scenario, trace=trace)
     return case.name, controller, result, trace.array()
@@ -80,7 +82,8 @@ def _fmt(result: dict, group: str) -> str:
     return text
 
 
-def write_report(out_dir: Path, all_cases: list[Case], results: dict, traces: dict, quick: bool) -> None:
+def write_report(out_dir: Path, all_cases: list[Case], results: dict, traces: dict, quick: bool,
+                 world: str) -> None:
     columns = ["case", "controller", "fell", "simulated_s", "z_err_max_m", "z_err_final_m", "z_err_rms_m",
                "pitch_err_max_deg", "roll_err_max_deg", "forward_m", "lateral_m", "yaw_change_deg",
                "torque_saturation_frac"]
@@ -94,7 +97,8 @@ def write_report(out_dir: Path, all_cases: list[Case], results: dict, traces: di
     lines = [
         "# Reproduction of the paper's comparisons (simulation)",
         "",
-        f"Produced by `a1studio reproduce{' --quick' if quick else ''}`. Errors are measured from MuJoCo's true "
+        f"Produced by `{command_line()}` from commit {commit_description()}, in the simulated world "
+        f"`{world}` (presets/worlds/). Errors are measured from MuJoCo's true "
         "trunk pose against the desired trajectory over t >= 1 s (height above the terrain; roll and pitch "
         "desired level). Load on the back from t = 0, unknown to both controllers; the paper's gains "
         "(`presets/iros2021.toml`).",
@@ -150,6 +154,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="out/reproduction", help="output directory")
     p.add_argument("--quick", action="store_true", help="shorter runs")
     p.add_argument("--workers", type=int, default=max(1, min(2, os.cpu_count() or 1)))
+    add_world_flag(p)
     p.set_defaults(func=run)
 
 
@@ -163,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
     jobs = [(case, controller) for case in all_cases for controller in ("baseline", "adaptive")]
     results, traces = {}, {}
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        futures = [pool.submit(_run, case, controller) for case, controller in jobs]
+        futures = [pool.submit(_run, case, controller, chosen_world(args)) for case, controller in jobs]
         for done, future in enumerate(as_completed(futures), 1):
             name, controller, result, trace = future.result()
             results[(name, controller)], traces[(name, controller)] = result, trace
@@ -173,6 +178,6 @@ def run(args: argparse.Namespace) -> int:
             sys.stderr.flush()
     sys.stderr.write("\n")
     write_plots(out_dir, traces)
-    write_report(out_dir, all_cases, results, traces, args.quick)
+    write_report(out_dir, all_cases, results, traces, args.quick, chosen_world(args))
     print(out_dir / "report.md")
     return 0

@@ -11,6 +11,7 @@ from a1studio.control.gait import GAITS
 from a1studio.params import ParamError, spec
 from a1studio.scenarios import CONTROLLERS, Scenario, run_scenario
 from a1studio.sim.mujoco_robot import TERRAINS
+from a1studio.sim.options import add_world_flag, chosen_world
 from a1studio.sim.push import Push
 
 
@@ -94,6 +95,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="override one parameter, e.g. pd.kp_z=60 (repeatable)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print only the JSON object (default prints it too)")
+    add_world_flag(p, randomize=True)
     add_robot_flags(p)
     p.set_defaults(func=run)
 
@@ -104,7 +106,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         height_m=args.height, duration_s=args.duration, payload_kg=args.payload,
         payload_offset_m=args.payload_offset, payload_at_s=args.payload_at, pushes=list(args.push),
         terrain=args.terrain, preset=args.preset, seed=args.seed, adaptive_at_s=args.adaptive_at,
-        overrides=dict(args.set),
+        overrides=dict(args.set), world=chosen_world(args), randomize=args.randomize,
     )
 
 
@@ -114,6 +116,10 @@ def run(args: argparse.Namespace) -> int:
         scenario.validate()
         if args.robot == "zenoh":
             from a1studio.link.client import open_zenoh_robot
+
+            if args.world is not None or args.randomize is not None:
+                raise ValueError("--world/--randomize: a robot over zenoh lives in the bridge's world "
+                                 "(a1studio bridge --sim --world ...)")
 
             with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=True,
                                   mode=args.zenoh_mode) as robot:

@@ -20,11 +20,14 @@ import numpy as np
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
-from a1studio.params import Value, defaults, load_preset
+from a1studio.params import DEFAULT_WORLD, Value, defaults, load_preset
 from a1studio.robot import JointCommand, RobotState
-from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig, TruePose
+from a1studio.sim.mujoco_robot import FLOOR_TERRAINS, MujocoRobot, TruePose
+from a1studio.sim.options import sim_config
 from a1studio.sim.payload import Payload
 from a1studio.sim.push import Push
+from a1studio.sim.randomize import randomize_scenario
+from a1studio.sim.world import load_world
 
 CONTROLLERS = ("baseline", "adaptive")
 
@@ -64,6 +67,8 @@ class Scenario:
     seed: int = 0
     adaptive_at_s: float | None = None  # switch the adaptive controller on at this time
     overrides: dict[str, Value] = field(default_factory=dict)  # parameter values on top of the preset
+    world: str = DEFAULT_WORLD  # world name (presets/worlds/) or file: the sim.* values under the preset
+    randomize: int | None = None  # seed of a random world around `world` (a1studio.sim.randomize)
 
     def validate(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -90,7 +95,7 @@ class Trace:
 
 
 def parameter_values(scenario: Scenario) -> dict[str, Value]:
-    values = defaults() | load_preset(scenario.preset) | dict(scenario.overrides)
+    values = defaults() | load_world(scenario.world) | load_preset(scenario.preset) | dict(scenario.overrides)
     values["l1.adaptive"] = scenario.controller == "adaptive" and scenario.adaptive_at_s is None
     return values
 
@@ -110,9 +115,12 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     to a simulated bridge.
     """
     scenario.validate()
+    random_world = None
+    if scenario.randomize is not None:
+        scenario, random_world = randomize_scenario(scenario, parameter_values(scenario))
     values = parameter_values(scenario)
     if robot is None:
-        robot = MujocoRobot(SimConfig(terrain=scenario.terrain, seed=scenario.seed))
+        robot = MujocoRobot(sim_config(scenario.terrain, scenario.seed, values))
     controller = Controller(ControllerConfig.from_values(values))
     command = Command(scenario.vx_mps, scenario.vy_mps, scenario.wz_radps, scenario.height_m, scenario.gait)
     for push in scenario.pushes:
@@ -154,7 +162,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         pose = robot.true_pose()
         rpy = rpy_from_rot(quat_to_rot(pose.quat_wxyz))
         if k % 20 == 0:
-            ground_z = robot.ground_height_m(pose.pos_m) if scenario.terrain != "flat" else 0.0
+            ground_z = robot.ground_height_m(pose.pos_m) if scenario.terrain not in FLOOR_TERRAINS else 0.0
         if pose.pos_m[2] - ground_z < FALL_HEIGHT_M or np.degrees(max(abs(rpy[0]), abs(rpy[1]))) > FALL_TILT_DEG:
             fell = True
             break
@@ -184,6 +192,8 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "controller": scenario.controller,
         "gait": scenario.gait,
         "terrain": scenario.terrain,
+        "world": scenario.world,
+        "random_world": random_world.summary() if random_world else None,
         "payload_kg": scenario.payload_kg,
         "duration_s": scenario.duration_s,
         "simulated_s": round(ticks_done * dt, 4),

@@ -51,13 +51,14 @@ from a1studio.params import ParamStore, Value, spec
 from a1studio.robot import JointCommand, RobotBackend
 from a1studio.sim.payload import Payload
 from a1studio.sim.push import PUSH_DIRECTIONS, Push
+from a1studio.sim.world import WorldConfig
 from a1studio.telemetry import TELEMETRY_COLUMNS, Telemetry
 
 log = logging.getLogger(__name__)
 
 SPEED_MIN, SPEED_MAX = 0.25, 4.0
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
-_LIVE_GROUPS = ("command", "payload", "push")  # read every change; never reconfigure the controller
+_LIVE_GROUPS = ("command", "payload", "push", "sim")  # read every change; never reconfigure the controller
 
 @dataclass(frozen=True)
 class Frame:
@@ -239,6 +240,7 @@ class Session:
         self._counters = _LoopCounters()
         self._row = np.zeros(len(TELEMETRY_COLUMNS))
         self._sync_payload()
+        self._sync_world()
         self.frame = self._make_frame()
 
     # -- lifecycle ---------------------------------------------------------------
@@ -563,6 +565,13 @@ class Session:
         self.command = _command_from(values)
         if any(k.startswith("payload.") for k in changed):
             self._sync_payload()
+        if any(k.startswith("sim.") for k in changed):
+            self._sync_world()
+
+    def _sync_world(self) -> None:
+        """The `sim.*` values into an embedded simulation (a bridge's world is its own)."""
+        if hasattr(self.robot, "set_world"):
+            self.robot.set_world(WorldConfig.from_values(self._applied_values))  # type: ignore[attr-defined]
 
     def _sync_payload(self) -> None:
         if not self.has_sim_extras:

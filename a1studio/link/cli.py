@@ -1,6 +1,7 @@
 """`a1studio bridge`, `status`, `estop` and `arm`: the zenoh link from the command line.
 
     a1studio bridge --sim [--listen tcp/127.0.0.1:7447] [--robot-id a1] [--terrain flat|slope]
+                    [--world ideal|realistic|PATH]
     a1studio bridge --hardware [--live] ...
     a1studio status --connect tcp/127.0.0.1:7447 [--robot-id a1] [--json]
     a1studio estop  --connect tcp/127.0.0.1:7447 [--robot-id a1]
@@ -26,8 +27,10 @@ from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.safety import SafetyConfig
 from a1studio.sim.mujoco_robot import TERRAINS
+from a1studio.sim.options import add_world_flag, chosen_world, sim_config
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+BRIDGE_TERRAINS = tuple(t for t in TERRAINS if t != "rough")  # a studio draws them from the scene file alone
 
 
 def _link_flags(parser: argparse.ArgumentParser, listen_default: list[str] | None = None) -> None:
@@ -52,8 +55,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     target.add_argument("--sim", action="store_true", help="a MuJoCo A1 at 1 kHz, paced to real time")
     target.add_argument("--hardware", action="store_true", help="the real A1 over unitree_legged_sdk")
     b.add_argument("--live", action="store_true", help="with --hardware: really send torques (default: dry run)")
-    b.add_argument("--terrain", choices=tuple(TERRAINS), default="flat", help="with --sim")
+    b.add_argument("--terrain", choices=BRIDGE_TERRAINS, default="flat",
+                   help="with --sim (a studio over zenoh draws the terrain from its scene file, so not `rough`)")
     b.add_argument("--seed", type=int, default=0, help="with --sim: sensor noise seed")
+    add_world_flag(b)
     b.add_argument("--state-hz", type=float, default=500.0,
                    help="state publish (= control) rate [Hz]: 500 (default) or 1000; physics runs at 1 kHz")
     b.add_argument("--pace", choices=("realtime", "lockstep"), default="realtime",
@@ -116,7 +121,7 @@ def _fail(command: str, message: str, code: int = 2) -> int:
 
 def run_bridge(args: argparse.Namespace) -> int:
     from a1studio.link.bridge import Bridge, BridgeConfig, SimPlant
-    from a1studio.sim.mujoco_robot import SimConfig
+    from a1studio.sim.world import load_world
 
     try:
         config = BridgeConfig(robot_id=args.robot_id, link=_link_config(args), state_hz=args.state_hz, pace=args.pace,
@@ -124,8 +129,10 @@ def run_bridge(args: argparse.Namespace) -> int:
         if args.sim:
             if args.live:
                 raise ValueError("--live: only with --hardware")
-            plant = SimPlant(SimConfig(terrain=args.terrain, seed=args.seed))
+            plant = SimPlant(sim_config(args.terrain, args.seed, load_world(chosen_world(args))))
         else:
+            if args.world is not None:
+                raise ValueError("--world: only with --sim")
             from a1studio.link.hardware import HardwarePlant
 
             plant = HardwarePlant.open(live=args.live)

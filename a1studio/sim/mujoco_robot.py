@@ -26,6 +26,7 @@ from a1studio.sim.world import WorldConfig, WorldSlot, recompute_constants
 
 MODELS_DIR = Path(__file__).resolve().parent.parent.parent / "models"
 TERRAINS = {"flat": "scene_flat.xml", "slope": "scene_slope.xml", "rough": "scene_rough.xml"}
+FLOOR_TERRAINS = ("flat", "rough")  # heights are measured from the floor (z = 0), not the bump below
 _DOWN = np.array([0.0, 0.0, -1.0])
 _TERRAIN_GROUP = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
 
