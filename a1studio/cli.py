@@ -1,4 +1,4 @@
-"""`a1studio` command line: scenario, bench, reproduce, serve, bridge, status.
+"""`a1studio` command line: scenario, bench, reproduce, robustness, serve, bridge, status.
 
 Every sub-command lives in its own module, which adds its parser through a
 `register(subparsers)` function and sets `func` to the handler. Handlers
@@ -16,6 +16,7 @@ COMMAND_MODULES = (
     "a1studio.scenario_cli",
     "a1studio.bench",
     "a1studio.reproduce",
+    "a1studio.robustness",
     "a1studio.ui.cli",
     "a1studio.link.cli",
 )

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from a1studio.progress import show_progress
 from a1studio.provenance import command_line, commit_description
 from a1studio.scenarios import Scenario, Trace, run_scenario
 from a1studio.sim.options import add_world_flag, chosen_world
@@ -172,10 +173,7 @@ def run(args: argparse.Namespace) -> int:
         for done, future in enumerate(as_completed(futures), 1):
             name, controller, result, trace = future.result()
             results[(name, controller)], traces[(name, controller)] = result, trace
-            filled = int(30 * done / len(jobs))
-            sys.stderr.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {done}/{len(jobs)} {name} ({controller})"
-                             + " " * 20)
-            sys.stderr.flush()
+            show_progress(done / len(jobs), f"{done}/{len(jobs)} {name} ({controller})")
     sys.stderr.write("\n")
     write_plots(out_dir, traces)
     write_report(out_dir, all_cases, results, traces, args.quick, chosen_world(args))

@@ -9,6 +9,7 @@ import sys
 
 from a1studio.control.gait import GAITS
 from a1studio.params import ParamError, spec
+from a1studio.progress import show_progress
 from a1studio.scenarios import CONTROLLERS, Scenario, run_scenario
 from a1studio.sim.mujoco_robot import TERRAINS
 from a1studio.sim.options import add_world_flag, chosen_world
@@ -136,7 +137,4 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _progress(fraction: float) -> None:
-    width = 30
-    filled = int(fraction * width)
-    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f} %")
-    sys.stderr.flush()
+    show_progress(fraction, f"{100 * fraction:5.1f} %")
