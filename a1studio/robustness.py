@@ -95,7 +95,8 @@ def run_case(case: BatteryCase, controller: str, world: str, world_seed: int) ->
     return row
 
 
-def run_all(cases: list[BatteryCase], world: str, seeds: list[int], workers: int, show_progress: bool) -> list[dict]:
+def run_all(cases: list[BatteryCase], world: str, seeds: list[int], workers: int) -> list[dict]:
+    """Every (world, case, controller) run in `workers` processes, with a progress bar; rows in job order."""
     jobs = [(case, controller, seed) for seed in seeds for case in cases for controller in CONTROLLERS]
     rows: list[dict] = []
     with ProcessPoolExecutor(max_workers=workers) as pool:
@@ -103,11 +104,9 @@ def run_all(cases: list[BatteryCase], world: str, seeds: list[int], workers: int
                    for case, controller, seed in jobs}
         for done, future in enumerate(as_completed(futures), 1):
             rows.append(future.result())
-            if show_progress:
-                case, controller, seed = futures[future]
-                show_progress(done / len(jobs), f"{done}/{len(jobs)} world {seed}: {case.name} ({controller})")
-    if show_progress:
-        sys.stderr.write("\n")
+            case, controller, seed = futures[future]
+            show_progress(done / len(jobs), f"{done}/{len(jobs)} world {seed}: {case.name} ({controller})")
+    sys.stderr.write("\n")
     order = {(case.name, controller): i for i, (case, controller, _) in enumerate(jobs)}
     return sorted(rows, key=lambda r: (r["world_seed"], order[(r["scenario"], r["controller"])]))
 
@@ -261,7 +260,7 @@ def run(args: argparse.Namespace) -> int:
     world = chosen_world(args)
     seeds = list(range(args.first_seed, args.first_seed + args.worlds))
     cases = battery(args.quick)
-    rows = run_all(cases, world, seeds, args.workers, show_progress=True)
+    rows = run_all(cases, world, seeds, args.workers)
     summary = summarize(rows, cases, world, seeds)
     write_csv(out_dir / "results.csv", rows)
     write_plots(out_dir, rows, summary)
