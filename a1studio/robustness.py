@@ -33,7 +33,7 @@ import numpy as np
 from a1studio.progress import show_progress
 from a1studio.provenance import command_line, commit_description
 from a1studio.scenarios import CONTROLLERS, FALL_TILT_DEG, Scenario, run_scenario
-from a1studio.sim.options import add_world_flag, chosen_world, seed_argument
+from a1studio.sim.options import add_world_flag, chosen_world, seed_argument, whole_number_from
 from a1studio.sim.push import Push
 
 MAX_TILT_DEG = 10.0  # pass: not fallen, roll and pitch below this
@@ -234,23 +234,18 @@ def write_plots(out_dir: Path, rows: list[dict], summary: dict) -> None:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("robustness", help="both controllers in N seeded random worlds; report and plots")
-    p.add_argument("--worlds", type=int, default=20, help="number of random worlds (default 20)")
+    p.add_argument("--worlds", type=whole_number_from(1), default=20, help="number of random worlds (default 20)")
     p.add_argument("--first-seed", type=seed_argument, default=0, help="seed of the first world (default 0)")
     p.add_argument("--out", default="out/robustness", help="output directory")
     p.add_argument("--quick", action="store_true", help="shorter runs")
     p.add_argument("--json", action="store_true", help="print one JSON object with the pass rates")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: the cores)")
+    p.add_argument("--workers", type=whole_number_from(1), default=os.cpu_count() or 1,
+                   help="worker processes (default: the cores)")
     add_world_flag(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.worlds < 1:
-        sys.stderr.write("a1studio robustness: --worlds must be at least 1\n")
-        return 2
-    if args.workers < 1:
-        sys.stderr.write("a1studio robustness: --workers must be at least 1\n")
-        return 2
     out_dir = Path(args.out)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)

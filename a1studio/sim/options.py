@@ -25,14 +25,20 @@ def world_argument(text: str) -> str:
     return text
 
 
-def seed_argument(text: str) -> int:
-    try:
-        seed = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
-    if seed < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {seed}")
-    return seed
+def whole_number_from(least: int):
+    """An argparse type: a whole number >= `least`."""
+    def parse(text: str) -> int:
+        try:
+            number = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number >= {least}, got {text!r}") from None
+        if number < least:
+            raise argparse.ArgumentTypeError(f"expected a whole number >= {least}, got {number}")
+        return number
+    return parse
+
+
+seed_argument = whole_number_from(0)
 
 
 def add_world_flag(parser: argparse.ArgumentParser, randomize: bool = False) -> None:
