@@ -15,7 +15,8 @@ from a1studio.sim.imperfections import ImuErrors
 from a1studio.sim.mujoco_robot import MujocoRobot, scene_path
 from a1studio.sim.options import sim_config
 from a1studio.sim.payload import Payload, PayloadSlot
-from a1studio.sim.world import WorldConfig, load_world, standing_sink_m, world_defaults, world_names
+from a1studio.sim.world import (FOOT_IMPEDANCE, WorldConfig, load_world, standing_sink_m, world_defaults,
+                                 world_names)
 from studio_fixture import wait_until
 
 
@@ -178,6 +179,6 @@ def test_payload_keeps_the_foot_stiffness():
     robot.set_payload(Payload(8.0))
     after = robot.model.geom_solref[foot]
     body = robot.world_slot.foot_bodies[0]
-    scale = (1 - 0.3) * robot.model.body_invweight0[body, 0]
+    scale = (1 - FOOT_IMPEDANCE) * robot.model.body_invweight0[body, 0]
     assert -after[0] / scale == pytest.approx(3000.0)
     assert not np.array_equal(before, after)

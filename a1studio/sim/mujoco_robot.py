@@ -140,7 +140,8 @@ class MujocoRobot:
         self.world_slot.apply_contact(self.world)  # the foot mapping depends on the masses
 
     def set_world(self, world: WorldConfig) -> None:
-        """Change the world live: the model's fields now, the latency from the next tick."""
+        """Change the world live: the model's fields now, the latency from the next tick (a new latency
+        starts a new delay line, filled with the latest command)."""
         self._write_world(world)
         if world.latency != self.world.latency:
             self.delay = CommandDelay(world.latency, self.command)

@@ -24,7 +24,8 @@ damper in N/m and N s/m:
 
 s the depth the foot sinks in, v its speed into the ground. The damping c
 gives the trunk bouncing on its four feet the damping ratio zeta:
-c = 2 zeta sqrt(k M / 4), M the robot's whole mass. A robot of weight W
+c = 2 zeta sqrt(k M / 4), M the robot's mass as the model file builds it
+(without a load: the feet stay the same rubber whatever the robot carries). A robot of weight W
 standing still on four feet sinks W / (4 k) on average. The elliptic cone
 with impratio 100 (as MuJoCo Menagerie's A1) keeps friction from creeping;
 d = 0.3 keeps the constraint's own acceleration term (a "virtual mass"
@@ -186,13 +187,20 @@ class WorldSlot:
 
     def __init__(self, model: mujoco.MjModel):
         self.model = model
-        joint = lambda name: int(model.jnt_dofadr[model.joint(name).id])  # noqa: E731
-        self.abduction_dofs = np.array([joint(f"{leg}_hip_joint") for leg in LEG_NAMES])
-        self.leg_dofs = np.array([joint(f"{leg}_{part}_joint") for leg in LEG_NAMES for part in ("thigh", "calf")])
+
+        def dof(joint: str) -> int:
+            return int(model.jnt_dofadr[model.joint(joint).id])
+
+        self.abduction_dofs = np.array([dof(f"{leg}_hip_joint") for leg in LEG_NAMES])
+        self.leg_dofs = np.array([dof(f"{leg}_{part}_joint") for leg in LEG_NAMES for part in ("thigh", "calf")])
         self.trunk_id = model.body("trunk").id
         self.feet = _foot_geoms(model)
         self.foot_bodies = [int(model.geom_bodyid[g]) for g in self.feet]
         self._trunk_mass_kg = float(model.body_mass[self.trunk_id])
+        payload = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "payload")
+        # the robot as the model file builds it, without a load: what the feet's damping is sized for
+        self.robot_mass_kg = float(model.body_subtreemass[self.trunk_id]) - (
+            float(model.body_mass[payload]) if payload >= 0 else 0.0)
         self._trunk_inertia = model.body_inertia[self.trunk_id].copy()
         self._stiff_contact = (model.geom_solref[self.feet].copy(), model.geom_solimp[self.feet].copy(),
                                int(model.opt.cone), float(model.opt.impratio))
@@ -222,8 +230,7 @@ class WorldSlot:
             m.geom_solref[self.feet], m.geom_solimp[self.feet] = solref, solimp
             m.opt.cone, m.opt.impratio = cone, impratio
             return
-        robot_mass_kg = float(m.body_subtreemass[self.trunk_id])
-        damping = foot_damping_nms_per_m(world.foot_stiffness_n_per_m, world.foot_damping_ratio, robot_mass_kg)
+        damping = foot_damping_nms_per_m(world.foot_stiffness_n_per_m, world.foot_damping_ratio, self.robot_mass_kg)
         for geom, body in zip(self.feet, self.foot_bodies):
             m.geom_solref[geom] = foot_spring_solref(world.foot_stiffness_n_per_m, damping,
                                                      float(m.body_invweight0[body, 0]))
