@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from a1studio.progress import show_progress
-from a1studio.provenance import command_line, commit_description
+from a1studio.provenance import command_line, source_commit
 from a1studio.scenarios import Scenario, Trace, run_scenario
 from a1studio.sim.options import add_world_flag, chosen_world
 from a1studio.sim.push import Push
@@ -98,7 +98,7 @@ def write_report(out_dir: Path, all_cases: list[Case], results: dict, traces: di
     lines = [
         "# Reproduction of the paper's comparisons (simulation)",
         "",
-        f"Produced by `{command_line()}` from commit {commit_description()}, in the simulated world "
+        f"Produced by `{command_line()}` from commit {source_commit()}, in the simulated world "
         f"`{world}` (presets/worlds/). Errors are measured from MuJoCo's true "
         "trunk pose against the desired trajectory over t >= 1 s (height above the terrain; roll and pitch "
         "desired level). Load on the back from t = 0, unknown to both controllers; the paper's gains "

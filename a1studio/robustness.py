@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from a1studio.progress import show_progress
-from a1studio.provenance import command_line, commit_description
+from a1studio.provenance import command_line, source_commit
 from a1studio.scenarios import CONTROLLERS, FALL_TILT_DEG, Scenario, run_scenario
 from a1studio.sim.options import add_world_flag, chosen_world, seed_argument, whole_number_from
 from a1studio.sim.push import Push
@@ -111,7 +111,7 @@ def run_all(cases: list[BatteryCase], world: str, seeds: list[int], workers: int
     return sorted(rows, key=lambda r: (r["world_seed"], order[(r["scenario"], r["controller"])]))
 
 
-def summarize(rows: list[dict], cases: list[BatteryCase], world: str, seeds: list[int]) -> dict:
+def summarize(rows: list[dict], cases: list[BatteryCase], world: str, seeds: list[int], commit: str) -> dict:
     """The JSON object: overall and per-scenario pass rates, worst tilts and falls."""
     def rate(selected: list[dict]) -> float:
         return float(np.mean([r["passed"] for r in selected])) if selected else 0.0
@@ -128,7 +128,7 @@ def summarize(rows: list[dict], cases: list[BatteryCase], world: str, seeds: lis
                       f"{controller}_z_err_rms_median_m": float(np.median(standing)) if standing else None}
         table.append(entry)
     return {
-        "worlds": len(seeds), "seeds": seeds, "world": world, "commit": commit_description(),
+        "worlds": len(seeds), "seeds": seeds, "world": world, "commit": commit,
         "runs": len(rows),
         "adaptive_pass_rate": rate([r for r in rows if r["controller"] == "adaptive"]),
         "baseline_pass_rate": rate([r for r in rows if r["controller"] == "baseline"]),
@@ -252,11 +252,11 @@ def run(args: argparse.Namespace) -> int:
     except OSError as err:
         sys.stderr.write(f"a1studio robustness: --out: {err}\n")
         return 2
-    world = chosen_world(args)
+    world, commit = chosen_world(args), source_commit()  # the code as the run starts
     seeds = list(range(args.first_seed, args.first_seed + args.worlds))
     cases = battery(args.quick)
     rows = run_all(cases, world, seeds, args.workers)
-    summary = summarize(rows, cases, world, seeds)
+    summary = summarize(rows, cases, world, seeds, commit)
     write_csv(out_dir / "results.csv", rows)
     write_plots(out_dir, rows, summary)
     write_report(out_dir, summary, args.quick)
