@@ -15,8 +15,7 @@ from a1studio.sim.imperfections import ImuErrors
 from a1studio.sim.mujoco_robot import MujocoRobot, scene_path
 from a1studio.sim.options import sim_config
 from a1studio.sim.payload import Payload, PayloadSlot
-from a1studio.sim.world import (FOOT_IMPEDANCE, WorldConfig, load_world, standing_sink_m, world_defaults,
-                                 world_names)
+from a1studio.sim.world import FOOT_IMPEDANCE, WorldConfig, load_world, world_defaults, world_names
 from studio_fixture import wait_until
 
 
@@ -96,7 +95,7 @@ def test_compliant_feet_sink_weight_over_four_stiffness(stiffness_n_per_m, paylo
     mass_kg = float(robot.model.body_subtreemass[robot.trunk_id])
     assert sum(f for _, f in contacts) == pytest.approx(mass_kg * GRAVITY_MPS2, rel=0.01)  # standing still
     mean_sink = np.mean([s for s, _ in contacts])
-    assert mean_sink == pytest.approx(standing_sink_m(mass_kg, stiffness_n_per_m), rel=0.01)
+    assert mean_sink == pytest.approx(mass_kg * GRAVITY_MPS2 / (4 * stiffness_n_per_m), rel=0.01)
     if stiffness_n_per_m == 3000.0 and payload_kg == 0.0:
         assert 0.009 < mean_sink < 0.011
 

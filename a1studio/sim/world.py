@@ -44,7 +44,7 @@ import mujoco
 import numpy as np
 
 from a1studio.params import REGISTRY, WORLDS_DIR, ParamError, Value, validate
-from a1studio.robot import GRAVITY_MPS2, LEG_NAMES
+from a1studio.robot import LEG_NAMES
 
 FOOT_IMPEDANCE = 0.3  # the constant solimp d of compliant feet
 COMPLIANT_IMPRATIO = 100.0  # friction-to-normal impedance ratio with compliant feet
@@ -89,9 +89,6 @@ class WorldConfig:
     @property
     def latency(self) -> int:
         return int(self.latency_ticks)
-
-    def values(self) -> dict[str, Value]:
-        return {f"sim.{f.name}": getattr(self, f.name) for f in fields(self)}
 
 
 def world_defaults() -> dict[str, Value]:
@@ -148,11 +145,6 @@ def foot_spring_solref(stiffness_n_per_m: float, damping_nms_per_m: float, inver
 def foot_damping_nms_per_m(stiffness_n_per_m: float, damping_ratio: float, robot_mass_kg: float) -> float:
     """Damping per foot for the trunk bouncing on four feet at `damping_ratio`: 2 zeta sqrt(k M / 4)."""
     return 2.0 * damping_ratio * math.sqrt(stiffness_n_per_m * robot_mass_kg / 4.0)
-
-
-def standing_sink_m(robot_mass_kg: float, stiffness_n_per_m: float) -> float:
-    """The mean depth four compliant feet sink in under the robot's weight: W / (4 k)."""
-    return robot_mass_kg * GRAVITY_MPS2 / (4.0 * stiffness_n_per_m)
 
 
 def recompute_constants(model: mujoco.MjModel, data: mujoco.MjData) -> None:
