@@ -5,7 +5,8 @@ UI threads write into the `ParamStore` (`set`, `update`); the loop calls
 of the values at once. The controller's part of a change is all or nothing:
 when the controller refuses it (ValueError), its parameters are put back in
 the store (so the page shows what runs), the refusal is reported, and the
-live groups (operator command, payload, push) of the same change still apply.
+live groups (operator command, payload, push, simulated world) of the same
+change still apply.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.params import ParamStore, Value, spec
 
-LIVE_GROUPS = ("command", "payload", "push")  # read every change; never reconfigure the controller
+LIVE_GROUPS = ("command", "payload", "push", "sim")  # read every change; never reconfigure the controller
 
 
 def command_from(values: dict[str, Value]) -> Command:

@@ -17,10 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
+from a1studio.params import DEFAULT_WORLD
+from a1studio.progress import show_progress
 from a1studio.provenance import command_line, provenance_line
 from a1studio.scenarios import Scenario, Trace, run_scenario
-from a1studio.sim.model_flag import add_model_flag
-from a1studio.sim.model_loader import robot_facts
+from a1studio.sim.options import add_sim_flags, chosen_world, model_is_an_a1
 from a1studio.sim_extras import Push
 
 STAND_LOADS_KG = (0.0, 3.0, 6.0, 9.0, 11.0, 12.0, 14.0)
@@ -68,8 +69,9 @@ def cases(quick: bool) -> list[Case]:
     return out
 
 
-def _run(case: Case, controller: str, model_path: str | None) -> tuple[str, str, dict, np.ndarray]:
-    scenario = Scenario(**{**case.scenario.__dict__, "controller": controller, "model_path": model_path})
+def _run(case: Case, controller: str, model_path: str | None, world: str) -> tuple[str, str, dict, np.ndarray]:
+    scenario = Scenario(**{**case.scenario.__dict__, "controller": controller, "model_path": model_path,
+                           "world": world})
     trace = Trace(every=10)
     result = run_scenario(scenario, trace=trace)
     return case.name, controller, result, trace.array()
@@ -99,9 +101,10 @@ def _csv_value(value: object) -> object:
 
 
 def write_report(out_dir: Path, all_cases: list[Case], results: dict, command: str,
-                 provenance: str | None = None, model_path: str | None = None) -> None:
+                 provenance: str | None = None, model_path: str | None = None, world: str = DEFAULT_WORLD) -> None:
     """Write `results.csv` (NaN where a fallen run measured nothing) and `report.md`, which names
-    the commit and the command it came from (`provenance`, taken now unless given) and the robot model."""
+    the commit and the command it came from (`provenance`, taken now unless given), the robot model
+    and the simulated world."""
     with open(out_dir / "results.csv", "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(CSV_COLUMNS)
@@ -112,8 +115,8 @@ def write_report(out_dir: Path, all_cases: list[Case], results: dict, command: s
     lines = [
         "# Reproduction of the paper's comparisons (simulation)",
         "",
-        f"{provenance or provenance_line(command)} Robot model: {model_path or 'models/a1.xml'}. "
-        "Errors are measured from MuJoCo's true "
+        f"{provenance or provenance_line(command)} Robot model: {model_path or 'models/a1.xml'}; simulated "
+        f"world: `{world}` (presets/worlds/). Errors are measured from MuJoCo's true "
         "trunk pose against the desired trajectory over t >= 1 s (height above the terrain; roll and pitch "
         "desired level; speed errors are RMS of the gait-cycle mean velocity against the command). Load on "
         "the back from t = 0, unknown to both controllers; the paper's gains (`presets/iros2021.toml`). A run "
@@ -172,7 +175,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="out/reproduction", help="output directory")
     p.add_argument("--quick", action="store_true", help="shorter runs")
     p.add_argument("--workers", type=int, default=max(1, min(2, os.cpu_count() or 1)))
-    add_model_flag(p)
+    add_sim_flags(p)
     p.set_defaults(func=run)
 
 
@@ -181,10 +184,7 @@ def run(args: argparse.Namespace) -> int:
     if args.workers < 1:
         sys.stderr.write("a1studio reproduce: --workers must be at least 1\n")
         return 2
-    try:
-        robot_facts(args.model)  # a file that is no A1 fails here, not in every worker
-    except ValueError as err:
-        sys.stderr.write(f"a1studio reproduce: --model: {err}\n")
+    if not model_is_an_a1("reproduce", args.model):
         return 2
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -193,16 +193,13 @@ def run(args: argparse.Namespace) -> int:
     jobs = [(case, controller) for case in all_cases for controller in ("baseline", "adaptive")]
     results, traces = {}, {}
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        futures = [pool.submit(_run, case, controller, args.model) for case, controller in jobs]
+        futures = [pool.submit(_run, case, controller, args.model, chosen_world(args)) for case, controller in jobs]
         for done, future in enumerate(as_completed(futures), 1):
             name, controller, result, trace = future.result()
             results[(name, controller)], traces[(name, controller)] = result, trace
-            filled = int(30 * done / len(jobs))
-            sys.stderr.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {done}/{len(jobs)} {name} ({controller})"
-                             + " " * 20)
-            sys.stderr.flush()
+            show_progress(done / len(jobs), f"{done}/{len(jobs)} {name} ({controller})")
     sys.stderr.write("\n")
     write_plots(out_dir, traces)
-    write_report(out_dir, all_cases, results, command_line(), provenance, args.model)
+    write_report(out_dir, all_cases, results, command_line(), provenance, args.model, chosen_world(args))
     print(out_dir / "report.md")
     return 0

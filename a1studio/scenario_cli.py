@@ -9,9 +9,10 @@ import sys
 
 from a1studio.control.gait import GAITS
 from a1studio.params import ParamError, spec
+from a1studio.progress import show_progress
 from a1studio.scenarios import CONTROLLERS, STAND_HEIGHT_M, Scenario, run_scenario
-from a1studio.sim.model_flag import add_model_flag
 from a1studio.sim.model_loader import TERRAINS
+from a1studio.sim.options import add_sim_flags, chosen_world
 from a1studio.sim_extras import Push
 
 
@@ -94,7 +95,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--adaptive-at", type=finite_float, default=None, metavar="T",
                    help="start with the baseline and switch the adaptive controller on at T [s]")
     p.add_argument("--terrain", choices=tuple(TERRAINS), default="flat")
-    add_model_flag(p, "; with --robot zenoh, what the controller drives")
+    add_sim_flags(p, "; with --robot zenoh, what the controller drives", randomize=True)
     p.add_argument("--preset", default="iros2021", help="preset name in presets/ or a path to a .toml file")
     p.add_argument("--set", type=override, action="append", default=[], metavar="KEY=VALUE",
                    help="override one parameter, e.g. pd.kp_z=60 (repeatable)")
@@ -111,7 +112,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         height_m=args.height, duration_s=args.duration, payload_kg=args.payload,
         payload_offset_m=args.payload_offset, payload_at_s=args.payload_at, pushes=list(args.push),
         terrain=args.terrain, preset=args.preset, seed=args.seed, adaptive_at_s=args.adaptive_at,
-        overrides=dict(args.set), model_path=args.model,
+        overrides=dict(args.set), model_path=args.model, world=chosen_world(args), randomize=args.randomize,
     )
 
 
@@ -122,6 +123,10 @@ def run(args: argparse.Namespace) -> int:
         scenario.validate()
         if args.robot == "zenoh":
             from a1studio.link.client import open_zenoh_robot
+
+            if args.world is not None or args.randomize is not None:
+                raise ValueError("--world/--randomize: a robot over zenoh lives in the bridge's world "
+                                 "(a1studio bridge --sim --world ...)")
 
             with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=True,
                                   mode=args.zenoh_mode) as robot:
@@ -142,7 +147,4 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _progress(fraction: float) -> None:
-    width = 30
-    filled = int(fraction * width)
-    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f} %")
-    sys.stderr.flush()
+    show_progress(fraction, f"{100 * fraction:5.1f} %")

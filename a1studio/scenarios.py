@@ -6,7 +6,9 @@ the simulation's ground truth over t >= `SETTLE_S` (1 s). All errors are
 absolute values:
 
 - height: the true height of the trunk above the terrain below it (a ray
-  cast) minus the desired height; roll and pitch: desired level;
+  cast; on the floor terrains flat and rough, above the floor: a bump under
+  the trunk is no height error) minus the desired height; roll and pitch:
+  desired level;
 - yaw: the true yaw minus the desired yaw of the trajectory;
 - velocity: the true trunk velocity in the heading frame (x forward, y left)
   and the true yaw rate, each a mean over one gait cycle (the walk moves the
@@ -17,6 +19,11 @@ A run that falls before `SETTLE_S` measured nothing: its error metrics are
 None (`null` in the JSON, NaN in a CSV), never 0. A robot that stops
 accepting commands (over a link: its watchdog tripped) ends the run early;
 `stopped_by_robot` says why.
+
+The simulated world (`Scenario.world`, presets/worlds/) sets the `sim.*`
+parameters under the preset; `Scenario.randomize` draws a random world
+around it (a1studio.sim.randomize), after the preset and before the
+overrides, and the JSON reports what it drew (`random_world`).
 """
 
 from __future__ import annotations
@@ -33,10 +40,13 @@ from a1studio.control.controller import Command, Controller
 from a1studio.control.model_facts import RobotFacts, default_facts
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.loop import ClosedLoop
-from a1studio.params import Value, defaults, load_preset, spec
+from a1studio.params import DEFAULT_WORLD, Value, defaults, load_preset, spec
 from a1studio.robot import RobotBackend, RobotUnavailable
-from a1studio.sim.model_loader import robot_facts
-from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+from a1studio.sim.model_loader import FLOOR_TERRAINS, robot_facts
+from a1studio.sim.mujoco_robot import MujocoRobot
+from a1studio.sim.options import sim_config
+from a1studio.sim.randomize import randomize_scenario
+from a1studio.sim.world import load_world
 from a1studio.sim_extras import Payload, Push, SimExtras, TruePose
 
 CONTROLLERS = ("baseline", "adaptive")
@@ -73,6 +83,8 @@ class Scenario:
     adaptive_at_s: float | None = None  # switch the adaptive controller on at this time
     overrides: dict[str, Value] = field(default_factory=dict)  # parameter values on top of the preset
     model_path: str | None = None  # the A1 description simulated and driven (None: models/a1.xml)
+    world: str = DEFAULT_WORLD  # world name (presets/worlds/) or file: the sim.* values under the preset
+    randomize: int | None = None  # seed of a random world around `world` (a1studio.sim.randomize)
 
     def validate(self) -> None:
         """Raise ValueError naming the flag of the first bad field."""
@@ -102,9 +114,11 @@ class Trace:
 
 
 def parameter_values(scenario: Scenario, facts: RobotFacts | None = None) -> dict[str, Value]:
-    """Registry defaults, the robot's nominal model (`facts`, default models/a1.xml), the preset, the overrides."""
+    """Registry defaults, the world, the robot's nominal model (`facts`, default models/a1.xml), the preset, the
+    overrides."""
     facts = facts or default_facts()
-    values = defaults() | facts.nominal_values() | load_preset(scenario.preset) | dict(scenario.overrides)
+    values = (defaults() | load_world(scenario.world) | facts.nominal_values() | load_preset(scenario.preset)
+              | dict(scenario.overrides))
     values["l1.adaptive"] = scenario.controller == "adaptive" and scenario.adaptive_at_s is None
     return values
 
@@ -194,9 +208,12 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     bad scenario or a robot without them.
     """
     scenario.validate()
+    random_world = None
+    if scenario.randomize is not None:  # the drawn values go under the scenario's own overrides
+        scenario, random_world = randomize_scenario(scenario, parameter_values(scenario))
     if robot is None:
-        simulated = MujocoRobot(SimConfig(terrain=scenario.terrain, seed=scenario.seed,
-                                          model_path=scenario.model_path))
+        simulated = MujocoRobot(sim_config(scenario.terrain, scenario.seed, parameter_values(scenario),
+                                           scenario.model_path))
         robot, facts = simulated, simulated.facts
     else:
         facts = robot_facts(scenario.model_path)
@@ -248,7 +265,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         pose = sim.true_pose()
         rpy = rpy_from_rot(quat_to_rot(pose.quat_wxyz))
         if k % GROUND_RAY_EVERY_TICKS == 0:
-            ground_z = sim.ground_height_m(pose.pos_m) if scenario.terrain != "flat" else 0.0
+            ground_z = sim.ground_height_m(pose.pos_m) if scenario.terrain not in FLOOR_TERRAINS else 0.0
         if _fallen(pose, rpy, ground_z):
             fell = True
             break
@@ -275,6 +292,8 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "gait": scenario.gait,
         "terrain": scenario.terrain,
         "model": scenario.model_path or "models/a1.xml",
+        "world": scenario.world,
+        "random_world": random_world.summary() if random_world else None,
         "payload_kg": scenario.payload_kg,
         "duration_s": scenario.duration_s,
         "simulated_s": round(ticks_done * dt, 4),

@@ -119,7 +119,11 @@ def test_a_public_style_a1_loads_as_the_torque_driven_studio_a1(caplog):
     assert "the 13 bodies left without one are drawn by their collision shapes" in warnings[0]
     assert m.body_mass[m.body("trunk").id] == pytest.approx(4.713)
     assert m.body_mass[m.body("RL_foot").id] == pytest.approx(0.06)
-    np.testing.assert_allclose(m.dof_damping[6:], 1.0)
+    # The loader keeps the file's joints (damping 1.0); the simulation gives them its world's (a1studio.sim.world).
+    np.testing.assert_allclose(load_scene(PUBLIC_STYLE).model.dof_damping[6:], 1.0)
+    hips, legs = m.dof_damping[6::3], np.delete(m.dof_damping[6:], np.s_[::3])
+    np.testing.assert_allclose(hips, robot.world.abduction_damping_nms_per_rad)
+    np.testing.assert_allclose(legs, robot.world.joint_damping_nms_per_rad)
 
 
 def test_a_collision_geom_with_a_missing_mesh_is_refused(tmp_path):
@@ -167,6 +171,7 @@ def test_a_file_that_is_not_an_a1_gets_one_line_naming_what_is_missing(tmp_path)
 
 
 @pytest.mark.parametrize("command", [["scenario"], ["serve", "--port", "1"], ["reproduce", "--quick"],
+                                     ["robustness", "--worlds", "1"],
                                      ["bridge", "--sim", "--listen", "tcp/127.0.0.1:1"]],
                          ids=lambda c: c[0])
 def test_every_command_that_takes_a_model_refuses_one_that_is_not_an_a1(command, tmp_path):

@@ -1,1 +1,1 @@
-"""The embedded MuJoCo simulation of the A1: physics, payload, pushes, terrain."""
+"""The embedded MuJoCo simulation of the A1: physics, payload, pushes, terrain, simulated worlds."""

@@ -9,14 +9,15 @@ import sys
 import threading
 from collections.abc import Iterator
 
-from a1studio.params import ParamError, ParamStore, load_preset
+from a1studio.params import ParamError, ParamStore, Value, load_preset
 from a1studio.robot import RobotBackend
 from a1studio.scenario_cli import add_robot_flags, finite_float
 from a1studio.scenarios import warm_up
 from a1studio.session import SPEED_MAX, SPEED_MIN, Session, SessionConfig
-from a1studio.sim.model_flag import add_model_flag
-from a1studio.sim.model_loader import TERRAINS, load_scene, robot_facts
-from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+from a1studio.sim.model_loader import TERRAINS, load_scene
+from a1studio.sim.mujoco_robot import MujocoRobot
+from a1studio.sim.options import add_sim_flags, chosen_world, model_is_an_a1, sim_config
+from a1studio.sim.world import load_world
 from a1studio.ui.app import Studio, StudioConfig
 
 
@@ -45,7 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1)")
     p.add_argument("--port", type=port_number, default=8080, help="port; a taken port moves on to the next")
     p.add_argument("--terrain", choices=tuple(TERRAINS), default="flat")
-    add_model_flag(p, "; with --robot zenoh, what the controller drives and the page draws")
+    add_sim_flags(p, "; with --robot zenoh, what the controller drives and the page draws")
     p.add_argument("--preset", default="iros2021", help="preset name in presets/ or a path to a .toml file")
     p.add_argument("--speed", type=speed_factor, default=1.0, help="simulated seconds per second, 0.25 to 4")
     p.add_argument("--seed", type=int, default=0)
@@ -54,8 +55,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 @contextlib.contextmanager
-def open_robot(args: argparse.Namespace) -> Iterator[RobotBackend]:
-    """The robot the flags name: the embedded simulation or a bridge over zenoh (never armed here)."""
+def open_robot(args: argparse.Namespace, values: dict[str, Value]) -> Iterator[RobotBackend]:
+    """The robot the flags name: the embedded simulation (in the world of the `sim.*` entries of `values`) or a
+    bridge over zenoh (never armed here)."""
     if args.robot == "zenoh":
         from a1studio.link.client import open_zenoh_robot
 
@@ -64,7 +66,7 @@ def open_robot(args: argparse.Namespace) -> Iterator[RobotBackend]:
                               mode=args.zenoh_mode) as robot:
             yield robot
     else:
-        sim_robot = MujocoRobot(SimConfig(terrain=args.terrain, seed=args.seed, model_path=args.model))
+        sim_robot = MujocoRobot(sim_config(args.terrain, args.seed, values, args.model))
         try:
             yield sim_robot
         finally:
@@ -87,22 +89,26 @@ def run(args: argparse.Namespace) -> int:
     except ParamError as err:
         sys.stderr.write(f"a1studio serve: --preset: {err}\n")
         return 2
-    try:
-        robot_facts(args.model)  # a file that is no A1 fails now, before the warm-up
-    except ValueError as err:
-        sys.stderr.write(f"a1studio serve: --model: {err}\n")
+    if not model_is_an_a1("serve", args.model):  # before the warm-up
         return 2
+    if args.robot == "zenoh" and args.world is not None:
+        sys.stderr.write("a1studio serve: --world: a robot over zenoh lives in the bridge's world "
+                         "(a1studio bridge --sim --world ...)\n")
+        return 2
+    world_values = load_world(chosen_world(args))
     sys.stderr.write("a1studio serve: preparing the 1 kHz control path (a first run compiles it, ~20 s)\n")
     warm_up()
     try:
-        with open_robot(args) as robot:
-            # The page draws the robot from its own copy of the model; the facts tell the controller what it drives.
+        with open_robot(args, world_values | preset_values) as robot:
+            # The page draws the robot from its own copy of the model (the bumps of a rough terrain included);
+            # the facts tell the controller what it drives.
             if isinstance(robot, MujocoRobot):
                 model, facts = copy.deepcopy(robot.model), robot.facts
             else:
                 scene = load_scene(args.model, scene_terrain(args, robot))
                 model, facts = scene.model, scene.facts
-            start_values = facts.nominal_values() | preset_values
+            # also the reference for "differs from the preset" in the page
+            start_values = world_values | facts.nominal_values() | preset_values
             session = Session(robot, ParamStore(start_values), SessionConfig(speed=args.speed), facts)
             studio = Studio(session, model, StudioConfig(host=args.host, port=args.port, preset=args.preset),
                             start_values)
