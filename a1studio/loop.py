@@ -13,8 +13,13 @@ timed and counted in exactly one place:
 
 Timing: `controller_s` (the controller's step), `exchange_s` (the robot
 exchange: physics in process, or the round trip to a bridge) and `tick_s`
-(both) keep the last `timing_ticks` ticks [s]. Counters: ticks advanced,
-QP failures and ticks with a saturated joint (controller ticks only).
+(both, plus the recorder's capture) keep the last `timing_ticks` ticks [s].
+Counters: ticks advanced, QP failures and ticks with a saturated joint
+(controller ticks only).
+
+A `recorder` (a1studio.record.recorder.Recorder, None by default) takes
+every tick right after the exchange, at the tick boundary: the loop keeps
+the last operator `command` and the `joint_command` it sent for it.
 
 `Pacer` maps wall time to the simulated time a paced loop should have reached.
 """
@@ -23,11 +28,20 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from a1studio.control.controller import Command, Controller
 from a1studio.robot import JointCommand, RobotBackend, RobotState
+
+
+class TickSink(Protocol):
+    """What takes every tick of a loop (the recorder)."""
+
+    def tick(self, loop: ClosedLoop, armed: bool) -> None:
+        """Capture the tick the loop just advanced (`armed`: the controller drove it, else damping)."""
+        ...
 
 
 class TimingRing:
@@ -45,6 +59,11 @@ class TimingRing:
     def kept(self) -> np.ndarray:
         """The recorded durations [s] still kept (unordered once the ring has wrapped)."""
         return self._values[: min(self.count, len(self._values))]
+
+    @property
+    def last_us(self) -> float:
+        """The latest duration [us] (0 before any)."""
+        return float(self._values[(self.count - 1) % len(self._values)] * 1e6) if self.count else 0.0
 
     def percentile_us(self, q: float) -> float:
         """The q-th percentile [us] of the kept durations (0 before any)."""
@@ -74,6 +93,9 @@ class ClosedLoop:
         self.controller = controller
         self.dt_s = float(robot.dt_s)
         self.state: RobotState = robot.read_state()
+        self.command = Command()
+        self.joint_command = JointCommand.damping(self.state.q_rad)
+        self.recorder: TickSink | None = None
         self.counters = LoopCounters()
         self.controller_s = TimingRing(timing_ticks)
         self.exchange_s = TimingRing(timing_ticks)
@@ -82,29 +104,34 @@ class ClosedLoop:
     def step(self, command: Command) -> RobotState:
         """One controller tick: step the controller on the latest state, exchange, return the new state."""
         t0 = time.perf_counter()
-        joint_command = self.controller.step(self.state, command, self.dt_s)
+        self.command = command
+        self.joint_command = self.controller.step(self.state, command, self.dt_s)
         t1 = time.perf_counter()
-        self.state = self.robot.exchange(joint_command)
+        self.state = self.robot.exchange(self.joint_command)
         t2 = time.perf_counter()
         self.controller_s.add(t1 - t0)
         self.exchange_s.add(t2 - t1)
-        self.tick_s.add(t2 - t0)
         out = self.controller.output
         c = self.counters
         c.ticks += 1
         c.controller_ticks += 1
         c.qp_failures += not out.qp_solved
         c.saturation_ticks += out.saturated_joints > 0
+        if self.recorder is not None:
+            self.recorder.tick(self, True)
+        self.tick_s.add(time.perf_counter() - t0)
         return self.state
 
     def hold(self) -> RobotState:
         """One tick of damping without the controller (q_des = q, kp = 0, small kd), as the bridge holds."""
         t0 = time.perf_counter()
-        self.state = self.robot.exchange(JointCommand.damping(self.state.q_rad))
-        elapsed_s = time.perf_counter() - t0
-        self.exchange_s.add(elapsed_s)
-        self.tick_s.add(elapsed_s)
+        self.joint_command = JointCommand.damping(self.state.q_rad)
+        self.state = self.robot.exchange(self.joint_command)
+        self.exchange_s.add(time.perf_counter() - t0)
         self.counters.ticks += 1
+        if self.recorder is not None:
+            self.recorder.tick(self, False)
+        self.tick_s.add(time.perf_counter() - t0)
         return self.state
 
     def poll(self) -> RobotState:

@@ -28,10 +28,12 @@ overrides, and the JSON reports what it drew (`random_world`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -48,6 +50,9 @@ from a1studio.sim.options import sim_config
 from a1studio.sim.randomize import randomize_scenario
 from a1studio.sim.world import load_world
 from a1studio.sim_extras import Payload, Push, SimExtras, TruePose
+
+if TYPE_CHECKING:
+    from a1studio.record.recorder import RecordConfig, Recorder
 
 CONTROLLERS = ("baseline", "adaptive")
 FALL_HEIGHT_M = 0.12
@@ -97,6 +102,24 @@ class Scenario:
             raise ValueError(f"--payload: expected {payload.lo:g} to {payload.hi:g} kg, got {self.payload_kg}")
         if self.payload_at_s < 0:
             raise ValueError(f"--payload-at: expected seconds >= 0, got {self.payload_at_s}")
+
+    def to_dict(self) -> dict:
+        """The scenario as JSON-ready values (a recording's header keeps it)."""
+        fields = dataclasses.asdict(self)
+        fields["payload_offset_m"] = list(self.payload_offset_m)
+        return fields
+
+    @classmethod
+    def from_dict(cls, fields: dict) -> Scenario:
+        """The scenario of `to_dict` (ValueError naming a field it does not know)."""
+        unknown = sorted(set(fields) - {f.name for f in dataclasses.fields(cls)})
+        if unknown:
+            raise ValueError(f"scenario: unknown field {unknown[0]!r}")
+        values = dict(fields)
+        values["pushes"] = [Push(tuple(p["force_n"]), p["start_s"], p["duration_s"], p.get("point", "center"),
+                                 p.get("wave_hz", 0.0)) for p in fields.get("pushes", [])]
+        values["payload_offset_m"] = tuple(fields.get("payload_offset_m", (0.0, 0.0, 0.0)))
+        return cls(**values)
 
 
 @dataclass
@@ -198,16 +221,20 @@ def _fallen(pose: TruePose, rpy: np.ndarray, ground_z_m: float) -> bool:
 
 
 def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = None,
-                 trace: Trace | None = None, robot: RobotBackend | None = None) -> dict:
+                 trace: Trace | None = None, robot: RobotBackend | None = None,
+                 record: RecordConfig | None = None) -> dict:
     """Run one scenario and return the JSON metrics (see the module docstring).
 
     `robot` defaults to the embedded MuJoCo simulation of `scenario.model_path`;
     any backend whose `sim_extras` are there (payload, pushes, ground truth)
     can stand in, e.g. a zenoh link to a simulated bridge (the controller then
-    drives it as the robot of `scenario.model_path`). Raises ValueError for a
-    bad scenario or a robot without them.
+    drives it as the robot of `scenario.model_path`). With `record`, the run
+    is recorded (a1studio.record; the JSON gains `record`, the writer's summary).
+    Raises ValueError for a bad scenario or a robot without them, RecordError
+    when the recording cannot start.
     """
     scenario.validate()
+    recorded_scenario = scenario.to_dict()
     random_world = None
     if scenario.randomize is not None:  # the drawn values go under the scenario's own overrides
         scenario, random_world = randomize_scenario(scenario, parameter_values(scenario))
@@ -228,8 +255,13 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     command = Command(scenario.vx_mps, scenario.vy_mps, scenario.wz_radps, scenario.height_m, scenario.gait)
     moving = scenario.gait != "stand"  # standing ignores the speed command
     commanded = (scenario.vx_mps * moving, scenario.vy_mps * moving, scenario.wz_radps * moving)
+    recorder = _start_recording(record, recorded_scenario, values, robot) if record is not None else None
+    loop.recorder = recorder
     for push in scenario.pushes:
         sim.add_push(push)
+        if recorder is not None:
+            recorder.input(0, "push", push_fields(push))
+            recorder.event("/events/push", 0, push_event(push))
     payload_on = False
 
     start_pose = sim.true_pose()
@@ -245,39 +277,51 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     fz_totals = np.zeros(ticks)
     fell, ground_z, ticks_done, stopped = False, 0.0, 0, None
     wall_start = time.perf_counter()
-    for k in range(ticks):
-        t = k * dt
-        if not payload_on and scenario.payload_kg > 0 and t >= scenario.payload_at_s:
-            x, y, z = scenario.payload_offset_m
-            sim.set_payload(Payload(scenario.payload_kg, (float(x), float(y), float(z))))
-            payload_on = True
-        if scenario.adaptive_at_s is not None and t >= scenario.adaptive_at_s and not controller.adaptive:
-            controller.set_adaptive(True)
-        try:
-            loop.step(command)
-        except RobotUnavailable as err:  # e.g. a bridge's watchdog stopped a starved controller
-            stopped = str(err)
-            break
-        ticks_done = k + 1
-        out = controller.output
-        fz_totals[k] = out.forces_n[2::3].sum()
+    try:
+        for k in range(ticks):
+            t = k * dt
+            if not payload_on and scenario.payload_kg > 0 and t >= scenario.payload_at_s:
+                x, y, z = scenario.payload_offset_m
+                payload = Payload(scenario.payload_kg, (float(x), float(y), float(z)))
+                sim.set_payload(payload)
+                payload_on = True
+                if recorder is not None:
+                    recorder.input(k, "payload", payload_fields(payload))
+                    recorder.event("/events/payload", k, payload_event(payload))
+            if scenario.adaptive_at_s is not None and t >= scenario.adaptive_at_s and not controller.adaptive:
+                controller.set_adaptive(True)
+                if recorder is not None:
+                    recorder.input(k, "adaptive", {"on": True})
+                    recorder.event("/events/adaptive", k, {"adaptive": True})
+            try:
+                loop.step(command)
+            except RobotUnavailable as err:  # e.g. a bridge's watchdog stopped a starved controller
+                stopped = str(err)
+                break
+            ticks_done = k + 1
+            out = controller.output
+            fz_totals[k] = out.forces_n[2::3].sum()
 
-        pose = sim.true_pose()
-        rpy = rpy_from_rot(quat_to_rot(pose.quat_wxyz))
-        if k % GROUND_RAY_EVERY_TICKS == 0:
-            ground_z = sim.ground_height_m(pose.pos_m) if scenario.terrain not in FLOOR_TERRAINS else 0.0
-        if _fallen(pose, rpy, ground_z):
-            fell = True
-            break
-        z_error = pose.pos_m[2] - ground_z - out.desired_height_m
-        if t + dt >= SETTLE_S:
-            errors.add(z_error, rpy, out.desired_yaw_rad, pose)
-        if trace is not None and k % trace.every == 0:
-            l1 = controller.l1.state
-            trace.rows.append([t, z_error, np.degrees(rpy[1]), np.degrees(rpy[0]), float(out.forces_n[2::3].sum()),
-                               l1.theta_hat[2], l1.theta_hat[3], l1.theta_hat[4], out.u2[2], out.u2[3], out.u2[4]])
-        if progress is not None and k % 500 == 0:
-            progress(t / scenario.duration_s)
+            pose = sim.true_pose()
+            rpy = rpy_from_rot(quat_to_rot(pose.quat_wxyz))
+            if k % GROUND_RAY_EVERY_TICKS == 0:
+                ground_z = sim.ground_height_m(pose.pos_m) if scenario.terrain not in FLOOR_TERRAINS else 0.0
+            if _fallen(pose, rpy, ground_z):
+                fell = True
+                break
+            z_error = pose.pos_m[2] - ground_z - out.desired_height_m
+            if t + dt >= SETTLE_S:
+                errors.add(z_error, rpy, out.desired_yaw_rad, pose)
+            if trace is not None and k % trace.every == 0:
+                l1 = controller.l1.state
+                trace.rows.append([t, z_error, np.degrees(rpy[1]), np.degrees(rpy[0]), float(out.forces_n[2::3].sum()),
+                                   l1.theta_hat[2], l1.theta_hat[3], l1.theta_hat[4], out.u2[2], out.u2[3], out.u2[4]])
+            if progress is not None and k % 500 == 0:
+                progress(t / scenario.duration_s)
+    except BaseException:
+        if recorder is not None:
+            recorder.close({"error": "the run ended with an exception"})
+        raise
     wall_s = time.perf_counter() - wall_start
     if progress is not None:
         progress(1.0)
@@ -287,7 +331,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     end_yaw = float(rpy_from_rot(quat_to_rot(end_pose.quat_wxyz))[2])
     final_n = max(1, int(FINAL_WINDOW_S / dt))
     l1_state = controller.l1.state
-    return {
+    result = {
         "controller": scenario.controller,
         "gait": scenario.gait,
         "terrain": scenario.terrain,
@@ -312,3 +356,45 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "u1_final": [float(x) for x in controller.output.u1],
         "u2_final": [float(x) for x in controller.output.u2],
     }
+    if recorder is not None:
+        result["record"] = recorder.close(dict(result))
+    return result
+
+
+def _start_recording(record: RecordConfig, scenario_fields: dict, values: dict[str, Value],
+                     robot: RobotBackend) -> Recorder:
+    """The recorder of a scenario run (its header holds the scenario as asked, before any randomisation)."""
+    from a1studio.record.header import model_attachments, run_header
+    from a1studio.record.recorder import Recorder
+
+    sim_config = robot.config if isinstance(robot, MujocoRobot) else None
+    header = run_header("scenario", robot.dt_s, robot.kind, values, sim=sim_config,
+                        embedded=isinstance(robot, MujocoRobot), record_every=record.every_ticks,
+                        preset=scenario_fields["preset"], scenario=scenario_fields)
+    recorder = Recorder(record, header, robot.dt_s, model_attachments(sim_config))
+    recorder.command_source = "scenario"
+    return recorder
+
+
+def push_fields(push: Push) -> dict:
+    """A push as the `push` input holds it (`sim_extras.Push` fields)."""
+    return {"force_n": list(push.force_n), "start_s": push.start_s, "duration_s": push.duration_s,
+            "point": push.point, "wave_hz": push.wave_hz}
+
+
+def push_event(push: Push) -> dict:
+    """A push as `/events/push` shows it."""
+    fx, fy, fz = push.force_n
+    return {"force_x_n": fx, "force_y_n": fy, "force_z_n": fz, "start_s": push.start_s,
+            "duration_s": push.duration_s, "point": push.point, "wave_hz": push.wave_hz}
+
+
+def payload_fields(payload: Payload) -> dict:
+    """A payload as the `payload` input holds it."""
+    return {"mass_kg": payload.mass_kg, "offset_m": list(payload.offset_m), "size_m": list(payload.size_m)}
+
+
+def payload_event(payload: Payload) -> dict:
+    """A payload as `/events/payload` shows it."""
+    x, y, z = payload.offset_m
+    return {"mass_kg": payload.mass_kg, "offset_x_m": x, "offset_y_m": y, "offset_z_m": z}
