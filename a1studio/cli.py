@@ -1,4 +1,4 @@
-"""`a1studio` command line: scenario, bench, reproduce, robustness, serve, bridge, status.
+"""`a1studio` command line: scenario, bench, reproduce, robustness, serve, bridge, status, info, resim, replay.
 
 Every sub-command lives in its own module, which adds its parser through a
 `register(subparsers)` function and sets `func` to the handler. Handlers
@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "a1studio.robustness",
     "a1studio.ui.cli",
     "a1studio.link.cli",
+    "a1studio.record.cli",
 )
 
 

@@ -1,8 +1,10 @@
 """Parameter changes between UI threads and the control loop, applied at tick boundaries, all or nothing.
 
-UI threads write into the `ParamStore` (`set`, `update`); the loop calls
+UI threads write into the `ParamStore` (`set`, `update`), each change with
+its source (who: "page", "keyboard", "preset", ...); the loop calls
 `take_change` at a tick boundary and `apply` with what it got: one version
-of the values at once. The controller's part of a change is all or nothing:
+of the values at once (`taken_sources` says who set each value since the
+previous take). The controller's part of a change is all or nothing:
 when the controller refuses it (ValueError), its parameters are put back in
 the store (so the page shows what runs), the refusal is reported, and the
 live groups (operator command, payload, push, simulated world) of the same
@@ -37,30 +39,36 @@ class LiveParams:
         self.applied: dict[str, Value] = store.snapshot()
         self._seen_version = store.version
         self._set_tick = 0
+        self._sources: dict[str, str] = {}  # who set each value since the last take
+        self.taken_sources: dict[str, str] = {}  # ... as of the last take
         self.apply_ticks = 0  # control ticks from the latest change to its application
 
-    def set(self, name: str, value: object, tick: int) -> tuple[Value, bool]:
+    def set(self, name: str, value: object, tick: int, source: str = "api") -> tuple[Value, bool]:
         """Change one parameter (numbers clamped into range, and said so); raises ParamError."""
         with self._lock:
             accepted, clamped = self.store.set(name, value)
             self._set_tick = tick
+            self._sources[spec(name).name] = source
         if clamped:
             s = spec(name)
             self._report("warning", f"{s.label or s.name}: {value} is outside {s.range_text()}; "
                                     f"set to {accepted:g}")
         return accepted, clamped
 
-    def update(self, values: dict[str, Value], tick: int) -> None:
+    def update(self, values: dict[str, Value], tick: int, source: str = "api") -> None:
         """Change several validated parameters in one step (e.g. a preset)."""
         with self._lock:
             self.store.update(values)
             self._set_tick = tick
+            self._sources |= dict.fromkeys(values, source)
 
     def take_change(self, tick: int) -> dict[str, Value] | None:
         """The values of a new version since the last call, or None (loop thread)."""
         with self._lock:
             version, values = self.store.snapshot_if_changed(self._seen_version)
             set_tick = self._set_tick
+            if values is not None:
+                self.taken_sources, self._sources = self._sources, {}
         if values is None:
             return None
         self._seen_version = version

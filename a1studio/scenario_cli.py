@@ -6,13 +6,14 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 
 from a1studio.control.gait import GAITS
 from a1studio.params import ParamError, spec
 from a1studio.progress import show_progress
 from a1studio.scenarios import CONTROLLERS, STAND_HEIGHT_M, Scenario, run_scenario
 from a1studio.sim.model_loader import TERRAINS
-from a1studio.sim.options import add_sim_flags, chosen_world
+from a1studio.sim.options import add_sim_flags, chosen_world, whole_number_from
 from a1studio.sim_extras import Push
 
 
@@ -101,8 +102,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="override one parameter, e.g. pd.kp_z=60 (repeatable)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print only the JSON object (default prints it too)")
+    add_record_flags(p)
     add_robot_flags(p)
     p.set_defaults(func=run)
+
+
+def add_record_flags(parser: argparse.ArgumentParser) -> None:
+    """--record FILE and --record-every N."""
+    parser.add_argument("--record", type=Path, default=None, metavar="FILE",
+                        help="record the run to an MCAP file (a1studio info / replay / resim / export read it)")
+    parser.add_argument("--record-every", type=whole_number_from(1), default=1, metavar="N",
+                        help="with --record: record every N-th tick (default 1: the full control rate)")
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
@@ -118,7 +128,10 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 def run(args: argparse.Namespace) -> int:
     """Run `a1studio scenario` and print its JSON; bad values exit with 2 and one line."""
+    from a1studio.record.recorder import RecordConfig, RecordError
+
     scenario = scenario_from_args(args)
+    record = RecordConfig(args.record, every_ticks=args.record_every) if args.record is not None else None
     try:
         scenario.validate()
         if args.robot == "zenoh":
@@ -130,10 +143,11 @@ def run(args: argparse.Namespace) -> int:
 
             with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=True,
                                   mode=args.zenoh_mode) as robot:
-                result = run_scenario(scenario, progress=None if args.json else _progress, robot=robot)
+                result = run_scenario(scenario, progress=None if args.json else _progress, robot=robot,
+                                      record=record)
         else:
-            result = run_scenario(scenario, progress=None if args.json else _progress)
-    except (ValueError, ParamError) as err:
+            result = run_scenario(scenario, progress=None if args.json else _progress, record=record)
+    except (ValueError, ParamError, RecordError) as err:
         sys.stderr.write(f"a1studio scenario: {err}\n")
         return 2
     if not args.json:

@@ -17,7 +17,12 @@ talks to it through thread-safe entry points:
   disarmed the embedded simulation holds damping and a linked robot is only
   polled;
 - telemetry goes out through a preallocated ring buffer (`Telemetry`), the
-  latest pose for the scene through an immutable `Frame`.
+  latest pose for the scene through an immutable `Frame`;
+- every input the loop takes at a tick boundary is kept with its tick
+  (`log`, a `record.session_log.SessionLog`); `start_recording` /
+  `stop_recording` write the ticks, inputs and events to an MCAP file
+  (a1studio.record), and `replay` re-runs recorded inputs tick by tick
+  (`a1studio resim`).
 
 A failure of the robot I/O (a `LinkError`, a timeout) never ends the loop: it
 is shown once in the page, and the exchange is retried every `retry_s`. When
@@ -37,6 +42,7 @@ import threading
 import time
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -48,11 +54,15 @@ from a1studio.live_params import LiveParams, command_from
 from a1studio.loop import ClosedLoop, Pacer
 from a1studio.messages import MessageLog
 from a1studio.params import ParamStore, Value
+from a1studio.record.session_log import SessionLog
 from a1studio.robot import RobotBackend
 from a1studio.session_views import Frame, SessionStats, make_frame, robot_capabilities, telemetry_values
 from a1studio.sim_controls import SimControls, push_settings
-from a1studio.sim_extras import Push
+from a1studio.sim_extras import Payload, Push
 from a1studio.telemetry import Telemetry
+
+if TYPE_CHECKING:
+    from a1studio.record.recorder import RecordConfig, Recorder
 
 log = logging.getLogger(__name__)
 
@@ -82,6 +92,7 @@ class Session:
         """`facts`: the robot's body as the controller sees it (default: models/a1.xml)."""
         _check_speed(config.speed)
         self.robot, self.params, self.config = robot, params, config
+        self.facts_given = facts is not None  # the controller's body: the given facts, or models/a1.xml
         self.sim = robot.sim_extras
         self.dt_s = float(robot.dt_s)
         self.messages = MessageLog()
@@ -94,8 +105,15 @@ class Session:
         self.link_failures = 0
         self.overruns = 0
         self.live = LiveParams(params, self.messages.add)
+        self.values_at_start = dict(self.live.applied)
+        self.log = SessionLog()
+        self.command_source = "start"  # who set the operator command last
+        self._was_armed: bool | None = None
+        self._link_state: str | None = None
         self.loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(self.live.applied), facts))
         self.controller = self.loop.controller
+        self.messages.listener = lambda m: self.log.event("/events/message", self.tick,
+                                                          {"level": m.level, "text": m.text})
         self.command = command_from(self.live.applied)
         self._actions: queue.SimpleQueue[tuple[str, Callable[[], None]]] = queue.SimpleQueue()
         self._pacer = Pacer(config.speed)
@@ -122,6 +140,7 @@ class Session:
         if self._thread is not None:
             self._thread.join(timeout_s)
             self._thread = None
+        self.stop_recording()
 
     def __enter__(self) -> Session:
         return self.start()
@@ -168,14 +187,14 @@ class Session:
         self.arming.holder_left(holder)
 
     # -- entry points for UI threads ----------------------------------------------
-    def set_param(self, name: str, value: object) -> tuple[Value, bool]:
-        """Change one parameter (applied at the next tick boundary). Numbers out of
+    def set_param(self, name: str, value: object, source: str = "api") -> tuple[Value, bool]:
+        """Change one parameter (applied at the next tick boundary); `source` says who (recorded). Numbers out of
         range are clamped; the result says so. Raises ParamError for bad values."""
-        return self.live.set(name, value, self.tick)
+        return self.live.set(name, value, self.tick, source)
 
-    def update_params(self, values: dict[str, Value]) -> None:
+    def update_params(self, values: dict[str, Value], source: str = "api") -> None:
         """Change several validated parameters in one step (e.g. a preset)."""
-        self.live.update(values, self.tick)
+        self.live.update(values, self.tick, source)
 
     @property
     def param_apply_ticks(self) -> int:
@@ -226,20 +245,63 @@ class Session:
 
     def reset_adaptation(self) -> None:
         """Forget the L1 estimates (theta_hat = 0) at the next tick."""
-        self.post("reset adaptation", self.controller.reset_adaptation)
+        self.post("reset adaptation", self._reset_adaptation)
 
     def set_payload_on(self, on: bool) -> None:
         """Put the payload (the `payload.*` parameters) on the robot or take it off."""
-        def apply() -> None:
-            self.sim_controls.payload_on = bool(on)
-            self.sim_controls.sync_payload(self.live.applied)
-        self.post("payload on/off", apply)
+        self.post("payload on/off", lambda: self._apply_payload_on(bool(on)))
 
     def push(self, direction: str | None = None, force_n: float | None = None, duration_s: float | None = None,
              point: str | None = None) -> None:
         """Push the trunk now; arguments left out come from the `push.*` parameters (ParamError if bad)."""
         force, duration, point = push_settings(self.params.snapshot(), direction, force_n, duration_s, point)
-        self.post("push", lambda: self.sim_controls.push(Push(force, self.loop.state.time_s, duration, point)))
+        self.post("push", lambda: self._apply_push(Push(force, self.loop.state.time_s, duration, point)))
+
+    # -- recording (any thread) -------------------------------------------------------------
+    @property
+    def recorder(self) -> Recorder | None:
+        """The recording in progress, or None."""
+        return self.log.recorder
+
+    def start_recording(self, config: RecordConfig, **header: object) -> Recorder:
+        """Start recording (RecordError if the writer cannot start): the writer process starts in the caller's
+        thread, the loop attaches it at its next tick boundary. `header`: extra run-header fields (the preset).
+        The file holds every input since the session started, so it re-simulates from the session's start."""
+        from a1studio.record.header import model_attachments, session_header
+        from a1studio.record.recorder import Recorder
+
+        if self.log.recorder is not None:
+            raise RuntimeError("already recording (stop the recording first)")
+        inputs_before = list(self.log.inputs)
+        tick = self.tick
+        sim_config = session_sim_config(self.robot, self._link is None)
+        recorder = Recorder(config, session_header(self, config.every_ticks, inputs_before, tick, sim_config, header),
+                            self.dt_s, model_attachments(sim_config), start_tick=tick)
+        recorder.command_source = self.command_source
+
+        def attach() -> None:
+            self.log.attach(recorder, len(inputs_before))
+            self.loop.recorder = recorder
+        self.post("record on", attach)
+        return recorder
+
+    def stop_recording(self, timeout_s: float = 5.0) -> dict | None:
+        """Finish the recording in progress (the loop detaches it at a tick boundary); returns the writer's summary,
+        None when not recording."""
+        detached = threading.Event()
+
+        def detach() -> None:
+            self.loop.recorder = None
+            detached.set()
+        if self.running:
+            self.post("record off", detach)
+            if not detached.wait(timeout_s):
+                detach()
+                time.sleep(0.05)  # a tick in flight finishes its capture
+        else:
+            detach()
+        recorder = self.log.detach()
+        return recorder.close() if recorder is not None else None
 
     def stats(self) -> SessionStats:
         """The status readout now."""
@@ -298,6 +360,7 @@ class Session:
         if self.link_error:
             self.link_error = ""
             self.messages.add("info", "robot link: exchanges work again")
+            self.log.event("/events/link", self.tick, {"state": "working", "text": "exchanges work again"})
 
     def _poll_link(self) -> None:
         """Disarmed over a link: send nothing, keep the latest state (and the scene) fresh."""
@@ -317,6 +380,7 @@ class Session:
         if text != self.link_error:
             log.warning("%s", text, exc_info=err)
             self.messages.add("error", text)
+            self.log.event("/events/link", self.tick, {"state": "failed", "text": text})
         self.link_error = text
         status = self.link_status()
         if status is not None and (status.get("estopped") or status.get("armed") is False):
@@ -324,7 +388,14 @@ class Session:
                                       f"e-stopped {status.get('estopped')})", bool(status.get("estopped")))
 
     def _tick(self) -> None:
-        if self.arming.armed:
+        armed = self.arming.armed
+        if armed != self._was_armed:
+            self._was_armed = armed
+            state = self.arming.state
+            data = {"armed": armed, "estopped": state.estopped, "reason": state.reason}
+            self.log.input(self.tick, "armed", data)
+            self.log.event("/events/arming", self.tick, data)
+        if armed:
             self.loop.step(self.command)
         else:  # embedded and disarmed (a linked robot is polled instead): hold damping, like the bridge
             self.loop.hold()
@@ -335,6 +406,8 @@ class Session:
             self.frame = self._make_frame()
         if tick % 100 == 0:
             self._rtf_samples.append((time.perf_counter(), self.loop.state.time_s))
+            if self._link is not None:
+                self._note_link_state()
 
     def _apply_pending(self) -> None:
         while True:
@@ -357,27 +430,121 @@ class Session:
 
     def _arm_if_requested(self) -> None:
         if self.arming.arm_if_requested():  # the link is armed now: the first command follows at once
+            self.log.input(self.tick, "arm", {})
             self.controller.reset()
             self._pacer.rebase(self.loop.state.time_s)
 
-    def _apply_values(self, values: dict[str, Value]) -> None:
+    def _apply_values(self, values: dict[str, Value], sources: dict[str, str] | None = None) -> None:
+        old, adaptive, payload = self.live.applied, self.controller.adaptive, self.sim_controls.payload_sent
+        sources = self.live.taken_sources if sources is None else sources
         changed = self.live.apply(values, self.controller)
         self.command = command_from(self.live.applied)
         if any(k.startswith("payload.") for k in changed):
             self.sim_controls.sync_payload(self.live.applied)
         if any(k.startswith("sim.") for k in changed):
             self.sim_controls.sync_world(self.live.applied)
+        if not changed:
+            return
+        new = self.live.applied
+        who = {k: sources.get(k, "api") for k in sorted(changed)}
+        self.log.input(self.tick, "params", {"values": {k: new[k] for k in who}, "sources": who})
+        for k, source in who.items():
+            self.log.event("/events/param_change", self.tick, {"name": k, "old": old.get(k), "new": new[k],
+                                                               "source": source})
+        commands = [k for k in who if k.startswith("command.")]
+        if commands:
+            self.command_source = who[commands[-1]]
+            if self.log.recorder is not None:
+                self.log.recorder.command_source = self.command_source
+        self._note_changes(adaptive, payload)
+
+    def _note_changes(self, adaptive: bool, payload: Payload | None) -> None:
+        """Events for what an input changed: the controller switched, the load on the robot changed."""
+        if self.controller.adaptive != adaptive:
+            self.log.event("/events/adaptive", self.tick, {"adaptive": self.controller.adaptive})
+        sent = self.sim_controls.payload_sent
+        if sent is not None and sent != payload:
+            x, y, z = sent.offset_m
+            self.log.event("/events/payload", self.tick, {"mass_kg": sent.mass_kg, "offset_x_m": x,
+                                                          "offset_y_m": y, "offset_z_m": z})
+
+    def _apply_payload_on(self, on: bool) -> None:
+        payload = self.sim_controls.payload_sent
+        self.sim_controls.payload_on = on
+        self.sim_controls.sync_payload(self.live.applied)
+        self.log.input(self.tick, "payload_on", {"on": on})
+        self._note_changes(self.controller.adaptive, payload)
+
+    def _apply_push(self, push: Push) -> None:
+        from a1studio.scenarios import push_event, push_fields
+
+        self.sim_controls.push(push)
+        self.log.input(self.tick, "push", push_fields(push))
+        self.log.event("/events/push", self.tick, push_event(push))
+
+    def _reset_adaptation(self) -> None:
+        self.controller.reset_adaptation()
+        self.log.input(self.tick, "reset_adaptation", {})
+        self.log.event("/events/reset", self.tick, {"what": "adaptation"})
+
+    def _note_link_state(self) -> None:
+        status = self.link_status() or {}
+        state = str(status.get("state"))
+        if state != self._link_state:
+            self._link_state = state
+            self.log.event("/events/link", self.tick, {"state": state, "text": f"link {state}"})
 
     def _request_steps(self, ticks: int) -> None:
         self._steps_requested += max(int(ticks), 0)
 
     def _reset(self) -> None:
+        payload = self.sim_controls.payload_sent
         self.loop.state = self.sim_controls.reset(self.live.applied)
         self.controller.reset()
+        self.log.input(self.tick, "reset", {})
+        self.log.event("/events/reset", self.tick, {"what": "robot"})
+        self._note_changes(self.controller.adaptive, payload)
         self.telemetry.clear()
         self._rtf_samples.clear()
         self._pacer.rebase(self.loop.state.time_s)
         self.frame = self._make_frame()
+
+    # -- re-running recorded inputs (a1studio resim) ------------------------------------------
+    def replay(self, inputs: list[dict], ticks: int) -> None:
+        """Run `ticks` ticks in the caller's thread (the loop thread must not run), taking each recorded input
+        {tick, seq, kind, data} at the boundary before its tick, in order, through the same appliers as the loop."""
+        if self.running:
+            raise RuntimeError("replay: the session's loop thread is running")
+        by_tick: dict[int, list[dict]] = {}
+        for entry in sorted(inputs, key=lambda e: e["seq"]):
+            by_tick.setdefault(int(entry["tick"]), []).append(entry)
+        for k in range(self.tick, self.tick + ticks):
+            self._apply_pending()
+            for entry in by_tick.get(k, []):
+                self._replay_input(entry["kind"], entry["data"])
+            self._tick()
+
+    def _replay_input(self, kind: str, data: dict) -> None:
+        if kind == "params":
+            self._apply_values(self.live.applied | data["values"], data.get("sources", {}))
+        elif kind == "push":
+            force = data["force_n"]
+            self._apply_push(Push((force[0], force[1], force[2]), data["start_s"], data["duration_s"],
+                                  data["point"], data["wave_hz"]))
+        elif kind == "payload_on":
+            self._apply_payload_on(bool(data["on"]))
+        elif kind == "reset":
+            self._reset()
+        elif kind == "reset_adaptation":
+            self._reset_adaptation()
+        elif kind == "arm":
+            self.arming.request_arm(None)
+            self._arm_if_requested()
+        elif kind == "armed":
+            if not data["armed"]:
+                (self.arming.estop if data["estopped"] else self.arming.disarm)(data["reason"])
+        else:
+            raise ValueError(f"replay: unknown input kind {kind!r}")
 
     # -- outputs -----------------------------------------------------------------------
     def _make_frame(self) -> Frame:
@@ -386,6 +553,14 @@ class Session:
 
     def _record(self) -> None:
         self.telemetry.write_fields(telemetry_values(self.controller, self.loop.state, self.command))
+
+
+def session_sim_config(robot: RobotBackend, embedded: bool):
+    """The simulation a session drives, as it was built (None unless it runs in this process)."""
+    from a1studio.sim.mujoco_robot import SimConfig
+
+    config = getattr(robot, "config", None)
+    return config if embedded and isinstance(config, SimConfig) else None
 
 
 def _check_speed(speed: float) -> None:

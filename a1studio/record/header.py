@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 from a1studio.params import Value
 
 if TYPE_CHECKING:
+    from a1studio.session import Session
     from a1studio.sim.mujoco_robot import SimConfig
 
 FORMAT = "a1studio-recording"
@@ -77,3 +78,12 @@ def model_attachments(sim: SimConfig | None) -> tuple[tuple[str, str, bytes], ..
     if sim is None:
         return ()
     return ((MODEL_ATTACHMENT, "application/xml", model_file(sim.model_path).read_bytes()),)
+
+
+def session_header(session: Session, record_every: int, inputs_before: list[dict], start_tick: int,
+                   sim: SimConfig | None, extra: dict) -> dict:
+    """The header of a studio session's recording (source "session")."""
+    return run_header("session", session.dt_s, session.robot.kind, session.values_at_start, sim=sim,
+                      embedded=sim is not None, record_every=record_every, start_tick=start_tick,
+                      inputs_before=inputs_before, facts="model" if session.facts_given else "default",
+                      **extra)

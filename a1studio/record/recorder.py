@@ -115,9 +115,10 @@ class Recorder:
         fill_row(row, tick_parts(loop, armed, self.command_source, self.strings))
         self.ring.publish()
 
-    def input(self, tick: int, kind: str, data: dict) -> None:
-        """A timed input the loop took at the boundary before tick `tick` (see a1studio.record.inputs)."""
-        self._seq += 1
+    def input(self, tick: int, kind: str, data: dict, seq: int | None = None) -> None:
+        """A timed input the loop took at the boundary before tick `tick` (`seq`: its place among the run's inputs;
+        default: the next)."""
+        self._seq = self._seq + 1 if seq is None else int(seq)
         self.event("/inputs", tick, {"seq": self._seq, "kind": kind, "data": data})
 
     def event(self, topic: str, tick: int, data: dict) -> None:
