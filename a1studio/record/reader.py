@@ -135,7 +135,7 @@ class Recording:
         return list(self.header.get("inputs_before", [])) + sorted(recorded, key=lambda m: m["seq"])
 
 
-def _pose_row(message: dict) -> list[float]:
+def _pose_row(message: dict) -> list:
     p, q = message["pose"]["position"], message["pose"]["orientation"]
     return [p["x"], p["y"], p["z"], q["w"], q["x"], q["y"], q["z"]]
 

@@ -26,11 +26,11 @@ class SessionLog:
 
     def input(self, tick: int, kind: str, data: dict) -> None:
         """Keep one input (and record it)."""
-        entry = {"tick": int(tick), "seq": len(self.inputs) + 1, "kind": kind, "data": data}
-        self.inputs.append(entry)
+        seq = len(self.inputs) + 1
+        self.inputs.append({"tick": int(tick), "seq": seq, "kind": kind, "data": data})
         recorder = self.recorder
         if recorder is not None:
-            recorder.input(entry["tick"], kind, data, entry["seq"])
+            recorder.input(int(tick), kind, data, seq)
 
     def event(self, topic: str, tick: int, data: dict) -> None:
         """Record an event (nothing when not recording)."""

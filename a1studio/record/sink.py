@@ -27,17 +27,17 @@ import time
 from dataclasses import dataclass, field
 from multiprocessing import resource_tracker
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import IO, Any
 
 import msgspec
 
 from a1studio.record.channels import (
     CAPTURE_COLUMNS,
-    STRING_COLUMNS,
     EVENT_CHANNELS,
     RESULT_METADATA,
     RUN_METADATA,
     RUN_TOPIC,
+    STRING_COLUMNS,
     TICK_CHANNELS,
     event_schema_json,
     schema_json,
@@ -146,14 +146,14 @@ class _Writer:
                 "bad_rows": self.counts.bad_rows}
 
 
-def write_frame(stream: BinaryIO, message: object) -> None:
+def write_frame(stream: IO[bytes], message: object) -> None:
     """One frame on a pipe: 4-byte little-endian length, then msgpack."""
     data = msgspec.msgpack.encode(message)
     stream.write(len(data).to_bytes(4, "little") + data)
     stream.flush()
 
 
-def read_frame(stream: BinaryIO) -> Any:
+def read_frame(stream: IO[bytes]) -> Any:
     """The next frame's message, or None at the end of the stream."""
     size = stream.read(4)
     if len(size) < 4:
@@ -166,7 +166,7 @@ def _reply(message: list) -> None:
     sys.stdout.flush()
 
 
-def _read_messages(stream: BinaryIO, into: queue.Queue) -> None:
+def _read_messages(stream: IO[bytes], into: queue.Queue) -> None:
     while (message := read_frame(stream)) is not None:
         into.put(message)
     into.put(["close", None])  # the producer went away: finish what there is
@@ -180,7 +180,7 @@ def main() -> None:
     events: queue.Queue = queue.Queue()
     threading.Thread(target=_read_messages, args=(sys.stdin.buffer, events), daemon=True).start()
     ring = TickRing(config.ring_capacity, config.ring_width, name=config.ring_name)
-    resource_tracker.unregister(ring.shm._name, "shared_memory")  # the producer owns the block
+    resource_tracker.unregister(ring.shm._name, "shared_memory")  # type: ignore[attr-defined]  # the producer owns the block
     try:
         writer = _Writer(config)
     except Exception as err:  # a bad path, a taken port: told to the producer in one line
