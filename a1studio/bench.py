@@ -1,4 +1,4 @@
-"""`a1studio bench`: controller, closed-loop, studio and link figures measured in one run.
+"""`a1studio bench`: controller, closed-loop, recorder, studio and link figures measured in one run.
 
 Speed is measured here and written into BENCHMARKS.md, never asserted in
 unit tests. The machine is small and noisy: every figure is a median (or a
@@ -27,7 +27,7 @@ from a1studio.scenarios import warm_up
 from a1studio.sim.mujoco_robot import MujocoRobot
 from a1studio.sim_extras import Payload
 
-SECTIONS = ("controller", "studio", "zenoh")
+SECTIONS = ("controller", "record", "studio", "zenoh")
 
 
 def _closed_loop(adaptive: bool, duration_s: float, record_qp: list | None = None) -> tuple[np.ndarray, float]:
@@ -94,12 +94,14 @@ def _section(module_name: str, log: Callable[[str], None], quick: bool) -> dict:
 
 def run_bench(sections: tuple[str, ...] = SECTIONS, quick: bool = False,
               log: Callable[[str], None] = lambda _: None) -> dict:
-    """Warm up, then measure `sections` (controller, studio, zenoh); returns {figure: value}."""
+    """Warm up, then measure `sections` (controller, record, studio, zenoh); returns {figure: value}."""
     log("warming up (numba compiles the control path on a first run)")
     warm_up()
     figures: dict = {}
     if "controller" in sections:
         figures |= controller_figures(2.0 if quick else 10.0, log)
+    if "record" in sections:
+        figures |= _section("a1studio.record.bench", log, quick)
     if "studio" in sections:
         figures |= _section("a1studio.ui.bench", log, quick)
     if "zenoh" in sections:

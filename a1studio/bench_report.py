@@ -43,6 +43,15 @@ FIGURES: dict[str, Figure] = {
     "closed_loop_rtf": Figure("controller", "headless MuJoCo (1 kHz) + baseline controller, walking with 6 kg: "
                               "real-time factor", "×", goal="≥ 4"),
     "closed_loop_rtf_adaptive": Figure("controller", "the same with the adaptive controller", "×"),
+    "record_overhead_frac": Figure("record", "adaptive walk with 6 kg, recorded at the full control rate: median "
+                                   "tick (controller + exchange + capture) with the recorder / without − 1",
+                                   "", 3, "≤ 0.10"),
+    "record_tick_us_p50": Figure("record", "the median tick with the recorder", "µs"),
+    "record_run_overhead_frac": Figure("record", "wall time of the whole headless run (incl. the final flush) "
+                                       "with / without − 1; the writer runs in its own process", "", 3),
+    "record_writer_cpu_us_per_tick": Figure("record", "the writer process's CPU time per recorded tick (encode + "
+                                            "MCAP write, 12 tick channels)", "µs"),
+    "record_bytes_per_tick": Figure("record", "file size per recorded tick (JSON, zstd chunks)", "B", 0),
     "scene_update_ms_p50": Figure("studio", "one pose update of the whole robot (kinematics, every body, "
                                   "overlays, one flushed message window), p50", "ms", 2, "≤ 1 ms"),
     "scene_update_with_camera_ms_p50": Figure("studio", "the same plus moving the client's following camera, p50",
@@ -55,6 +64,7 @@ FIGURES: dict[str, Figure] = {
                                         "command → receive the state acknowledging it, p99", "ms", 2),
 }
 SECTION_TITLES = {"controller": "Controller (walking with an unknown 6 kg load)",
+                  "record": "Recorder (a1studio.record: MCAP at 1 kHz)",
                   "studio": "Studio (one headless websocket client connected)",
                   "zenoh": "Zenoh link (two processes on 127.0.0.1, peer mode, multicast scouting off)"}
 LIBRARIES = ("numpy", "numba", "osqp", "mujoco", "viser", "eclipse-zenoh")

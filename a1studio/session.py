@@ -140,7 +140,8 @@ class Session:
         if self._thread is not None:
             self._thread.join(timeout_s)
             self._thread = None
-        self.stop_recording()
+        for name in list(self.log.recorders):
+            self.stop_recording(name)
 
     def __enter__(self) -> Session:
         return self.start()
@@ -260,18 +261,19 @@ class Session:
     # -- recording (any thread) -------------------------------------------------------------
     @property
     def recorder(self) -> Recorder | None:
-        """The recording in progress, or None."""
-        return self.log.recorder
+        """The file recording in progress, or None."""
+        return self.log.recorders.get("file")
 
-    def start_recording(self, config: RecordConfig, **header: object) -> Recorder:
-        """Start recording (RecordError if the writer cannot start): the writer process starts in the caller's
-        thread, the loop attaches it at its next tick boundary. `header`: extra run-header fields (the preset).
-        The file holds every input since the session started, so it re-simulates from the session's start."""
+    def start_recording(self, config: RecordConfig, name: str = "file", **header: object) -> Recorder:
+        """Start a recording `name` ("file": the MCAP file, "live": the Foxglove websocket); RecordError if the
+        writer cannot start. The writer process starts in the caller's thread, the loop attaches it at its next
+        tick boundary. `header`: extra run-header fields (the preset). A file holds every input since the session
+        started, so it re-simulates from the session's start."""
         from a1studio.record.header import model_attachments, session_header
         from a1studio.record.recorder import Recorder
 
-        if self.log.recorder is not None:
-            raise RuntimeError("already recording (stop the recording first)")
+        if name in self.log.recorders:
+            raise RuntimeError(f"already recording ({name}): stop that recording first")
         inputs_before = list(self.log.inputs)
         tick = self.tick
         sim_config = session_sim_config(self.robot, self._link is None)
@@ -280,27 +282,30 @@ class Session:
         recorder.command_source = self.command_source
 
         def attach() -> None:
-            self.log.attach(recorder, len(inputs_before))
-            self.loop.recorder = recorder
-        self.post("record on", attach)
+            self.log.attach(name, recorder, len(inputs_before))
+            self.loop.recorder = self.log
+        self.post(f"record {name} on", attach)
         return recorder
 
-    def stop_recording(self, timeout_s: float = 5.0) -> dict | None:
-        """Finish the recording in progress (the loop detaches it at a tick boundary); returns the writer's summary,
-        None when not recording."""
+    def stop_recording(self, name: str = "file", timeout_s: float = 5.0) -> dict | None:
+        """Finish recording `name` (the loop detaches it at a tick boundary); returns the writer's summary, None
+        when not recording."""
         detached = threading.Event()
+        box: list[Recorder | None] = []
 
         def detach() -> None:
-            self.loop.recorder = None
+            box.append(self.log.detach(name))
+            if not self.log.recorders:
+                self.loop.recorder = None
             detached.set()
         if self.running:
-            self.post("record off", detach)
+            self.post(f"record {name} off", detach)
             if not detached.wait(timeout_s):
                 detach()
                 time.sleep(0.05)  # a tick in flight finishes its capture
         else:
             detach()
-        recorder = self.log.detach()
+        recorder = box[0] if box else None
         return recorder.close() if recorder is not None else None
 
     def stats(self) -> SessionStats:
@@ -454,8 +459,7 @@ class Session:
         commands = [k for k in who if k.startswith("command.")]
         if commands:
             self.command_source = who[commands[-1]]
-            if self.log.recorder is not None:
-                self.log.recorder.command_source = self.command_source
+            self.log.set_command_source(self.command_source)
         self._note_changes(adaptive, payload)
 
     def _note_changes(self, adaptive: bool, payload: Payload | None) -> None:

@@ -56,9 +56,9 @@ def test_scenario_recording_opens_with_mcap_and_holds_every_channel(recorded):
                    for c in summary.channels}
         assert schemas["/trunk/pose"] == "foxglove.PoseInFrame" and schemas["/tf"] == "foxglove.FrameTransforms"
         last: dict[str, int] = {}
-        for _, channel, message in reader.iter_messages(log_time_order=False):
-            assert message.log_time > last.get(channel.topic, -1), channel.topic
-            last[channel.topic] = message.log_time
+        for _, mcap_channel, message in reader.iter_messages(log_time_order=False):
+            assert message.log_time > last.get(mcap_channel.topic, -1), mcap_channel.topic
+            last[mcap_channel.topic] = message.log_time
         pose = next(m for _, c, m in reader.iter_messages(topics=["/trunk/pose"]))
         pose_json = json.loads(pose.data)
         assert pose_json["frame_id"] == "world" and 0.2 < pose_json["pose"]["position"]["z"] < 0.35

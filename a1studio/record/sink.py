@@ -143,7 +143,7 @@ class _Writer:
         if self.server is not None:
             self.server.stop()
         return {"ticks": self.counts.ticks, "events": dict(self.counts.messages), "parts": self.counts.parts,
-                "bad_rows": self.counts.bad_rows}
+                "bad_rows": self.counts.bad_rows, "writer_cpu_s": time.process_time()}
 
 
 def write_frame(stream: IO[bytes], message: object) -> None:

@@ -19,18 +19,18 @@ class Action:
 
 
 def _stop(session: Session) -> None:
-    session.update_params({"command.vx_mps": 0.0, "command.vy_mps": 0.0, "command.wz_radps": 0.0})
+    session.update_params({"command.vx_mps": 0.0, "command.vy_mps": 0.0, "command.wz_radps": 0.0}, "page")
 
 
 def stand_up(session: Session) -> None:
     """Command the standing height."""
-    session.set_param("command.height_m", spec("command.height_m").default)
+    session.set_param("command.height_m", spec("command.height_m").default, "page")
 
 
 def sit_down(session: Session) -> None:
     """Stand still at the lowest height."""
     session.update_params({"command.gait": "stand", "command.vx_mps": 0.0, "command.vy_mps": 0.0,
-                           "command.wz_radps": 0.0, "command.height_m": spec("command.height_m").lo})
+                           "command.wz_radps": 0.0, "command.height_m": spec("command.height_m").lo}, "page")
 
 
 ACTIONS: dict[str, Action] = {

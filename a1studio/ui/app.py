@@ -41,6 +41,7 @@ from a1studio.ui.panel_spec import (
 from a1studio.ui.plots import Plots
 from a1studio.ui.presets import PresetsBlock
 from a1studio.ui.push import PushPresetsBlock
+from a1studio.ui.record_panel import RecordingBlock, RecordingSettings
 from a1studio.ui.robot_link import RobotLinkBlock
 from a1studio.ui.scene import CAMERA_OFFSET_M, StudioScene
 from a1studio.ui.status import MessagesBlock, StatusBlock, build_simulation
@@ -49,7 +50,7 @@ from a1studio.ui.widgets import Guard, ParamBinder
 log = logging.getLogger(__name__)
 
 BLOCKS = {"status", "messages", "simulation", "joystick", "payload_toggle", "push_presets", "plots", "presets",
-          "overlays", "robot_link"}
+          "overlays", "robot_link", "recording"}
 
 
 class Updatable(Protocol):
@@ -72,6 +73,7 @@ class StudioConfig:
     panels_dir: Path = PANELS_DIR
     presets_dir: Path = PRESETS_DIR
     preset: str | None = None  # the loaded preset, the reference for "differences"
+    recording: RecordingSettings | None = None  # the sessions folder of the Recording block; None: not offered
 
 
 class Studio:
@@ -169,6 +171,11 @@ class Studio:
         elif block == "robot_link":
             self.robot_link = RobotLinkBlock(gui, session, guard)
             self._status.append(self.robot_link)
+        elif block == "recording":
+            if self.config.recording is None:
+                gui.add_markdown("_Recording is off (`a1studio serve --no-record`)._")
+            else:
+                self._status.append(RecordingBlock(gui, session, guard, self.config.recording))
         elif block == "overlays":
             overlays = self.scene.overlays
             grf = gui.add_checkbox("Ground reaction forces", initial_value=overlays.grf)

@@ -8,8 +8,11 @@ import copy
 import sys
 import threading
 from collections.abc import Iterator
+from pathlib import Path
 
 from a1studio.params import ParamError, ParamStore, Value, load_preset
+from a1studio.record.recorder import RecordConfig, RecordError
+from a1studio.record.sessions import MIB, SessionsFolder, default_sessions_dir
 from a1studio.robot import RobotBackend
 from a1studio.scenario_cli import add_robot_flags, finite_float
 from a1studio.scenarios import warm_up
@@ -19,6 +22,7 @@ from a1studio.sim.mujoco_robot import MujocoRobot
 from a1studio.sim.options import add_sim_flags, chosen_world, model_is_an_a1, sim_config
 from a1studio.sim.world import load_world
 from a1studio.ui.app import Studio, StudioConfig
+from a1studio.ui.record_panel import RecordingSettings, start_session_recording
 
 
 def port_number(text: str) -> int:
@@ -51,7 +55,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--speed", type=speed_factor, default=1.0, help="simulated seconds per second, 0.25 to 4")
     p.add_argument("--seed", type=int, default=0)
     add_robot_flags(p)
+    add_studio_record_flags(p)
     p.set_defaults(func=run)
+
+
+def add_studio_record_flags(parser: argparse.ArgumentParser) -> None:
+    """Recording on by default into the sessions folder; the live Foxglove websocket."""
+    from a1studio.record.sessions import default_sessions_dir
+    from a1studio.sim.options import whole_number_from
+
+    parser.add_argument("--no-record", action="store_true", help="do not record the session (the page's Record "
+                        "button is then not offered)")
+    parser.add_argument("--sessions-dir", type=Path, default=None, metavar="DIR",
+                        help=f"where sessions are recorded (default {default_sessions_dir()})")
+    parser.add_argument("--sessions-cap-mb", type=float, default=2048.0, metavar="MB",
+                        help="the folder's size cap: the oldest recordings go first (default 2048)")
+    parser.add_argument("--sessions-file-mb", type=float, default=256.0, metavar="MB",
+                        help="a recording rotates into its next part at this size (default 256)")
+    parser.add_argument("--record-every", type=whole_number_from(1), default=5, metavar="N",
+                        help="record every N-th control tick (default 5: 200 Hz; 1: the full rate)")
+    parser.add_argument("--foxglove", type=port_number, nargs="?", const=8765, default=None, metavar="PORT",
+                        help="stream the recorded channels live to Foxglove on ws://HOST:PORT (default 8765)")
 
 
 @contextlib.contextmanager
@@ -82,6 +106,28 @@ def scene_terrain(args: argparse.Namespace, robot: RobotBackend) -> str:
     return str(robot.info.get("terrain", "flat"))
 
 
+def studio_recording(args: argparse.Namespace) -> RecordingSettings | None:
+    """The sessions folder and rate the flags ask for (None with --no-record); ValueError for bad sizes."""
+    if args.no_record:
+        return None
+    folder = SessionsFolder(args.sessions_dir or default_sessions_dir(), int(args.sessions_cap_mb * MIB),
+                            int(args.sessions_file_mb * MIB))
+    folder.validate()
+    return RecordingSettings(folder, args.record_every, header={"preset": args.preset})
+
+
+def start_recordings(session: Session, recording: RecordingSettings | None, args: argparse.Namespace) -> None:
+    """Record the session from its start (unless --no-record) and serve it live to Foxglove (--foxglove)."""
+    if recording is not None:
+        recording.folder.enforce_cap()
+        path = start_session_recording(session, recording)
+        print(f"Recording this session to {path}", flush=True)
+    if args.foxglove is not None:
+        live = session.start_recording(RecordConfig(None, every_ticks=args.record_every, foxglove_port=args.foxglove,
+                                                    foxglove_host=args.host), name="live", preset=args.preset)
+        print(f"Foxglove: open ws://{args.host}:{live.foxglove_port}", flush=True)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run `a1studio serve` until Ctrl-C."""
     try:
@@ -110,16 +156,18 @@ def run(args: argparse.Namespace) -> int:
             # also the reference for "differs from the preset" in the page
             start_values = world_values | facts.nominal_values() | preset_values
             session = Session(robot, ParamStore(start_values), SessionConfig(speed=args.speed), facts)
-            studio = Studio(session, model, StudioConfig(host=args.host, port=args.port, preset=args.preset),
-                            start_values)
-            session.start()
+            recording = studio_recording(args)
+            studio = Studio(session, model, StudioConfig(host=args.host, port=args.port, preset=args.preset,
+                                                         recording=recording), start_values)
             try:
+                start_recordings(session, recording, args)
+                session.start()
                 print(f"A1 Studio on {studio.url}  (robot: {robot.kind}; Ctrl-C to stop)", flush=True)
                 threading.Event().wait()
             finally:
                 session.stop()
                 studio.close()
-    except (OSError, ValueError) as err:
+    except (OSError, ValueError, RecordError) as err:
         sys.stderr.write(f"a1studio serve: {err}\n")
         return 2
     return 0

@@ -61,25 +61,25 @@ class DriveInput:
         if current * sign < 0:
             current = 0.0
         step = self.config.key_step_fraction * spec(name).hi
-        self._set(axis, current + sign * step, now_s)
+        self._set(axis, current + sign * step, now_s, "keyboard")
 
     def pad(self, axis: str, sign: int, now_s: float | None = None) -> None:
         """A pad button is held: command a fixed fraction of the limit."""
-        self._set(axis, sign * self.config.pad_fraction * spec(AXIS_PARAMS[axis]).hi, now_s)
+        self._set(axis, sign * self.config.pad_fraction * spec(AXIS_PARAMS[axis]).hi, now_s, "pad")
 
     def stop(self) -> None:
         """Zero the speed command and drop any held key or button."""
         with self._lock:
             self._last_input_s.clear()
-        self.session.update_params({name: 0.0 for name in AXIS_PARAMS.values()})
+        self.session.update_params({name: 0.0 for name in AXIS_PARAMS.values()}, "page")
 
-    def _set(self, axis: str, value: float, now_s: float | None) -> None:
+    def _set(self, axis: str, value: float, now_s: float | None, source: str) -> None:
         with self._lock:
             self._last_input_s[axis] = time.monotonic() if now_s is None else now_s
         if value != 0.0 and self.session.params["command.gait"] == "stand":
-            self.session.set_param("command.gait", "walk")
+            self.session.set_param("command.gait", "walk", source)
         self.session.set_param(AXIS_PARAMS[axis], max(min(value, spec(AXIS_PARAMS[axis]).hi),
-                                                      spec(AXIS_PARAMS[axis]).lo))
+                                                      spec(AXIS_PARAMS[axis]).lo), source)
 
     def tick(self, now_s: float | None = None) -> None:
         """Decay axes whose last input is older than `hold_s`; call it 20-60 times a second."""
@@ -94,7 +94,7 @@ class DriveInput:
             drop = spec(name).hi * dt / self.config.decay_s
             value = 0.0 if abs(current) <= drop else current - drop * (1 if current > 0 else -1)
             if value != current:
-                self.session.set_param(name, value)
+                self.session.set_param(name, value, "decay")
             if value == 0.0:
                 with self._lock:
                     self._last_input_s.pop(axis, None)

@@ -47,7 +47,7 @@ class PresetsBlock:
         except ParamError as err:
             self.session.messages.add("error", f"preset not loaded, nothing changed: {err}")
             return
-        self.session.update_params(values)
+        self.session.update_params(values, "preset")
         self.loaded, self.reference = name, defaults() | values
         self.session.messages.add("info", f"preset {name!r} loaded ({len(values)} values)")
 

@@ -76,7 +76,7 @@ class ParamBinder:
             handle = gui.add_dropdown(label, s.choices, initial_value=str(value), hint=hint or None)
         elif widget == "buttons":
             handle = gui.add_button_group(label, s.choices, hint=hint or None)
-            handle.on_click(self.guard(label, lambda event: self.session.set_param(name, event.target.value)))
+            handle.on_click(self.guard(label, lambda event: self.session.set_param(name, event.target.value, "page")))
             return handle
         else:
             raise ValueError(f"unknown widget {widget!r}")
@@ -90,7 +90,7 @@ class ParamBinder:
         value = event.target.value
         if self.session.params[name] == value:
             return
-        accepted, clamped = self.session.set_param(name, value)
+        accepted, clamped = self.session.set_param(name, value, "page")
         if clamped:
             event.target.value = accepted
 
