@@ -6,14 +6,14 @@ import argparse
 import json
 import math
 import sys
-from pathlib import Path
 
 from a1studio.control.gait import GAITS
 from a1studio.params import ParamError, spec
 from a1studio.progress import show_progress
+from a1studio.record.cli import add_record_flags
 from a1studio.scenarios import CONTROLLERS, STAND_HEIGHT_M, Scenario, run_scenario
 from a1studio.sim.model_loader import TERRAINS
-from a1studio.sim.options import add_sim_flags, chosen_world, whole_number_from
+from a1studio.sim.options import add_sim_flags, chosen_world
 from a1studio.sim_extras import Push
 
 
@@ -105,14 +105,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_record_flags(p)
     add_robot_flags(p)
     p.set_defaults(func=run)
-
-
-def add_record_flags(parser: argparse.ArgumentParser) -> None:
-    """--record FILE and --record-every N."""
-    parser.add_argument("--record", type=Path, default=None, metavar="FILE",
-                        help="record the run to an MCAP file (a1studio info / replay / resim / export read it)")
-    parser.add_argument("--record-every", type=whole_number_from(1), default=1, metavar="N",
-                        help="with --record: record every N-th tick (default 1: the full control rate)")
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:

@@ -24,8 +24,11 @@ import time
 import zenoh
 
 from a1studio.link import protocol as p
+from a1studio.link.bridge_record import RecordingBridge
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.safety import SafetyConfig
+from a1studio.record.cli import add_record_flags
+from a1studio.record.recorder import RecordConfig, Recorder, RecordError
 from a1studio.sim.model_loader import TERRAINS
 from a1studio.sim.options import add_sim_flags, chosen_world, sim_config
 
@@ -70,6 +73,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     b.add_argument("--passive-after-ms", type=float, default=SafetyConfig.passive_after_ms,
                    help="damping this long without a command -> passive [ms]")
     _link_flags(b, [DEFAULT_ENDPOINT])
+    add_record_flags(b)
     b.set_defaults(func=run_bridge)
 
     s = subparsers.add_parser("status", help="print a bridge's status (mode, command age, trips, rejections)")
@@ -141,8 +145,9 @@ def run_bridge(args: argparse.Namespace) -> int:
             from a1studio.link.hardware import HardwarePlant
 
             plant = HardwarePlant.open(live=args.live)
-        bridge = Bridge(plant, config)
-    except (ValueError, ImportError) as err:
+        recorder = bridge_recorder(args, plant, config)
+        bridge = Bridge(plant, config) if recorder is None else RecordingBridge(plant, config, recorder)
+    except (ValueError, ImportError, RecordError) as err:
         return _fail("bridge", str(err))
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -158,7 +163,23 @@ def run_bridge(args: argparse.Namespace) -> int:
         return _fail("bridge", str(err), 1)
     finally:
         plant.close()
+        if recorder is not None:
+            recorder.close()
     return 0
+
+
+def bridge_recorder(args: argparse.Namespace, plant, config) -> Recorder | None:
+    """The recorder of `bridge --record FILE` (None without it)."""
+    if args.record is None:
+        return None
+    from a1studio.link.bridge import SimPlant
+    from a1studio.record.header import model_attachments, run_header
+
+    sim = plant.robot.config if isinstance(plant, SimPlant) else None
+    header = run_header("bridge", plant.dt_s, plant.kind, {}, sim=sim, embedded=False, record_every=args.record_every,
+                        robot_id=config.robot_id, state_hz=config.state_hz, pace=config.pace)
+    return Recorder(RecordConfig(args.record, every_ticks=args.record_every), header, plant.dt_s,
+                    model_attachments(sim))
 
 
 def _session(args: argparse.Namespace) -> zenoh.Session:

@@ -69,6 +69,15 @@ def tick_parts(loop: ClosedLoop, armed: bool, source: str, strings: StringTable)
             l1.forces_hat_n, out.b_desired]
 
 
+def parts_from(fields: dict[str, object]) -> list:
+    """Row parts from {field: value} (`CAPTURE_FIELDS` names; a field left out is NaN): for a recorder that is not
+    a control loop (the bridge), where speed matters less than saying what it does not know."""
+    unknown = set(fields) - {name for name, _ in CAPTURE_FIELDS}
+    if unknown:
+        raise KeyError(f"recorder: unknown capture fields {sorted(unknown)}")
+    return [fields.get(name, np.full(size, np.nan)) for (name, _), size in zip(CAPTURE_FIELDS, _SIZES, strict=True)]
+
+
 def fill_row(row: np.ndarray, parts: list) -> None:
     """Write `parts` into `row` (checked once against the schema's sizes on a mismatch)."""
     try:

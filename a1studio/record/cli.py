@@ -58,6 +58,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     v.set_defaults(func=run_replay)
 
 
+def add_record_flags(parser: argparse.ArgumentParser) -> None:
+    """--record FILE and --record-every N (scenario, bridge)."""
+    from a1studio.sim.options import whole_number_from
+
+    parser.add_argument("--record", type=Path, default=None, metavar="FILE",
+                        help="record the run to an MCAP file (a1studio info / replay / resim / export read it)")
+    parser.add_argument("--record-every", type=whole_number_from(1), default=1, metavar="N",
+                        help="with --record: record every N-th tick (default 1: the full control rate)")
+
+
 def _fail(command: str, err: Exception) -> int:
     sys.stderr.write(f"a1studio {command}: {err}\n")
     return 2

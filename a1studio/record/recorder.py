@@ -115,6 +115,16 @@ class Recorder:
         fill_row(row, tick_parts(loop, armed, self.command_source, self.strings))
         self.ring.publish()
 
+    def write_parts(self, tick: int, parts: list) -> None:
+        """Record one row given as parts in `CAPTURE_FIELDS` order (`capture.parts_from`), every `every_ticks`-th
+        tick: for what is not a control loop (the bridge)."""
+        if tick % self.every:
+            return
+        row = self.ring.slot()
+        if row is not None:
+            fill_row(row, parts)
+            self.ring.publish()
+
     def input(self, tick: int, kind: str, data: dict, seq: int | None = None) -> None:
         """A timed input the loop took at the boundary before tick `tick` (`seq`: its place among the run's inputs;
         default: the next)."""
