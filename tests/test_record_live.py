@@ -83,7 +83,10 @@ def serving(argv: list[str], line_prefix: str, timeout_s: float = 180.0) -> Iter
     """Start `argv` and wait for a stdout line starting with `line_prefix` (other lines come first)."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     lines: queue.Queue[str] = queue.Queue()
-    threading.Thread(target=lambda: [lines.put(line) for line in proc.stdout or ()], daemon=True).start()
+    def forward() -> None:
+        for line in proc.stdout or ():
+            lines.put(line)
+    threading.Thread(target=forward, daemon=True).start()
     try:
         deadline = time.monotonic() + timeout_s
         while True:

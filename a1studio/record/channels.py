@@ -141,8 +141,8 @@ TICK_CHANNELS: tuple[TickChannel, ...] = (
                 + ("desired_yaw_rad",), "world -> trunk, trunk_estimated, trunk_desired", FRAME_TRANSFORMS),
     TickChannel("/trunk/state", _cols("true_linvel", "true_angvel", "est_vel", "desired_pos")
                 + ("desired_yaw_rad", "desired_height_m", "est_height_m"),
-                "true velocities (world; on a real robot the estimate), the estimated velocity, the desired trunk position, yaw and height above the "
-                "ground, the estimated height"),
+                "true velocities (world; on a real robot the estimate), the estimated velocity, the desired "
+                "trunk position, yaw and height above the ground, the estimated height"),
     TickChannel("/joints/state", _cols("q", "dq", "tau_est"), "joint angles, rates and the motors' torques"),
     TickChannel("/joints/command", _cols("q_des", "dq_des", "kp", "kd", "tau_ff", "tau_req")
                 + ("saturated_joints",),

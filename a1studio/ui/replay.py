@@ -21,6 +21,7 @@ import math
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -139,7 +140,7 @@ class ReplayPlot:
         series += [Series(label=f"A {label}" if compare else label, stroke=COLORS[i % len(COLORS)], width=1.5)
                    for i, label in enumerate(labels)]
         if compare:
-            series += [Series(label=f"B {label}", stroke=COLORS[i % len(COLORS)], width=1.5, dash=[6, 4])
+            series += [Series(label=f"B {label}", stroke=COLORS[i % len(COLORS)], width=1.5, dash=(6.0, 4.0))
                        for i, label in enumerate(labels)]
         self.compare = compare
         self.handle = gui.add_uplot(data=tuple(np.zeros(2) for _ in series), series=tuple(series),
@@ -193,7 +194,7 @@ class Replay:
             for label, attr in (("Ground reaction forces", "grf"), ("Desired trunk frame", "desired_frame"),
                                 ("Footholds", "footholds")):
                 box = gui.add_checkbox(label, initial_value=getattr(overlays, attr))
-                box.on_update(lambda e, attr=attr: (setattr(overlays, attr, e.target.value), self.show(force=True)))
+                box.on_update(self._overlay_toggle(attr))
         with gui.add_folder("Plots", expand_by_default=True):
             self.plots = [ReplayPlot(gui, spec, b is not None) for spec in PLOTS]
         self.show(force=True)
@@ -208,6 +209,13 @@ class Replay:
     def url(self) -> str:
         """The page's address."""
         return f"http://{self.host}:{self.server.get_port()}"
+
+    def _overlay_toggle(self, attr: str) -> Callable[[viser.GuiEvent], None]:
+        """The handler of one overlay's checkbox: show or hide it and redraw."""
+        def toggle(event: viser.GuiEvent) -> None:
+            setattr(self.scene.overlays, attr, bool(event.target.value))
+            self.show(force=True)
+        return toggle
 
     def _scrub(self, event: viser.GuiEvent) -> None:
         if event.client is None:  # our own assignment while playing
@@ -254,7 +262,7 @@ class Replay:
                     ended = False
             last = now
             if self.playing:
-                self.slider.value = self.t_s
+                self.slider.value = self.t_s  # type: ignore[misc]  # viser's setter is apart from its getter
                 self.show()
                 if ended:
                     self.set_playing(False)
