@@ -18,6 +18,8 @@ COMMAND_MODULES = (
     "a1studio.reproduce",
     "a1studio.ui.cli",
     "a1studio.link.cli",
+    "a1studio.link.calibrate",
+    "a1studio.link.fake_a1",
 )
 
 

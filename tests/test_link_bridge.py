@@ -189,7 +189,7 @@ def test_bad_commands_are_rejected_and_counted_while_the_robot_stands():
             assert commander.error is None
         assert proc.poll() is None, "the bridge died"
         assert after.rejected == dict.fromkeys(p.REJECT_CAUSES, 0) | dict.fromkeys(bad, 1)
-        assert after.mode == p.MODE_ACTIVE and after.stale_trips == 0 and after.liveliness_trips == 0
+        assert after.mode == p.MODE_ACTIVE and after.trips["stale"] == 0 and after.trips["liveliness"] == 0
         assert abs(trunk_height_m(r) - height_before) < 0.01
         np.testing.assert_allclose(r.read_state().q_rad, STAND_Q_RAD, atol=0.15)
 
@@ -205,8 +205,7 @@ def test_estop_from_the_cli_latches_until_rearmed():
             commander.thread.join(timeout=5)
         assert isinstance(commander.error, LinkError) and "not accepting" in str(commander.error)
         height_at_stop = trunk_height_m(r)
-        tall = JointCommand(q_des_rad=np.tile([0.0, 0.3, -0.95], 4), kp_nm_per_rad=np.full(12, 150.0),
-                            kd_nms_per_rad=np.full(12, 3.0))
+        tall = stand_command()  # from the sunk pose: the bridge's ramp stands it up level
         for _ in range(3):
             with pytest.raises(LinkError, match="e-stopped True"):
                 r.exchange(tall)
@@ -256,8 +255,8 @@ def scenario_args(duration_s: float) -> list[str]:
 def skip_if_starved(status: p.StatusMsg, what: str) -> None:
     """A real-time loop on a shared 2-core machine can be starved of CPU; the watchdog then trips, as
     designed. That says nothing about the link, so the real-time variants stop there (lockstep always runs)."""
-    if status.stale_trips or status.overruns:
-        pytest.skip(f"{what}: the machine starved the real-time loop ({status.stale_trips} stale trips, "
+    if status.trips["stale"] or status.overruns:
+        pytest.skip(f"{what}: the machine starved the real-time loop ({status.trips['stale']} stale trips, "
                     f"{status.overruns} bridge overruns)")
 
 
@@ -275,7 +274,7 @@ def test_adaptive_walks_6kg_over_zenoh_like_in_process(pace):
         skip_if_starved(after, "real-time walk")
     assert out.returncode == 0, out.stderr
     assert not remote["fell"] and remote["simulated_s"] == pytest.approx(10.0)
-    assert after.rejected == dict.fromkeys(p.REJECT_CAUSES, 0) and after.liveliness_trips == 0
+    assert after.rejected == dict.fromkeys(p.REJECT_CAUSES, 0) and after.trips["liveliness"] == 0
     local = run_scenario(Scenario(controller="adaptive", gait="walk", vx_mps=0.1, payload_kg=6.0, duration_s=10.0))
     assert remote["forward_m"] > 0.5
     # Lockstep removes scheduling from the comparison: the issue's 1.5x. In real time the 2-core machine's
@@ -295,7 +294,7 @@ def test_sigkill_of_the_controller_damps_within_100_ms_and_the_robot_settles(pac
                                 preexec_fn=real_time_priority)
         try:
             walking = obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > 1000
-                                      or s.stale_trips > 0 or ctrl.poll() is not None, timeout_s=60.0)
+                                      or s.trips["stale"] > 0 or ctrl.poll() is not None, timeout_s=60.0)
             if pace == "realtime":
                 skip_if_starved(walking, "real-time walk before the kill")
             assert walking.mode == p.MODE_ACTIVE and walking.controller_alive, walking
@@ -309,10 +308,10 @@ def test_sigkill_of_the_controller_damps_within_100_ms_and_the_robot_settles(pac
                 ctrl.wait(timeout=5)
         tripped = obs.wait_status(lambda s: s.mode != p.MODE_ACTIVE, timeout_s=2.0)
         assert tripped.mode == p.MODE_DAMPING and not tripped.armed
-        assert tripped.last_trip == "liveliness" and tripped.liveliness_trips == 1
+        assert tripped.last_trip == "liveliness" and tripped.trips["liveliness"] == 1
         assert tripped.last_trip_cmd_age_ms <= 100.0
         settled = obs.wait_status(lambda s: s.mode == p.MODE_PASSIVE, timeout_s=5.0)
-        assert settled.stale_trips == 0  # the liveliness loss got there first
+        assert settled.trips["stale"] == 0  # the liveliness loss got there first
         time.sleep(0.5)  # let it come to rest on the ground
         with obs.cond:
             truth = obs.truth

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from a1studio.link import protocol as p
+from a1studio.link.remote import RemoteState
 from a1studio.robot import JointCommand, RobotState
 
 
@@ -27,13 +28,32 @@ def a_command() -> JointCommand:
 
 def test_state_round_trip_is_exact_to_float32():
     state = a_state()
-    data = p.pack_state(7, state, last_cmd_seq=41)
-    assert len(data) == p.HEADER.size + 8 + 8 + 8 + 50 * 4 == 236
+    data = p.pack_state(7, state, last_cmd_seq=41, robot_tick=2**32 - 5, foot_raw=(-3, 140, 900, 32767))
+    assert len(data) == p.HEADER.size + 8 + 8 + 8 + 4 + 1 + 50 * 4 + 4 * 2 == 249
     msg = p.unpack_state(data)
     assert (msg.seq, msg.last_cmd_seq, msg.state.tick, msg.state.time_s) == (7, 41, 1234, 1.234)
+    assert (msg.robot_tick, msg.feet_calibrated, msg.foot_raw) == (2**32 - 5, True, (-3, 140, 900, 32767))
     for name in ("q_rad", "dq_radps", "tau_est_nm", "quat_wxyz", "gyro_radps", "acc_mps2", "foot_force_n"):
         expected = getattr(state, name).astype(np.float32).astype(float)
         np.testing.assert_array_equal(getattr(msg.state, name), expected, err_msg=name)
+
+
+def test_uncalibrated_feet_travel_as_nan_and_nowhere_else():
+    state = a_state()
+    state.foot_force_n[:] = math.nan
+    msg = p.unpack_state(p.pack_state(1, state, 0, feet_calibrated=False, foot_raw=(1, 2, 3, 4)))
+    assert not msg.feet_calibrated and np.isnan(msg.state.foot_force_n).all() and msg.foot_raw == (1, 2, 3, 4)
+    assert cause_of(p.pack_state(1, state, 0, feet_calibrated=True), p.unpack_state) == "non_finite"
+    state.gyro_radps[1] = math.nan
+    assert cause_of(p.pack_state(1, state, 0, feet_calibrated=False), p.unpack_state) == "non_finite"
+
+
+def test_remote_round_trip():
+    remote = RemoteState(frozenset({"L2", "B", "up"}), lx=0.5, ly=-1.0, rx=0.25, ry=0.0, l2=0.75)
+    msg = p.unpack_remote(p.pack_remote(9, 123456, remote))
+    assert (msg.seq, msg.robot_tick, msg.remote) == (9, 123456, remote)
+    nan = RemoteState(lx=math.nan)
+    assert cause_of(p.pack_remote(1, 0, nan), p.unpack_remote) == "non_finite"
 
 
 def test_command_round_trip_keeps_fields_apart():
@@ -55,14 +75,23 @@ def test_layout_is_little_endian_header_first():
 
 def test_status_round_trip_with_counters():
     rejected = {cause: i + 1 for i, cause in enumerate(p.REJECT_CAUSES)}
-    status = p.StatusMsg(seq=3, mode=p.MODE_ACTIVE, armed=True, estopped=False, controller_alive=True, tick=10,
-                         last_cmd_seq=9, cmd_age_ms=1.5, accepted=100, clipped=2, stale_trips=1, liveliness_trips=4,
-                         overruns=5, rejected=rejected, last_trip="liveliness", last_trip_cmd_age_ms=3.25)
+    trips = {cause: 10 + i for i, cause in enumerate(p.TRIP_CAUSES[1:])}
+    status = p.StatusMsg(seq=3, mode=p.MODE_ACTIVE, armed=True, estopped=False, controller_alive=True,
+                         robot_lost=True, tick=10, last_cmd_seq=9, cmd_age_ms=1.5, robot_age_ms=12.0, accepted=100,
+                         clipped=2, overruns=5, trips=trips, rejected=rejected, last_trip="velocity",
+                         last_trip_cmd_age_ms=3.25, last_trip_value=31.5, last_trip_joint=7, robot_tick=2**32 - 1,
+                         rx_valid=70, rx_bad=3, tx_frames=81)
     assert p.unpack_status(p.pack_status(status)) == status
     never = p.unpack_status(p.pack_status(p.StatusMsg()))
     assert never.cmd_age_ms == math.inf and never.as_dict()["cmd_age_ms"] is None
+    assert never.as_dict()["robot_age_ms"] is None and never.as_dict()["last_trip_value"] is None
     view = status.as_dict()
-    assert view["mode"] == "active" and view["watchdog_trips"] == 5 and view["rejected"]["replay"] == 6
+    assert view["mode"] == "active" and view["watchdog_trips"] == 10 + 11 and view["rejected"]["replay"] == 6
+    assert view["robot_lost"] is True and view["trips"]["velocity"] == trips["velocity"]
+    assert (view["last_trip"], view["last_trip_value"], view["last_trip_unit"], view["last_trip_joint"]) == (
+        "velocity", 31.5, "rad/s", "RR_thigh")
+    with pytest.raises(p.ProtocolError, match="joint"):
+        p.unpack_status(p.pack_status(p.StatusMsg(last_trip_joint=12)))
 
 
 def test_estop_arm_and_truth_round_trip():

@@ -1,91 +1,47 @@
 """The robot-side zenoh bridge: a plant (MuJoCo A1 or the real A1) behind the safety gate.
 
 One loop thread owns the plant. Every tick (`dt_s`, 1 ms, paced to the
-monotonic clock with sleeps, never a busy wait) it asks the `SafetyGate` for the
-command to apply (the latest accepted command, or damping / passive), steps the
-plant once, and publishes the state (and, for a sim, the ground truth on
-``sim/truth``). Zenoh callbacks (cmd, estop, arm, liveliness, sim extras) run
-on zenoh's threads and take the same lock as the loop, so every change lands
-at a tick boundary. Status goes out at `status_hz`.
+monotonic clock with sleeps, never a busy wait) it takes the plant's latest
+reading, asks the `SafetyGate` for the command to apply (the latest
+accepted command, ramped, or damping / passive; the gate also runs the robot
+limits on the reading), steps the plant once, and publishes the state (and,
+for a sim, the ground truth on ``sim/truth``). Zenoh callbacks (cmd, estop,
+arm, liveliness, sim extras) run on zenoh's threads and take the same lock as
+the loop, so every change lands at a tick boundary. Status goes out at
+`status_hz`, the robot's wireless remote (if it has one) at `remote_hz`.
+
+A real robot's state is published only while the robot is not lost (a
+valid datagram with an advancing tick within the gate's `robot_lost_ms`):
+a silent robot is never republished as if it were alive. Holding the remote
+e-stop combination (`remote_estop`, default L2+B) latches the gate's e-stop
+at once, whoever else is connected.
 
 The sim-only channel ``a1studio/<id>/sim/*`` (payload, push, reset, ground
-height, truth) exists only when the plant is a simulation. A reset pauses the
-sim clock until the next active command, so a scenario starts from the same
-state as an in-process run; pushes are windows in the sim's time (seconds
-since the last reset).
+height, truth) exists only when the plant is a simulation (`SimulatedPlant`).
+This module imports no simulator: the plants live in `sim_plant` and `hardware`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Protocol
+from typing import Callable
 
-import numpy as np
 import zenoh
 
 from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
+from a1studio.link.plant import Plant, Sensed, SimulatedPlant
+from a1studio.link.remote import DEFAULT_ESTOP_COMBO
 from a1studio.link.safety import SafetyConfig, SafetyGate
-from a1studio.robot import JOINT_LOWER_RAD, JOINT_UPPER_RAD, TORQUE_LIMIT_NM, JointCommand, RobotState
-from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
-from a1studio.sim.payload import Payload
-from a1studio.sim.push import Push
+from a1studio.robot import JOINT_LOWER_RAD, JOINT_UPPER_RAD, TORQUE_LIMIT_NM
 
 RESYNC_BEHIND_S = 0.02  # further behind than this, the pacer stops catching up
 LOCKSTEP_WAIT_S = 0.5  # lockstep: a controller silent this long (wall clock) lets time run again
 PACES = ("realtime", "lockstep")
-
-
-class Plant(Protocol):
-    """What the bridge drives: one tick per `step`."""
-
-    kind: str  # "sim" or "real"
-    dt_s: float
-    tick: int  # steps since start (or the last sim reset)
-
-    def read_state(self) -> RobotState: ...  # the state after the last step
-    def step(self, cmd: JointCommand, mode: int) -> None: ...  # mode: the gate's (protocol.MODES)
-    def describe(self) -> dict: ...  # extra fields for `info`
-    def close(self) -> None: ...
-
-
-class SimPlant:
-    """The MuJoCo A1 as a plant, with the sim-only extras."""
-
-    kind = "sim"
-
-    def __init__(self, config: SimConfig):
-        self.robot = MujocoRobot(config)
-        self.dt_s = self.robot.dt_s
-        self.paused = False
-
-    @property
-    def tick(self) -> int:
-        return self.robot.tick
-
-    def read_state(self) -> RobotState:
-        return self.robot.read_state()
-
-    def describe(self) -> dict:
-        return {"terrain": self.robot.config.terrain}
-
-    def step(self, cmd: JointCommand, mode: int) -> None:
-        if self.paused and mode != p.MODE_ACTIVE:
-            return
-        self.paused = False
-        self.robot.command = cmd
-        self.robot.step_physics()
-
-    def reset(self) -> None:
-        self.robot.set_payload(Payload())
-        self.robot.reset()
-        self.paused = True
-
-    def close(self) -> None:
-        self.robot.close()
 
 
 @dataclass(frozen=True)
@@ -95,7 +51,9 @@ class BridgeConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     state_hz: float = 500.0  # control rate over the link; physics always steps at 1/dt_s
     status_hz: float = 10.0
-    pace: str = "realtime"  # or "lockstep" (sim only, see `Bridge`)
+    remote_hz: float = 50.0
+    pace: str = "realtime"  # or "lockstep" (a plant that supports it, see `Bridge`)
+    remote_estop: tuple[str, ...] = DEFAULT_ESTOP_COMBO  # buttons held together -> latched e-stop; () none
 
     def validate(self, dt_s: float) -> None:
         p.keys(self.robot_id)
@@ -109,26 +67,31 @@ class BridgeConfig:
             raise ValueError(f"--pace: expected one of {', '.join(PACES)}, got {self.pace!r}")
         if not (0.5 <= self.status_hz <= 100.0):
             raise ValueError(f"--status-hz: expected 0.5 to 100 Hz, got {self.status_hz:g}")
+        if not (1.0 <= self.remote_hz <= 1.0 / dt_s):
+            raise ValueError(f"--remote-hz: expected 1 to {1 / dt_s:g} Hz, got {self.remote_hz:g}")
 
 
 class Bridge:
     """Serves one plant over zenoh until `stop` is set.
 
     Pace "realtime": one physics tick per `dt_s` of the monotonic clock, and
-    the safety gate runs on that clock, as on the robot. Pace "lockstep" (sim
-    only): while a controller is in control (active), the sim advances one
-    control period per command and then waits for the next one, and the gate
-    runs on the sim clock, so a controller starved of CPU slows the
-    simulation down instead of leaving the robot unattended; when it falls
-    silent for LOCKSTEP_WAIT_S of wall time, or whenever the gate is not
-    active, the sim runs in real time again (so the watchdog, e-stop and
-    liveliness loss play out as in realtime).
+    the safety gate runs on that clock, as on the robot. Pace "lockstep" (a
+    plant with `supports_lockstep`: a sim, or `fake-a1` behind a live hardware
+    plant that waits for each answer): while a controller is in control
+    (active), the plant advances one control period per command and then
+    waits for the next one, and the gate runs on the plant's tick clock, so a
+    controller starved of CPU slows the simulation down instead of leaving the
+    robot unattended; when it falls silent for LOCKSTEP_WAIT_S of wall time,
+    or whenever the gate is not active, ticks run in real time again (so the
+    watchdog, e-stop, liveliness loss and a lost robot play out as in
+    realtime, counted in ticks).
     """
 
     def __init__(self, plant: Plant, config: BridgeConfig):
         config.validate(plant.dt_s)
-        if config.pace == "lockstep" and not isinstance(plant, SimPlant):
-            raise ValueError("--pace lockstep: only a simulated robot can wait for its controller")
+        if config.pace == "lockstep" and not plant.supports_lockstep:
+            raise ValueError("--pace lockstep: this robot cannot wait for its controller (a simulation, or "
+                             "--hardware --live against fake-a1 --pace lockstep)")
         self.plant = plant
         self.config = config
         self.keys = p.keys(config.robot_id)
@@ -138,9 +101,10 @@ class Bridge:
         self.lockstep = config.pace == "lockstep"
         self.overruns = 0
         self._status_seq = 0
+        self._robot_tick = 0  # the robot's own tick in its last fresh reading
 
     def _now(self) -> float:
-        """The gate's clock [s]: the sim's in lockstep, the monotonic clock otherwise (hold the lock)."""
+        """The gate's clock [s]: the plant's ticks in lockstep, the monotonic clock otherwise (hold the lock)."""
         return self.plant.tick * self.plant.dt_s if self.lockstep else time.monotonic()
 
     # -- zenoh handlers (zenoh threads) ------------------------------------------------
@@ -152,7 +116,7 @@ class Bridge:
 
     def _on_estop(self, sample: zenoh.Sample) -> None:
         with self.lock:  # any payload latches: a stop that fails to parse still stops
-            self.gate.estop(self._now())
+            self.gate.estop(self._now(), "estop")
             self.changed.notify_all()
 
     def _on_controller(self, sample: zenoh.Sample) -> None:
@@ -168,25 +132,36 @@ class Bridge:
             return
         with self.lock:
             now = self._now()
-            self.gate.arm(now) if arm else self.gate.disarm(now)
+            refused = self.gate.arm(now) if arm else self.gate.disarm(now)
             self.changed.notify_all()
             reply = p.pack_status(self._status(now))
-        query.reply(query.key_expr, reply)
+        if refused:
+            query.reply_err(refused)
+        else:
+            query.reply(query.key_expr, reply)
 
     def _info(self) -> dict:
-        c = self.config.safety
+        c, lim = self.config.safety, self.config.safety.limits
         return {"kind": self.plant.kind, "protocol_version": p.VERSION, "robot_id": self.config.robot_id,
                 "dt_s": 1.0 / self.config.state_hz, "physics_dt_s": self.plant.dt_s, "state_hz": self.config.state_hz,
-                "joint_lower_rad": JOINT_LOWER_RAD.tolist(), "joint_upper_rad": JOINT_UPPER_RAD.tolist(),
-                "torque_limit_nm": TORQUE_LIMIT_NM, "kp_max": c.kp_max, "kd_max": c.kd_max,
-                "stale_ms": c.stale_ms, "passive_after_ms": c.passive_after_ms} | self.plant.describe()
+                "pace": self.config.pace, "joint_lower_rad": JOINT_LOWER_RAD.tolist(),
+                "joint_upper_rad": JOINT_UPPER_RAD.tolist(), "torque_limit_nm": TORQUE_LIMIT_NM, "kp_max": c.kp_max,
+                "kd_max": c.kd_max, "stale_ms": c.stale_ms, "passive_after_ms": c.passive_after_ms,
+                "ramp_s": c.ramp_s, "robot_lost_ms": lim.robot_lost_ms, "power_limit_w": lim.power_limit_w,
+                "power_hold_ms": lim.power_hold_ms, "dq_limit_radps": lim.dq_limit_radps,
+                "torque_trip_nm": lim.torque_limit_nm, "tilt_limit_deg": lim.tilt_limit_deg,
+                "temperature_limit_c": lim.temperature_limit_c,
+                "remote_estop": "+".join(self.config.remote_estop) or "none"} | self.plant.describe()
 
     def _on_info(self, query: zenoh.Query) -> None:
         query.reply(query.key_expr, json.dumps(self._info()))
 
     def _status(self, now_s: float) -> p.StatusMsg:
         self._status_seq += 1
-        return self.gate.status(self._status_seq, self.plant.tick, now_s, self.overruns)
+        status = self.gate.status(self._status_seq, self.plant.tick, now_s, self.overruns)
+        c = self.plant.counters()
+        return dataclasses.replace(status, robot_tick=self._robot_tick, rx_valid=c.rx_valid, rx_bad=c.rx_bad,
+                                   tx_frames=c.tx_frames)
 
     # -- sim-only extras ------------------------------------------------------------------
     def _sim_query(self, action: Callable[[dict], dict]) -> Callable[[zenoh.Query], None]:
@@ -201,32 +176,6 @@ class Bridge:
             query.reply(query.key_expr, json.dumps(result))
         return handler
 
-    def _sim_payload(self, r: dict) -> dict:
-        payload = Payload(float(r["mass_kg"]), tuple(r.get("offset_m", (0.0, 0.0, 0.0))),
-                          tuple(r.get("size_m", Payload().size_m)))
-        if not (0.0 <= payload.mass_kg <= 15.0) or not np.all(np.isfinite(payload.offset_m)):
-            raise ValueError(f"payload: expected 0 to 15 kg and a finite offset, got {r}")
-        self.plant.robot.set_payload(payload)
-        return {"mass_kg": payload.mass_kg}
-
-    def _sim_push(self, r: dict) -> dict:
-        push = Push(tuple(float(f) for f in r["force_n"]), float(r["start_s"]), float(r["duration_s"]),
-                    str(r.get("point", "center")), float(r.get("wave_hz", 0.0)))
-        if not np.all(np.isfinite([*push.force_n, push.start_s, push.duration_s, push.wave_hz])):
-            raise ValueError(f"push: expected finite numbers, got {r}")
-        self.plant.robot.add_push(push)
-        return {"start_s": push.start_s}
-
-    def _sim_reset(self, r: dict) -> dict:
-        self.plant.reset()
-        return {"tick": self.plant.tick}
-
-    def _sim_ground(self, r: dict) -> dict:
-        point = np.array([float(x) for x in r["point_m"]])
-        if point.shape != (3,) or not np.all(np.isfinite(point)):
-            raise ValueError(f"ground: expected a finite point_m [x, y, z], got {r}")
-        return {"height_m": self.plant.robot.ground_height_m(point)}
-
     # -- the loop -------------------------------------------------------------------------------
     def run(self, stop: threading.Event, on_ready: Callable[[], None] | None = None) -> None:
         session = open_session(self.config.link)
@@ -236,37 +185,46 @@ class Bridge:
             session.close()
 
     def _serve(self, session: zenoh.Session, stop: threading.Event, on_ready: Callable[[], None] | None) -> None:
-        k, sim = self.keys, isinstance(self.plant, SimPlant)
+        k = self.keys
+        sim = self.plant if isinstance(self.plant, SimulatedPlant) else None
         fast = dict(congestion_control=zenoh.CongestionControl.DROP, priority=zenoh.Priority.REAL_TIME, express=True)
-        state_pub = session.declare_publisher(k["state"], **fast)
-        truth_pub = session.declare_publisher(f"{k['sim']}/truth", **fast) if sim else None
-        status_pub = session.declare_publisher(k["status"], congestion_control=zenoh.CongestionControl.DROP)
-        entities = [state_pub, status_pub,
+        pubs = _Publishers(state=session.declare_publisher(k["state"], **fast),
+                           status=session.declare_publisher(k["status"], congestion_control=zenoh.CongestionControl.DROP),
+                           remote=session.declare_publisher(k["remote"], congestion_control=zenoh.CongestionControl.DROP),
+                           truth=session.declare_publisher(f"{k['sim']}/truth", **fast) if sim else None)
+        entities = [pubs.state, pubs.status, pubs.remote,
                     session.declare_subscriber(k["cmd"], self._on_cmd),
                     session.declare_subscriber(k["estop"], self._on_estop),
                     session.declare_queryable(k["arm"], self._on_arm),
                     session.declare_queryable(k["info"], self._on_info),
                     session.liveliness().declare_subscriber(k["alive/controller"], self._on_controller, history=True)]
-        if sim:
-            entities.append(truth_pub)
-            for name, action in (("payload", self._sim_payload), ("push", self._sim_push),
-                                 ("reset", self._sim_reset), ("ground", self._sim_ground)):
+        if sim is not None:
+            entities.append(pubs.truth)
+            for name, action in sim.sim_actions().items():
                 entities.append(session.declare_queryable(f"{k['sim']}/{name}", self._sim_query(action)))
         entities.append(session.liveliness().declare_token(k["alive/bridge"]))
         try:
             if on_ready is not None:
                 on_ready()
-            self._loop(stop, state_pub, truth_pub, status_pub)
+            self._loop(stop, pubs)
         finally:
+            self.plant.close()  # a real robot gets its damping frames now, before the link goes down
             for entity in reversed(entities):
                 entity.undeclare()
 
-    def _loop(self, stop: threading.Event, state_pub, truth_pub, status_pub) -> None:
+    def _remote_estop(self, sensed: Sensed, now_s: float) -> None:
+        """Holding the remote's e-stop combination latches the e-stop (again, if re-armed while held)."""
+        if sensed.remote is not None and sensed.remote.holds(self.config.remote_estop) and not self.gate.estopped:
+            self.gate.estop(now_s, "remote_estop")
+            self.changed.notify_all()
+
+    def _loop(self, stop: threading.Event, pubs: "_Publishers") -> None:
         dt_s = self.plant.dt_s
         publish_every = int(round(1.0 / (self.config.state_hz * dt_s)))
+        remote_every = max(1, int(round(1.0 / (self.config.remote_hz * dt_s))))
         status_period_s = 1.0 / self.config.status_hz
-        state = self.plant.read_state()
-        state_seq, applied_seq, truth = 0, 0, None
+        sensed = self.plant.sense()
+        state_seq, remote_seq, applied_seq = 0, 0, 0
         locked = False  # lockstep: this control period runs at the controller's pace, not the clock's
         wait_next = False
         next_s = next_status_s = time.monotonic()
@@ -278,24 +236,36 @@ class Bridge:
                             lambda: self.gate.last_cmd_seq != applied_seq or self.gate.mode != p.MODE_ACTIVE,
                             LOCKSTEP_WAIT_S):
                         locked = False  # a silent controller: let time run so the watchdog sees it
-                self.plant.step(self.gate.update(self._now(), state.q_rad), self.gate.mode)
-                publish = self.plant.tick % publish_every == 0
+                now_s = self._now()
+                self._remote_estop(sensed, now_s)
+                self.plant.step(self.gate.update(now_s, sensed.reading()), self.gate.mode)
+                sensed = self.plant.sense()
+                if sensed.fresh:
+                    self._robot_tick = sensed.robot_tick
+                alive = sensed.fresh or not self.gate.monitor.robot_lost(self._now())
+                tick = self.plant.tick
+                publish = alive and tick % publish_every == 0
+                remote = sensed.remote if alive and sensed.remote is not None and tick % remote_every == 0 else None
+                truth = None
                 if publish:
-                    state = self.plant.read_state()
                     fresh = self.gate.last_cmd_seq != applied_seq
                     applied_seq = self.gate.last_cmd_seq
-                    truth = self._truth() if truth_pub is not None else None
+                    truth = self.plant.truth() if pubs.truth is not None else None  # type: ignore[attr-defined]
                     locked = wait_next = self.lockstep and self.gate.mode == p.MODE_ACTIVE and (locked or fresh)
                 unpaced = locked and self.gate.mode == p.MODE_ACTIVE
                 wall_s = time.monotonic()
                 status = self._status(self._now()) if wall_s >= next_status_s else None
             if publish:
                 state_seq += 1
-                state_pub.put(p.pack_state(state_seq, state, applied_seq))
+                pubs.state.put(p.pack_state(state_seq, sensed.state, applied_seq, sensed.robot_tick,
+                                            sensed.feet_calibrated, sensed.foot_raw))
                 if truth is not None:
-                    truth_pub.put(p.pack_truth(state_seq, state.tick, *truth))
+                    pubs.truth.put(p.pack_truth(state_seq, sensed.state.tick, *truth))
+            if remote is not None:
+                remote_seq += 1
+                pubs.remote.put(p.pack_remote(remote_seq, sensed.robot_tick, remote))
             if status is not None:
-                status_pub.put(p.pack_status(status))
+                pubs.status.put(p.pack_status(status))
                 next_status_s = wall_s + status_period_s
             if unpaced:  # lockstep: the next tick waits for the controller, not the clock
                 next_s = time.monotonic()
@@ -308,7 +278,10 @@ class Bridge:
                 self.overruns += 1
                 next_s = time.monotonic()
 
-    def _truth(self) -> tuple:
-        pose = self.plant.robot.true_pose()
-        return (pose.pos_m, pose.quat_wxyz, pose.linvel_mps, pose.angvel_radps,
-                self.plant.robot.ground_height_m(pose.pos_m))
+
+@dataclass(frozen=True)
+class _Publishers:
+    state: zenoh.Publisher
+    status: zenoh.Publisher
+    remote: zenoh.Publisher
+    truth: zenoh.Publisher | None

@@ -1,14 +1,18 @@
 """`a1studio bridge`, `status`, `estop` and `arm`: the zenoh link from the command line.
 
     a1studio bridge --sim [--listen tcp/127.0.0.1:7447] [--robot-id a1] [--terrain flat|slope]
-    a1studio bridge --hardware [--live] ...
+    a1studio bridge --hardware [--robot-ip 192.168.123.10] [--robot-port 8007] [--local-port 8080]
+                    [--live] [--feet FILE] [--remote-estop L2+B] [limits ...]
     a1studio status --connect tcp/127.0.0.1:7447 [--robot-id a1] [--json]
     a1studio estop  --connect tcp/127.0.0.1:7447 [--robot-id a1]
     a1studio arm    --connect tcp/127.0.0.1:7447 [--robot-id a1] [--disarm]
     a1studio router --listen tcp/127.0.0.1:7447   (for three or more processes: all connect as clients)
 
-The bridge prints one line ``bridge ready <robot_id> <kind>`` on stdout once it
-serves, the router ``router ready <endpoints>``; both stop cleanly on SIGINT / SIGTERM.
+The bridge prints one line ``bridge ready <robot_id> <kind>`` (kind: ``sim``,
+``real dry-run`` or ``real live``) on stdout once it serves, the router ``router
+ready <endpoints>``; both stop cleanly on SIGINT / SIGTERM. `fake-a1` and
+`calibrate-feet` have their own modules (`fake_a1`, `calibrate`). Nothing here
+imports a simulator unless `--sim` asks for one.
 """
 
 from __future__ import annotations
@@ -19,13 +23,18 @@ import signal
 import sys
 import threading
 import time
+from pathlib import Path
 
 import zenoh
 
 from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
+from a1studio.link.bridge import LOCKSTEP_WAIT_S, PACES, Bridge, BridgeConfig
+from a1studio.link.hardware import UdpConfig
+from a1studio.link.limits import LimitConfig
+from a1studio.link.plant import Plant
+from a1studio.link.remote import DEFAULT_ESTOP_COMBO, parse_combo
 from a1studio.link.safety import SafetyConfig
-from a1studio.sim.mujoco_robot import TERRAINS
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
@@ -50,19 +59,43 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     b = subparsers.add_parser("bridge", help="serve a simulated or real A1 over zenoh, with the safety gate")
     target = b.add_mutually_exclusive_group(required=True)
     target.add_argument("--sim", action="store_true", help="a MuJoCo A1 at 1 kHz, paced to real time")
-    target.add_argument("--hardware", action="store_true", help="the real A1 over unitree_legged_sdk")
-    b.add_argument("--live", action="store_true", help="with --hardware: really send torques (default: dry run)")
-    b.add_argument("--terrain", choices=tuple(TERRAINS), default="flat", help="with --sim")
+    target.add_argument("--hardware", action="store_true",
+                        help="the real A1 (or fake-a1) over its low-level UDP protocol")
+    b.add_argument("--live", action="store_true",
+                   help="with --hardware: send a frame every tick (passive/damping until armed); default: dry run")
+    b.add_argument("--robot-ip", default=UdpConfig.robot_ip, help="with --hardware: the robot's low-level controller")
+    b.add_argument("--robot-port", type=int, default=UdpConfig.robot_port, help="with --hardware")
+    b.add_argument("--local-port", type=int, default=UdpConfig.local_port,
+                   help="with --hardware: the UDP port the robot answers to")
+    b.add_argument("--feet", type=Path, help="with --hardware: foot calibration TOML (a1studio calibrate-feet); "
+                                             "without it foot force is published as NaN (uncalibrated)")
+    b.add_argument("--remote-estop", default="+".join(DEFAULT_ESTOP_COMBO),
+                   help="buttons of the robot's remote held together that latch the e-stop (or none)")
+    b.add_argument("--terrain", default="flat", help="with --sim: the scene (flat, slope)")
     b.add_argument("--seed", type=int, default=0, help="with --sim: sensor noise seed")
     b.add_argument("--state-hz", type=float, default=500.0,
                    help="state publish (= control) rate [Hz]: 500 (default) or 1000; physics runs at 1 kHz")
-    b.add_argument("--pace", choices=("realtime", "lockstep"), default="realtime",
-                   help="with --sim: realtime (as the robot), or lockstep (the sim waits for each command "
-                        "while active; for loaded machines and reproducible runs)")
+    b.add_argument("--pace", choices=PACES, default="realtime",
+                   help="realtime (as the robot), or lockstep (the plant waits for each command while active; "
+                        "--sim, or --hardware --live against fake-a1 --pace lockstep)")
     b.add_argument("--stale-ms", type=float, default=SafetyConfig.stale_ms,
                    help="no valid command for this long -> damping [ms]")
     b.add_argument("--passive-after-ms", type=float, default=SafetyConfig.passive_after_ms,
                    help="damping this long without a command -> passive [ms]")
+    b.add_argument("--ramp-s", type=float, default=SafetyConfig.ramp_s,
+                   help="after arming, kp and q_des are blended in over this long [s]")
+    lim = LimitConfig()
+    b.add_argument("--robot-lost-ms", type=float, default=lim.robot_lost_ms,
+                   help="no fresh robot datagram for this long -> damping, robot_lost [ms]")
+    b.add_argument("--power-limit-w", type=float, default=lim.power_limit_w,
+                   help="sum of |tau dq| over the joints above this [W] ...")
+    b.add_argument("--power-hold-ms", type=float, default=lim.power_hold_ms, help="... for this long -> damping [ms]")
+    b.add_argument("--dq-limit", type=float, default=lim.dq_limit_radps, help="any joint faster -> damping [rad/s]")
+    b.add_argument("--torque-limit", type=float, default=lim.torque_limit_nm,
+                   help="any measured joint torque above -> damping [N m]")
+    b.add_argument("--tilt-limit", type=float, default=lim.tilt_limit_deg, help="roll or pitch beyond -> damping [deg]")
+    b.add_argument("--temperature-limit", type=float, default=lim.temperature_limit_c,
+                   help="any motor hotter -> damping [degC]")
     _link_flags(b, [DEFAULT_ENDPOINT])
     b.set_defaults(func=run_bridge)
 
@@ -114,23 +147,45 @@ def _fail(command: str, message: str, code: int = 2) -> int:
     return code
 
 
+def _safety_config(args: argparse.Namespace) -> SafetyConfig:
+    limits = LimitConfig(robot_lost_ms=args.robot_lost_ms, power_limit_w=args.power_limit_w,
+                         power_hold_ms=args.power_hold_ms, dq_limit_radps=args.dq_limit,
+                         torque_limit_nm=args.torque_limit, tilt_limit_deg=args.tilt_limit,
+                         temperature_limit_c=args.temperature_limit)
+    return SafetyConfig(stale_ms=args.stale_ms, passive_after_ms=args.passive_after_ms, ramp_s=args.ramp_s,
+                        limits=limits)
+
+
+def _plant(args: argparse.Namespace, safety: SafetyConfig) -> Plant:
+    if args.sim:
+        from a1studio.link.sim_plant import SimPlant
+        from a1studio.sim.mujoco_robot import SimConfig
+
+        if args.live or args.feet is not None:
+            raise ValueError("--live / --feet: only with --hardware")
+        return SimPlant(SimConfig(terrain=args.terrain, seed=args.seed))
+    from a1studio.link.feet import load_calibration
+    from a1studio.link.hardware import HardwarePlant
+
+    feet = load_calibration(args.feet) if args.feet is not None else None
+    udp = UdpConfig(robot_ip=args.robot_ip, robot_port=args.robot_port, local_port=args.local_port, live=args.live,
+                    reply_wait_s=LOCKSTEP_WAIT_S if args.pace == "lockstep" else 0.0, damping_kd=safety.damping_kd)
+    return HardwarePlant(udp, feet)
+
+
 def run_bridge(args: argparse.Namespace) -> int:
-    from a1studio.link.bridge import Bridge, BridgeConfig, SimPlant
-    from a1studio.sim.mujoco_robot import SimConfig
-
     try:
+        safety = _safety_config(args)
         config = BridgeConfig(robot_id=args.robot_id, link=_link_config(args), state_hz=args.state_hz, pace=args.pace,
-                              safety=SafetyConfig(stale_ms=args.stale_ms, passive_after_ms=args.passive_after_ms))
-        if args.sim:
-            if args.live:
-                raise ValueError("--live: only with --hardware")
-            plant = SimPlant(SimConfig(terrain=args.terrain, seed=args.seed))
-        else:
-            from a1studio.link.hardware import HardwarePlant
-
-            plant = HardwarePlant.open(live=args.live)
+                              safety=safety, remote_estop=parse_combo(args.remote_estop))
+        safety.validate()
+        plant = _plant(args, safety)
+    except ValueError as err:
+        return _fail("bridge", str(err))
+    try:
         bridge = Bridge(plant, config)
-    except (ValueError, ImportError) as err:
+    except ValueError as err:
+        plant.close()
         return _fail("bridge", str(err))
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -196,8 +251,13 @@ def run_status(args: argparse.Namespace) -> int:
         print(json.dumps(view))
     else:
         rejected = ", ".join(f"{k} {v}" for k, v in view["rejected"].items() if v) or "none"
+        trip = view["last_trip"]
+        if view["last_trip_value"] is not None:
+            trip += f" ({view['last_trip_value']:.1f} {view['last_trip_unit']}" + (
+                f" on {view['last_trip_joint']})" if view["last_trip_joint"] else ")")
         print(f"mode {view['mode']}  armed {view['armed']}  e-stopped {view['estopped']}  "
-              f"cmd_age_ms {view['cmd_age_ms']}  watchdog_trips {view['watchdog_trips']}  rejected: {rejected}")
+              f"robot_lost {view['robot_lost']}  cmd_age_ms {view['cmd_age_ms']}  last trip {trip}  "
+              f"rejected: {rejected}")
     return 0
 
 

@@ -8,7 +8,9 @@ truth) over ``a1studio/<id>/sim/*``; against a real robot they raise.
 
 Link state for the page: "connected" (a state within `STALE_AFTER_S`),
 "stale" (none for longer), "lost" (none for `LOST_AFTER_S`, or the bridge's
-liveliness token is gone). `rtt_ms` is the time from publishing a command to
+liveliness token is gone). A real robot's bridge also publishes the robot's
+wireless remote: `remote()` is its latest state (None if none came within
+`STALE_AFTER_S`). `rtt_ms` is the time from publishing a command to
 receiving the state that acknowledges it (so it includes up to one bridge
 tick), or the round trip of the last query when no command flows.
 """
@@ -27,6 +29,7 @@ import zenoh
 
 from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
+from a1studio.link.remote import RemoteState
 from a1studio.robot import JointCommand, RobotState
 from a1studio.sim.mujoco_robot import TruePose
 from a1studio.sim.payload import Payload
@@ -62,6 +65,8 @@ class ZenohRobot:
         self._state_rx_s = 0.0
         self._truth: p.TruthMsg | None = None
         self._status: p.StatusMsg | None = None
+        self._remote: p.RemoteMsg | None = None
+        self._remote_rx_s = 0.0
         self._bridge_alive = False
         self._cmd_seq = 0
         self._other_seq = 0
@@ -89,6 +94,7 @@ class ZenohRobot:
             s.declare_subscriber(k["state"], self._on_state),
             s.declare_subscriber(f"{k['sim']}/truth", self._on_truth),
             s.declare_subscriber(k["status"], self._on_status),
+            s.declare_subscriber(k["remote"], self._on_remote),
             s.liveliness().declare_subscriber(k["alive/bridge"], self._on_bridge, history=True),
             s.liveliness().declare_token(k["alive/controller"]),
         ]
@@ -120,6 +126,14 @@ class ZenohRobot:
         with self._cond:
             self._status = msg
             self._cond.notify_all()
+
+    def _on_remote(self, sample: zenoh.Sample) -> None:
+        try:
+            msg = p.unpack_remote(sample.payload.to_bytes())
+        except p.ProtocolError:
+            return
+        with self._cond:
+            self._remote, self._remote_rx_s = msg, time.monotonic()
 
     def _on_bridge(self, sample: zenoh.Sample) -> None:
         with self._cond:
@@ -154,7 +168,8 @@ class ZenohRobot:
         return self._other_seq
 
     def arm(self) -> p.StatusMsg:
-        """Ask the bridge to accept commands (clears a latched e-stop)."""
+        """Ask the bridge to accept commands (clears a latched e-stop); raises LinkError with the
+        bridge's reason when it refuses (e.g. the robot is lost)."""
         status = p.unpack_status(self._query(self.keys["arm"], p.pack_arm(self._next_seq(), True)))
         with self._cond:
             self._status = status
@@ -253,6 +268,13 @@ class ZenohRobot:
             return t.ground_z_m  # the bridge ray-casts below the trunk every tick
         return float(self._sim("ground", {"point_m": [float(x) for x in point_m]})["height_m"])
 
+    def remote(self) -> RemoteState | None:
+        """The robot's wireless remote, if the bridge published it within `STALE_AFTER_S`."""
+        with self._cond:
+            if self._remote is None or time.monotonic() - self._remote_rx_s > STALE_AFTER_S:
+                return None
+            return self._remote.remote
+
     # -- for the page -----------------------------------------------------------------------
     def link_status(self) -> dict:
         with self._cond:
@@ -266,7 +288,7 @@ class ZenohRobot:
             st = self._status.as_dict() if self._status else {}
             return {"state": link, "rtt_ms": self._rtt_ms, "cmd_age_ms": st.get("cmd_age_ms"),
                     "mode": st.get("mode"), "armed": st.get("armed"), "estopped": st.get("estopped"),
-                    "kind": self.kind}
+                    "robot_lost": st.get("robot_lost"), "last_trip": st.get("last_trip"), "kind": self.kind}
 
     def close(self) -> None:
         try:

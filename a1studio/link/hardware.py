@@ -1,171 +1,202 @@
-"""The real A1 as a bridge plant, over unitree_legged_sdk 3.2/3.3 (low level, UDP).
+"""The real A1 as a bridge plant: low-level UDP with the `a1_wire` codec, no vendor binding.
 
-The SDK's Python binding (`robot_interface`, built from the SDK's
-python_wrapper) is imported only by `HardwarePlant.open`, so nothing else
-needs it. Each `step` receives one LowState, fills one LowCmd from the safety
-gate's command and, only when `live`, passes it through the SDK's
-`PositionLimit` / `PowerProtect` and sends it. Without `live` (the default)
-the command is packed and counted but never sent: a dry run.
+The socket is bound to `local_port` (8080, as the A1 expects) and connected
+to the robot's low-level controller (192.168.123.10:8007), so the kernel
+delivers only the robot's datagrams; it never blocks. Each tick:
 
-Field layout of the A1 low-level structs (SDK 3.2/3.3 ``comm.h``, packed,
-little-endian), mirrored by `A1LowCmd` / `A1LowState` for tests and tools:
+* `sense()` drains every datagram that arrived; the last valid one is the
+  state (bad sizes and CRCs are counted and dropped). A reading is fresh
+  when a valid datagram came whose tick advanced (modulo 2^32).
+* `step(cmd, mode)` sends one 610-byte command, only when `live`. Passive is
+  the SDK's idle form (servo mode, no position or velocity target, zero
+  gains and torque); damping and active carry the gate's q, dq, kp, kd, tau.
+  With `reply_wait_s` > 0 (lockstep, for `fake-a1 --pace lockstep`) it then
+  waits up to that long for the robot's answer; after one unanswered wait it
+  stops waiting until the robot answers again, so a lost robot is reported
+  within the gate's tick count.
 
-* MotorCmd (33 B): mode u8 (0x0A servo, 0x00 idle), q, dq, tau, Kp, Kd f32,
-  reserve u32 x3. LowCmd: levelFlag u8 (0xff low level), commVersion u16,
-  robotID u16, SN u32, bandWidth u8, motorCmd[20], led[4] (r, g, b u8),
-  wirelessRemote u8 x40, reserve u32, crc u32.
-* MotorState (38 B): mode u8, q, dq, ddq, tauEst, q_raw, dq_raw, ddq_raw f32,
-  temperature i8, reserve u32 x2. IMU (53 B): quaternion f32 x4 (w, x, y, z),
-  gyroscope f32 x3 [rad/s], accelerometer f32 x3 [m/s^2], rpy f32 x3,
-  temperature i8. LowState: levelFlag, commVersion, robotID, SN, bandWidth,
-  imu, motorState[20], footForce i16 x4, footForceEst i16 x4, tick u32,
-  wirelessRemote u8 x40, reserve u32, crc u32.
-
-Motor index i of the SDK (FR_0 = 0 ... RL_2 = 11) is joint i of
-`a1studio.robot` (same order). Foot force is the sensor's raw reading.
+Without `live` nothing is ever sent: a dry run that shows the robot's state.
+`close()` sends `close_frames` damping frames one tick apart (when live)
+before it closes the socket. Foot force is published in newtons with a
+complete `FootCalibration`, else as NaN (and the raw counts always).
+Motor i of the wire (FR_0 = 0 ... RL_2 = 11) is joint i of `a1studio.robot`.
 """
 
 from __future__ import annotations
 
-import ctypes
-from types import ModuleType
+import errno
+import ipaddress
+import select
+import socket
+import time
+from dataclasses import dataclass
 
 import numpy as np
 
+from a1studio.link import a1_wire as wire
 from a1studio.link import protocol as p
-from a1studio.robot import JointCommand, RobotState
+from a1studio.link.feet import FootCalibration
+from a1studio.link.plant import LinkCounters, Sensed
+from a1studio.link.remote import decode_remote
+from a1studio.robot import NUM_JOINTS, JointCommand, RobotState
 
-LOWLEVEL = 0xFF
-MODE_SERVO = 0x0A
-POS_STOP_F = 2.146e9  # "no position target" in the SDK
-VEL_STOP_F = 16000.0  # "no velocity target"
-ROBOT_IP = "192.168.123.10"
-ROBOT_PORT, LOCAL_PORT = 8007, 8080
-POWER_PROTECT_LEVEL = 1  # 1..10, SDK PowerProtect factor
+TICK_MODULO = 2**32
 
 
-class _Packed(ctypes.LittleEndianStructure):
-    _pack_ = 1
+@dataclass(frozen=True)
+class UdpConfig:
+    robot_ip: str = "192.168.123.10"
+    robot_port: int = 8007
+    local_port: int = 8080
+    live: bool = False
+    reply_wait_s: float = 0.0  # > 0: after each frame, wait this long for the robot's answer (lockstep)
+    damping_kd: float = 1.5  # N m s/rad, of the damping frames sent on close
+    close_frames: int = 10
+
+    def validate(self) -> None:
+        try:
+            ipaddress.IPv4Address(self.robot_ip)
+        except ValueError:
+            raise ValueError(f"--robot-ip: expected an IPv4 address like 192.168.123.10, got {self.robot_ip!r}") \
+                from None
+        for flag, port in (("--robot-port", self.robot_port), ("--local-port", self.local_port)):
+            if not 0 < port < 65536:
+                raise ValueError(f"{flag}: expected a port in 1..65535, got {port}")
+        if self.reply_wait_s and not self.live:
+            raise ValueError("--pace lockstep with --hardware: needs --live (a dry run sends nothing to answer)")
 
 
-class MotorCmd(_Packed):
-    _fields_ = [("mode", ctypes.c_uint8), ("q", ctypes.c_float), ("dq", ctypes.c_float), ("tau", ctypes.c_float),
-                ("Kp", ctypes.c_float), ("Kd", ctypes.c_float), ("reserve", ctypes.c_uint32 * 3)]
-
-
-class LED(_Packed):
-    _fields_ = [("r", ctypes.c_uint8), ("g", ctypes.c_uint8), ("b", ctypes.c_uint8)]
-
-
-_HEAD = [("levelFlag", ctypes.c_uint8), ("commVersion", ctypes.c_uint16), ("robotID", ctypes.c_uint16),
-         ("SN", ctypes.c_uint32), ("bandWidth", ctypes.c_uint8)]
-_TAIL = [("wirelessRemote", ctypes.c_uint8 * 40), ("reserve", ctypes.c_uint32), ("crc", ctypes.c_uint32)]
-
-
-class A1LowCmd(_Packed):
-    _fields_ = _HEAD + [("motorCmd", MotorCmd * 20), ("led", LED * 4)] + _TAIL
-
-
-class MotorState(_Packed):
-    _fields_ = [("mode", ctypes.c_uint8), ("q", ctypes.c_float), ("dq", ctypes.c_float), ("ddq", ctypes.c_float),
-                ("tauEst", ctypes.c_float), ("q_raw", ctypes.c_float), ("dq_raw", ctypes.c_float),
-                ("ddq_raw", ctypes.c_float), ("temperature", ctypes.c_int8), ("reserve", ctypes.c_uint32 * 2)]
-
-
-class IMU(_Packed):
-    _fields_ = [("quaternion", ctypes.c_float * 4), ("gyroscope", ctypes.c_float * 3),
-                ("accelerometer", ctypes.c_float * 3), ("rpy", ctypes.c_float * 3), ("temperature", ctypes.c_int8)]
-
-
-class A1LowState(_Packed):
-    _fields_ = _HEAD + [("imu", IMU), ("motorState", MotorState * 20), ("footForce", ctypes.c_int16 * 4),
-                        ("footForceEst", ctypes.c_int16 * 4), ("tick", ctypes.c_uint32)] + _TAIL
-
-
-def fill_low_cmd(low_cmd, cmd: JointCommand, mode: int) -> None:
-    """Write the gate's command into an SDK LowCmd (the binding's or `A1LowCmd`).
-
-    Passive: servo mode with no target, zero gains and torque (the SDK's idle).
-    """
-    low_cmd.levelFlag = LOWLEVEL
-    motors = low_cmd.motorCmd
-    for i in range(12):
-        m = motors[i]
-        m.mode = MODE_SERVO
-        if mode == p.MODE_PASSIVE:
-            m.q, m.dq, m.tau, m.Kp, m.Kd = POS_STOP_F, VEL_STOP_F, 0.0, 0.0, 0.0
-        else:
-            m.q, m.dq, m.tau = float(cmd.q_des_rad[i]), float(cmd.dq_des_radps[i]), float(cmd.tau_ff_nm[i])
-            m.Kp, m.Kd = float(cmd.kp_nm_per_rad[i]), float(cmd.kd_nms_per_rad[i])
-    low_cmd.motorCmd = motors  # bindings that hand out copies need the array written back
-
-
-def read_low_state(low_state, tick: int, time_s: float) -> RobotState:
-    """Our `RobotState` from an SDK LowState (the binding's or `A1LowState`)."""
-    motors = low_state.motorState
-    imu = low_state.imu
-    return RobotState(
-        time_s=time_s, tick=tick,
-        q_rad=np.array([motors[i].q for i in range(12)], dtype=float),
-        dq_radps=np.array([motors[i].dq for i in range(12)], dtype=float),
-        tau_est_nm=np.array([motors[i].tauEst for i in range(12)], dtype=float),
-        quat_wxyz=np.array(list(imu.quaternion), dtype=float),
-        gyro_radps=np.array(list(imu.gyroscope), dtype=float),
-        acc_mps2=np.array(list(imu.accelerometer), dtype=float),
-        foot_force_n=np.array(list(low_state.footForce), dtype=float),
-    )
+def tick_advanced(new: int, old: int | None) -> bool:
+    """The robot's u32 tick moved forward (by less than half its range, so a wrap counts)."""
+    return old is None or 0 < (new - old) % TICK_MODULO < TICK_MODULO // 2
 
 
 class HardwarePlant:
-    """The real A1 behind the bridge; a dry run unless `live`."""
+    """The real A1 (or `fake-a1`) behind the bridge; a dry run unless `live`."""
 
     kind = "real"
     dt_s = 0.001
 
-    def __init__(self, sdk: ModuleType, live: bool):
-        self.sdk, self.live = sdk, live
-        self.udp = sdk.UDP(LOWLEVEL, LOCAL_PORT, ROBOT_IP, ROBOT_PORT)
-        self.safety = sdk.Safety(sdk.LeggedType.A1)
-        self.low_cmd, self.low_state = sdk.LowCmd(), sdk.LowState()
-        self.udp.InitCmdData(self.low_cmd)
-        self.tick = 0
-        self._receive()
-        self.sent = 0
-        self.packed = 0
-
-    @classmethod
-    def open(cls, live: bool) -> "HardwarePlant":
+    def __init__(self, config: UdpConfig, feet: FootCalibration | None = None):
+        config.validate()
+        if feet is not None and not feet.complete:
+            raise ValueError("--feet: the calibration has zeros but no scale (run a1studio calibrate-feet scale)")
+        self.config, self.feet = config, feet
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
-            import robot_interface  # unitree_legged_sdk's python_wrapper
-        except ImportError:
-            raise ImportError("--hardware needs unitree_legged_sdk 3.2/3.3's Python binding `robot_interface` "
-                              "(build the SDK's python_wrapper and put it on PYTHONPATH); it is not installed") \
-                from None
-        return cls(robot_interface, live)
+            self.sock.bind(("0.0.0.0", config.local_port))
+            self.sock.connect((config.robot_ip, config.robot_port))
+        except OSError as err:
+            self.sock.close()
+            raise ValueError(f"--local-port {config.local_port} / --robot-ip {config.robot_ip}:{config.robot_port}: "
+                             f"{err.strerror or err} (is another bridge running?)") from None
+        self.sock.setblocking(False)
+        self.tick = 0
+        self.rx_valid = self.rx_bad = self.tx_frames = self.tx_errors = 0
+        self.last_error = ""
+        self._frame = wire.init_cmd()
+        self._robot_tick: int | None = None
+        self._latest: dict | None = None
+        self._answering = True  # lockstep: the robot answered the last frame (so wait for the next answer)
+        self._closed = False
+
+    @property
+    def supports_lockstep(self) -> bool:
+        return self.config.live and self.config.reply_wait_s > 0
 
     def describe(self) -> dict:
-        return {"live": self.live}
+        c = self.config
+        return {"live": c.live, "robot_address": f"{c.robot_ip}:{c.robot_port}", "local_port": c.local_port,
+                "feet_calibrated": self.feet is not None, "feet_robot": self.feet.robot if self.feet else ""}
 
-    def read_state(self) -> RobotState:
-        """The state of the last LowState received (one is received at open and every step)."""
-        return read_low_state(self.low_state, self.tick, self.tick * self.dt_s)
+    def counters(self) -> LinkCounters:
+        return LinkCounters(self.rx_valid, self.rx_bad, self.tx_frames)
 
-    def _receive(self) -> None:
-        self.udp.Recv()
-        self.udp.GetRecv(self.low_state)
+    # -- receiving ---------------------------------------------------------------------------
+    def sense(self) -> Sensed:
+        fresh = False
+        while True:
+            try:
+                data = self.sock.recv(2048)
+            except BlockingIOError:
+                break
+            except ConnectionRefusedError:  # the robot's port is closed (ICMP): nothing to read
+                self.last_error = "robot port unreachable"
+                break
+            try:
+                decoded = wire.decode_state(data)
+            except wire.WireError as err:
+                self.rx_bad += 1
+                self.last_error = str(err)
+                continue
+            self.rx_valid += 1
+            self._latest = decoded
+            if tick_advanced(decoded["tick"], self._robot_tick):
+                self._robot_tick = decoded["tick"]
+                fresh = True
+        if fresh:
+            self._answering = True
+        return self._sensed(fresh)
+
+    def _sensed(self, fresh: bool) -> Sensed:
+        d = self._latest
+        if d is None:  # nothing heard yet: a placeholder the gate never acts on (the robot is lost)
+            return Sensed(RobotState(time_s=self.tick * self.dt_s, tick=self.tick), fresh=False,
+                          feet_calibrated=self.feet is not None)
+        motors = d["motorState"][:NUM_JOINTS]
+        imu = d["imu"]
+        raw = tuple(d["footForce"])
+        force = self.feet.newtons(raw) if self.feet is not None else np.full(4, np.nan)
+        state = RobotState(
+            time_s=self.tick * self.dt_s, tick=self.tick,
+            q_rad=np.array([m["q"] for m in motors]), dq_radps=np.array([m["dq"] for m in motors]),
+            tau_est_nm=np.array([m["tauEst"] for m in motors]), quat_wxyz=np.array(imu["quaternion"], dtype=float),
+            gyro_radps=np.array(imu["gyroscope"], dtype=float), acc_mps2=np.array(imu["accelerometer"], dtype=float),
+            foot_force_n=force)
+        return Sensed(state, fresh, np.array([m["temperature"] for m in motors], dtype=float), d["tick"],
+                      self.feet is not None, raw, decode_remote(d["wirelessRemote"]))  # type: ignore[arg-type]
+
+    # -- sending -------------------------------------------------------------------------------
+    def _encode(self, cmd: JointCommand, mode: int) -> bytes:
+        motors = self._frame["motorCmd"]
+        for i in range(NUM_JOINTS):
+            m = motors[i]
+            m["mode"] = wire.MODE_SERVO
+            if mode == p.MODE_PASSIVE:
+                m["q"], m["dq"], m["tau"], m["Kp"], m["Kd"] = wire.POS_STOP_F, wire.VEL_STOP_F, 0.0, 0.0, 0.0
+            else:
+                m["q"], m["dq"] = float(cmd.q_des_rad[i]), float(cmd.dq_des_radps[i])
+                m["tau"], m["Kp"], m["Kd"] = (float(cmd.tau_ff_nm[i]), float(cmd.kp_nm_per_rad[i]),
+                                              float(cmd.kd_nms_per_rad[i]))
+        return wire.encode_cmd(self._frame)
+
+    def _send(self, data: bytes) -> None:
+        try:
+            self.sock.send(data)
+            self.tx_frames += 1
+        except OSError as err:  # refused (nobody listens yet), no route, buffer full: counted, never fatal
+            self.tx_errors += 1
+            self.last_error = f"send: {errno.errorcode.get(err.errno, err)}"
 
     def step(self, cmd: JointCommand, mode: int) -> None:
-        """One tick: receive the state, pack the gate's command, send it only when live."""
-        self._receive()
-        fill_low_cmd(self.low_cmd, cmd, mode)
-        self.packed += 1
-        if self.live:
-            self.safety.PositionLimit(self.low_cmd)
-            self.safety.PowerProtect(self.low_cmd, self.low_state, POWER_PROTECT_LEVEL)
-            self.udp.SetSend(self.low_cmd)
-            self.udp.Send()
-            self.sent += 1
+        """One tick: send the gate's command when live (and, in lockstep, wait for the answer)."""
         self.tick += 1
+        if not self.config.live:
+            return
+        self._send(self._encode(cmd, mode))
+        if self.config.reply_wait_s > 0 and self._answering:
+            readable, _, _ = select.select([self.sock], [], [], self.config.reply_wait_s)
+            self._answering = bool(readable)
 
     def close(self) -> None:
-        """Nothing to release: the SDK's UDP object closes with the process."""
+        """Damping frames first (when live), then the socket; safe to call twice."""
+        if self._closed:
+            return
+        self._closed = True
+        if self.config.live:
+            q = self._sensed(False).state.q_rad
+            frame = self._encode(JointCommand.damping(q, self.config.damping_kd), p.MODE_DAMPING)
+            for _ in range(self.config.close_frames):
+                self._send(frame)
+                time.sleep(self.dt_s)
+        self.sock.close()

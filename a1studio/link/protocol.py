@@ -5,12 +5,13 @@ Key expressions, all under ``a1studio/<robot_id>/``:
 ====================  ==================  ===========================================
 key                   direction           payload
 ====================  ==================  ===========================================
-``state``             robot -> ctrl       StateMsg, 1 kHz
+``state``             robot -> ctrl       StateMsg, at the control rate (500 Hz)
 ``cmd``               ctrl -> robot       CmdMsg
 ``estop``             anyone -> robot     EstopMsg (latches; any payload latches)
 ``status``            robot -> anyone     StatusMsg, 10 Hz
+``remote``            robot -> anyone     RemoteMsg, 50 Hz (a robot with a wireless remote)
 ``info``              queryable           JSON (kind, protocol version, limits)
-``arm``               queryable           ArmMsg -> StatusMsg
+``arm``               queryable           ArmMsg -> StatusMsg (or an error: why not)
 ``alive/bridge``      liveliness token    the bridge is up
 ``alive/controller``  liveliness token    a controller is up
 ``sim/*``             sim bridge only     truth (TruthMsg, 1 kHz); payload, push, reset, ground (JSON queryables)
@@ -20,18 +21,28 @@ Every message starts with the same 12-byte header ``<2sBBQ``: magic ``b"A1"``,
 protocol version (`VERSION`), message type, sequence number (uint64, counts up
 per sender). Bodies (after the header, no padding):
 
-* state  ``<QdQ`` tick, robot time [s], seq of the last command applied, then
-  float32 arrays: q [rad] x12, dq [rad/s] x12, tau_est [N m] x12, IMU quaternion
+* state  ``<QdQIB`` tick, robot time [s], seq of the last command applied,
+  the robot's own tick (u32, 0 for a sim), flags (bit0: foot force in newtons;
+  when clear the feet are not calibrated and foot force is NaN), then float32
+  arrays: q [rad] x12, dq [rad/s] x12, tau_est [N m] x12, IMU quaternion
   body->world wxyz x4, gyro [rad/s] body x3, accelerometer (specific force)
-  [m/s^2] body x3, foot force [N] x4.
+  [m/s^2] body x3, foot force [N] x4; then ``<4h`` raw foot sensor counts
+  (0 for a sim).
 * cmd    ``<BH`` mode (0 passive, 1 damping, 2 active), time to live [ms]
   (0 = the bridge's own limit), then float32 arrays x12 each: q_des [rad],
   dq_des [rad/s], kp [N m/rad], kd [N m s/rad], tau_ff [N m].
-* status ``<BBQQf`` mode, flags (bit0 armed, bit1 e-stopped, bit2 controller
-  alive), tick, last accepted command seq, command age [ms] (inf before the first); then uint32
-  counters: accepted, clipped, stale trips, liveliness trips, overruns, then one
-  per `REJECT_CAUSES`; then ``<Bf`` last trip cause (index in `TRIP_CAUSES`, 0 none)
-  and the command age at that trip [ms].
+* status ``<BBQQff`` mode, flags (bit0 armed, bit1 e-stopped, bit2 controller
+  alive, bit3 robot lost), tick, last accepted command seq, command age [ms]
+  (inf before the first), robot age [ms] (since the last fresh robot datagram;
+  inf before the first); uint32 counters: accepted, clipped, overruns, then
+  one per trip cause (`TRIP_CAUSES` without "none"), then one per
+  `REJECT_CAUSES`; then ``<Bffb`` last trip cause (index in `TRIP_CAUSES`),
+  the command age at that trip [ms], the measured value that tripped it (unit
+  `TRIP_UNITS[cause]`, NaN if none) and its joint (-1 none); then ``<4I`` the
+  robot link: robot tick, valid datagrams received, bad datagrams received
+  (size or CRC), datagrams sent.
+* remote ``<IH5f`` (robot tick, buttons held (bit i = `remote.BUTTONS[i]`),
+  sticks lx, ly, rx, ry in [-1, 1], L2 trigger in [0, 1]).
 * estop  ``<B`` source (0 unknown, 1 cli, 2 ui, 3 client api).
 * arm    ``<B`` 1 arm (clears a latched e-stop), 0 disarm (-> damping).
 * truth  ``<Q14d`` (sim only) tick, trunk position [m] x3, quaternion wxyz x4,
@@ -50,22 +61,27 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from a1studio.robot import JointCommand, RobotState
+from a1studio.link.remote import BUTTONS, RemoteState, buttons_mask
+from a1studio.robot import JOINT_NAMES, JointCommand, RobotState
 
 MAGIC = b"A1"
-VERSION = 1
+VERSION = 2
 MAX_MESSAGE_BYTES = 1024  # anything larger is rejected before it is looked at
 
 HEADER = struct.Struct("<2sBBQ")
-STATE_BODY = struct.Struct("<QdQ" + "f" * 50)
+STATE_BODY = struct.Struct("<QdQIB" + "f" * 50 + "4h")
 CMD_BODY = struct.Struct("<BH" + "f" * 60)
 REJECT_CAUSES = ("malformed", "version", "type", "size", "non_finite", "replay", "disarmed", "estopped")
-TRIP_CAUSES = ("none", "stale", "liveliness", "estop", "passive")
-STATUS_BODY = struct.Struct("<BBQQf" + "I" * (5 + len(REJECT_CAUSES)) + "Bf")
+TRIP_CAUSES = ("none", "stale", "liveliness", "estop", "remote_estop", "robot_lost", "power", "velocity", "torque",
+               "tilt", "temperature")
+TRIP_UNITS = {"stale": "ms", "robot_lost": "ms", "power": "W", "velocity": "rad/s", "torque": "N m", "tilt": "deg",
+              "temperature": "degC"}  # of `last_trip_value`; the other causes carry no value
+STATUS_BODY = struct.Struct("<BBQQff" + "I" * (3 + len(TRIP_CAUSES) - 1 + len(REJECT_CAUSES)) + "Bffb" + "4I")
+REMOTE_BODY = struct.Struct("<IH5f")
 ESTOP_BODY = struct.Struct("<B")
 ARM_BODY = struct.Struct("<B")
 
-MSG_STATE, MSG_CMD, MSG_STATUS, MSG_ESTOP, MSG_ARM = 1, 2, 3, 4, 5
+MSG_STATE, MSG_CMD, MSG_STATUS, MSG_ESTOP, MSG_ARM, MSG_TRUTH, MSG_REMOTE = 1, 2, 3, 4, 5, 6, 7
 MODES = ("passive", "damping", "active")
 MODE_PASSIVE, MODE_DAMPING, MODE_ACTIVE = 0, 1, 2
 ESTOP_SOURCES = ("unknown", "cli", "ui", "client")
@@ -84,7 +100,7 @@ def keys(robot_id: str) -> dict[str, str]:
     if not robot_id or any(c in robot_id for c in "/*$?#"):
         raise ValueError(f"--robot-id: expected a plain name without / * $ ? #, got {robot_id!r}")
     base = f"a1studio/{robot_id}"
-    names = ("state", "cmd", "estop", "status", "info", "arm", "alive/bridge", "alive/controller")
+    names = ("state", "cmd", "estop", "status", "remote", "info", "arm", "alive/bridge", "alive/controller")
     return {name: f"{base}/{name}" for name in names} | {"sim": f"{base}/sim"}
 
 
@@ -118,25 +134,33 @@ def _finite(values: tuple, what: str) -> None:
 # -- state ---------------------------------------------------------------------
 @dataclass(frozen=True)
 class StateMsg:
+    """`state.foot_force_n` is NaN when `feet_calibrated` is False; `foot_raw` are the sensor's counts."""
+
     seq: int
     state: RobotState
     last_cmd_seq: int
+    robot_tick: int = 0
+    feet_calibrated: bool = True
+    foot_raw: tuple[int, int, int, int] = (0, 0, 0, 0)
 
 
-def pack_state(seq: int, state: RobotState, last_cmd_seq: int) -> bytes:
+def pack_state(seq: int, state: RobotState, last_cmd_seq: int, robot_tick: int = 0, feet_calibrated: bool = True,
+               foot_raw=(0, 0, 0, 0)) -> bytes:
     arrays = np.concatenate([state.q_rad, state.dq_radps, state.tau_est_nm, state.quat_wxyz,
                              state.gyro_radps, state.acc_mps2, state.foot_force_n])
-    return _pack(MSG_STATE, seq, STATE_BODY.pack(state.tick, state.time_s, last_cmd_seq, *arrays.tolist()))
+    return _pack(MSG_STATE, seq, STATE_BODY.pack(state.tick, state.time_s, last_cmd_seq, robot_tick,
+                                                 int(feet_calibrated), *arrays.tolist(), *foot_raw))
 
 
 def unpack_state(data: bytes) -> StateMsg:
     seq, fields = _unpack_header(data, MSG_STATE, STATE_BODY)
-    tick, time_s, last_cmd_seq = fields[:3]
-    _finite(fields[1:], "state")
-    a = np.array(fields[3:], dtype=float)
+    tick, time_s, last_cmd_seq, robot_tick, flags = fields[:5]
+    calibrated = bool(flags & 1)
+    _finite(fields[1:2] + fields[5:55 if calibrated else 51], "state")  # uncalibrated feet are NaN
+    a = np.array(fields[5:55], dtype=float)
     state = RobotState(time_s=time_s, tick=tick, q_rad=a[0:12], dq_radps=a[12:24], tau_est_nm=a[24:36],
                        quat_wxyz=a[36:40], gyro_radps=a[40:43], acc_mps2=a[43:46], foot_force_n=a[46:50])
-    return StateMsg(seq, state, last_cmd_seq)
+    return StateMsg(seq, state, last_cmd_seq, robot_tick, calibrated, tuple(fields[55:59]))
 
 
 # -- cmd -----------------------------------------------------------------------
@@ -174,55 +198,94 @@ class StatusMsg:
     armed: bool = False
     estopped: bool = False
     controller_alive: bool = False
+    robot_lost: bool = False
     tick: int = 0
     last_cmd_seq: int = 0
     cmd_age_ms: float = float("inf")
+    robot_age_ms: float = float("inf")
     accepted: int = 0
     clipped: int = 0
-    stale_trips: int = 0
-    liveliness_trips: int = 0
     overruns: int = 0
+    trips: dict[str, int] = field(default_factory=lambda: dict.fromkeys(TRIP_CAUSES[1:], 0))
     rejected: dict[str, int] = field(default_factory=lambda: dict.fromkeys(REJECT_CAUSES, 0))
     last_trip: str = "none"
     last_trip_cmd_age_ms: float = 0.0
+    last_trip_value: float = float("nan")
+    last_trip_joint: int = -1
+    robot_tick: int = 0
+    rx_valid: int = 0
+    rx_bad: int = 0
+    tx_frames: int = 0
 
     def as_dict(self) -> dict:
         """JSON-ready view (what `a1studio status --json` prints)."""
-        age = self.cmd_age_ms if math.isfinite(self.cmd_age_ms) else None
+        def ms(value: float) -> float | None:
+            return value if math.isfinite(value) else None
+
+        value = self.last_trip_value if math.isfinite(self.last_trip_value) else None
         return {
             "mode": MODES[self.mode], "armed": self.armed, "estopped": self.estopped,
-            "controller_alive": self.controller_alive, "tick": self.tick, "last_cmd_seq": self.last_cmd_seq,
-            "cmd_age_ms": age, "accepted": self.accepted, "clipped": self.clipped,
-            "watchdog_trips": self.stale_trips + self.liveliness_trips,
-            "watchdog_trips_by_cause": {"stale": self.stale_trips, "liveliness": self.liveliness_trips},
+            "controller_alive": self.controller_alive, "robot_lost": self.robot_lost, "tick": self.tick,
+            "last_cmd_seq": self.last_cmd_seq, "cmd_age_ms": ms(self.cmd_age_ms),
+            "robot_age_ms": ms(self.robot_age_ms), "accepted": self.accepted, "clipped": self.clipped,
+            "watchdog_trips": self.trips["stale"] + self.trips["liveliness"], "trips": dict(self.trips),
             "overruns": self.overruns, "rejected": dict(self.rejected), "last_trip": self.last_trip,
-            "last_trip_cmd_age_ms": self.last_trip_cmd_age_ms,
+            "last_trip_cmd_age_ms": self.last_trip_cmd_age_ms, "last_trip_value": value,
+            "last_trip_unit": TRIP_UNITS.get(self.last_trip), "last_trip_joint":
+                JOINT_NAMES[self.last_trip_joint] if 0 <= self.last_trip_joint < len(JOINT_NAMES) else None,
+            "robot_tick": self.robot_tick, "rx_valid": self.rx_valid, "rx_bad": self.rx_bad,
+            "tx_frames": self.tx_frames,
         }
 
 
 def pack_status(status: StatusMsg) -> bytes:
-    flags = int(status.armed) | int(status.estopped) << 1 | int(status.controller_alive) << 2
-    body = STATUS_BODY.pack(status.mode, flags, status.tick, status.last_cmd_seq, status.cmd_age_ms, status.accepted,
-                            status.clipped, status.stale_trips, status.liveliness_trips, status.overruns,
-                            *(status.rejected[c] for c in REJECT_CAUSES),
-                            TRIP_CAUSES.index(status.last_trip), status.last_trip_cmd_age_ms)
+    flags = (int(status.armed) | int(status.estopped) << 1 | int(status.controller_alive) << 2
+             | int(status.robot_lost) << 3)
+    body = STATUS_BODY.pack(status.mode, flags, status.tick, status.last_cmd_seq, status.cmd_age_ms,
+                            status.robot_age_ms, status.accepted, status.clipped, status.overruns,
+                            *(status.trips[c] for c in TRIP_CAUSES[1:]), *(status.rejected[c] for c in REJECT_CAUSES),
+                            TRIP_CAUSES.index(status.last_trip), status.last_trip_cmd_age_ms, status.last_trip_value,
+                            status.last_trip_joint, status.robot_tick, status.rx_valid, status.rx_bad,
+                            status.tx_frames)
     return _pack(MSG_STATUS, status.seq, body)
 
 
 def unpack_status(data: bytes) -> StatusMsg:
     seq, f = _unpack_header(data, MSG_STATUS, STATUS_BODY)
-    mode, flags, tick, last_cmd_seq, age = f[:5]
-    accepted, clipped, stale, live, overruns = f[5:10]
-    n = len(REJECT_CAUSES)
-    rejected = dict(zip(REJECT_CAUSES, f[10:10 + n]))
-    trip, trip_age = f[10 + n:]
-    if mode >= len(MODES) or trip >= len(TRIP_CAUSES):
-        raise ProtocolError("malformed", f"status mode {mode} / trip cause {trip} out of range")
-    if math.isnan(age) or not math.isfinite(trip_age):
+    mode, flags, tick, last_cmd_seq, age, robot_age = f[:6]
+    accepted, clipped, overruns = f[6:9]
+    n_trips, n_rejects = len(TRIP_CAUSES) - 1, len(REJECT_CAUSES)
+    trips = dict(zip(TRIP_CAUSES[1:], f[9:9 + n_trips]))
+    at = 9 + n_trips
+    rejected = dict(zip(REJECT_CAUSES, f[at:at + n_rejects]))
+    trip, trip_age, trip_value, trip_joint, robot_tick, rx_valid, rx_bad, tx = f[at + n_rejects:]
+    if mode >= len(MODES) or trip >= len(TRIP_CAUSES) or not -1 <= trip_joint < len(JOINT_NAMES):
+        raise ProtocolError("malformed", f"status mode {mode} / trip cause {trip} / joint {trip_joint} out of range")
+    if math.isnan(age) or math.isnan(robot_age) or not math.isfinite(trip_age):
         raise ProtocolError("non_finite", "status holds NaN")
-    return StatusMsg(seq, mode, bool(flags & 1), bool(flags & 2), bool(flags & 4), tick, last_cmd_seq,
-                     age, accepted, clipped, stale, live,
-                     overruns, rejected, TRIP_CAUSES[trip], trip_age)
+    return StatusMsg(seq, mode, bool(flags & 1), bool(flags & 2), bool(flags & 4), bool(flags & 8), tick,
+                     last_cmd_seq, age, robot_age, accepted, clipped, overruns, trips, rejected, TRIP_CAUSES[trip],
+                     trip_age, trip_value, trip_joint, robot_tick, rx_valid, rx_bad, tx)
+
+
+# -- remote (the robot's own wireless remote) --------------------------------------------
+@dataclass(frozen=True)
+class RemoteMsg:
+    seq: int
+    robot_tick: int
+    remote: RemoteState
+
+
+def pack_remote(seq: int, robot_tick: int, remote: RemoteState) -> bytes:
+    return _pack(MSG_REMOTE, seq, REMOTE_BODY.pack(robot_tick, buttons_mask(remote.buttons), remote.lx, remote.ly,
+                                                   remote.rx, remote.ry, remote.l2))
+
+
+def unpack_remote(data: bytes) -> RemoteMsg:
+    seq, (robot_tick, mask, lx, ly, rx, ry, l2) = _unpack_header(data, MSG_REMOTE, REMOTE_BODY)
+    _finite((lx, ly, rx, ry, l2), "remote")
+    held = frozenset(name for bit, name in enumerate(BUTTONS) if mask >> bit & 1)
+    return RemoteMsg(seq, robot_tick, RemoteState(held, lx, ly, rx, ry, l2))
 
 
 # -- estop and arm -------------------------------------------------------------
@@ -251,7 +314,6 @@ def unpack_arm(data: bytes) -> bool:
 
 # -- sim-only ground truth (``sim/truth``, never on a real robot) --------------
 TRUTH_BODY = struct.Struct("<Q14d")
-MSG_TRUTH = 6
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,72 @@
+"""What the bridge drives: a plant (the MuJoCo A1 or the real one) and what it senses each tick.
+
+Each control tick the bridge takes the latest `Sensed` from `plant.sense()`
+(never blocking), asks the safety gate for the command, and hands it to
+`plant.step(cmd, mode)`, which applies it for one tick (a simulation steps
+its physics; the real robot gets a datagram, when live).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Protocol, runtime_checkable
+
+import numpy as np
+
+from a1studio.link.limits import RobotReading
+from a1studio.link.remote import RemoteState
+from a1studio.robot import JointCommand, RobotState
+
+
+@dataclass(frozen=True)
+class Sensed:
+    """The plant's latest reading.
+
+    `state`: in the units of `RobotState` (foot force NaN while the feet are not
+    calibrated). `fresh`: a new valid reading since the last `sense()`.
+    `temperature_c`: per motor [deg C], None without sensors. `robot_tick`: the
+    robot's own u32 tick (0 for a sim). `foot_raw`: raw foot counts (FR, FL, RR,
+    RL; zeros for a sim). `remote`: the wireless remote, None without one.
+    """
+
+    state: RobotState
+    fresh: bool = True
+    temperature_c: np.ndarray | None = None
+    robot_tick: int = 0
+    feet_calibrated: bool = True
+    foot_raw: tuple[int, int, int, int] = (0, 0, 0, 0)
+    remote: RemoteState | None = None
+
+    def reading(self) -> RobotReading:
+        s = self.state
+        return RobotReading(s.q_rad, s.dq_radps, s.tau_est_nm, s.quat_wxyz, self.temperature_c, self.fresh)
+
+
+@dataclass(frozen=True)
+class LinkCounters:
+    """Datagrams between the bridge and a real robot (all zero for a simulation)."""
+
+    rx_valid: int = 0
+    rx_bad: int = 0
+    tx_frames: int = 0
+
+
+class Plant(Protocol):
+    kind: str  # "sim" or "real"
+    dt_s: float
+    tick: int  # steps since start (or the last sim reset)
+    supports_lockstep: bool  # can wait for its controller, one control period per command
+
+    def sense(self) -> Sensed: ...
+    def step(self, cmd: JointCommand, mode: int) -> None: ...  # mode: the gate's (protocol.MODES)
+    def describe(self) -> dict: ...  # extra fields for `info`
+    def counters(self) -> LinkCounters: ...
+    def close(self) -> None: ...  # idempotent
+
+
+@runtime_checkable
+class SimulatedPlant(Protocol):
+    """A plant with the sim-only channel (``sim/*``): ground truth and JSON actions."""
+
+    def truth(self) -> tuple: ...  # (pos_m, quat_wxyz, linvel_mps, angvel_radps, ground_z_m)
+    def sim_actions(self) -> dict[str, Callable[[dict], dict]]: ...  # name -> request -> reply

@@ -1,0 +1,88 @@
+"""The MuJoCo A1 as a bridge plant, with the sim-only extras (payload, push, reset, ground, truth).
+
+A reset pauses the sim clock until the next active command, so a scenario
+starts from the same state as an in-process run; pushes are windows in the
+sim's time (seconds since the last reset).
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from a1studio.link import protocol as p
+from a1studio.link.plant import LinkCounters, Sensed
+from a1studio.robot import JointCommand
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+from a1studio.sim.payload import Payload
+from a1studio.sim.push import Push
+
+
+class SimPlant:
+    kind = "sim"
+    supports_lockstep = True
+
+    def __init__(self, config: SimConfig):
+        self.robot = MujocoRobot(config)
+        self.dt_s = self.robot.dt_s
+        self.paused = False
+
+    @property
+    def tick(self) -> int:
+        return self.robot.tick
+
+    def sense(self) -> Sensed:
+        return Sensed(self.robot.read_state())
+
+    def describe(self) -> dict:
+        return {"terrain": self.robot.config.terrain}
+
+    def counters(self) -> LinkCounters:
+        return LinkCounters()
+
+    def step(self, cmd: JointCommand, mode: int) -> None:
+        if self.paused and mode != p.MODE_ACTIVE:
+            return
+        self.paused = False
+        self.robot.command = cmd
+        self.robot.step_physics()
+
+    def close(self) -> None:
+        self.robot.close()
+
+    # -- the sim-only channel -----------------------------------------------------------
+    def truth(self) -> tuple:
+        pose = self.robot.true_pose()
+        return (pose.pos_m, pose.quat_wxyz, pose.linvel_mps, pose.angvel_radps, self.robot.ground_height_m(pose.pos_m))
+
+    def sim_actions(self) -> dict[str, Callable[[dict], dict]]:
+        return {"payload": self._payload, "push": self._push, "reset": self._reset, "ground": self._ground}
+
+    def _payload(self, r: dict) -> dict:
+        payload = Payload(float(r["mass_kg"]), tuple(r.get("offset_m", (0.0, 0.0, 0.0))),
+                          tuple(r.get("size_m", Payload().size_m)))
+        if not (0.0 <= payload.mass_kg <= 15.0) or not np.all(np.isfinite(payload.offset_m)):
+            raise ValueError(f"payload: expected 0 to 15 kg and a finite offset, got {r}")
+        self.robot.set_payload(payload)
+        return {"mass_kg": payload.mass_kg}
+
+    def _push(self, r: dict) -> dict:
+        push = Push(tuple(float(f) for f in r["force_n"]), float(r["start_s"]), float(r["duration_s"]),
+                    str(r.get("point", "center")), float(r.get("wave_hz", 0.0)))
+        if not np.all(np.isfinite([*push.force_n, push.start_s, push.duration_s, push.wave_hz])):
+            raise ValueError(f"push: expected finite numbers, got {r}")
+        self.robot.add_push(push)
+        return {"start_s": push.start_s}
+
+    def _reset(self, r: dict) -> dict:
+        self.robot.set_payload(Payload())
+        self.robot.reset()
+        self.paused = True
+        return {"tick": self.tick}
+
+    def _ground(self, r: dict) -> dict:
+        point = np.array([float(x) for x in r["point_m"]])
+        if point.shape != (3,) or not np.all(np.isfinite(point)):
+            raise ValueError(f"ground: expected a finite point_m [x, y, z], got {r}")
+        return {"height_m": self.robot.ground_height_m(point)}
