@@ -8,8 +8,10 @@ leg odometry (stance feet assumed still) with time constant `velocity_tau_s`.
 Horizontal position integrates the velocity. Height comes from leg
 kinematics: each stance foot is pinned at the world point where it landed.
 A foot counts as landed when it is scheduled in stance and its force sensor
-reads at least `contact_force_n` (a foot scheduled down but still in the air
-would otherwise be pinned too high, and the height would drift).
+reads at least `contact_force_n` [N] (a foot scheduled down but still in the
+air would otherwise be pinned too high, and the height would drift). A NaN
+foot force (a real robot whose foot sensors are not calibrated to newtons)
+is no evidence either way: the schedule alone decides for that foot.
 """
 
 from __future__ import annotations
@@ -87,7 +89,7 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, c
         vel += velocity_gain * (rot @ (odometry / stance_count) - vel)
     pos += vel * dt_s
     # Feet that just landed (scheduled down and pressing) are pinned; height from the pinned feet.
-    touching = stance & (foot_force >= contact_force_n)
+    touching = stance & ~(foot_force < contact_force_n)  # NaN (uncalibrated) is not "below"
     if not touching.any():
         touching = stance.copy()
     landed = False

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
 import threading
@@ -30,7 +31,7 @@ import zenoh
 from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.bridge import LOCKSTEP_WAIT_S, PACES, Bridge, BridgeConfig
-from a1studio.link.hardware import UdpConfig
+from a1studio.link.hardware import HardwarePlant, UdpConfig
 from a1studio.link.limits import LimitConfig
 from a1studio.link.plant import Plant
 from a1studio.link.remote import DEFAULT_ESTOP_COMBO, parse_combo
@@ -165,11 +166,12 @@ def _plant(args: argparse.Namespace, safety: SafetyConfig) -> Plant:
             raise ValueError("--live / --feet: only with --hardware")
         return SimPlant(SimConfig(terrain=args.terrain, seed=args.seed))
     from a1studio.link.feet import load_calibration
-    from a1studio.link.hardware import HardwarePlant
 
     feet = load_calibration(args.feet) if args.feet is not None else None
     udp = UdpConfig(robot_ip=args.robot_ip, robot_port=args.robot_port, local_port=args.local_port, live=args.live,
-                    reply_wait_s=LOCKSTEP_WAIT_S if args.pace == "lockstep" else 0.0, damping_kd=safety.damping_kd)
+                    reply_wait_s=LOCKSTEP_WAIT_S if args.pace == "lockstep" else 0.0,
+                    reply_retries=math.ceil(safety.limits.robot_lost_ms / 1000.0 / HardwarePlant.dt_s),
+                    damping_kd=safety.damping_kd)
     return HardwarePlant(udp, feet)
 
 

@@ -77,6 +77,7 @@ IMU_TEMPERATURE_C = 30
 PACES = ("realtime", "lockstep")
 FRAME_HISTORY = 20
 RESYNC_BEHIND_S = 0.02
+BATCH = 20  # datagrams handled per socket before the loop looks at the other one and the clock
 _POS_STOP = float(np.float32(wire.POS_STOP_F))
 _VEL_STOP = float(np.float32(wire.VEL_STOP_F))
 
@@ -170,6 +171,7 @@ class FakeA1:
         self.hang: tuple[np.ndarray, np.ndarray] | None = None  # (trunk position [m], quaternion wxyz)
         self._modes = [wire.MODE_STOP] * NUM_JOINTS
         self.robot.command = JointCommand()
+        self._state_bytes()  # compiles (or loads) the numba kernels before the robot answers
         self.sock = self._bind(config.listen, "--listen")
         self.control = self._bind(config.control, "--control")
 
@@ -190,9 +192,9 @@ class FakeA1:
 
     # -- the robot protocol ---------------------------------------------------------------
     def _receive_commands(self) -> int:
-        """Apply every valid command waiting on the socket (the latest wins); returns how many."""
+        """Apply up to BATCH waiting commands (the latest valid one wins); returns how many applied."""
         applied = 0
-        while True:
+        for _ in range(BATCH):
             try:
                 data = self.sock.recv(2048)
             except (BlockingIOError, ConnectionRefusedError):
@@ -211,6 +213,7 @@ class FakeA1:
             applied += 1
             if self.config.pace == "lockstep":
                 self._tick()
+        return applied
 
     def _tick(self) -> None:
         """One millisecond of the robot: physics (unless held), then one state to the PC."""
@@ -246,7 +249,7 @@ class FakeA1:
 
     # -- the control socket -------------------------------------------------------------------
     def _serve_control(self) -> None:
-        while True:
+        for _ in range(BATCH):
             try:
                 data, sender = self.control.recvfrom(65536)
             except (BlockingIOError, ConnectionRefusedError):

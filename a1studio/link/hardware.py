@@ -11,9 +11,10 @@ delivers only the robot's datagrams; it never blocks. Each tick:
   the SDK's idle form (servo mode, no position or velocity target, zero
   gains and torque); damping and active carry the gate's q, dq, kp, kd, tau.
   With `reply_wait_s` > 0 (lockstep, for `fake-a1 --pace lockstep`) it then
-  waits up to that long for the robot's answer; after one unanswered wait it
-  stops waiting until the robot answers again, so a lost robot is reported
-  within the gate's tick count.
+  waits up to that long for the robot's answer, one frame in flight at a
+  time; after `reply_retries` unanswered frames in a row (the gate has
+  declared the robot lost by then) it stops waiting until the robot answers
+  again.
 
 Without `live` nothing is ever sent: a dry run that shows the robot's state.
 `close()` sends `close_frames` damping frames one tick apart (when live)
@@ -50,6 +51,7 @@ class UdpConfig:
     local_port: int = 8080
     live: bool = False
     reply_wait_s: float = 0.0  # > 0: after each frame, wait this long for the robot's answer (lockstep)
+    reply_retries: int = 10  # lockstep: unanswered frames in a row before it stops waiting
     damping_kd: float = 1.5  # N m s/rad, of the damping frames sent on close
     close_frames: int = 10
 
@@ -97,7 +99,7 @@ class HardwarePlant:
         self._frame = wire.init_cmd()
         self._robot_tick: int | None = None
         self._latest: dict | None = None
-        self._answering = True  # lockstep: the robot answered the last frame (so wait for the next answer)
+        self._unanswered = 0  # lockstep: frames in a row the robot did not answer
         self._closed = False
 
     @property
@@ -135,7 +137,7 @@ class HardwarePlant:
                 self._robot_tick = decoded["tick"]
                 fresh = True
         if fresh:
-            self._answering = True
+            self._unanswered = 0
         return self._sensed(fresh)
 
     def _sensed(self, fresh: bool) -> Sensed:
@@ -184,9 +186,9 @@ class HardwarePlant:
         if not self.config.live:
             return
         self._send(self._encode(cmd, mode))
-        if self.config.reply_wait_s > 0 and self._answering:
+        if self.config.reply_wait_s > 0 and self._unanswered < self.config.reply_retries:
             readable, _, _ = select.select([self.sock], [], [], self.config.reply_wait_s)
-            self._answering = bool(readable)
+            self._unanswered += not readable
 
     def close(self) -> None:
         """Damping frames first (when live), then the socket; safe to call twice."""
