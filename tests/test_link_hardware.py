@@ -210,8 +210,8 @@ def test_a_taken_local_port_is_a_clear_error():
             HardwarePlant(UdpConfig(robot_ip="127.0.0.1", local_port=port))
 
 
-def test_the_hardware_bridge_imports_no_simulator():
-    code = ("import sys; import a1studio.link.bridge, a1studio.link.hardware, a1studio.link.cli, "
-            "a1studio.link.calibrate; print('mujoco' in sys.modules)")
+def test_the_hardware_bridge_imports_no_simulator_and_no_compiler():
+    code = ("import sys; import a1studio.link.bridge, a1studio.link.hardware, a1studio.link.cli; "
+            "print('mujoco' in sys.modules, 'numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
-    assert out.returncode == 0 and out.stdout.strip() == "False", out.stderr
+    assert out.returncode == 0 and out.stdout.strip() == "False False", out.stderr

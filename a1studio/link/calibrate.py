@@ -7,7 +7,14 @@ Readings come straight from the robot over UDP (`--robot-ip`, with no
 bridge running: nothing is sent, as in a dry run) or through a running
 hardware bridge (`--connect ENDPOINT`, e.g. while the studio holds the robot
 standing). `--samples` readings (default 500, about 0.5 s) are averaged; see
-`a1studio.link.feet` for the math and the file format.
+`a1studio.link.feet` for the file format.
+
+Each foot's share of the weight comes from statics (`static_foot_loads_n`):
+the vertical forces f_i (FR, FL, RR, RL) with sum m g and no moment about
+the centre of mass in the horizontal plane, the least-norm such forces (four
+feet, three equations). The feet positions come from the mean joint angles
+(leg kinematics, trunk frame) turned level with the mean IMU orientation;
+the COM and the default mass are the controller's nominal ones (`model.*`).
 """
 
 from __future__ import annotations
@@ -25,10 +32,12 @@ import zenoh
 
 from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
-from a1studio.link.feet import (CalibrationError, load_calibration, save_calibration, scale_from_samples,
-                                static_foot_loads_n, zero_from_samples)
+from a1studio.control.kinematics import leg_kinematics
+from a1studio.control.rotation import quat_to_rot
+from a1studio.link.feet import CalibrationError, load_calibration, save_calibration, scale_from_samples, zero_from_samples
 from a1studio.link.hardware import HardwarePlant, UdpConfig
 from a1studio.params import spec
+from a1studio.robot import GRAVITY_MPS2
 
 STILL_DQ_RADPS = 0.3  # standing still: no joint faster than this during the scale readings
 
@@ -42,6 +51,17 @@ class Samples:
     q_rad: np.ndarray
     dq_radps: np.ndarray
     quat_wxyz: np.ndarray
+
+
+def static_foot_loads_n(q_rad: np.ndarray, quat_wxyz: np.ndarray, mass_kg: float, com_body_m: np.ndarray) -> np.ndarray:
+    """Vertical forces [N] (FR, FL, RR, RL) that hold a robot of `mass_kg` still on all four feet:
+    sum m g, no moment about the COM in the horizontal plane, least norm among those."""
+    feet_body, _ = leg_kinematics(np.asarray(q_rad, dtype=float))
+    rot = quat_to_rot(np.asarray(quat_wxyz, dtype=float))
+    lever = (feet_body - np.asarray(com_body_m)) @ rot.T  # foot relative to the COM, world-aligned
+    a = np.vstack([np.ones(4), lever[:, 0], lever[:, 1]])
+    b = np.array([mass_kg * GRAVITY_MPS2, 0.0, 0.0])
+    return a.T @ np.linalg.solve(a @ a.T, b)
 
 
 def _samples(rows: list[tuple]) -> Samples:
@@ -158,11 +178,12 @@ def calibrate(args: argparse.Namespace) -> dict:
         raise CalibrationError(f"the robot is not standing still (a joint moved at {fastest:.2f} rad/s)")
     q, quat = samples.q_rad.mean(axis=0), samples.quat_wxyz.mean(axis=0)
     com = np.array([float(spec(f"model.com_{axis}_m").default) for axis in "xyz"])
-    calibration = scale_from_samples(zeroed, samples.foot_raw, q, quat, args.mass_kg, com)
+    shares_n = static_foot_loads_n(q, quat, args.mass_kg, com)
+    calibration = scale_from_samples(zeroed, samples.foot_raw, shares_n, args.mass_kg)
     save_calibration(calibration, args.feet)
     return {"phase": "scale", "file": str(args.feet), "zero_counts": list(calibration.zero_counts),
             "newton_per_count": list(calibration.newton_per_count or ()), "mass_kg": args.mass_kg,
-            "shares_n": static_foot_loads_n(q, quat, args.mass_kg, com).tolist(), "samples": args.samples}
+            "shares_n": shares_n.tolist(), "samples": args.samples}
 
 
 def run(args: argparse.Namespace) -> int:

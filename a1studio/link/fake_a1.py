@@ -36,7 +36,7 @@ A control socket (`--control`, JSON, one UDP datagram each way) lets tests
 and tools see and steer the fake robot; ops (``{"op": NAME, ...}``):
 ``stats`` (frame counters: received, bad, passive, damping, active,
 kp_nonzero, tau_nonzero and the kinds of the last 20 frames), ``truth``
-(trunk pose), ``info``, ``payload`` (``mass_kg``, ``offset_m``), ``remote``
+(trunk pose), ``feet`` (true foot forces [N] and their counts), ``info``, ``payload`` (``mass_kg``, ``offset_m``), ``remote``
 (``buttons`` list, ``lx ly rx ry l2``), ``temperature`` (``celsius``,
 optional ``joint``), ``hang`` (``height_m``, ``roll_deg``, ``pitch_deg``:
 the trunk held in the air), ``release``, ``reset``. Errors come back as
@@ -270,6 +270,10 @@ class FakeA1:
             return {"pos_m": pose.pos_m.tolist(), "quat_wxyz": pose.quat_wxyz.tolist(),
                     "linvel_mps": pose.linvel_mps.tolist(), "angvel_radps": pose.angvel_radps.tolist(),
                     "sim_time_s": self.robot.data.time, "tick": self.ticks, "held": self.held}
+        if op == "feet":
+            force = self.robot.read_state().foot_force_n
+            return {"foot_force_n": force.tolist(),
+                    "raw_counts": np.round(FOOT_OFFSET_COUNTS + FOOT_COUNTS_PER_N * force).tolist()}
         if op == "info":
             return {"mass_kg": float(mujoco.mj_getTotalmass(self.robot.model)), "dt_s": self.dt_s,
                     "pace": self.config.pace, "foot_offset_counts": FOOT_OFFSET_COUNTS.tolist(),
@@ -310,7 +314,8 @@ class FakeA1:
             self.robot.command = JointCommand()
             self.held, self.hang = True, None
             return {"held": True}
-        raise ValueError(f"unknown op {op!r} (stats, truth, info, payload, remote, temperature, hang, release, reset)")
+        raise ValueError(f"unknown op {op!r} (stats, truth, feet, info, payload, remote, temperature, hang, release, "
+                         f"reset)")
 
     # -- the loop --------------------------------------------------------------------------------
     def serve(self, stop: threading.Event) -> None:

@@ -3,11 +3,8 @@
 The A1's foot sensors report raw counts with a per-foot offset. With the
 robot held in the air the mean reading of each foot is its zero; standing
 still on all four feet, each foot's scale [N/count] is chosen so that it
-reads its share of the weight. The shares come from statics: the vertical
-forces f_i (FR, FL, RR, RL) with sum m g and no moment about the centre of
-mass in the horizontal plane, the smallest such forces in the least-squares
-sense (four feet, three equations). Feet positions come from the joint
-angles (leg kinematics, trunk frame) turned level with the IMU orientation.
+reads its share of the weight (the shares come from statics, see
+`a1studio.link.calibrate.static_foot_loads_n`).
 
 Newtons = max(raw - zero, 0) * scale (a reading below the zero is 0 N).
 
@@ -33,9 +30,7 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
-from a1studio.control.kinematics import leg_kinematics
-from a1studio.control.rotation import quat_to_rot
-from a1studio.robot import GRAVITY_MPS2, LEG_NAMES
+from a1studio.robot import LEG_NAMES
 
 MAX_NEWTON_PER_COUNT = 100.0
 MIN_LOAD_COUNTS = 5.0  # a standing foot must read at least this far above its zero
@@ -110,17 +105,6 @@ def save_calibration(calibration: FootCalibration, path: Path | str) -> Path:
     return path
 
 
-def static_foot_loads_n(q_rad: np.ndarray, quat_wxyz: np.ndarray, mass_kg: float, com_body_m: np.ndarray) -> np.ndarray:
-    """Vertical forces [N] (FR, FL, RR, RL) that hold a robot of `mass_kg` still on all four feet:
-    sum m g, no moment about the COM in the horizontal plane, least norm among those."""
-    feet_body, _ = leg_kinematics(np.asarray(q_rad, dtype=float))
-    rot = quat_to_rot(np.asarray(quat_wxyz, dtype=float))
-    lever = (feet_body - np.asarray(com_body_m)) @ rot.T  # foot relative to the COM, world-aligned
-    a = np.vstack([np.ones(4), lever[:, 0], lever[:, 1]])
-    b = np.array([mass_kg * GRAVITY_MPS2, 0.0, 0.0])
-    return a.T @ np.linalg.solve(a @ a.T, b)
-
-
 def zero_from_samples(raw_samples: np.ndarray, robot: str = "") -> FootCalibration:
     """The zero of each foot: the mean of readings (n, 4) taken with the robot in the air."""
     raw = np.asarray(raw_samples, dtype=float)
@@ -129,13 +113,12 @@ def zero_from_samples(raw_samples: np.ndarray, robot: str = "") -> FootCalibrati
     return FootCalibration(tuple(raw.mean(axis=0).tolist()), None, robot, {"zero_samples": len(raw)})
 
 
-def scale_from_samples(zeroed: FootCalibration, raw_samples: np.ndarray, q_rad: np.ndarray, quat_wxyz: np.ndarray,
-                       mass_kg: float, com_body_m: np.ndarray) -> FootCalibration:
-    """Add per-foot scales from readings (n, 4) taken standing still, at mean joint angles
-    `q_rad` and orientation `quat_wxyz`, so that each foot reads its static share of m g."""
+def scale_from_samples(zeroed: FootCalibration, raw_samples: np.ndarray, shares_n: np.ndarray,
+                       mass_kg: float) -> FootCalibration:
+    """Add per-foot scales from readings (n, 4) taken standing still, so that each foot reads
+    its share `shares_n` (4,) [N] of the weight of `mass_kg`."""
     raw = np.asarray(raw_samples, dtype=float)
     load_counts = raw.mean(axis=0) - np.asarray(zeroed.zero_counts)
-    shares_n = static_foot_loads_n(q_rad, quat_wxyz, mass_kg, com_body_m)
     for leg, (counts, share) in enumerate(zip(load_counts, shares_n)):
         if counts < MIN_LOAD_COUNTS or share <= 0.0:
             raise CalibrationError(f"foot {LEG_NAMES[leg]} reads {counts:.1f} counts above its zero (share "

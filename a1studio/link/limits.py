@@ -26,7 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.robot import JOINT_NAMES, TORQUE_LIMIT_NM
 
 UNITS = {"robot_lost": "ms", "power": "W", "velocity": "rad/s", "torque": "N m", "tilt": "deg",
@@ -83,10 +82,14 @@ class Breach:
 
 
 def tilt_deg(quat_wxyz: np.ndarray) -> float:
-    """The larger of |roll| and |pitch| [deg] of a body->world quaternion (w, x, y, z)."""
-    q = np.asarray(quat_wxyz, dtype=float)
-    roll, pitch, _ = rpy_from_rot(quat_to_rot(q / (np.linalg.norm(q) or 1.0)))
-    return float(np.degrees(max(abs(roll), abs(pitch))))
+    """The larger of |roll| and |pitch| [deg] of a body->world quaternion (w, x, y, z), with
+    R = Rz(yaw) Ry(pitch) Rx(roll); plain math, so the bridge needs no compiled kernels."""
+    w, x, y, z = (float(c) for c in quat_wxyz)
+    norm = math.sqrt(w * w + x * x + y * y + z * z) or 1.0
+    w, x, y, z = w / norm, x / norm, y / norm, z / norm
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - x * z))))
+    return math.degrees(max(abs(roll), abs(pitch)))
 
 
 def _worst(values: np.ndarray, limit: float, signed: bool = False) -> tuple[int, float] | None:

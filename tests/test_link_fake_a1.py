@@ -1,0 +1,285 @@
+"""The whole real-robot chain on 127.0.0.1: controller -> zenoh -> `bridge --hardware` -> UDP -> `fake-a1`.
+
+Every process is real and separate (fake-a1 runs MuJoCo behind the A1's own
+wire protocol); zenoh sessions have multicast scouting off; every wait is
+bounded and every process is stopped in `finally`. Runs that must not depend
+on the machine's speed use lockstep pacing at both ends (the bridge waits
+for each answer of fake-a1, fake-a1 steps once per command), and times are
+read from the bridge's own status, on its tick clock.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from a1studio.link import protocol as p
+from a1studio.link.client import LinkError, open_zenoh_robot
+from a1studio.link.fake_a1 import FOOT_COUNTS_PER_N, FOOT_OFFSET_COUNTS
+from a1studio.link.feet import FootCalibration, load_calibration, save_calibration
+from a1studio.robot import JOINT_NAMES, STAND_Q_RAD, JointCommand
+from a1studio.scenarios import Scenario, run_scenario
+from hardware_fixture import ChainRobot, fake_a1, hardware_bridge
+from studio_fixture import wait_until
+from test_link_bridge import Commander, Observer, a1studio, observer, robot, stand_command
+
+LOCKSTEP = ("--pace", "lockstep")
+
+
+def cli(*args: str, timeout_s: float = 60.0) -> subprocess.CompletedProcess:
+    return subprocess.run(a1studio(*args), capture_output=True, text=True, timeout=timeout_s)
+
+
+def arm(obs: Observer, on: bool = True) -> p.StatusMsg:
+    """Arm (or disarm) the bridge from the observer's session, as `a1studio arm` does: no controller."""
+    for reply in obs.session.get(obs.keys["arm"], payload=p.pack_arm(1, on), timeout=10.0):
+        assert reply.ok is not None, reply.err.payload.to_string()
+        return p.unpack_status(reply.ok.payload.to_bytes())
+    raise AssertionError("the bridge did not answer the arm query")
+
+
+HOLD_DAMPING = ("--passive-after-ms", "60000")  # armed without a controller: stay in damping for the test
+
+
+def exact_feet(path) -> str:
+    """fake-a1's documented foot constants as a calibration file."""
+    return str(save_calibration(FootCalibration(tuple(FOOT_OFFSET_COUNTS), tuple(1.0 / FOOT_COUNTS_PER_N)), path))
+
+
+# -- dry run and disarmed frames -----------------------------------------------------------------
+def test_a_dry_run_sends_nothing_and_publishes_the_robots_state():
+    rid = "dry"
+    with fake_a1("realtime") as fake, hardware_bridge(rid, fake, live=False) as (endpoint, _), \
+            observer(endpoint, rid) as obs, open_zenoh_robot([endpoint], [], rid) as link:
+        first = link.read_state()
+        status = obs.wait_status(lambda s: s.rx_valid > 300)
+        assert not status.robot_lost and status.tx_frames == 0 and status.rx_bad == 0
+        later = link.read_state()
+        assert later.tick > first.tick and link.kind == "real" and link.info["live"] is False
+        np.testing.assert_allclose(later.q_rad, STAND_Q_RAD, atol=0.05)  # fake-a1 holds the keyframe
+        assert obs.wait_status(lambda s: s.rx_valid > status.rx_valid + 300).tx_frames == 0
+        stats = fake.control.query("stats")
+    assert stats["received"] == 0 and stats["bad"] == 0 and stats["held"]
+
+
+def test_live_and_disarmed_every_frame_is_passive_or_damping():
+    rid = "disarmed"
+    with fake_a1("lockstep") as fake, hardware_bridge(rid, fake, *LOCKSTEP, *HOLD_DAMPING) as (endpoint, _), \
+            observer(endpoint, rid) as obs:
+        wait_until(lambda: fake.control.query("stats")["received"] > 200, what="passive frames")
+        assert arm(obs).armed  # armed, but no controller: the bridge holds damping
+        wait_until(lambda: fake.control.query("stats")["damping"] > 100, what="damping frames")
+        assert not arm(obs, on=False).armed
+        stats = fake.control.query("stats")
+    assert stats["kp_nonzero"] == 0 and stats["tau_nonzero"] == 0 and stats["active"] == 0 and stats["bad"] == 0
+    assert stats["passive"] > 200 and stats["damping"] > 100 and stats["held"]
+
+
+# -- the closed loop over the whole chain ---------------------------------------------------------
+WALK = Scenario(controller="adaptive", gait="walk", vx_mps=0.1, payload_kg=6.0, duration_s=10.0)
+
+
+@pytest.mark.slow
+def test_adaptive_6kg_walk_over_the_hardware_chain_is_like_in_process(tmp_path):
+    rid = "chain"
+    with fake_a1("lockstep") as fake, \
+            hardware_bridge(rid, fake, *LOCKSTEP, "--feet", exact_feet(tmp_path / "feet.toml")) as (endpoint, _), \
+            observer(endpoint, rid) as obs:
+        with open_zenoh_robot([endpoint], [], rid, auto_arm=True) as link:
+            chain = run_scenario(WALK, robot=ChainRobot(link, fake.control))
+        status = obs.wait_status(lambda s: not s.armed)
+        stats = fake.control.query("stats")
+    local = run_scenario(WALK)
+    assert not chain["fell"] and chain["simulated_s"] == pytest.approx(10.0) and chain["forward_m"] > 0.5
+    assert sum(status.trips.values()) == 0 and sum(status.rejected.values()) == 0 and status.rx_bad == 0
+    assert stats["bad"] == 0 and stats["active"] >= 10_000  # 1 kHz frames for 10 s of walking
+    for metric in ("z_err_rms_m", "z_err_max_m", "pitch_err_max_deg", "roll_err_max_deg"):
+        assert chain[metric] <= 1.5 * local[metric], (metric, chain[metric], local[metric])
+
+
+@pytest.mark.slow
+def test_killing_fake_a1_mid_walk_reports_robot_lost_within_20_ms_and_a_new_one_recovers(tmp_path):
+    rid = "killfake"
+    with fake_a1("lockstep") as fake:
+        ports = fake.robot_port, fake.pc_port
+        with hardware_bridge(rid, fake, *LOCKSTEP, "--feet", exact_feet(tmp_path / "feet.toml")) as (endpoint, bridge), \
+                observer(endpoint, rid) as obs:
+            errors: list[Exception] = []
+
+            def walk() -> None:
+                try:
+                    with open_zenoh_robot([endpoint], [], rid, auto_arm=True) as link:
+                        run_scenario(Scenario(controller="adaptive", gait="walk", vx_mps=0.1, payload_kg=6.0,
+                                              duration_s=60.0), robot=ChainRobot(link, fake.control))
+                except (LinkError, RuntimeError) as err:
+                    errors.append(err)
+
+            walker = threading.Thread(target=walk, daemon=True)
+            walker.start()
+            wait_until(lambda: fake.control.query("stats")["sim_time_s"] > 2.0, timeout_s=120.0, what="2 s of walk")
+            assert fake.control.query("truth")["pos_m"][2] > 0.2  # walking, not down
+            os.kill(fake.proc.pid, signal.SIGKILL)
+            fake.proc.wait(timeout=5)
+            lost = obs.wait_status(lambda s: s.last_trip == "robot_lost", timeout_s=30.0)
+            assert lost.robot_lost and lost.mode == p.MODE_DAMPING and not lost.armed
+            assert lost.last_trip_value <= 20.0  # ms of the bridge's tick clock, last fresh datagram -> trip
+            walker.join(timeout=30)
+            assert not walker.is_alive() and errors  # the controller was told, it did not walk on blind
+            assert bridge.poll() is None and obs.wait_status(lambda s: s.robot_lost).trips["robot_lost"] == 1
+
+            with fake_a1("lockstep", *ports) as second:
+                obs.wait_status(lambda s: not s.robot_lost, timeout_s=30.0)  # answers again: not lost ...
+                assert not obs.wait_status(lambda s: True).armed  # ... but nothing moves until re-armed
+                assert second.control.query("stats")["active"] == 0
+                with robot(endpoint, rid) as link, Commander(link, stand_command()) as commander:
+                    active = obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > lost.accepted + 500,
+                                             timeout_s=60.0)
+                assert commander.error is None and active.armed and not active.robot_lost
+                assert second.control.query("truth")["pos_m"][2] > 0.2 and second.control.query("stats")["active"] > 500
+
+
+# -- limits trip damping, the bridge lives on --------------------------------------------------------
+def swing_calf(tau_nm: float) -> JointCommand:
+    """Hold every joint softly where it stands and push the front-right calf."""
+    cmd = JointCommand(q_des_rad=STAND_Q_RAD.copy(), kp_nm_per_rad=np.full(12, 5.0), kd_nms_per_rad=np.full(12, 0.2))
+    cmd.kp_nm_per_rad[2] = cmd.kd_nms_per_rad[2] = 0.0
+    cmd.tau_ff_nm[2] = tau_nm
+    return cmd
+
+
+@pytest.mark.parametrize(("cause", "limits"), [
+    ("velocity", ("--dq-limit", "8")),
+    ("power", ("--power-limit-w", "30", "--power-hold-ms", "5")),
+])
+def test_a_joint_past_a_limit_trips_damping_with_that_cause_and_the_bridge_lives_on(cause, limits):
+    rid = f"trip{cause}"
+    with fake_a1("lockstep") as fake, hardware_bridge(rid, fake, *LOCKSTEP, *limits) as (endpoint, bridge), \
+            observer(endpoint, rid) as obs:
+        fake.control.query("hang", height_m=0.6)  # legs free in the air
+        with robot(endpoint, rid) as link, Commander(link, swing_calf(10.0)) as commander:
+            tripped = obs.wait_status(lambda s: s.last_trip != "none", timeout_s=30.0)
+        assert isinstance(commander.error, LinkError)  # the controller was refused from the trip on
+        assert tripped.last_trip == cause and tripped.mode == p.MODE_DAMPING and not tripped.armed
+        assert JOINT_NAMES[tripped.last_trip_joint] == "FR_calf" if cause == "velocity" else tripped.last_trip_joint == -1
+        assert tripped.last_trip_value > (8.0 if cause == "velocity" else 30.0)
+        time.sleep(0.3)
+        assert bridge.poll() is None and obs.wait_status(lambda s: True).trips[cause] == 1
+        assert fake.control.query("stats")["last_frames"][-5:] == ["damping"] * 5
+
+
+def test_motor_temperature_and_tilt_trip_with_their_causes():
+    rid = "heat"
+    with fake_a1("lockstep") as fake, hardware_bridge(rid, fake, *LOCKSTEP, *HOLD_DAMPING) as (endpoint, _), \
+            observer(endpoint, rid) as obs:
+        assert arm(obs).armed
+        fake.control.query("temperature", celsius=82, joint="RL_thigh")
+        hot = obs.wait_status(lambda s: s.last_trip != "none")
+        assert (hot.last_trip, hot.last_trip_value, JOINT_NAMES[hot.last_trip_joint]) == ("temperature", 82.0, "RL_thigh")
+        assert not hot.armed and hot.mode == p.MODE_DAMPING
+        fake.control.query("temperature", celsius=40)
+        assert arm(obs).armed
+        fake.control.query("hang", height_m=0.6, roll_deg=70.0)
+        tilted = obs.wait_status(lambda s: s.trips["tilt"] > 0)
+        assert tilted.last_trip == "tilt" and tilted.last_trip_value == pytest.approx(70.0, abs=0.5)
+        assert not tilted.armed and tilted.trips["temperature"] == 1
+
+
+# -- stopping the bridge ----------------------------------------------------------------------------
+def test_sigterm_while_armed_leaves_damping_frames_last():
+    rid = "term"
+    with fake_a1("lockstep") as fake:
+        with hardware_bridge(rid, fake, *LOCKSTEP) as (endpoint, bridge), observer(endpoint, rid) as obs, \
+                robot(endpoint, rid) as link, Commander(link, stand_command()):
+            obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > 200, timeout_s=30.0)
+            bridge.send_signal(signal.SIGTERM)
+            assert bridge.wait(timeout=20) == 0
+        stats = fake.control.query("stats")
+    assert stats["active"] > 200 and stats["last_frames"][-10:] == ["damping"] * 10
+
+
+# -- the robot's own remote ------------------------------------------------------------------------------
+def test_holding_l2_and_b_latches_the_estop_in_the_bridge_with_no_studio():
+    rid = "remote"
+    with fake_a1("lockstep") as fake, hardware_bridge(rid, fake, *LOCKSTEP, *HOLD_DAMPING) as (endpoint, _), \
+            observer(endpoint, rid) as obs:
+        assert arm(obs).armed and not obs.wait_status(lambda s: True).controller_alive  # nobody drives it
+        fake.control.query("remote", buttons=["L2"])  # half the combination: nothing happens
+        wait_until(lambda: fake.control.query("stats")["received"] > 300, what="frames with L2 held")
+        assert obs.wait_status(lambda s: True).armed
+        fake.control.query("remote", buttons=["L2", "B"])
+        stopped = obs.wait_status(lambda s: s.estopped)
+        assert stopped.last_trip == "remote_estop" and stopped.mode == p.MODE_DAMPING and not stopped.armed
+        fake.control.query("remote", buttons=[])  # let go: still latched
+        time.sleep(0.3)
+        assert obs.wait_status(lambda s: True).estopped
+        cleared = arm(obs)
+        assert cleared.armed and not cleared.estopped and cleared.trips["remote_estop"] == 1
+
+
+def test_the_remotes_sticks_and_buttons_reach_zenoh():
+    rid = "sticks"
+    with fake_a1("realtime") as fake, hardware_bridge(rid, fake, live=False) as (endpoint, _), \
+            open_zenoh_robot([endpoint], [], rid) as link:
+        fake.control.query("remote", buttons=["A", "up"], lx=-0.5, ly=0.75, rx=0.25, l2=1.0)
+        wait_until(lambda: link.remote() is not None and link.remote().ly == 0.75, what="the remote on zenoh")
+        remote = link.remote()
+        assert remote.buttons == {"A", "up"} and (remote.lx, remote.rx, remote.ry, remote.l2) == (-0.5, 0.25, 0.0, 1.0)
+
+
+# -- foot calibration ------------------------------------------------------------------------------------
+def test_calibrate_feet_in_the_air_then_standing_gives_newtons(tmp_path):
+    path = tmp_path / "a1-test.toml"
+    with fake_a1("realtime") as fake:  # the zero: straight from the robot, no bridge, the robot in the air
+        fake.control.query("hang", height_m=0.6)
+        out = cli("calibrate-feet", "zero", "--robot-ip", "127.0.0.1", "--robot-port", str(fake.robot_port),
+                  "--local-port", str(fake.pc_port), "--out", str(path), "--robot", "test-dog", "--json")
+        assert out.returncode == 0, out.stderr
+    zero = json.loads(out.stdout)["zero_counts"]
+    np.testing.assert_allclose(zero, FOOT_OFFSET_COUNTS)
+    assert not load_calibration(path).complete
+    rid = "calib"
+    with fake_a1("lockstep") as fake:  # the scale: through the bridge, the robot standing under a controller
+        mass_kg = fake.control.query("info")["mass_kg"]
+        with hardware_bridge(rid, fake, *LOCKSTEP) as (endpoint, _), robot(endpoint, rid) as link, \
+                Commander(link, stand_command()):
+            wait_until(lambda: fake.control.query("stats")["sim_time_s"] > 1.5, timeout_s=60.0, what="a still stand")
+            out = cli("calibrate-feet", "scale", "--connect", endpoint, "--robot-id", rid, "--feet", str(path),
+                      "--mass-kg", f"{mass_kg}", "--json")
+            assert out.returncode == 0, out.stderr
+        calibration = load_calibration(path)
+        assert calibration.complete and calibration.robot == "test-dog"
+        np.testing.assert_allclose(calibration.newton_per_count, 1.0 / FOOT_COUNTS_PER_N, rtol=0.15)
+        fake.control.query("reset")
+        with hardware_bridge(rid, fake, *LOCKSTEP, "--feet", str(path)) as (endpoint, _), \
+                robot(endpoint, rid) as link, Commander(link, stand_command()):
+            standing_from = fake.control.query("stats")["sim_time_s"]
+            wait_until(lambda: fake.control.query("stats")["sim_time_s"] > standing_from + 2.0, timeout_s=60.0,
+                       what="a calibrated stand")
+            force = link.read_state().foot_force_n
+            true_n = np.array(fake.control.query("feet")["foot_force_n"])
+    assert force.sum() == pytest.approx(true_n.sum(), rel=0.03) and true_n.sum() == pytest.approx(mass_kg * 9.81,
+                                                                                                     rel=0.03)
+    np.testing.assert_allclose(force, true_n, rtol=0.1)
+
+
+def test_uncalibrated_feet_are_said_to_be_so():
+    rid = "nocal"
+    with fake_a1("realtime") as fake, hardware_bridge(rid, fake, live=False) as (endpoint, _), \
+            open_zenoh_robot([endpoint], [], rid) as link:
+        state = link.read_state()
+        assert np.isnan(state.foot_force_n).all() and link.info["feet_calibrated"] is False
+
+
+def test_a_bad_feet_file_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "feet.toml"
+    bad.write_text("[feet]\nzero_counts = [1, 2, 3]\n")
+    out = cli("bridge", "--hardware", "--robot-ip", "127.0.0.1", "--feet", str(bad), "--listen", "tcp/127.0.0.1:0")
+    assert out.returncode == 2 and "zero_counts: expected 4 finite numbers" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
