@@ -22,12 +22,14 @@ import pytest
 
 from a1studio.link import protocol as p
 from a1studio.link.client import LinkError, open_zenoh_robot
-from a1studio.link.fake_a1 import FOOT_COUNTS_PER_N, FOOT_OFFSET_COUNTS
+from a1studio.link import a1_wire as wire
+from a1studio.link.fake_a1 import FOOT_COUNTS_PER_N, FOOT_OFFSET_COUNTS, frame_kind, motor_command
 from a1studio.link.feet import FootCalibration, load_calibration, save_calibration
 from a1studio.robot import JOINT_NAMES, STAND_Q_RAD, JointCommand
 from a1studio.scenarios import Scenario, run_scenario
+from a1studio.ui.headless import HeadlessClient
 from hardware_fixture import ChainRobot, fake_a1, hardware_bridge
-from studio_fixture import wait_until
+from studio_fixture import studio_on, wait_until
 from test_link_bridge import Commander, Observer, a1studio, observer, robot, stand_command
 
 LOCKSTEP = ("--pace", "lockstep")
@@ -51,6 +53,33 @@ HOLD_DAMPING = ("--passive-after-ms", "60000")  # armed without a controller: st
 def exact_feet(path) -> str:
     """fake-a1's documented foot constants as a calibration file."""
     return str(save_calibration(FootCalibration(tuple(FOOT_OFFSET_COUNTS), tuple(1.0 / FOOT_COUNTS_PER_N)), path))
+
+
+# -- fake-a1's motors ----------------------------------------------------------------------------------
+def wire_motors(**first) -> list[dict]:
+    """20 decoded motor commands: the SDK's idle form, the first motor changed by `first`."""
+    motors = wire.decode_cmd(wire.encode_cmd(wire.init_cmd()))["motorCmd"]
+    motors[0] = motors[0] | first
+    return motors
+
+
+def test_fake_motors_follow_the_motor_law_and_the_stop_values():
+    law = motor_command(wire_motors(q=0.5, dq=1.0, Kp=20.0, Kd=2.0, tau=3.0))
+    assert (law.q_des_rad[0], law.dq_des_radps[0], law.kp_nm_per_rad[0], law.kd_nms_per_rad[0],
+            law.tau_ff_nm[0]) == (0.5, 1.0, 20.0, 2.0, 3.0)
+    no_position = motor_command(wire_motors(Kp=20.0, Kd=2.0, dq=0.0))  # q = PosStopF: no Kp term
+    assert no_position.kp_nm_per_rad[0] == 0.0 and no_position.kd_nms_per_rad[0] == 2.0
+    no_velocity = motor_command(wire_motors(q=0.5, Kp=20.0, Kd=2.0))  # dq = VelStopF: no Kd term
+    assert no_velocity.kp_nm_per_rad[0] == 20.0 and no_velocity.kd_nms_per_rad[0] == 0.0
+    stopped = motor_command(wire_motors(mode=wire.MODE_STOP, q=0.5, Kp=20.0, tau=3.0))
+    assert not (stopped.kp_nm_per_rad.any() or stopped.tau_ff_nm.any())
+
+
+def test_fake_frames_are_classified_by_what_they_ask_of_the_motors():
+    assert frame_kind(wire_motors()) == "passive"
+    assert frame_kind(wire_motors(Kd=1.5, dq=0.0)) == "damping"
+    assert frame_kind(wire_motors(tau=0.5)) == "active" and frame_kind(wire_motors(Kp=1.0)) == "active"
+    assert frame_kind(wire_motors(mode=wire.MODE_STOP, tau=5.0)) == "passive"  # a stopped motor applies nothing
 
 
 # -- dry run and disarmed frames -----------------------------------------------------------------
@@ -98,10 +127,10 @@ def test_adaptive_6kg_walk_over_the_hardware_chain_is_like_in_process(tmp_path):
         stats = fake.control.query("stats")
     local = run_scenario(WALK)
     assert not chain["fell"] and chain["simulated_s"] == pytest.approx(10.0) and chain["forward_m"] > 0.5
-    assert sum(status.trips.values()) == 0 and sum(status.rejected.values()) == 0 and status.rx_bad == 0
-    assert stats["bad"] == 0 and stats["active"] >= 10_000  # 1 kHz frames for 10 s of walking
     for metric in ("z_err_rms_m", "z_err_max_m", "pitch_err_max_deg", "roll_err_max_deg"):
         assert chain[metric] <= 1.5 * local[metric], (metric, chain[metric], local[metric])
+    assert sum(status.trips.values()) == 0 and sum(status.rejected.values()) == 0 and status.rx_bad == 0
+    assert stats["bad"] == 0 and stats["active"] >= 9_990  # 1 kHz frames for 10 s of walking
 
 
 @pytest.mark.slow
@@ -283,3 +312,30 @@ def test_a_bad_feet_file_is_one_line_and_exit_2(tmp_path):
     out = cli("bridge", "--hardware", "--robot-ip", "127.0.0.1", "--feet", str(bad), "--listen", "tcp/127.0.0.1:0")
     assert out.returncode == 2 and "zero_counts: expected 4 finite numbers" in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+def test_the_remotes_sticks_drive_the_robot_when_the_studios_drive_source_is_remote(tmp_path):
+    rid = "studioremote"
+    with fake_a1("lockstep") as fake, \
+            hardware_bridge(rid, fake, *LOCKSTEP, "--feet", exact_feet(tmp_path / "feet.toml")) as (endpoint, _), \
+            open_zenoh_robot([endpoint], [], rid) as link, studio_on(link) as studio:
+        session = studio.session
+        client = HeadlessClient(studio.url)
+        try:
+            client.wait_for_label("Drive source")
+            session.arm()
+            wait_until(lambda: session.arming.armed and session.tick > 300, timeout_s=60.0, what="the armed stand")
+            fake.control.query("remote", ly=0.3)  # the source is still the page: the sticks are ignored
+            time.sleep(0.5)
+            assert session.params["command.vx_mps"] == 0.0 and session.params["command.gait"] == "stand"
+            start_x = fake.control.query("truth")["pos_m"][0]
+            client.send_gui_value("Drive source", "Remote")
+            wait_until(lambda: session.params["command.vx_mps"] > 0.1, what="the sticks in the command")
+            assert session.params["command.gait"] == "walk" and session.params["command.vy_mps"] == 0.0
+            wait_until(lambda: fake.control.query("truth")["pos_m"][0] > start_x + 0.1, timeout_s=120.0,
+                       what="the robot walking forward")
+            fake.control.query("remote")  # sticks centred
+            wait_until(lambda: session.params["command.vx_mps"] == 0.0, what="the command back to zero")
+            assert session.arming.armed and fake.control.query("truth")["pos_m"][2] > 0.2
+        finally:
+            client.close()

@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.link import protocol as p
-from a1studio.link.limits import LimitConfig, RobotReading
+from a1studio.link.limits import LimitConfig, RobotReading, tilt_deg
 from a1studio.link.safety import SafetyConfig, SafetyGate
 from a1studio.robot import JOINT_LOWER_RAD, JOINT_UPPER_RAD, STAND_Q_RAD, TORQUE_LIMIT_NM, JointCommand
 
@@ -322,3 +323,10 @@ def test_limit_config_is_validated():
             SafetyGate(SafetyConfig(limits=LimitConfig(**{name: bad})))
     with pytest.raises(ValueError, match="--ramp-s"):
         SafetyGate(SafetyConfig(ramp_s=-1.0))
+
+
+def test_tilt_agrees_with_the_controllers_roll_pitch_yaw():
+    rng = np.random.default_rng(3)
+    for quat in rng.normal(size=(200, 4)):
+        roll, pitch, _ = rpy_from_rot(quat_to_rot(quat / np.linalg.norm(quat)))
+        assert tilt_deg(quat) == pytest.approx(math.degrees(max(abs(roll), abs(pitch))), abs=1e-9)

@@ -40,7 +40,7 @@ kp_nonzero, tau_nonzero and the kinds of the last 20 frames), ``truth``
 (``buttons`` list, ``lx ly rx ry l2``), ``temperature`` (``celsius``,
 optional ``joint``), ``hang`` (``height_m``, ``roll_deg``, ``pitch_deg``:
 the trunk held in the air), ``release``, ``reset``. Errors come back as
-``{"error": "..."}``.
+``{"error": "..."}``; an ``id`` in a request is echoed in its reply.
 
 On start it prints ``fake-a1 ready robot HOST:PORT pc HOST:PORT control HOST:PORT``
 and stops cleanly on SIGINT / SIGTERM.
@@ -254,11 +254,14 @@ class FakeA1:
                 data, sender = self.control.recvfrom(65536)
             except (BlockingIOError, ConnectionRefusedError):
                 return
+            request: dict = {}
             try:
                 request = json.loads(data)
-                reply = self._control(request)
-            except (ValueError, TypeError, KeyError) as err:
+                reply = self._control({k: v for k, v in request.items() if k != "id"})
+            except (ValueError, TypeError, KeyError, AttributeError) as err:
                 reply = {"error": f"{type(err).__name__}: {err}"}
+            if isinstance(request, dict) and "id" in request:
+                reply["id"] = request["id"]
             self.control.sendto(json.dumps(reply).encode(), sender)
 
     def _control(self, r: dict) -> dict:
@@ -342,20 +345,32 @@ class FakeA1:
 
 
 class FakeA1Control:
-    """A client of fake-a1's control socket: `query("stats")` -> dict (raises RuntimeError)."""
+    """A client of fake-a1's control socket: `query("stats")` -> dict (raises RuntimeError).
+
+    Thread-safe; each request carries an ``id`` that the reply echoes, so a late
+    reply to an earlier, timed-out request is never taken for the current one.
+    """
 
     def __init__(self, address: tuple[str, int], timeout_s: float = 5.0):
         self.address, self.timeout_s = address, timeout_s
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.settimeout(timeout_s)
+        self._lock = threading.Lock()
+        self._id = 0
 
     def query(self, op: str, **fields) -> dict:
-        self.sock.sendto(json.dumps({"op": op, **fields}).encode(), self.address)
-        try:
-            reply = json.loads(self.sock.recv(65536))
-        except TimeoutError:
-            raise RuntimeError(f"fake-a1 at {self.address[0]}:{self.address[1]} did not answer {op!r} "
-                               f"within {self.timeout_s:g} s") from None
+        with self._lock:
+            self._id += 1
+            self.sock.sendto(json.dumps({"op": op, "id": self._id, **fields}).encode(), self.address)
+            deadline = time.monotonic() + self.timeout_s
+            while True:
+                self.sock.settimeout(max(deadline - time.monotonic(), 1e-3))
+                try:
+                    reply = json.loads(self.sock.recv(65536))
+                except TimeoutError:
+                    raise RuntimeError(f"fake-a1 at {self.address[0]}:{self.address[1]} did not answer {op!r} "
+                                       f"within {self.timeout_s:g} s") from None
+                if reply.pop("id", None) == self._id:
+                    break
         if "error" in reply:
             raise RuntimeError(f"fake-a1 {op}: {reply['error']}")
         return reply

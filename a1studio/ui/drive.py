@@ -8,6 +8,9 @@ drive input and stays where it is put. Axes: vx (forward, heading frame)
 limits come from the registry. The controller holds still in `stand`
 whatever the speed command, so a drive input given while standing also
 switches the gait to `walk` (a person pressing W expects the robot to go).
+A robot with its own wireless remote adds a "Drive source" choice (Page /
+Remote, `ui/remote_drive.py`); while it is Remote the sticks drive and the
+page's keys and pad are ignored.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import viser
 
 from a1studio.params import spec
 from a1studio.session import Session
+from a1studio.ui.remote_drive import SOURCES, RemoteDrive, remote_of
 from a1studio.ui.widgets import Guard
 
 AXIS_PARAMS = {"vx": "command.vx_mps", "vy": "command.vy_mps", "wz": "command.wz_radps"}
@@ -51,9 +55,17 @@ class DriveInput:
         self._last_input_s: dict[str, float] = {}
         self._last_tick_s = time.monotonic()
         self._lock = threading.Lock()
+        read = remote_of(session)
+        self.remote = RemoteDrive(session, read) if read is not None else None
+
+    @property
+    def page_drives(self) -> bool:
+        return self.remote is None or self.remote.source == "page"
 
     def key(self, axis: str, sign: int, now_s: float | None = None) -> None:
         """One key-down: move the axis one step toward `sign`."""
+        if not self.page_drives:
+            return
         name = AXIS_PARAMS[axis]
         current = float(self.session.params[name])
         if current * sign < 0:
@@ -63,6 +75,8 @@ class DriveInput:
 
     def pad(self, axis: str, sign: int, now_s: float | None = None) -> None:
         """A pad button is held: command a fixed fraction of the limit."""
+        if not self.page_drives:
+            return
         self._set(axis, sign * self.config.pad_fraction * spec(AXIS_PARAMS[axis]).hi, now_s)
 
     def stop(self) -> None:
@@ -79,7 +93,14 @@ class DriveInput:
                                                       spec(AXIS_PARAMS[axis]).lo))
 
     def tick(self, now_s: float | None = None) -> None:
-        """Decay axes whose last input is older than `hold_s`; call it 20-60 times a second."""
+        """Decay axes whose last input is older than `hold_s` (or follow the remote's sticks);
+        call it 20-60 times a second."""
+        if self.remote is not None:
+            self.remote.tick()
+            if not self.page_drives:
+                with self._lock:
+                    self._last_input_s.clear()  # nothing of the page's to decay: the sticks drive
+                return
         now = time.monotonic() if now_s is None else now_s
         dt = max(now - self._last_tick_s, 0.0)
         self._last_tick_s = now
@@ -112,3 +133,8 @@ def build_joystick(gui: viser.GuiApi, drive: DriveInput, guard: Guard) -> None:
         button.on_hold(guard(f"pad {label}", lambda _e, a=axis, s=sign: drive.pad(a, s)), callback_hz=20.0)
     gui.add_button("Stop (Space)", icon=viser.Icon.PLAYER_STOP, color="red").on_click(
         guard("stop", lambda _e: drive.stop()))
+    if drive.remote is not None:
+        remote = drive.remote
+        source = gui.add_dropdown("Drive source", tuple(SOURCES), initial_value="Page",
+                                  hint="Page: this pad and the keys; Remote: the robot's own wireless remote's sticks")
+        source.on_update(guard("drive source", lambda e: setattr(remote, "source", SOURCES[e.target.value])))
