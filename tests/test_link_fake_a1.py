@@ -298,12 +298,38 @@ def test_calibrate_feet_in_the_air_then_standing_gives_newtons(tmp_path):
     np.testing.assert_allclose(force, true_n, rtol=0.1)
 
 
-def test_uncalibrated_feet_are_said_to_be_so():
+def test_uncalibrated_feet_are_said_to_be_so_and_status_shows_the_state():
     rid = "nocal"
     with fake_a1("realtime") as fake, hardware_bridge(rid, fake, live=False) as (endpoint, _), \
             open_zenoh_robot([endpoint], [], rid) as link:
         state = link.read_state()
         assert np.isnan(state.foot_force_n).all() and link.info["feet_calibrated"] is False
+        out = cli("status", "--connect", endpoint, "--robot-id", rid, "--state", "--json", "--timeout", "10")
+    assert out.returncode == 0, out.stderr
+    view = json.loads(out.stdout)["state"]
+    assert view["feet_calibrated"] is False and view["foot_force_n"] is None and view["robot_tick"] > 0
+    assert view["q_rad"]["FR_calf"] == pytest.approx(STAND_Q_RAD[2], abs=0.01) and abs(view["rpy_deg"][0]) < 1.0
+    assert all(raw > 0 for raw in np.array(view["foot_raw"]) - FOOT_OFFSET_COUNTS)  # standing: loaded feet
+
+
+def test_hold_with_low_gains_on_a_hanging_robot_checks_each_joints_sign():
+    rid = "hold"
+    with fake_a1("lockstep") as fake, hardware_bridge(rid, fake, *LOCKSTEP) as (endpoint, _):
+        fake.control.query("hang", height_m=0.6)
+        out = cli("hold", "--connect", endpoint, "--robot-id", rid, "--pose", "stand", "--kp", "20", "--kd", "0.5",
+                  "--seconds", "2", "--offset", "FR_calf=0.3", "--offset", "RL_hip=-0.2", "--json", timeout_s=120.0)
+        assert out.returncode == 0, out.stderr
+        stats = fake.control.query("stats")
+    report = json.loads(out.stdout)
+    assert report["joints"]["FR_calf"]["follows"] and report["joints"]["RL_hip"]["follows"]
+    assert "follows" not in report["joints"]["FL_calf"] and report["max_error_rad"] < 0.1
+    assert report["joints"]["FR_calf"]["target_rad"] == pytest.approx(STAND_Q_RAD[2] + 0.3)
+    assert stats["active"] > 500 and stats["last_frames"][-1] != "active"  # disarmed at the end
+
+
+def test_hold_refuses_a_bad_offset():
+    out = cli("hold", "--connect", "tcp/127.0.0.1:1", "--offset", "FR_knee=0.2")
+    assert out.returncode == 2 and "--offset: expected JOINT=RAD" in out.stderr
 
 
 def test_a_bad_feet_file_is_one_line_and_exit_2(tmp_path):

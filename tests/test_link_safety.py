@@ -9,7 +9,7 @@ import pytest
 
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.link import protocol as p
-from a1studio.link.limits import LimitConfig, RobotReading, tilt_deg
+from a1studio.link.limits import LimitConfig, RobotReading, roll_pitch_yaw_rad, tilt_deg
 from a1studio.link.safety import SafetyConfig, SafetyGate
 from a1studio.robot import JOINT_LOWER_RAD, JOINT_UPPER_RAD, STAND_Q_RAD, TORQUE_LIMIT_NM, JointCommand
 
@@ -328,5 +328,6 @@ def test_limit_config_is_validated():
 def test_tilt_agrees_with_the_controllers_roll_pitch_yaw():
     rng = np.random.default_rng(3)
     for quat in rng.normal(size=(200, 4)):
-        roll, pitch, _ = rpy_from_rot(quat_to_rot(quat / np.linalg.norm(quat)))
-        assert tilt_deg(quat) == pytest.approx(math.degrees(max(abs(roll), abs(pitch))), abs=1e-9)
+        expected = rpy_from_rot(quat_to_rot(quat / np.linalg.norm(quat)))
+        np.testing.assert_allclose(roll_pitch_yaw_rad(quat), expected, atol=1e-9)
+        assert tilt_deg(quat) == pytest.approx(math.degrees(max(abs(expected[0]), abs(expected[1]))), abs=1e-9)

@@ -32,10 +32,11 @@ from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.bridge import LOCKSTEP_WAIT_S, PACES, Bridge, BridgeConfig
 from a1studio.link.hardware import HardwarePlant, UdpConfig
-from a1studio.link.limits import LimitConfig
+from a1studio.link.limits import LimitConfig, roll_pitch_yaw_rad
 from a1studio.link.plant import Plant
 from a1studio.link.remote import DEFAULT_ESTOP_COMBO, parse_combo
 from a1studio.link.safety import SafetyConfig
+from a1studio.robot import JOINT_NAMES
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
@@ -104,6 +105,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _link_flags(s)
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--timeout", type=float, default=3.0, help="wait this long for a status [s]")
+    s.add_argument("--state", action="store_true",
+                   help="also the robot's latest state (joints, roll/pitch/yaw, feet); none while it is lost")
     s.set_defaults(func=run_status)
 
     e = subparsers.add_parser("estop", help="latch a bridge's e-stop (damping until re-armed)")
@@ -213,14 +216,14 @@ def _session(args: argparse.Namespace) -> zenoh.Session:
     return open_session(_link_config(args))
 
 
-def _wait_status(session: zenoh.Session, robot_id: str, timeout_s: float, want=lambda s: True) -> p.StatusMsg | None:
-    """The first status from the bridge that satisfies `want`, or None after `timeout_s`."""
-    found: list[p.StatusMsg] = []
+def _wait_message(session: zenoh.Session, key: str, unpack, timeout_s: float, want=lambda m: True):
+    """The first message on `key` that unpacks and satisfies `want`, or None after `timeout_s`."""
+    found: list = []
     cond = threading.Condition()
 
-    def on_status(sample: zenoh.Sample) -> None:
+    def on_sample(sample: zenoh.Sample) -> None:
         try:
-            msg = p.unpack_status(sample.payload.to_bytes())
+            msg = unpack(sample.payload.to_bytes())
         except p.ProtocolError:
             return
         with cond:
@@ -228,13 +231,31 @@ def _wait_status(session: zenoh.Session, robot_id: str, timeout_s: float, want=l
                 found.append(msg)
                 cond.notify_all()
 
-    subscriber = session.declare_subscriber(p.keys(robot_id)["status"], on_status)
+    subscriber = session.declare_subscriber(key, on_sample)
     try:
         with cond:
             cond.wait_for(lambda: bool(found), timeout_s)
         return found[0] if found else None
     finally:
         subscriber.undeclare()
+
+
+def _wait_status(session: zenoh.Session, robot_id: str, timeout_s: float, want=lambda s: True) -> p.StatusMsg | None:
+    """The first status from the bridge that satisfies `want`, or None after `timeout_s`."""
+    return _wait_message(session, p.keys(robot_id)["status"], p.unpack_status, timeout_s, want)
+
+
+def state_view(msg: p.StateMsg) -> dict:
+    """JSON-ready view of one state message: joints by name, roll/pitch/yaw, feet (None while uncalibrated)."""
+    s = msg.state
+    rpy = roll_pitch_yaw_rad(s.quat_wxyz)
+    return {"tick": s.tick, "robot_tick": msg.robot_tick,
+            "q_rad": dict(zip(JOINT_NAMES, s.q_rad.round(4).tolist())),
+            "dq_radps": dict(zip(JOINT_NAMES, s.dq_radps.round(3).tolist())),
+            "tau_est_nm": dict(zip(JOINT_NAMES, s.tau_est_nm.round(3).tolist())),
+            "rpy_deg": [round(math.degrees(a), 2) for a in rpy],
+            "foot_force_n": s.foot_force_n.round(1).tolist() if msg.feet_calibrated else None,
+            "foot_raw": list(msg.foot_raw), "feet_calibrated": msg.feet_calibrated}
 
 
 def run_status(args: argparse.Namespace) -> int:
@@ -244,11 +265,15 @@ def run_status(args: argparse.Namespace) -> int:
         return _fail("status", str(err))
     try:
         status = _wait_status(session, args.robot_id, args.timeout)
+        state = _wait_message(session, p.keys(args.robot_id)["state"], p.unpack_state, args.timeout) \
+            if args.state and status is not None else None
     finally:
         session.close()
     if status is None:
         return _fail("status", f"no status on {p.keys(args.robot_id)['status']} within {args.timeout:g} s", 1)
     view = status.as_dict()
+    if args.state:
+        view["state"] = state_view(state) if state is not None else None
     if args.json:
         print(json.dumps(view))
     else:
@@ -260,6 +285,8 @@ def run_status(args: argparse.Namespace) -> int:
         print(f"mode {view['mode']}  armed {view['armed']}  e-stopped {view['estopped']}  "
               f"robot_lost {view['robot_lost']}  cmd_age_ms {view['cmd_age_ms']}  last trip {trip}  "
               f"rejected: {rejected}")
+        if args.state:
+            print(f"state: {json.dumps(view['state'])}")
     return 0
 
 

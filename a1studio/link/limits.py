@@ -81,14 +81,20 @@ class Breach:
         return f"{self.cause}: {self.value:.1f} {UNITS[self.cause]}{where}"
 
 
-def tilt_deg(quat_wxyz: np.ndarray) -> float:
-    """The larger of |roll| and |pitch| [deg] of a body->world quaternion (w, x, y, z), with
-    R = Rz(yaw) Ry(pitch) Rx(roll); plain math, so the bridge needs no compiled kernels."""
+def roll_pitch_yaw_rad(quat_wxyz) -> tuple[float, float, float]:
+    """Roll, pitch, yaw [rad] of a body->world quaternion (w, x, y, z), R = Rz(yaw) Ry(pitch) Rx(roll);
+    plain math, so the bridge needs no compiled kernels."""
     w, x, y, z = (float(c) for c in quat_wxyz)
     norm = math.sqrt(w * w + x * x + y * y + z * z) or 1.0
     w, x, y, z = w / norm, x / norm, y / norm, z / norm
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - x * z))))
+    return (math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+            math.asin(max(-1.0, min(1.0, 2.0 * (w * y - x * z)))),
+            math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+
+
+def tilt_deg(quat_wxyz) -> float:
+    """The larger of |roll| and |pitch| [deg]."""
+    roll, pitch, _ = roll_pitch_yaw_rad(quat_wxyz)
     return math.degrees(max(abs(roll), abs(pitch)))
 
 
