@@ -205,7 +205,7 @@ def test_kp_and_q_des_ramp_in_over_half_a_second_after_arming():
     gate.submit(p.pack_cmd(2000, target), 1.5)
     out = gate.update(1.5, at())
     np.testing.assert_array_equal(out.kp_nm_per_rad, 80.0)
-    np.testing.assert_array_equal(out.q_des_rad, Q)
+    np.testing.assert_allclose(out.q_des_rad, Q, rtol=1e-6)  # the command travelled as float32
 
 
 def test_the_ramp_starts_again_when_commands_resume_after_a_stale_trip():
