@@ -129,14 +129,16 @@ def test_an_incomplete_calibration_is_refused():
 
 
 def test_uncalibrated_nan_feet_leave_contact_to_the_gait_schedule():
+    """NaN feet never read as pressing, so the estimator falls back to the schedule (all four are NaN)."""
     state = RobotState(foot_force_n=np.full(4, np.nan))
     estimator = StateEstimator()
     estimator.update(state, np.ones(4, bool), 0.001)
     height = estimator.pos_m[2]
+    swing_rr = np.array([True, True, False, True])
     for _ in range(50):
-        est = estimator.update(state, np.ones(4, bool), 0.001)
+        est = estimator.update(state, swing_rr, 0.001)
     assert np.isfinite(est.pos_m).all() and est.pos_m[2] == pytest.approx(height, abs=1e-3)
-    assert estimator._was_contact.all()  # NaN counted as pressing, not as in the air
+    np.testing.assert_array_equal(estimator._was_contact, swing_rr)  # the schedule, not "all in the air"
 
 
 def test_a_dry_run_sends_nothing_and_live_sends_the_sdk_forms():

@@ -8,10 +8,8 @@ leg odometry (stance feet assumed still) with time constant `velocity_tau_s`.
 Horizontal position integrates the velocity. Height comes from leg
 kinematics: each stance foot is pinned at the world point where it landed.
 A foot counts as landed when it is scheduled in stance and its force sensor
-reads at least `contact_force_n` [N] (a foot scheduled down but still in the
-air would otherwise be pinned too high, and the height would drift). A NaN
-foot force (a real robot whose foot sensors are not calibrated to newtons)
-is no evidence either way: the schedule alone decides for that foot.
+reads at least `contact_force_n` (a foot scheduled down but still in the air
+would otherwise be pinned too high, and the height would drift).
 """
 
 from __future__ import annotations
@@ -20,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from a1studio.control.kinematics import FOOT_RADIUS_M, leg_kinematics
 from a1studio.control.jit import njit
+from a1studio.control.kinematics import FOOT_RADIUS_M, leg_kinematics
 from a1studio.control.rotation import cross3, quat_to_rot
 from a1studio.robot import GRAVITY_MPS2, RobotState
 
@@ -55,6 +53,7 @@ class Estimate:
 
     @property
     def feet_world_m(self) -> np.ndarray:
+        """The feet in the odometry frame [m] (4, 3)."""
         return self.pos_m + self.feet_rel_m
 
 
@@ -89,7 +88,7 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, c
         vel += velocity_gain * (rot @ (odometry / stance_count) - vel)
     pos += vel * dt_s
     # Feet that just landed (scheduled down and pressing) are pinned; height from the pinned feet.
-    touching = stance & ~(foot_force < contact_force_n)  # NaN (uncalibrated) is not "below"
+    touching = stance & (foot_force >= contact_force_n)
     if not touching.any():
         touching = stance.copy()
     landed = False
@@ -108,6 +107,7 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, c
 
 
 class StateEstimator:
+    """Estimates the trunk state from the robot's own sensors (see module docstring)."""
     def __init__(self, velocity_tau_s: float = 0.02, contact_force_n: float = 5.0):
         self.velocity_tau_s = velocity_tau_s
         self.contact_force_n = contact_force_n
@@ -121,10 +121,12 @@ class StateEstimator:
         self._ground_m = 0.0
 
     def reset(self) -> None:
+        """Re-initialise at the next update (from the current leg kinematics, at rest)."""
         self._initialised = False
         self._plane_ready = False
 
     def update(self, state: RobotState, contact: np.ndarray, dt_s: float) -> Estimate:
+        """One tick: the estimate for `state` with the scheduled stance legs `contact` (4,)."""
         if not self._initialised:
             feet_body, _ = leg_kinematics(state.q_rad)
             feet_rel = feet_body @ quat_to_rot(state.quat_wxyz).T

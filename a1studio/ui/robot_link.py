@@ -42,6 +42,8 @@ def link_markdown(session: Session) -> str:
         f"robot **{status.get('kind')}** · bridge mode **{status.get('mode')}** · armed {status.get('armed')} · "
         f"e-stopped {status.get('estopped')}{'' if state == 'connected' else ' (last known)'}",
     ]
+    if status.get("robot_lost") or status.get("last_trip") not in (None, "none"):
+        lines.append(f"robot lost {status.get('robot_lost')} · last trip **{status.get('last_trip')}**")
     if session.link_error:
         lines.append(f"⛔ {session.link_error} (retrying; {session.link_failures} failure(s))")
     return "  \n".join(lines)
