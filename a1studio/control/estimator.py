@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from a1studio.control.jit import njit
 from a1studio.control.kinematics import FOOT_RADIUS_M, leg_kinematics
+from a1studio.control.jit import njit
 from a1studio.control.rotation import cross3, quat_to_rot
 from a1studio.robot import GRAVITY_MPS2, RobotState
 
@@ -53,7 +53,6 @@ class Estimate:
 
     @property
     def feet_world_m(self) -> np.ndarray:
-        """The feet in the odometry frame [m] (4, 3)."""
         return self.pos_m + self.feet_rel_m
 
 
@@ -107,7 +106,6 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, c
 
 
 class StateEstimator:
-    """Estimates the trunk state from the robot's own sensors (see module docstring)."""
     def __init__(self, velocity_tau_s: float = 0.02, contact_force_n: float = 5.0):
         self.velocity_tau_s = velocity_tau_s
         self.contact_force_n = contact_force_n
@@ -121,12 +119,10 @@ class StateEstimator:
         self._ground_m = 0.0
 
     def reset(self) -> None:
-        """Re-initialise at the next update (from the current leg kinematics, at rest)."""
         self._initialised = False
         self._plane_ready = False
 
     def update(self, state: RobotState, contact: np.ndarray, dt_s: float) -> Estimate:
-        """One tick: the estimate for `state` with the scheduled stance legs `contact` (4,)."""
         if not self._initialised:
             feet_body, _ = leg_kinematics(state.q_rad)
             feet_rel = feet_body @ quat_to_rot(state.quat_wxyz).T
