@@ -12,10 +12,11 @@ from __future__ import annotations
 import contextlib
 import socket
 import subprocess
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
+from test_link_bridge import READY_TIMEOUT_S, a1studio, real_time_priority
 
 from a1studio.link.client import ZenohRobot
 from a1studio.link.fake_a1 import FakeA1Control
@@ -24,7 +25,6 @@ from a1studio.robot import JointCommand, RobotState
 from a1studio.sim.mujoco_robot import TruePose
 from a1studio.sim.payload import Payload
 from a1studio.sim.push import Push
-from test_link_bridge import READY_TIMEOUT_S, a1studio, real_time_priority
 
 
 def free_udp_port() -> int:

@@ -38,7 +38,7 @@ def assert_same(got, want, path: str = "") -> None:
                 assert_same(got[key], want[key], f"{path}.{key}")
     elif isinstance(want, list):
         assert isinstance(got, list) and len(got) == len(want), path
-        for i, (g, v) in enumerate(zip(got, want)):
+        for i, (g, v) in enumerate(zip(got, want, strict=True)):
             assert_same(g, v, f"{path}[{i}]")
     elif isinstance(want, float):
         assert isinstance(got, float) and (got == want or abs(got - want) <= 1e-6 * abs(want)), (path, got, want)

@@ -19,18 +19,18 @@ import time
 
 import numpy as np
 import pytest
+from hardware_fixture import ChainRobot, fake_a1, hardware_bridge
+from studio_fixture import studio_on, wait_until
+from test_link_bridge import Commander, Observer, a1studio, observer, robot, stand_command
 
+from a1studio.link import a1_wire as wire
 from a1studio.link import protocol as p
 from a1studio.link.client import LinkError, open_zenoh_robot
-from a1studio.link import a1_wire as wire
 from a1studio.link.fake_a1 import FOOT_COUNTS_PER_N, FOOT_OFFSET_COUNTS, frame_kind, motor_command
 from a1studio.link.feet import FootCalibration, load_calibration, save_calibration
 from a1studio.robot import JOINT_NAMES, STAND_Q_RAD, JointCommand
 from a1studio.scenarios import Scenario, run_scenario
 from a1studio.ui.headless import HeadlessClient
-from hardware_fixture import ChainRobot, fake_a1, hardware_bridge
-from studio_fixture import studio_on, wait_until
-from test_link_bridge import Commander, Observer, a1studio, observer, robot, stand_command
 
 LOCKSTEP = ("--pace", "lockstep")
 
@@ -42,7 +42,7 @@ def cli(*args: str, timeout_s: float = 60.0) -> subprocess.CompletedProcess:
 def arm(obs: Observer, on: bool = True) -> p.StatusMsg:
     """Arm (or disarm) the bridge from the observer's session, as `a1studio arm` does: no controller."""
     for reply in obs.session.get(obs.keys["arm"], payload=p.pack_arm(1, on), timeout=10.0):
-        assert reply.ok is not None, reply.err.payload.to_string()
+        assert reply.ok is not None, reply.err.payload.to_string() if reply.err is not None else "no reply"
         return p.unpack_status(reply.ok.payload.to_bytes())
     raise AssertionError("the bridge did not answer the arm query")
 
@@ -138,7 +138,8 @@ def test_killing_fake_a1_mid_walk_reports_robot_lost_within_20_ms_and_a_new_one_
     rid = "killfake"
     with fake_a1("lockstep") as fake:
         ports = fake.robot_port, fake.pc_port
-        with hardware_bridge(rid, fake, *LOCKSTEP, "--feet", exact_feet(tmp_path / "feet.toml")) as (endpoint, bridge), \
+        feet = exact_feet(tmp_path / "feet.toml")
+        with hardware_bridge(rid, fake, *LOCKSTEP, "--feet", feet) as (endpoint, bridge), \
                 observer(endpoint, rid) as obs:
             errors: list[Exception] = []
 
@@ -196,7 +197,8 @@ def test_a_joint_past_a_limit_trips_damping_with_that_cause_and_the_bridge_lives
             tripped = obs.wait_status(lambda s: s.last_trip != "none", timeout_s=30.0)
         assert isinstance(commander.error, LinkError)  # the controller was refused from the trip on
         assert tripped.last_trip == cause and tripped.mode == p.MODE_DAMPING and not tripped.armed
-        assert JOINT_NAMES[tripped.last_trip_joint] == "FR_calf" if cause == "velocity" else tripped.last_trip_joint == -1
+        joint = JOINT_NAMES[tripped.last_trip_joint] if tripped.last_trip_joint >= 0 else None
+        assert joint == ("FR_calf" if cause == "velocity" else None)
         assert tripped.last_trip_value > (8.0 if cause == "velocity" else 30.0)
         time.sleep(0.3)
         assert bridge.poll() is None and obs.wait_status(lambda s: True).trips[cause] == 1
@@ -210,7 +212,8 @@ def test_motor_temperature_and_tilt_trip_with_their_causes():
         assert arm(obs).armed
         fake.control.query("temperature", celsius=82, joint="RL_thigh")
         hot = obs.wait_status(lambda s: s.last_trip != "none")
-        assert (hot.last_trip, hot.last_trip_value, JOINT_NAMES[hot.last_trip_joint]) == ("temperature", 82.0, "RL_thigh")
+        assert (hot.last_trip, hot.last_trip_value) == ("temperature", 82.0)
+        assert JOINT_NAMES[hot.last_trip_joint] == "RL_thigh"
         assert not hot.armed and hot.mode == p.MODE_DAMPING
         fake.control.query("temperature", celsius=40)
         assert arm(obs).armed
@@ -257,9 +260,10 @@ def test_the_remotes_sticks_and_buttons_reach_zenoh():
     with fake_a1("realtime") as fake, hardware_bridge(rid, fake, live=False) as (endpoint, _), \
             open_zenoh_robot([endpoint], [], rid) as link:
         fake.control.query("remote", buttons=["A", "up"], lx=-0.5, ly=0.75, rx=0.25, l2=1.0)
-        wait_until(lambda: link.remote() is not None and link.remote().ly == 0.75, what="the remote on zenoh")
+        wait_until(lambda: getattr(link.remote(), "ly", None) == 0.75, what="the remote on zenoh")
         remote = link.remote()
-        assert remote.buttons == {"A", "up"} and (remote.lx, remote.rx, remote.ry, remote.l2) == (-0.5, 0.25, 0.0, 1.0)
+        assert remote is not None and remote.buttons == {"A", "up"}
+        assert (remote.lx, remote.rx, remote.ry, remote.l2) == (-0.5, 0.25, 0.0, 1.0)
 
 
 # -- foot calibration ------------------------------------------------------------------------------------
@@ -283,7 +287,7 @@ def test_calibrate_feet_in_the_air_then_standing_gives_newtons(tmp_path):
                       "--mass-kg", f"{mass_kg}", "--json")
             assert out.returncode == 0, out.stderr
         calibration = load_calibration(path)
-        assert calibration.complete and calibration.robot == "test-dog"
+        assert calibration.newton_per_count is not None and calibration.robot == "test-dog"
         np.testing.assert_allclose(calibration.newton_per_count, 1.0 / FOOT_COUNTS_PER_N, rtol=0.15)
         fake.control.query("reset")
         with hardware_bridge(rid, fake, *LOCKSTEP, "--feet", str(path)) as (endpoint, _), \

@@ -7,8 +7,14 @@ import pytest
 
 from a1studio.control.kinematics import leg_kinematics
 from a1studio.link.calibrate import static_foot_loads_n
-from a1studio.link.feet import (CalibrationError, FootCalibration, load_calibration, save_calibration,
-                                scale_from_samples, zero_from_samples)
+from a1studio.link.feet import (
+    CalibrationError,
+    FootCalibration,
+    load_calibration,
+    save_calibration,
+    scale_from_samples,
+    zero_from_samples,
+)
 from a1studio.robot import GRAVITY_MPS2, STAND_Q_RAD
 
 LEVEL = np.array([1.0, 0.0, 0.0, 0.0])
@@ -65,10 +71,12 @@ def test_a_com_shifted_forward_loads_the_front_feet_by_the_lever_rule():
     d = 0.03
     shares = static_foot_loads_n(q, LEVEL, 12.0, centre + [d, 0.0, 0.0])
     weight = 12.0 * GRAVITY_MPS2
-    np.testing.assert_allclose(shares[[0, 1]], weight * (a + d) / (4 * a), rtol=1e-9)  # F_front (a - d) = F_rear (a + d)
+    # F_front (a - d) = F_rear (a + d)
+    np.testing.assert_allclose(shares[[0, 1]], weight * (a + d) / (4 * a), rtol=1e-9)
     np.testing.assert_allclose(shares[[2, 3]], weight * (a - d) / (4 * a), rtol=1e-9)
     lever = feet - (centre + [d, 0, 0])
-    assert shares.sum() == pytest.approx(weight) and abs(shares @ lever[:, 0]) < 1e-9 and abs(shares @ lever[:, 1]) < 1e-9
+    assert shares.sum() == pytest.approx(weight)
+    assert abs(shares @ lever[:, 0]) < 1e-9 and abs(shares @ lever[:, 1]) < 1e-9
 
 
 def test_scale_reads_each_share_back():

@@ -12,10 +12,11 @@ import select
 import socket
 import subprocess
 import sys
-from typing import Iterator
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from hardware_fixture import free_udp_port
 
 from a1studio.control.estimator import StateEstimator
 from a1studio.link import a1_wire as wire
@@ -24,7 +25,6 @@ from a1studio.link.feet import FootCalibration
 from a1studio.link.hardware import HardwarePlant, UdpConfig, tick_advanced
 from a1studio.link.remote import RemoteState, encode_remote
 from a1studio.robot import STAND_Q_RAD, JointCommand, RobotState
-from hardware_fixture import free_udp_port
 
 
 class Robot:

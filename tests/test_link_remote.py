@@ -7,7 +7,7 @@ import struct
 
 import pytest
 
-from a1studio.link.remote import (BUTTONS, RemoteState, decode_remote, drive_axes, encode_remote, parse_combo)
+from a1studio.link.remote import BUTTONS, RemoteState, decode_remote, drive_axes, encode_remote, parse_combo
 
 
 def remote_bytes(buttons: int = 0, lx=0.0, rx=0.0, ry=0.0, l2=0.0, ly=0.0, head=(0x55, 0x51)) -> bytes:

@@ -39,8 +39,8 @@ def armed_gate(**config) -> SafetyGate:
 
 
 def is_damping(cmd: JointCommand, q=Q) -> bool:
-    return (np.array_equal(cmd.q_des_rad, q) and not cmd.kp_nm_per_rad.any() and not cmd.tau_ff_nm.any()
-            and np.all(cmd.kd_nms_per_rad == 1.5))
+    return bool(np.array_equal(cmd.q_des_rad, q) and not cmd.kp_nm_per_rad.any() and not cmd.tau_ff_nm.any()
+                and np.all(cmd.kd_nms_per_rad == 1.5))
 
 
 def test_starts_disarmed_and_passive_and_refuses_commands():

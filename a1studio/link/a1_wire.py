@@ -72,7 +72,7 @@ class WireError(ValueError):
 _BIT_REVERSED = bytes(int(f"{b:08b}"[::-1], 2) for b in range(256))
 
 
-def crc32_words(data: bytes, words: int) -> int:
+def crc32_words(data: bytes | bytearray, words: int) -> int:
     """The SDK's CRC over the first `words` little-endian 32-bit words of `data`.
 
     Bit-serial, it is MSB-first CRC-32/MPEG-2 over each word. Feeding word w
@@ -86,7 +86,7 @@ def crc32_words(data: bytes, words: int) -> int:
     return int(f"{folded:032b}"[::-1], 2)
 
 
-def _crc_of(data: bytes) -> int:
+def _crc_of(data: bytes | bytearray) -> int:
     return crc32_words(data, len(data) // 4 - 1)
 
 
@@ -240,7 +240,7 @@ def decode_state(data: bytes) -> dict:
     _check_size(data, STATE_BYTES, "state datagram")
     crc = _check_crc(data, "state datagram")
     v = _STATE.unpack(data)
-    out = dict(zip(HEADER_FIELDS, v[0:5]))
+    out = dict(zip(HEADER_FIELDS, v[0:5], strict=True))
     out["imu"] = {"quaternion": list(v[5:9]), "gyroscope": list(v[9:12]), "accelerometer": list(v[12:15]),
                   "rpy": list(v[15:18]), "temperature": v[18]}
     motors, at = [], 19
@@ -268,12 +268,12 @@ def decode_cmd(data: bytes) -> dict:
     _check_size(data, CMD_BYTES, "command datagram")
     crc = _check_crc(data, "command datagram")
     v = _CMD_READ.unpack(data)
-    out = dict(zip(HEADER_FIELDS, v[0:5]))
+    out = dict(zip(HEADER_FIELDS, v[0:5], strict=True))
     motors, at = [], 5
     for _ in range(NUM_MOTORS):
         mode, q, dq, tau, kp, kd, r0, r1, r2 = v[at:at + 9]
-        motors.append({"mode": mode, "q": q, "dq": dq, "tau": _signed16(tau) / TAU_SCALE, "Kp": kp / KP_SCALE, "Kd": kd / KD_SCALE,
-                       "reserve": [r0, r1, r2]})
+        motors.append({"mode": mode, "q": q, "dq": dq, "tau": _signed16(tau) / TAU_SCALE, "Kp": kp / KP_SCALE,
+                       "Kd": kd / KD_SCALE, "reserve": [r0, r1, r2]})
         at += 9
     out["motorCmd"] = motors
     led = v[at:at + 12]

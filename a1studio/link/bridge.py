@@ -24,11 +24,13 @@ This module imports no simulator: the plants live in `sim_plant` and `hardware`.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import threading
 import time
+from collections.abc import Callable
+from typing import Any
 from dataclasses import dataclass, field
-from typing import Callable
 
 import zenoh
 
@@ -46,6 +48,8 @@ PACES = ("realtime", "lockstep")
 
 @dataclass(frozen=True)
 class BridgeConfig:
+    """The bridge's robot id, link, safety gate, control / status / remote rates [Hz], pace, remote e-stop."""
+
     robot_id: str = "a1"
     link: LinkConfig = field(default_factory=lambda: LinkConfig(listen=["tcp/127.0.0.1:7447"]))
     safety: SafetyConfig = field(default_factory=SafetyConfig)
@@ -56,6 +60,7 @@ class BridgeConfig:
     remote_estop: tuple[str, ...] = DEFAULT_ESTOP_COMBO  # buttons held together -> latched e-stop; () none
 
     def validate(self, dt_s: float) -> None:
+        """Raise ValueError naming the flag of a bad setting (`dt_s`: the plant's tick)."""
         p.keys(self.robot_id)
         self.link.validate()
         self.safety.validate()
@@ -132,7 +137,9 @@ class Bridge:
             return
         with self.lock:
             now = self._now()
-            refused = self.gate.arm(now) if arm else self.gate.disarm(now)
+            refused = self.gate.arm(now) if arm else ""
+            if not arm:
+                self.gate.disarm(now)
             self.changed.notify_all()
             reply = p.pack_status(self._status(now))
         if refused:
@@ -178,6 +185,7 @@ class Bridge:
 
     # -- the loop -------------------------------------------------------------------------------
     def run(self, stop: threading.Event, on_ready: Callable[[], None] | None = None) -> None:
+        """Open the zenoh session and serve until `stop` is set; `on_ready` runs once everything is declared."""
         session = open_session(self.config.link)
         try:
             self._serve(session, stop, on_ready)
@@ -187,12 +195,16 @@ class Bridge:
     def _serve(self, session: zenoh.Session, stop: threading.Event, on_ready: Callable[[], None] | None) -> None:
         k = self.keys
         sim = self.plant if isinstance(self.plant, SimulatedPlant) else None
-        fast = dict(congestion_control=zenoh.CongestionControl.DROP, priority=zenoh.Priority.REAL_TIME, express=True)
-        pubs = _Publishers(state=session.declare_publisher(k["state"], **fast),
-                           status=session.declare_publisher(k["status"], congestion_control=zenoh.CongestionControl.DROP),
-                           remote=session.declare_publisher(k["remote"], congestion_control=zenoh.CongestionControl.DROP),
-                           truth=session.declare_publisher(f"{k['sim']}/truth", **fast) if sim else None)
-        entities = [pubs.state, pubs.status, pubs.remote,
+        drop = zenoh.CongestionControl.DROP
+
+        def fast_publisher(key: str) -> zenoh.Publisher:
+            return session.declare_publisher(key, congestion_control=drop, priority=zenoh.Priority.REAL_TIME,
+                                             express=True)
+        pubs = _Publishers(state=fast_publisher(k["state"]),
+                           status=session.declare_publisher(k["status"], congestion_control=drop),
+                           remote=session.declare_publisher(k["remote"], congestion_control=drop),
+                           truth=fast_publisher(f"{k['sim']}/truth") if sim else None)
+        entities: list[Any] = [pubs.state, pubs.status, pubs.remote,
                     session.declare_subscriber(k["cmd"], self._on_cmd),
                     session.declare_subscriber(k["estop"], self._on_estop),
                     session.declare_queryable(k["arm"], self._on_arm),
@@ -218,7 +230,7 @@ class Bridge:
             self.gate.estop(now_s, "remote_estop")
             self.changed.notify_all()
 
-    def _loop(self, stop: threading.Event, pubs: "_Publishers") -> None:
+    def _loop(self, stop: threading.Event, pubs: _Publishers) -> None:
         dt_s = self.plant.dt_s
         publish_every = int(round(1.0 / (self.config.state_hz * dt_s)))
         remote_every = max(1, int(round(1.0 / (self.config.remote_hz * dt_s))))
@@ -232,9 +244,7 @@ class Bridge:
             with self.lock:
                 if wait_next:
                     wait_next = False
-                    if not self.changed.wait_for(
-                            lambda: self.gate.last_cmd_seq != applied_seq or self.gate.mode != p.MODE_ACTIVE,
-                            LOCKSTEP_WAIT_S):
+                    if not self.changed.wait_for(functools.partial(self._moved_on, applied_seq), LOCKSTEP_WAIT_S):
                         locked = False  # a silent controller: let time run so the watchdog sees it
                 now_s = self._now()
                 self._remote_estop(sensed, now_s)
@@ -259,7 +269,7 @@ class Bridge:
                 state_seq += 1
                 pubs.state.put(p.pack_state(state_seq, sensed.state, applied_seq, sensed.robot_tick,
                                             sensed.feet_calibrated, sensed.foot_raw))
-                if truth is not None:
+                if truth is not None and pubs.truth is not None:
                     pubs.truth.put(p.pack_truth(state_seq, sensed.state.tick, *truth))
             if remote is not None:
                 remote_seq += 1
@@ -279,8 +289,15 @@ class Bridge:
                 next_s = time.monotonic()
 
 
+    def _moved_on(self, applied_seq: int) -> bool:
+        """Lockstep: a new command came in, or the gate left active (hold the lock)."""
+        return self.gate.last_cmd_seq != applied_seq or self.gate.mode != p.MODE_ACTIVE
+
+
 @dataclass(frozen=True)
 class _Publishers:
+    """The bridge's publishers (truth only for a simulation)."""
+
     state: zenoh.Publisher
     status: zenoh.Publisher
     remote: zenoh.Publisher

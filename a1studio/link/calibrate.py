@@ -30,11 +30,17 @@ from pathlib import Path
 import numpy as np
 import zenoh
 
-from a1studio.link import protocol as p
-from a1studio.link.config import LinkConfig, open_session
 from a1studio.control.kinematics import leg_kinematics
 from a1studio.control.rotation import quat_to_rot
-from a1studio.link.feet import CalibrationError, load_calibration, save_calibration, scale_from_samples, zero_from_samples
+from a1studio.link import protocol as p
+from a1studio.link.config import LinkConfig, open_session
+from a1studio.link.feet import (
+    CalibrationError,
+    load_calibration,
+    save_calibration,
+    scale_from_samples,
+    zero_from_samples,
+)
 from a1studio.link.hardware import HardwarePlant, UdpConfig
 from a1studio.params import spec
 from a1studio.robot import GRAVITY_MPS2
@@ -65,7 +71,7 @@ def static_foot_loads_n(q_rad: np.ndarray, quat_wxyz: np.ndarray, mass_kg: float
 
 
 def _samples(rows: list[tuple]) -> Samples:
-    raw, q, dq, quat = (np.array(column, dtype=float) for column in zip(*rows))
+    raw, q, dq, quat = (np.array(column, dtype=float) for column in zip(*rows, strict=True))
     return Samples(raw, q, dq, quat)
 
 
@@ -125,6 +131,7 @@ def read_zenoh(link: LinkConfig, robot_id: str, count: int, timeout_s: float) ->
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `calibrate-feet` to the command line."""
     c = subparsers.add_parser("calibrate-feet", help="calibrate the foot force sensors into a per-robot TOML file")
     c.add_argument("phase", choices=("zero", "scale"),
                    help="zero: robot held in the air; scale: robot standing still on all four feet")
@@ -187,6 +194,7 @@ def calibrate(args: argparse.Namespace) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    """`a1studio calibrate-feet`: one phase, a one-line summary or `--json`."""
     try:
         report = calibrate(args)
     except ValueError as err:

@@ -29,8 +29,8 @@ from pathlib import Path
 import zenoh
 
 from a1studio.link import protocol as p
-from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.bridge import LOCKSTEP_WAIT_S, PACES, Bridge, BridgeConfig
+from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.hardware import HardwarePlant, UdpConfig
 from a1studio.link.limits import LimitConfig, roll_pitch_yaw_rad
 from a1studio.link.plant import Plant
@@ -58,6 +58,7 @@ def _link_config(args: argparse.Namespace) -> LinkConfig:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `bridge`, `status`, `estop`, `arm` and `router` to the command line."""
     b = subparsers.add_parser("bridge", help="serve a simulated or real A1 over zenoh, with the safety gate")
     target = b.add_mutually_exclusive_group(required=True)
     target.add_argument("--sim", action="store_true", help="a MuJoCo A1 at 1 kHz, paced to real time")
@@ -179,6 +180,7 @@ def _plant(args: argparse.Namespace, safety: SafetyConfig) -> Plant:
 
 
 def run_bridge(args: argparse.Namespace) -> int:
+    """`a1studio bridge`: serve a simulated or real A1 until SIGINT / SIGTERM."""
     try:
         safety = _safety_config(args)
         config = BridgeConfig(robot_id=args.robot_id, link=_link_config(args), state_hz=args.state_hz, pace=args.pace,
@@ -250,15 +252,16 @@ def state_view(msg: p.StateMsg) -> dict:
     s = msg.state
     rpy = roll_pitch_yaw_rad(s.quat_wxyz)
     return {"tick": s.tick, "robot_tick": msg.robot_tick,
-            "q_rad": dict(zip(JOINT_NAMES, s.q_rad.round(4).tolist())),
-            "dq_radps": dict(zip(JOINT_NAMES, s.dq_radps.round(3).tolist())),
-            "tau_est_nm": dict(zip(JOINT_NAMES, s.tau_est_nm.round(3).tolist())),
+            "q_rad": dict(zip(JOINT_NAMES, s.q_rad.round(4).tolist(), strict=True)),
+            "dq_radps": dict(zip(JOINT_NAMES, s.dq_radps.round(3).tolist(), strict=True)),
+            "tau_est_nm": dict(zip(JOINT_NAMES, s.tau_est_nm.round(3).tolist(), strict=True)),
             "rpy_deg": [round(math.degrees(a), 2) for a in rpy],
             "foot_force_n": s.foot_force_n.round(1).tolist() if msg.feet_calibrated else None,
             "foot_raw": list(msg.foot_raw), "feet_calibrated": msg.feet_calibrated}
 
 
 def run_status(args: argparse.Namespace) -> int:
+    """`a1studio status`: print one status of a bridge (and with `--state` its latest state)."""
     try:
         session = _session(args)
     except ValueError as err:
@@ -291,6 +294,7 @@ def run_status(args: argparse.Namespace) -> int:
 
 
 def run_estop(args: argparse.Namespace) -> int:
+    """`a1studio estop`: latch a bridge's e-stop, re-sent until the bridge confirms it."""
     try:
         session = _session(args)
     except ValueError as err:
@@ -312,6 +316,7 @@ def run_estop(args: argparse.Namespace) -> int:
 
 
 def run_arm(args: argparse.Namespace) -> int:
+    """`a1studio arm`: arm (or `--disarm`) a bridge."""
     try:
         session = _session(args)
     except ValueError as err:

@@ -21,8 +21,8 @@ import contextlib
 import json
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 import zenoh
@@ -45,6 +45,8 @@ class LinkError(ValueError):
 
 @dataclass(frozen=True)
 class ClientConfig:
+    """How to reach a bridge, and the waits [s] before a missing answer is an error."""
+
     robot_id: str = "a1"
     link: LinkConfig = LinkConfig()
     connect_timeout_s: float = 5.0
@@ -190,12 +192,14 @@ class ZenohRobot:
 
     # -- the robot interface --------------------------------------------------------------
     def read_state(self) -> RobotState:
+        """The latest state from the bridge (waits up to `state_timeout_s` for the first)."""
         with self._cond:
             if not self._cond.wait_for(lambda: self._state is not None, self.config.state_timeout_s):
                 raise LinkError(f"no state on {self.keys['state']} within {self.config.state_timeout_s:g} s")
             return self._state.state
 
     def exchange(self, cmd: JointCommand) -> RobotState:
+        """Publish `cmd` and return the first state that acknowledges it (see module docstring)."""
         if self.config.auto_arm and self._cmd_seq == 0 and not (self._status and self._status.armed):
             self.arm()
         self._cmd_seq += 1
@@ -247,14 +251,17 @@ class ZenohRobot:
             return self._state.state
 
     def set_payload(self, payload: Payload) -> None:
+        """Put `payload` on the simulated robot (sim bridge only)."""
         self._sim("payload", {"mass_kg": payload.mass_kg, "offset_m": list(payload.offset_m),
                               "size_m": list(payload.size_m)})
 
     def add_push(self, push: Push) -> None:
+        """Schedule `push` in the bridge's simulation time (sim bridge only)."""
         self._sim("push", {"force_n": list(push.force_n), "start_s": push.start_s, "duration_s": push.duration_s,
                            "point": push.point, "wave_hz": push.wave_hz})
 
     def true_pose(self) -> TruePose:
+        """The latest ground truth the sim bridge published."""
         with self._cond:
             if self.kind != "sim" or self._truth is None:
                 raise LinkError("true_pose: no ground truth (only a sim bridge publishes it)")
@@ -262,6 +269,7 @@ class ZenohRobot:
             return TruePose(t.pos_m.copy(), t.quat_wxyz.copy(), t.linvel_mps.copy(), t.angvel_radps.copy())
 
     def ground_height_m(self, point_m: np.ndarray) -> float:
+        """Terrain height [m] below a world point: the bridge's own ray cast under the trunk, or a query."""
         with self._cond:
             t = self._truth
         if t is not None and np.allclose(np.asarray(point_m)[:2], t.pos_m[:2], atol=1e-9):
@@ -277,6 +285,7 @@ class ZenohRobot:
 
     # -- for the page -----------------------------------------------------------------------
     def link_status(self) -> dict:
+        """The link's health for the page: state (connected / stale / lost), rtt_ms, the bridge's mode and flags."""
         with self._cond:
             age_s = time.monotonic() - self._state_rx_s if self._state is not None else float("inf")
             if not self._bridge_alive or age_s > LOST_AFTER_S:
@@ -291,6 +300,7 @@ class ZenohRobot:
                     "robot_lost": st.get("robot_lost"), "last_trip": st.get("last_trip"), "kind": self.kind}
 
     def close(self) -> None:
+        """Undeclare everything and close the zenoh session."""
         try:
             for entity in reversed(self._entities):
                 entity.undeclare()

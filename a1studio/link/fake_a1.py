@@ -36,10 +36,11 @@ A control socket (`--control`, JSON, one UDP datagram each way) lets tests
 and tools see and steer the fake robot; ops (``{"op": NAME, ...}``):
 ``stats`` (frame counters: received, bad, passive, damping, active,
 kp_nonzero, tau_nonzero and the kinds of the last 20 frames), ``truth``
-(trunk pose), ``feet`` (true foot forces [N] and their counts), ``info``, ``payload`` (``mass_kg``, ``offset_m``), ``remote``
-(``buttons`` list, ``lx ly rx ry l2``), ``temperature`` (``celsius``,
-optional ``joint``), ``hang`` (``height_m``, ``roll_deg``, ``pitch_deg``:
-the trunk held in the air), ``release``, ``reset``. Errors come back as
+(trunk pose), ``feet`` (true foot forces [N] and their counts), ``info``,
+``payload`` (``mass_kg``, ``offset_m``), ``remote`` (``buttons`` list,
+``lx ly rx ry l2``), ``temperature`` (``celsius``, optional ``joint``),
+``hang`` (``height_m``, ``roll_deg``, ``pitch_deg``: the trunk held in the
+air), ``release``, ``reset``. Errors come back as
 ``{"error": "..."}``; an ``id`` in a request is echoed in its reply.
 
 On start it prints ``fake-a1 ready robot HOST:PORT pc HOST:PORT control HOST:PORT``
@@ -97,6 +98,8 @@ def parse_address(text: str, flag: str) -> tuple[str, int]:
 
 @dataclass(frozen=True)
 class FakeA1Config:
+    """Where fake-a1 listens (robot protocol, control) and sends its states, its pace, its simulation."""
+
     listen: tuple[str, int] = ("127.0.0.1", 8007)
     pc: tuple[str, int] = ("127.0.0.1", 8080)
     control: tuple[str, int] = ("127.0.0.1", 0)  # port 0: any free port (printed on the ready line)
@@ -104,6 +107,7 @@ class FakeA1Config:
     sim: SimConfig = SimConfig()
 
     def validate(self) -> None:
+        """Raise ValueError naming the flag of a bad setting."""
         if self.pace not in PACES:
             raise ValueError(f"--pace: expected one of {', '.join(PACES)}, got {self.pace!r}")
 
@@ -132,6 +136,8 @@ def motor_command(motors: list[dict]) -> JointCommand:
 
 @dataclass
 class FrameStats:
+    """Counters of the command datagrams fake-a1 received (what the tests read through ``stats``)."""
+
     received: int = 0
     bad: int = 0
     kinds: dict[str, int] = field(default_factory=lambda: {"passive": 0, "damping": 0, "active": 0})
@@ -151,6 +157,7 @@ class FrameStats:
         return kind
 
     def as_dict(self) -> dict:
+        """The ``stats`` reply."""
         return {"received": self.received, "bad": self.bad, **self.kinds, "kp_nonzero": self.kp_nonzero,
                 "tau_nonzero": self.tau_nonzero, "last_frames": list(self.last), "last_error": self.last_error}
 
@@ -188,6 +195,7 @@ class FakeA1:
 
     @property
     def control_address(self) -> tuple[str, int]:
+        """The bound (host, port) of the control socket (a port 0 request gets a free one)."""
         return self.control.getsockname()
 
     # -- the robot protocol ---------------------------------------------------------------
@@ -242,6 +250,8 @@ class FakeA1:
             "wirelessRemote": list(encode_remote(self.remote))})
 
     def _hold_trunk(self) -> None:
+        if self.hang is None:
+            return
         d = self.robot.data
         d.qpos[0:3], d.qpos[3:7] = self.hang
         d.qvel[0:6] = 0.0
@@ -282,7 +292,8 @@ class FakeA1:
                     "pace": self.config.pace, "foot_offset_counts": FOOT_OFFSET_COUNTS.tolist(),
                     "foot_counts_per_n": FOOT_COUNTS_PER_N.tolist()}
         if op == "payload":
-            payload = Payload(float(r["mass_kg"]), tuple(float(x) for x in r.get("offset_m", (0.0, 0.0, 0.0))))
+            ox, oy, oz = (float(x) for x in r.get("offset_m", (0.0, 0.0, 0.0)))
+            payload = Payload(float(r["mass_kg"]), (ox, oy, oz))
             if not (0.0 <= payload.mass_kg <= 15.0 and np.all(np.isfinite(payload.offset_m))):
                 raise ValueError(f"payload: expected 0 to 15 kg and a finite offset, got {r}")
             self.robot.set_payload(payload)
@@ -322,6 +333,7 @@ class FakeA1:
 
     # -- the loop --------------------------------------------------------------------------------
     def serve(self, stop: threading.Event) -> None:
+        """Run the robot until `stop` is set (one thread: both sockets and the physics)."""
         lockstep = self.config.pace == "lockstep"
         next_s = time.monotonic()
         while not stop.is_set():
@@ -339,6 +351,7 @@ class FakeA1:
                     next_s = now
 
     def close(self) -> None:
+        """Close both sockets and the simulation."""
         self.sock.close()
         self.control.close()
         self.robot.close()
@@ -358,6 +371,7 @@ class FakeA1Control:
         self._id = 0
 
     def query(self, op: str, **fields) -> dict:
+        """Send one request (``{"op": op, **fields}``) and return its reply."""
         with self._lock:
             self._id += 1
             self.sock.sendto(json.dumps({"op": op, "id": self._id, **fields}).encode(), self.address)
@@ -376,10 +390,12 @@ class FakeA1Control:
         return reply
 
     def close(self) -> None:
+        """Close the client's socket."""
         self.sock.close()
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `fake-a1` to the command line."""
     f = subparsers.add_parser("fake-a1", help="a MuJoCo A1 behind the A1's low-level UDP protocol (for tests)")
     f.add_argument("--listen", default="127.0.0.1:8007", help="HOST:PORT of the robot's low-level controller")
     f.add_argument("--pc", default="127.0.0.1:8080", help="HOST:PORT the states go to (the bridge's --local-port)")
@@ -392,6 +408,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """`a1studio fake-a1`: serve the fake robot until SIGINT / SIGTERM."""
     try:
         config = FakeA1Config(parse_address(args.listen, "--listen"), parse_address(args.pc, "--pc"),
                               parse_address(args.control, "--control"), args.pace,

@@ -51,6 +51,7 @@ class FootCalibration:
 
     @property
     def complete(self) -> bool:
+        """Zeros and scales: readings can be turned into newtons."""
         return self.newton_per_count is not None
 
     def newtons(self, raw_counts) -> np.ndarray:
@@ -95,6 +96,7 @@ def load_calibration(path: Path | str) -> FootCalibration:
 
 
 def save_calibration(calibration: FootCalibration, path: Path | str) -> Path:
+    """Write `calibration` as a TOML file (format in the module docstring); returns the path."""
     doc: dict = {"robot": calibration.robot, "feet": {"zero_counts": list(calibration.zero_counts)}}
     if calibration.newton_per_count is not None:
         doc["feet"]["newton_per_count"] = list(calibration.newton_per_count)
@@ -119,12 +121,13 @@ def scale_from_samples(zeroed: FootCalibration, raw_samples: np.ndarray, shares_
     its share `shares_n` (4,) [N] of the weight of `mass_kg`."""
     raw = np.asarray(raw_samples, dtype=float)
     load_counts = raw.mean(axis=0) - np.asarray(zeroed.zero_counts)
-    for leg, (counts, share) in enumerate(zip(load_counts, shares_n)):
+    for leg, (counts, share) in enumerate(zip(load_counts, shares_n, strict=True)):
         if counts < MIN_LOAD_COUNTS or share <= 0.0:
             raise CalibrationError(f"foot {LEG_NAMES[leg]} reads {counts:.1f} counts above its zero (share "
                                    f"{share:.1f} N): is the robot standing still on all four feet?")
-    scale = tuple((shares_n / load_counts).tolist())
+    fr, fl, rr, rl = (float(v) for v in shares_n / load_counts)
+    scale = (fr, fl, rr, rl)
     if not all(0.0 < s <= MAX_NEWTON_PER_COUNT for s in scale):
         raise CalibrationError(f"scales {scale} N/count are out of range: check the zero and the stance")
     provenance = dict(zeroed.provenance, scale_samples=len(raw), scale_mass_kg=float(mass_kg))
-    return FootCalibration(zeroed.zero_counts, scale, zeroed.robot, provenance)  # type: ignore[arg-type]
+    return FootCalibration(zeroed.zero_counts, scale, zeroed.robot, provenance)

@@ -46,6 +46,8 @@ TICK_MODULO = 2**32
 
 @dataclass(frozen=True)
 class UdpConfig:
+    """The robot's address and the PC's port, whether frames are sent, lockstep waiting, close frames."""
+
     robot_ip: str = "192.168.123.10"
     robot_port: int = 8007
     local_port: int = 8080
@@ -56,6 +58,7 @@ class UdpConfig:
     close_frames: int = 10
 
     def validate(self) -> None:
+        """Raise ValueError naming the flag of a bad setting."""
         try:
             ipaddress.IPv4Address(self.robot_ip)
         except ValueError:
@@ -104,18 +107,22 @@ class HardwarePlant:
 
     @property
     def supports_lockstep(self) -> bool:
+        """Live and waiting for each answer (only `fake-a1 --pace lockstep` answers that way)."""
         return self.config.live and self.config.reply_wait_s > 0
 
     def describe(self) -> dict:
+        """The link's settings and the feet calibration, for `info`."""
         c = self.config
         return {"live": c.live, "robot_address": f"{c.robot_ip}:{c.robot_port}", "local_port": c.local_port,
                 "feet_calibrated": self.feet is not None, "feet_robot": self.feet.robot if self.feet else ""}
 
     def counters(self) -> LinkCounters:
+        """Datagrams received (valid, bad) and sent."""
         return LinkCounters(self.rx_valid, self.rx_bad, self.tx_frames)
 
     # -- receiving ---------------------------------------------------------------------------
     def sense(self) -> Sensed:
+        """Drain the socket; the latest valid state (fresh if its tick advanced)."""
         fresh = False
         while True:
             try:
@@ -147,7 +154,8 @@ class HardwarePlant:
                           feet_calibrated=self.feet is not None)
         motors = d["motorState"][:NUM_JOINTS]
         imu = d["imu"]
-        raw = tuple(d["footForce"])
+        fr, fl, rr, rl = d["footForce"]
+        raw = (fr, fl, rr, rl)
         force = self.feet.newtons(raw) if self.feet is not None else np.full(4, np.nan)
         state = RobotState(
             time_s=self.tick * self.dt_s, tick=self.tick,
@@ -156,7 +164,7 @@ class HardwarePlant:
             gyro_radps=np.array(imu["gyroscope"], dtype=float), acc_mps2=np.array(imu["accelerometer"], dtype=float),
             foot_force_n=force)
         return Sensed(state, fresh, np.array([m["temperature"] for m in motors], dtype=float), d["tick"],
-                      self.feet is not None, raw, decode_remote(d["wirelessRemote"]))  # type: ignore[arg-type]
+                      self.feet is not None, raw, decode_remote(d["wirelessRemote"]))
 
     # -- sending -------------------------------------------------------------------------------
     def _encode(self, cmd: JointCommand, mode: int) -> bytes:
@@ -178,7 +186,7 @@ class HardwarePlant:
             self.tx_frames += 1
         except OSError as err:  # refused (nobody listens yet), no route, buffer full: counted, never fatal
             self.tx_errors += 1
-            self.last_error = f"send: {errno.errorcode.get(err.errno, err)}"
+            self.last_error = f"send: {errno.errorcode.get(err.errno or 0, str(err))}"
 
     def step(self, cmd: JointCommand, mode: int) -> None:
         """One tick: send the gate's command when live (and, in lockstep, wait for the answer)."""

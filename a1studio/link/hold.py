@@ -66,6 +66,7 @@ def hold(robot, pose: str, kp: float, kd: float, seconds: float, offsets: dict[i
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `hold` to the command line."""
     h = subparsers.add_parser("hold", help="hold the joints with low gains through a bridge (hanging test, "
                                            "per-joint sign check)")
     h.add_argument("--connect", action="append", default=[], metavar="ENDPOINT", help="the bridge, e.g. tcp/...:7447")
@@ -82,6 +83,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """`a1studio hold`: hold, disarm, print the per-joint report."""
     try:
         offsets = parse_offsets(args.offset)
         for flag, value, hi in (("--kp", args.kp, 60.0), ("--kd", args.kd, 5.0), ("--seconds", args.seconds, 120.0)):

@@ -34,6 +34,8 @@ UNITS = {"robot_lost": "ms", "power": "W", "velocity": "rad/s", "torque": "N m",
 
 @dataclass(frozen=True)
 class LimitConfig:
+    """The limits of the module docstring, in the units of their names."""
+
     robot_lost_ms: float = 10.0
     power_limit_w: float = 1000.0
     power_hold_ms: float = 50.0
@@ -43,10 +45,13 @@ class LimitConfig:
     temperature_limit_c: float = 70.0
 
     def validate(self) -> None:
-        checks = (("--robot-lost-ms", self.robot_lost_ms, 1.0, 1000.0), ("--power-limit-w", self.power_limit_w, 1.0, 1e4),
+        """Raise ValueError naming the flag of a limit out of its sane range."""
+        checks = (("--robot-lost-ms", self.robot_lost_ms, 1.0, 1000.0),
+                  ("--power-limit-w", self.power_limit_w, 1.0, 1e4),
                   ("--power-hold-ms", self.power_hold_ms, 0.0, 10000.0),
                   ("--dq-limit", self.dq_limit_radps, 0.1, 100.0),
-                  ("--torque-limit", self.torque_limit_nm, 0.1, 100.0), ("--tilt-limit", self.tilt_limit_deg, 1.0, 180.0),
+                  ("--torque-limit", self.torque_limit_nm, 0.1, 100.0),
+                  ("--tilt-limit", self.tilt_limit_deg, 1.0, 180.0),
                   ("--temperature-limit", self.temperature_limit_c, 0.0, 150.0))
         for flag, value, lo, hi in checks:
             if not (math.isfinite(value) and lo <= value <= hi):
@@ -72,11 +77,14 @@ class RobotReading:
 
 @dataclass(frozen=True)
 class Breach:
+    """A limit the robot is past: its cause, the measured value and the joint."""
+
     cause: str  # a key of UNITS
     value: float  # in UNITS[cause]
     joint: int = -1  # index in JOINT_NAMES, -1 when not one joint's
 
     def describe(self) -> str:
+        """One line, e.g. "velocity: 31.0 rad/s on RR_thigh"."""
         where = f" on {JOINT_NAMES[self.joint]}" if self.joint >= 0 else ""
         return f"{self.cause}: {self.value:.1f} {UNITS[self.cause]}{where}"
 
@@ -120,12 +128,15 @@ class LimitMonitor:
         self.power_w = 0.0
 
     def robot_age_s(self, now_s: float) -> float:
+        """Time since the last fresh reading [s] (inf before the first)."""
         return math.inf if self._fresh_s is None else now_s - self._fresh_s
 
     def robot_lost(self, now_s: float) -> bool:
+        """No fresh reading for more than `robot_lost_ms`."""
         return self.robot_age_s(now_s) > self.config.robot_lost_ms / 1000.0
 
     def check(self, now_s: float, reading: RobotReading) -> Breach | None:
+        """Take one reading; the first limit it is past, or None."""
         c = self.config
         if reading.fresh:
             self._fresh_s = now_s

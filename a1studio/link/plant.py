@@ -8,8 +8,9 @@ its physics; the real robot gets a datagram, when live).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -38,6 +39,7 @@ class Sensed:
     remote: RemoteState | None = None
 
     def reading(self) -> RobotReading:
+        """What the safety gate's limits look at."""
         s = self.state
         return RobotReading(s.q_rad, s.dq_radps, s.tau_est_nm, s.quat_wxyz, self.temperature_c, self.fresh)
 
@@ -52,21 +54,50 @@ class LinkCounters:
 
 
 class Plant(Protocol):
+    """A robot the bridge drives one tick at a time (see the module docstring)."""
+
     kind: str  # "sim" or "real"
     dt_s: float
-    tick: int  # steps since start (or the last sim reset)
-    supports_lockstep: bool  # can wait for its controller, one control period per command
 
-    def sense(self) -> Sensed: ...
-    def step(self, cmd: JointCommand, mode: int) -> None: ...  # mode: the gate's (protocol.MODES)
-    def describe(self) -> dict: ...  # extra fields for `info`
-    def counters(self) -> LinkCounters: ...
-    def close(self) -> None: ...  # idempotent
+    @property
+    def tick(self) -> int:
+        """Steps since start (or the last sim reset)."""
+        ...
+
+    @property
+    def supports_lockstep(self) -> bool:
+        """Can wait for its controller, one control period per command."""
+        ...
+
+    def sense(self) -> Sensed:
+        """The latest reading, never blocking."""
+        ...
+
+    def step(self, cmd: JointCommand, mode: int) -> None:
+        """Apply `cmd` for one tick; `mode` is the gate's (protocol.MODES)."""
+        ...
+
+    def describe(self) -> dict:
+        """Extra fields for `info`."""
+        ...
+
+    def counters(self) -> LinkCounters:
+        """The robot link's datagram counters."""
+        ...
+
+    def close(self) -> None:
+        """Release the robot (safe to call twice)."""
+        ...
 
 
 @runtime_checkable
 class SimulatedPlant(Protocol):
     """A plant with the sim-only channel (``sim/*``): ground truth and JSON actions."""
 
-    def truth(self) -> tuple: ...  # (pos_m, quat_wxyz, linvel_mps, angvel_radps, ground_z_m)
-    def sim_actions(self) -> dict[str, Callable[[dict], dict]]: ...  # name -> request -> reply
+    def truth(self) -> tuple:
+        """(pos_m, quat_wxyz, linvel_mps, angvel_radps, ground_z_m) of the trunk, world frame."""
+        ...
+
+    def sim_actions(self) -> dict[str, Callable[[dict], dict]]:
+        """The ``sim/<name>`` queryables: name -> JSON request -> JSON reply."""
+        ...

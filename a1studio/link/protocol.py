@@ -146,6 +146,7 @@ class StateMsg:
 
 def pack_state(seq: int, state: RobotState, last_cmd_seq: int, robot_tick: int = 0, feet_calibrated: bool = True,
                foot_raw=(0, 0, 0, 0)) -> bytes:
+    """Bytes of a state message."""
     arrays = np.concatenate([state.q_rad, state.dq_radps, state.tau_est_nm, state.quat_wxyz,
                              state.gyro_radps, state.acc_mps2, state.foot_force_n])
     return _pack(MSG_STATE, seq, STATE_BODY.pack(state.tick, state.time_s, last_cmd_seq, robot_tick,
@@ -153,6 +154,7 @@ def pack_state(seq: int, state: RobotState, last_cmd_seq: int, robot_tick: int =
 
 
 def unpack_state(data: bytes) -> StateMsg:
+    """The state message in `data`; raises ProtocolError (with its cause) for anything else."""
     seq, fields = _unpack_header(data, MSG_STATE, STATE_BODY)
     tick, time_s, last_cmd_seq, robot_tick, flags = fields[:5]
     calibrated = bool(flags & 1)
@@ -166,6 +168,8 @@ def unpack_state(data: bytes) -> StateMsg:
 # -- cmd -----------------------------------------------------------------------
 @dataclass(frozen=True)
 class CmdMsg:
+    """A command message: sequence number, mode, time to live [ms] (0: the bridge's default) and the joint command."""
+
     seq: int
     mode: int
     ttl_ms: int
@@ -173,12 +177,14 @@ class CmdMsg:
 
 
 def pack_cmd(seq: int, command: JointCommand, mode: int = MODE_ACTIVE, ttl_ms: int = 0) -> bytes:
+    """Bytes of a command message."""
     arrays = np.concatenate([command.q_des_rad, command.dq_des_radps, command.kp_nm_per_rad,
                              command.kd_nms_per_rad, command.tau_ff_nm])
     return _pack(MSG_CMD, seq, CMD_BODY.pack(mode, ttl_ms, *arrays.tolist()))
 
 
 def unpack_cmd(data: bytes) -> CmdMsg:
+    """The command message in `data`; raises ProtocolError (format, version, size, non-finite values)."""
     seq, fields = _unpack_header(data, MSG_CMD, CMD_BODY)
     mode, ttl_ms = fields[:2]
     if mode >= len(MODES):
@@ -193,6 +199,8 @@ def unpack_cmd(data: bytes) -> CmdMsg:
 # -- status --------------------------------------------------------------------
 @dataclass(frozen=True)
 class StatusMsg:
+    """The bridge's status: mode, flags, ages [ms], counters, trips by cause, the last trip and the robot link."""
+
     seq: int = 0
     mode: int = MODE_PASSIVE
     armed: bool = False
@@ -239,6 +247,7 @@ class StatusMsg:
 
 
 def pack_status(status: StatusMsg) -> bytes:
+    """Bytes of a status message."""
     flags = (int(status.armed) | int(status.estopped) << 1 | int(status.controller_alive) << 2
              | int(status.robot_lost) << 3)
     body = STATUS_BODY.pack(status.mode, flags, status.tick, status.last_cmd_seq, status.cmd_age_ms,
@@ -251,13 +260,14 @@ def pack_status(status: StatusMsg) -> bytes:
 
 
 def unpack_status(data: bytes) -> StatusMsg:
+    """The status message in `data`; raises ProtocolError."""
     seq, f = _unpack_header(data, MSG_STATUS, STATUS_BODY)
     mode, flags, tick, last_cmd_seq, age, robot_age = f[:6]
     accepted, clipped, overruns = f[6:9]
     n_trips, n_rejects = len(TRIP_CAUSES) - 1, len(REJECT_CAUSES)
-    trips = dict(zip(TRIP_CAUSES[1:], f[9:9 + n_trips]))
+    trips = dict(zip(TRIP_CAUSES[1:], f[9:9 + n_trips], strict=True))
     at = 9 + n_trips
-    rejected = dict(zip(REJECT_CAUSES, f[at:at + n_rejects]))
+    rejected = dict(zip(REJECT_CAUSES, f[at:at + n_rejects], strict=True))
     trip, trip_age, trip_value, trip_joint, robot_tick, rx_valid, rx_bad, tx = f[at + n_rejects:]
     if mode >= len(MODES) or trip >= len(TRIP_CAUSES) or not -1 <= trip_joint < len(JOINT_NAMES):
         raise ProtocolError("malformed", f"status mode {mode} / trip cause {trip} / joint {trip_joint} out of range")
@@ -271,17 +281,21 @@ def unpack_status(data: bytes) -> StatusMsg:
 # -- remote (the robot's own wireless remote) --------------------------------------------
 @dataclass(frozen=True)
 class RemoteMsg:
+    """The robot's wireless remote at the robot's `robot_tick`."""
+
     seq: int
     robot_tick: int
     remote: RemoteState
 
 
 def pack_remote(seq: int, robot_tick: int, remote: RemoteState) -> bytes:
+    """Bytes of a remote message."""
     return _pack(MSG_REMOTE, seq, REMOTE_BODY.pack(robot_tick, buttons_mask(remote.buttons), remote.lx, remote.ly,
                                                    remote.rx, remote.ry, remote.l2))
 
 
 def unpack_remote(data: bytes) -> RemoteMsg:
+    """The remote message in `data`; raises ProtocolError."""
     seq, (robot_tick, mask, lx, ly, rx, ry, l2) = _unpack_header(data, MSG_REMOTE, REMOTE_BODY)
     _finite((lx, ly, rx, ry, l2), "remote")
     held = frozenset(name for bit, name in enumerate(BUTTONS) if mask >> bit & 1)
@@ -290,6 +304,7 @@ def unpack_remote(data: bytes) -> RemoteMsg:
 
 # -- estop and arm -------------------------------------------------------------
 def pack_estop(seq: int, source: str = "unknown") -> bytes:
+    """Bytes of an e-stop message from `source` (one of ESTOP_SOURCES)."""
     return _pack(MSG_ESTOP, seq, ESTOP_BODY.pack(ESTOP_SOURCES.index(source)))
 
 
@@ -302,10 +317,12 @@ def unpack_estop(data: bytes) -> str:
 
 
 def pack_arm(seq: int, arm: bool) -> bytes:
+    """Bytes of an arm (True) or disarm (False) request."""
     return _pack(MSG_ARM, seq, ARM_BODY.pack(int(arm)))
 
 
 def unpack_arm(data: bytes) -> bool:
+    """Whether `data` asks to arm (True) or disarm (False); raises ProtocolError."""
     _, (action,) = _unpack_header(data, MSG_ARM, ARM_BODY)
     if action > 1:
         raise ProtocolError("malformed", f"arm action {action}, expected 0 (disarm) or 1 (arm)")
@@ -332,11 +349,13 @@ class TruthMsg:
 
 
 def pack_truth(seq: int, tick: int, pos_m, quat_wxyz, linvel_mps, angvel_radps, ground_z_m: float) -> bytes:
+    """Bytes of a ground-truth message (sim bridges): trunk pose and velocity, world frame, terrain height."""
     values = np.concatenate([pos_m, quat_wxyz, linvel_mps, angvel_radps, [ground_z_m]])
     return _pack(MSG_TRUTH, seq, TRUTH_BODY.pack(tick, *values.tolist()))
 
 
 def unpack_truth(data: bytes) -> TruthMsg:
+    """The ground-truth message in `data`; raises ProtocolError."""
     seq, fields = _unpack_header(data, MSG_TRUTH, TRUTH_BODY)
     _finite(fields[1:], "truth")
     a = np.array(fields[1:])

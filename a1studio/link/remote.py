@@ -47,6 +47,7 @@ def _axis(value: float, lo: float = -1.0) -> float:
 
 
 def buttons_mask(names) -> int:
+    """The u16 of the buttons held (bit i = `BUTTONS[i]`)."""
     return sum(1 << BUTTONS.index(name) for name in names)
 
 

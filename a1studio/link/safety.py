@@ -46,6 +46,8 @@ from a1studio.robot import JOINT_LOWER_RAD, JOINT_UPPER_RAD, TORQUE_LIMIT_NM, Jo
 
 @dataclass(frozen=True)
 class SafetyConfig:
+    """The watchdog's times [ms], the damping gain, the clipping limits, the ramp [s] and the robot limits."""
+
     stale_ms: float = 50.0
     passive_after_ms: float = 1000.0
     damping_kd: float = 1.5  # N m s/rad
@@ -56,6 +58,7 @@ class SafetyConfig:
     limits: LimitConfig = field(default_factory=LimitConfig)
 
     def validate(self) -> None:
+        """Raise ValueError naming the flag of a bad setting."""
         if not (1.0 <= self.stale_ms <= 1000.0):
             raise ValueError(f"--stale-ms: expected 1 to 1000 ms, got {self.stale_ms}")
         if not (0.0 <= self.passive_after_ms <= 60000.0):
@@ -67,6 +70,8 @@ class SafetyConfig:
 
 @dataclass
 class Counters:
+    """Accepted, clipped and rejected (by cause) commands, and trips by cause."""
+
     accepted: int = 0
     clipped: int = 0
     trips: dict[str, int] = field(default_factory=lambda: dict.fromkeys(p.TRIP_CAUSES[1:], 0))
@@ -85,6 +90,8 @@ class Trip:
 
 
 class SafetyGate:
+    """The command gate, watchdog, ramp and robot limits (see module docstring)."""
+
     def __init__(self, config: SafetyConfig = SafetyConfig()):
         config.validate()
         self.config = config
@@ -141,6 +148,7 @@ class SafetyGate:
         return ""
 
     def disarm(self, now_s: float) -> None:
+        """Stop accepting commands: damping."""
         self.armed = False
         self._enter(p.MODE_DAMPING, now_s)
 
@@ -175,9 +183,11 @@ class SafetyGate:
 
     # -- views -------------------------------------------------------------------
     def cmd_age_s(self, now_s: float) -> float:
+        """Seconds since the last accepted command (inf before any)."""
         return float("inf") if self._last_valid_s is None else now_s - self._last_valid_s
 
     def status(self, seq: int, tick: int, now_s: float, overruns: int = 0) -> p.StatusMsg:
+        """The status message for the bridge to publish."""
         c, t = self.counters, self.last_trip
         return p.StatusMsg(seq=seq, mode=self.mode, armed=self.armed, estopped=self.estopped,
                            controller_alive=self.controller_alive, robot_lost=self.monitor.robot_lost(now_s),
@@ -242,5 +252,5 @@ class SafetyGate:
         changed = not np.array_equal(cmd.q_des_rad[held], clipped.q_des_rad[held]) or any(
             not np.array_equal(a, b) for a, b in zip(
                 (cmd.dq_des_radps, cmd.kp_nm_per_rad, cmd.kd_nms_per_rad, cmd.tau_ff_nm),
-                (clipped.dq_des_radps, clipped.kp_nm_per_rad, clipped.kd_nms_per_rad, clipped.tau_ff_nm)))
+                (clipped.dq_des_radps, clipped.kp_nm_per_rad, clipped.kd_nms_per_rad, clipped.tau_ff_nm), strict=True))
         return clipped, changed

@@ -7,7 +7,7 @@ sim's time (seconds since the last reset).
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -20,6 +20,8 @@ from a1studio.sim.push import Push
 
 
 class SimPlant:
+    """A MuJoCo A1 stepped by the bridge, one physics tick per `step`."""
+
     kind = "sim"
     supports_lockstep = True
 
@@ -30,18 +32,23 @@ class SimPlant:
 
     @property
     def tick(self) -> int:
+        """Physics steps since start (or the last reset)."""
         return self.robot.tick
 
     def sense(self) -> Sensed:
+        """The simulated sensors now (always fresh, feet in newtons)."""
         return Sensed(self.robot.read_state())
 
     def describe(self) -> dict:
+        """The terrain, for `info`."""
         return {"terrain": self.robot.config.terrain}
 
     def counters(self) -> LinkCounters:
+        """No robot link: all zero."""
         return LinkCounters()
 
     def step(self, cmd: JointCommand, mode: int) -> None:
+        """One physics tick under `cmd` (a reset sim waits for the first active command)."""
         if self.paused and mode != p.MODE_ACTIVE:
             return
         self.paused = False
@@ -49,14 +56,17 @@ class SimPlant:
         self.robot.step_physics()
 
     def close(self) -> None:
+        """Release the simulation."""
         self.robot.close()
 
     # -- the sim-only channel -----------------------------------------------------------
     def truth(self) -> tuple:
+        """The trunk's true pose and the terrain height below it (see `SimulatedPlant`)."""
         pose = self.robot.true_pose()
         return (pose.pos_m, pose.quat_wxyz, pose.linvel_mps, pose.angvel_radps, self.robot.ground_height_m(pose.pos_m))
 
     def sim_actions(self) -> dict[str, Callable[[dict], dict]]:
+        """payload, push, reset and ground (see docs/zenoh_protocol.md)."""
         return {"payload": self._payload, "push": self._push, "reset": self._reset, "ground": self._ground}
 
     def _payload(self, r: dict) -> dict:
@@ -68,7 +78,8 @@ class SimPlant:
         return {"mass_kg": payload.mass_kg}
 
     def _push(self, r: dict) -> dict:
-        push = Push(tuple(float(f) for f in r["force_n"]), float(r["start_s"]), float(r["duration_s"]),
+        fx, fy, fz = (float(f) for f in r["force_n"])
+        push = Push((fx, fy, fz), float(r["start_s"]), float(r["duration_s"]),
                     str(r.get("point", "center")), float(r.get("wave_hz", 0.0)))
         if not np.all(np.isfinite([*push.force_n, push.start_s, push.duration_s, push.wave_hz])):
             raise ValueError(f"push: expected finite numbers, got {r}")

@@ -60,6 +60,7 @@ class DriveInput:
 
     @property
     def page_drives(self) -> bool:
+        """The page's pad and keys drive (no remote, or the Drive source is Page)."""
         return self.remote is None or self.remote.source == "page"
 
     def key(self, axis: str, sign: int, now_s: float | None = None) -> None:

@@ -12,7 +12,8 @@ to zero. The remote's e-stop is not handled here: the bridge latches it.
 
 from __future__ import annotations
 
-from typing import Callable, Protocol, runtime_checkable
+from collections.abc import Callable
+from typing import Protocol, runtime_checkable
 
 from a1studio.link.remote import RemoteState, drive_axes
 from a1studio.params import spec
@@ -24,7 +25,11 @@ AXIS_PARAMS = ("command.vx_mps", "command.vy_mps", "command.wz_radps")
 
 @runtime_checkable
 class HasRemote(Protocol):
-    def remote(self) -> RemoteState | None: ...
+    """A robot backend with a wireless remote."""
+
+    def remote(self) -> RemoteState | None:
+        """The remote's latest state, None when it is silent."""
+        ...
 
 
 def remote_of(session: Session) -> Callable[[], RemoteState | None] | None:
@@ -34,10 +39,12 @@ def remote_of(session: Session) -> Callable[[], RemoteState | None] | None:
 
 
 class RemoteDrive:
+    """Writes the velocity command from the remote's sticks while `source` is "remote"."""
+
     def __init__(self, session: Session, read: Callable[[], RemoteState | None]):
         self.session, self.read = session, read
         self.source = "page"
-        self._sent: tuple[float, float, float] | None = None
+        self._sent: tuple[float, ...] | None = None
 
     def tick(self) -> None:
         """Follow the sticks (call it 20-60 times a second); does nothing unless the source is remote."""
@@ -46,10 +53,10 @@ class RemoteDrive:
             return
         remote = self.read()
         axes = drive_axes(remote) if remote is not None else (0.0, 0.0, 0.0)
-        values = tuple(axis * spec(name).hi for axis, name in zip(axes, AXIS_PARAMS))
+        values = tuple(axis * spec(name).hi for axis, name in zip(axes, AXIS_PARAMS, strict=True))
         if values == self._sent:
             return
         self._sent = values
         if any(values) and self.session.params["command.gait"] == "stand":
             self.session.set_param("command.gait", "walk")
-        self.session.update_params(dict(zip(AXIS_PARAMS, values)))
+        self.session.update_params(dict(zip(AXIS_PARAMS, values, strict=True)))
