@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 import pytest
-from hardware_fixture import ChainRobot, fake_a1, hardware_bridge
+from hardware_fixture import ChainRobot, FakeRobot, fake_a1, free_udp_port, hardware_bridge
 from studio_fixture import studio_on, wait_until
 from test_link_bridge import Commander, Observer, a1studio, observer, robot, stand_command
 
@@ -369,3 +369,13 @@ def test_the_remotes_sticks_drive_the_robot_when_the_studios_drive_source_is_rem
             assert session.arming.armed and fake.control.query("truth")["pos_m"][2] > 0.2
         finally:
             client.close()
+
+
+def test_arming_a_bridge_whose_robot_is_silent_is_refused_with_the_reason():
+    rid = "silent"
+    nobody = FakeRobot(control=None, robot_port=free_udp_port(), pc_port=free_udp_port(), proc=None)  # type: ignore[arg-type]
+    with hardware_bridge(rid, nobody) as (endpoint, _), observer(endpoint, rid) as obs:
+        out = cli("arm", "--connect", endpoint, "--robot-id", rid, "--timeout", "10")
+        status = obs.wait_status(lambda s: True)
+    assert out.returncode == 1 and "refused: cannot arm: robot_lost" in out.stderr
+    assert status.robot_lost and not status.armed and status.rx_valid == 0 and status.tx_frames > 0

@@ -323,13 +323,19 @@ def run_arm(args: argparse.Namespace) -> int:
         return _fail("arm", str(err))
     key = p.keys(args.robot_id)["arm"]
     ok: list = []
+    refused: list[str] = []
     try:
         deadline = time.monotonic() + args.timeout
-        while not ok and time.monotonic() < deadline:  # the link may still be coming up
-            replies = session.get(key, payload=p.pack_arm(1, not args.disarm), timeout=0.5)
-            ok = [r.ok for r in replies if r.ok is not None]
+        while not ok and not refused and time.monotonic() < deadline:  # the link may still be coming up
+            for reply in session.get(key, payload=p.pack_arm(1, not args.disarm), timeout=0.5):
+                if reply.ok is not None:
+                    ok.append(reply.ok)
+                elif reply.err is not None:
+                    refused.append(reply.err.payload.to_string())
     finally:
         session.close()
+    if refused:
+        return _fail("arm", f"the bridge refused: {refused[0]}", 1)
     if not ok:
         return _fail("arm", f"no reply from {key} (is the bridge running?)", 1)
     status = p.unpack_status(ok[0].payload.to_bytes())
