@@ -195,8 +195,8 @@ def test_bad_commands_are_rejected_and_counted_while_the_robot_stands():
 
 
 def test_estop_from_the_cli_latches_until_rearmed():
-    rid = "estopcli"
-    with bridge(rid) as (endpoint, _), robot(endpoint, rid) as r, observer(endpoint, rid) as obs:
+    rid = "estopcli"  # damping holds while the CLI's arm process exits (it can take seconds on a loaded machine)
+    with bridge(rid, "--passive-after-ms", "10000") as (endpoint, _), robot(endpoint, rid) as r, observer(endpoint, rid) as obs:
         with Commander(r, stand_command()) as commander:
             obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > 200)
             out = subprocess.run(a1studio("estop", "--connect", endpoint, "--robot-id", rid),
