@@ -2,35 +2,45 @@
 
     a1studio bridge --sim [--listen tcp/127.0.0.1:7447] [--robot-id a1] [--terrain flat|slope] [--model PATH]
                     [--world ideal|realistic|PATH]
-    a1studio bridge --hardware [--live] ...
+    a1studio bridge --hardware [--robot-ip 192.168.123.10] [--robot-port 8007] [--local-port 8080]
+                    [--live] [--feet FILE] [--remote-estop L2+B] [limits ...]
     a1studio status --connect tcp/127.0.0.1:7447 [--robot-id a1] [--json]
     a1studio estop  --connect tcp/127.0.0.1:7447 [--robot-id a1]
     a1studio arm    --connect tcp/127.0.0.1:7447 [--robot-id a1] [--disarm]
     a1studio router --listen tcp/127.0.0.1:7447   (for three or more processes: all connect as clients)
 
-The bridge prints one line ``bridge ready <robot_id> <kind>`` on stdout once it
-serves, the router ``router ready <endpoints>``; both stop cleanly on SIGINT / SIGTERM.
+The bridge prints one line ``bridge ready <robot_id> <kind>`` (kind: ``sim``,
+``real dry-run`` or ``real live``) on stdout once it serves, the router ``router
+ready <endpoints>``; both stop cleanly on SIGINT / SIGTERM. `fake-a1` and
+`calibrate-feet` have their own modules (`fake_a1`, `calibrate`). Importing this
+module imports no simulator; the parser's `--model` / `--world` flags and `--sim`
+do (a1studio.sim.options).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
 import threading
 import time
+from pathlib import Path
 
 import zenoh
 
 from a1studio.link import protocol as p
+from a1studio.link.bridge import LOCKSTEP_WAIT_S, PACES, Bridge, BridgeConfig
 from a1studio.link.config import LinkConfig, open_session
+from a1studio.link.hardware import HardwarePlant, UdpConfig
+from a1studio.link.limits import LimitConfig, roll_pitch_yaw_rad
+from a1studio.link.plant import Plant
+from a1studio.link.remote import DEFAULT_ESTOP_COMBO, parse_combo
 from a1studio.link.safety import SafetyConfig
-from a1studio.sim.model_loader import TERRAINS
-from a1studio.sim.options import add_sim_flags, chosen_world, sim_config
+from a1studio.robot import JOINT_NAMES
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
-BRIDGE_TERRAINS = tuple(t for t in TERRAINS if t != "rough")  # a studio draws them from the scene file alone
 
 
 def _link_flags(parser: argparse.ArgumentParser, listen_default: list[str] | None = None) -> None:
@@ -51,24 +61,51 @@ def _link_config(args: argparse.Namespace) -> LinkConfig:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add `bridge`, `status`, `estop`, `arm` and `router` to the command line."""
+    from a1studio.sim.options import add_sim_flags  # the simulated robot's flags (imports MuJoCo)
+
     b = subparsers.add_parser("bridge", help="serve a simulated or real A1 over zenoh, with the safety gate")
     target = b.add_mutually_exclusive_group(required=True)
     target.add_argument("--sim", action="store_true", help="a MuJoCo A1 at 1 kHz, paced to real time")
-    target.add_argument("--hardware", action="store_true", help="the real A1 over unitree_legged_sdk")
-    b.add_argument("--live", action="store_true", help="with --hardware: really send torques (default: dry run)")
-    b.add_argument("--terrain", choices=BRIDGE_TERRAINS, default="flat",
-                   help="with --sim (a studio over zenoh draws the terrain from its scene file, so not `rough`)")
+    target.add_argument("--hardware", action="store_true",
+                        help="the real A1 (or fake-a1) over its low-level UDP protocol")
+    b.add_argument("--live", action="store_true",
+                   help="with --hardware: send a frame every tick (passive/damping until armed); default: dry run")
+    b.add_argument("--robot-ip", default=UdpConfig.robot_ip, help="with --hardware: the robot's low-level controller")
+    b.add_argument("--robot-port", type=int, default=UdpConfig.robot_port, help="with --hardware")
+    b.add_argument("--local-port", type=int, default=UdpConfig.local_port,
+                   help="with --hardware: the UDP port the robot answers to")
+    b.add_argument("--feet", type=Path, help="with --hardware: foot calibration TOML (a1studio calibrate-feet); "
+                                             "without it foot force is published as NaN (uncalibrated)")
+    b.add_argument("--remote-estop", default="+".join(DEFAULT_ESTOP_COMBO),
+                   help="buttons of the robot's remote held together that latch the e-stop (or none)")
+    b.add_argument("--terrain", default="flat",
+                   help="with --sim: the scene, flat or slope (a studio over zenoh draws the terrain from its "
+                        "scene file alone, so not `rough`)")
     add_sim_flags(b, "; with --sim")
     b.add_argument("--seed", type=int, default=0, help="with --sim: sensor noise seed")
     b.add_argument("--state-hz", type=float, default=500.0,
                    help="state publish (= control) rate [Hz]: 500 (default) or 1000; physics runs at 1 kHz")
-    b.add_argument("--pace", choices=("realtime", "lockstep"), default="realtime",
-                   help="with --sim: realtime (as the robot), or lockstep (the sim waits for each command "
-                        "while active; for loaded machines and reproducible runs)")
+    b.add_argument("--pace", choices=PACES, default="realtime",
+                   help="realtime (as the robot), or lockstep (the plant waits for each command while active; "
+                        "--sim, or --hardware --live against fake-a1 --pace lockstep)")
     b.add_argument("--stale-ms", type=float, default=SafetyConfig.stale_ms,
                    help="no valid command for this long -> damping [ms]")
     b.add_argument("--passive-after-ms", type=float, default=SafetyConfig.passive_after_ms,
                    help="damping this long without a command -> passive [ms]")
+    b.add_argument("--ramp-s", type=float, default=SafetyConfig.ramp_s,
+                   help="after arming, kp and q_des are blended in over this long [s]")
+    lim = LimitConfig()
+    b.add_argument("--robot-lost-ms", type=float, default=lim.robot_lost_ms,
+                   help="no fresh robot datagram for this long -> damping, robot_lost [ms]")
+    b.add_argument("--power-limit-w", type=float, default=lim.power_limit_w,
+                   help="sum of |tau dq| over the joints above this [W] ...")
+    b.add_argument("--power-hold-ms", type=float, default=lim.power_hold_ms, help="... for this long -> damping [ms]")
+    b.add_argument("--dq-limit", type=float, default=lim.dq_limit_radps, help="any joint faster -> damping [rad/s]")
+    b.add_argument("--torque-limit", type=float, default=lim.torque_limit_nm,
+                   help="any measured joint torque above -> damping [N m]")
+    b.add_argument("--tilt-limit", type=float, default=lim.tilt_limit_deg, help="roll or pitch beyond -> damping [deg]")
+    b.add_argument("--temperature-limit", type=float, default=lim.temperature_limit_c,
+                   help="any motor hotter -> damping [degC]")
     _link_flags(b, [DEFAULT_ENDPOINT])
     b.set_defaults(func=run_bridge)
 
@@ -76,6 +113,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _link_flags(s)
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--timeout", type=float, default=3.0, help="wait this long for a status [s]")
+    s.add_argument("--state", action="store_true",
+                   help="also the robot's latest state (joints, roll/pitch/yaw, feet); none while it is lost")
     s.set_defaults(func=run_status)
 
     e = subparsers.add_parser("estop", help="latch a bridge's e-stop (damping until re-armed)")
@@ -120,29 +159,57 @@ def _fail(command: str, message: str, code: int = 2) -> int:
     return code
 
 
+def _safety_config(args: argparse.Namespace) -> SafetyConfig:
+    limits = LimitConfig(robot_lost_ms=args.robot_lost_ms, power_limit_w=args.power_limit_w,
+                         power_hold_ms=args.power_hold_ms, dq_limit_radps=args.dq_limit,
+                         torque_limit_nm=args.torque_limit, tilt_limit_deg=args.tilt_limit,
+                         temperature_limit_c=args.temperature_limit)
+    return SafetyConfig(stale_ms=args.stale_ms, passive_after_ms=args.passive_after_ms, ramp_s=args.ramp_s,
+                        limits=limits)
+
+
+def _plant(args: argparse.Namespace, safety: SafetyConfig) -> Plant:
+    if args.sim:
+        from a1studio.link.sim_plant import SimPlant
+        from a1studio.sim.model_loader import TERRAINS
+        from a1studio.sim.options import chosen_world, sim_config
+        from a1studio.sim.world import load_world
+
+        if args.live or args.feet is not None:
+            raise ValueError("--live / --feet: only with --hardware")
+        bridge_terrains = [t for t in TERRAINS if t != "rough"]  # a studio draws them from the scene file alone
+        if args.terrain not in bridge_terrains:
+            raise ValueError(f"--terrain: expected {' or '.join(bridge_terrains)} (a studio over zenoh draws the "
+                             f"terrain from its scene file alone), got {args.terrain!r}")
+        return SimPlant(sim_config(args.terrain, args.seed, load_world(chosen_world(args)), args.model))
+    if args.model is not None:
+        raise ValueError("--model: only with --sim (the real A1 is what it is)")
+    if args.world is not None:
+        raise ValueError("--world: only with --sim")
+    from a1studio.link.feet import load_calibration
+
+    feet = load_calibration(args.feet) if args.feet is not None else None
+    udp = UdpConfig(robot_ip=args.robot_ip, robot_port=args.robot_port, local_port=args.local_port, live=args.live,
+                    reply_wait_s=LOCKSTEP_WAIT_S if args.pace == "lockstep" else 0.0,
+                    reply_retries=math.ceil(safety.limits.robot_lost_ms / 1000.0 / HardwarePlant.dt_s),
+                    damping_kd=safety.damping_kd)
+    return HardwarePlant(udp, feet)
+
+
 def run_bridge(args: argparse.Namespace) -> int:
     """`a1studio bridge`: serve a simulated or real A1 until SIGINT / SIGTERM."""
-    from a1studio.link.bridge import Bridge, BridgeConfig, Plant, SimPlant
-    from a1studio.sim.world import load_world
-
     try:
+        safety = _safety_config(args)
         config = BridgeConfig(robot_id=args.robot_id, link=_link_config(args), state_hz=args.state_hz, pace=args.pace,
-                              safety=SafetyConfig(stale_ms=args.stale_ms, passive_after_ms=args.passive_after_ms))
-        plant: Plant
-        if args.sim:
-            if args.live:
-                raise ValueError("--live: only with --hardware")
-            plant = SimPlant(sim_config(args.terrain, args.seed, load_world(chosen_world(args)), args.model))
-        else:
-            if args.model:
-                raise ValueError("--model: only with --sim (the real A1 is what it is)")
-            if args.world is not None:
-                raise ValueError("--world: only with --sim")
-            from a1studio.link.hardware import HardwarePlant
-
-            plant = HardwarePlant.open(live=args.live)
+                              safety=safety, remote_estop=parse_combo(args.remote_estop))
+        safety.validate()
+        plant = _plant(args, safety)
+    except ValueError as err:
+        return _fail("bridge", str(err))
+    try:
         bridge = Bridge(plant, config)
-    except (ValueError, ImportError) as err:
+    except ValueError as err:
+        plant.close()
         return _fail("bridge", str(err))
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -168,14 +235,14 @@ def _session(args: argparse.Namespace) -> zenoh.Session:
     return open_session(_link_config(args))
 
 
-def _wait_status(session: zenoh.Session, robot_id: str, timeout_s: float, want=lambda s: True) -> p.StatusMsg | None:
-    """The first status from the bridge that satisfies `want`, or None after `timeout_s`."""
-    found: list[p.StatusMsg] = []
+def _wait_message(session: zenoh.Session, key: str, unpack, timeout_s: float, want=lambda m: True):
+    """The first message on `key` that unpacks and satisfies `want`, or None after `timeout_s`."""
+    found: list = []
     cond = threading.Condition()
 
-    def on_status(sample: zenoh.Sample) -> None:
+    def on_sample(sample: zenoh.Sample) -> None:
         try:
-            msg = p.unpack_status(sample.payload.to_bytes())
+            msg = unpack(sample.payload.to_bytes())
         except p.ProtocolError:
             return
         with cond:
@@ -183,7 +250,7 @@ def _wait_status(session: zenoh.Session, robot_id: str, timeout_s: float, want=l
                 found.append(msg)
                 cond.notify_all()
 
-    subscriber = session.declare_subscriber(p.keys(robot_id)["status"], on_status)
+    subscriber = session.declare_subscriber(key, on_sample)
     try:
         with cond:
             cond.wait_for(lambda: bool(found), timeout_s)
@@ -192,25 +259,54 @@ def _wait_status(session: zenoh.Session, robot_id: str, timeout_s: float, want=l
         subscriber.undeclare()
 
 
+def _wait_status(session: zenoh.Session, robot_id: str, timeout_s: float, want=lambda s: True) -> p.StatusMsg | None:
+    """The first status from the bridge that satisfies `want`, or None after `timeout_s`."""
+    return _wait_message(session, p.keys(robot_id)["status"], p.unpack_status, timeout_s, want)
+
+
+def state_view(msg: p.StateMsg) -> dict:
+    """JSON-ready view of one state message: joints by name, roll/pitch/yaw, feet (None while uncalibrated)."""
+    s = msg.state
+    rpy = roll_pitch_yaw_rad(s.quat_wxyz)
+    return {"tick": s.tick, "robot_tick": msg.robot_tick,
+            "q_rad": dict(zip(JOINT_NAMES, s.q_rad.round(4).tolist(), strict=True)),
+            "dq_radps": dict(zip(JOINT_NAMES, s.dq_radps.round(3).tolist(), strict=True)),
+            "tau_est_nm": dict(zip(JOINT_NAMES, s.tau_est_nm.round(3).tolist(), strict=True)),
+            "rpy_deg": [round(math.degrees(a), 2) for a in rpy],
+            "foot_force_n": s.foot_force_n.round(1).tolist() if msg.feet_calibrated else None,
+            "foot_raw": list(msg.foot_raw), "feet_calibrated": msg.feet_calibrated}
+
+
 def run_status(args: argparse.Namespace) -> int:
-    """`a1studio status`: print one status of a bridge."""
+    """`a1studio status`: print one status of a bridge (and with `--state` its latest state)."""
     try:
         session = _session(args)
     except ValueError as err:
         return _fail("status", str(err))
     try:
         status = _wait_status(session, args.robot_id, args.timeout)
+        state = _wait_message(session, p.keys(args.robot_id)["state"], p.unpack_state, args.timeout) \
+            if args.state and status is not None else None
     finally:
         session.close()
     if status is None:
         return _fail("status", f"no status on {p.keys(args.robot_id)['status']} within {args.timeout:g} s", 1)
     view = status.as_dict()
+    if args.state:
+        view["state"] = state_view(state) if state is not None else None
     if args.json:
         print(json.dumps(view))
     else:
         rejected = ", ".join(f"{k} {v}" for k, v in view["rejected"].items() if v) or "none"
+        trip = view["last_trip"]
+        if view["last_trip_value"] is not None:
+            trip += f" ({view['last_trip_value']:.1f} {view['last_trip_unit']}" + (
+                f" on {view['last_trip_joint']})" if view["last_trip_joint"] else ")")
         print(f"mode {view['mode']}  armed {view['armed']}  e-stopped {view['estopped']}  "
-              f"cmd_age_ms {view['cmd_age_ms']}  watchdog_trips {view['watchdog_trips']}  rejected: {rejected}")
+              f"robot_lost {view['robot_lost']}  cmd_age_ms {view['cmd_age_ms']}  last trip {trip}  "
+              f"rejected: {rejected}")
+        if args.state:
+            print(f"state: {json.dumps(view['state'])}")
     return 0
 
 
@@ -244,13 +340,19 @@ def run_arm(args: argparse.Namespace) -> int:
         return _fail("arm", str(err))
     key = p.keys(args.robot_id)["arm"]
     ok: list = []
+    refused: list[str] = []
     try:
         deadline = time.monotonic() + args.timeout
-        while not ok and time.monotonic() < deadline:  # the link may still be coming up
-            replies = session.get(key, payload=p.pack_arm(1, not args.disarm), timeout=0.5)
-            ok = [r.ok for r in replies if r.ok is not None]
+        while not ok and not refused and time.monotonic() < deadline:  # the link may still be coming up
+            for reply in session.get(key, payload=p.pack_arm(1, not args.disarm), timeout=0.5):
+                if reply.ok is not None:
+                    ok.append(reply.ok)
+                elif reply.err is not None:
+                    refused.append(reply.err.payload.to_string())
     finally:
         session.close()
+    if refused:
+        return _fail("arm", f"the bridge refused: {refused[0]}", 1)
     if not ok:
         return _fail("arm", f"no reply from {key} (is the bridge running?)", 1)
     status = p.unpack_status(ok[0].payload.to_bytes())
