@@ -213,7 +213,8 @@ def test_a_taken_local_port_is_a_clear_error():
 
 
 def test_the_hardware_bridge_imports_no_simulator_and_no_compiler():
-    code = ("import sys; import a1studio.link.bridge, a1studio.link.hardware, a1studio.link.cli; "
+    code = ("import sys; import a1studio.link.bridge, a1studio.link.hardware, a1studio.link.cli, "
+            "a1studio.link.bridge_record; "
             "print('mujoco' in sys.modules, 'numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0 and out.stdout.strip() == "False False", out.stderr

@@ -32,7 +32,6 @@ import zenoh
 
 from a1studio.link import protocol as p
 from a1studio.link.bridge import LOCKSTEP_WAIT_S, PACES, Bridge, BridgeConfig
-from a1studio.link.bridge_record import RecordingBridge
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.hardware import HardwarePlant, UdpConfig
 from a1studio.link.limits import LimitConfig, roll_pitch_yaw_rad
@@ -40,7 +39,7 @@ from a1studio.link.plant import Plant
 from a1studio.link.remote import DEFAULT_ESTOP_COMBO, parse_combo
 from a1studio.link.safety import SafetyConfig
 from a1studio.record.cli import add_record_flags
-from a1studio.record.recorder import RecordConfig, Recorder, RecordError
+from a1studio.record.recorder import Recorder, RecordError
 from a1studio.robot import JOINT_NAMES
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
@@ -213,7 +212,12 @@ def run_bridge(args: argparse.Namespace) -> int:
     recorder: Recorder | None = None
     try:
         recorder = bridge_recorder(args, plant, config)
-        bridge = Bridge(plant, config) if recorder is None else RecordingBridge(plant, config, recorder)
+        if recorder is None:
+            bridge = Bridge(plant, config)
+        else:
+            from a1studio.link.bridge_record import RecordingBridge
+
+            bridge = RecordingBridge(plant, config, recorder)
     except (ValueError, RecordError) as err:
         if recorder is not None:
             recorder.close()
@@ -242,10 +246,14 @@ def bridge_recorder(args: argparse.Namespace, plant: Plant, config: BridgeConfig
     """The recorder of `bridge --record FILE` (None without it)."""
     if args.record is None:
         return None
-    from a1studio.link.sim_plant import SimPlant
     from a1studio.record.header import model_attachments, run_header
+    from a1studio.record.recorder import RecordConfig
 
-    sim = plant.robot.config if isinstance(plant, SimPlant) else None
+    sim = None
+    if plant.kind == "sim":  # the simulator is loaded already: a real robot's bridge never imports it
+        from a1studio.link.sim_plant import SimPlant
+
+        sim = plant.robot.config if isinstance(plant, SimPlant) else None
     header = run_header("bridge", plant.dt_s, plant.kind, {}, sim=sim, embedded=False, record_every=args.record_every,
                         robot_id=config.robot_id, state_hz=config.state_hz, pace=config.pace)
     return Recorder(RecordConfig(args.record, every_ticks=args.record_every), header, plant.dt_s,

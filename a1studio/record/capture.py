@@ -15,7 +15,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from a1studio.control.rotation import quat_to_rot
 from a1studio.record.channels import CAPTURE_FIELDS, ROW_WIDTH
 
 if TYPE_CHECKING:
@@ -50,7 +49,9 @@ def tick_parts(loop: ClosedLoop, armed: bool, source: str, strings: StringTable)
     if sim is not None:
         truth = sim.true_pose()
         true_pos, true_quat, true_vel, true_omega = truth.pos_m, truth.quat_wxyz, truth.linvel_mps, truth.angvel_radps
-    else:  # a real robot: the estimate is all there is
+    else:  # a real robot: the estimate is all there is (imported here: a bridge records without the compiler)
+        from a1studio.control.rotation import quat_to_rot
+
         true_pos, true_quat, true_vel = est.pos_m, state.quat_wxyz, est.vel_mps
         true_omega = quat_to_rot(state.quat_wxyz) @ state.gyro_radps
     scalars = [

@@ -24,13 +24,15 @@ import sys
 import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from a1studio.loop import ClosedLoop
 from a1studio.record import sink
 from a1studio.record.capture import StringTable, fill_row, tick_parts
 from a1studio.record.channels import ROW_WIDTH
 from a1studio.record.ring import TickRing
+
+if TYPE_CHECKING:
+    from a1studio.loop import ClosedLoop
 
 START_TIMEOUT_S = 60.0
 CLOSE_TIMEOUT_S = 300.0

@@ -8,13 +8,16 @@ logs them through foxglove-sdk to every sink of one context: the MCAP file
 (zstd chunks) and, with `foxglove_port`, a Foxglove websocket server that
 streams the same channels live. A file that grows past `max_file_bytes` is
 finished and the recording goes on in the next part (`NAME.part2.mcap`, ...),
-each part with the run header (rotation).
+each part with the run header and, in its `inputs_before`, every input
+logged in the parts before it, so each part re-simulates on its own (rotation).
 
 Messages from the producer, on stdin as frames (4-byte little-endian length,
 msgpack): first the `SinkConfig` fields, then ("event", topic, log_time_ns,
 dict), ("string", code, text), ("close", result dict or None). To the
 producer, one JSON line each on stdout: ["ready", {"port": ...}] or
 ["failed", text] at start, ["done", summary] at the end.
+A producer that dies (its end of stdin closes without "close") still gets
+its file finished, with every row and event it had handed over.
 """
 
 from __future__ import annotations
@@ -89,6 +92,7 @@ class _Writer:
         self.server: Any = None
         self.part = 1
         self.encoder = TickEncoder()
+        self.inputs: list[dict] = []  # the `/inputs` logged so far (the next part's header keeps them)
         schema = foxglove.Schema
         self.tick_channels = [
             foxglove.Channel(ch.topic, schema=schema(name=ch.schema_name, encoding="jsonschema", data=schema_json(ch)),
@@ -109,6 +113,8 @@ class _Writer:
         self.mcap = self.foxglove.open_mcap(str(path), allow_overwrite=True, context=self.context,
                                             writer_options=self.options(compression_threads=0))
         header = self.config.header | {"part": self.part}
+        if self.part > 1:  # a part re-simulates on its own: it holds every input since the run started
+            header["inputs_before"] = list(self.config.header.get("inputs_before", [])) + self.inputs
         self.mcap.write_metadata(RUN_METADATA, {"header": json.dumps(header)})
         for name, media_type, data in self.config.attachments:
             self.mcap.attach(log_time=0, create_time=0, name=name, media_type=media_type, data=data)
@@ -127,6 +133,8 @@ class _Writer:
 
     def log_event(self, topic: str, log_time_ns: int, data: dict) -> None:
         self.event_channels[topic].log(encode_event(data), log_time=log_time_ns)
+        if topic == "/inputs":
+            self.inputs.append(data)
         self.counts.messages[topic] = self.counts.messages.get(topic, 0) + 1
 
     def log_row(self, row: list[float]) -> None:
@@ -166,10 +174,11 @@ def _reply(message: list) -> None:
     sys.stdout.flush()
 
 
-def _read_messages(stream: IO[bytes], into: queue.Queue) -> None:
+def _read_messages(stream: IO[bytes], into: queue.Queue, ended: threading.Event) -> None:
     while (message := read_frame(stream)) is not None:
         into.put(message)
-    into.put(["close", None])  # the producer went away: finish what there is
+    ended.set()  # the producer closed its end (or died): nothing more comes, finish what there is
+    into.put(["close", None])
 
 
 def main() -> None:
@@ -178,7 +187,8 @@ def main() -> None:
     fields["attachments"] = tuple(tuple(a) for a in fields["attachments"])
     config = SinkConfig(**fields)
     events: queue.Queue = queue.Queue()
-    threading.Thread(target=_read_messages, args=(sys.stdin.buffer, events), daemon=True).start()
+    producer_gone = threading.Event()
+    threading.Thread(target=_read_messages, args=(sys.stdin.buffer, events, producer_gone), daemon=True).start()
     ring = TickRing(config.ring_capacity, config.ring_width, name=config.ring_name)
     resource_tracker.unregister(ring.shm._name, "shared_memory")  # type: ignore[attr-defined]  # the producer owns the block
     try:
@@ -208,7 +218,8 @@ def main() -> None:
                 writer.log_row(row)
             ring.consumed(written)
             writer._rotate()
-            if closing and ring.closed and ring.pending()[0] == ring.pending()[1]:
+            no_more_rows = ring.closed or producer_gone.is_set()  # a producer that died never closes the ring
+            if closing and no_more_rows and ring.pending()[0] == ring.pending()[1]:
                 break
             if written == first:
                 time.sleep(POLL_S)
