@@ -47,6 +47,8 @@ FIGURES: dict[str, Figure] = {
                                    "tick (controller + exchange + capture) with the recorder / without − 1",
                                    "", 3, "≤ 0.10"),
     "record_tick_us_p50": Figure("record", "the median tick with the recorder", "µs"),
+    "record_capture_us_p50": Figure("record", "the loop thread's part of it: copying the tick into the shared "
+                                    "ring (tick − controller − exchange), median", "µs"),
     "record_run_overhead_frac": Figure("record", "wall time of the whole headless run (incl. the final flush) "
                                        "with / without − 1; the writer runs in its own process", "", 3),
     "record_writer_cpu_us_per_tick": Figure("record", "the writer process's CPU time per recorded tick (encode + "

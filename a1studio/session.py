@@ -41,7 +41,7 @@ import queue
 import threading
 import time
 from collections.abc import Callable, Hashable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -274,6 +274,8 @@ class Session:
 
         if name in self.log.recorders:
             raise RuntimeError(f"already recording ({name}): stop that recording first")
+        if self.config.paced:  # a real-time loop: its writer yields the CPU, a full ring drops rows
+            config = replace(config, real_time=True)
         inputs_before = list(self.log.inputs)
         tick = self.tick
         sim_config = session_sim_config(self.robot, self._link is None)

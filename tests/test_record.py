@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import subprocess
 import sys
 import time
@@ -200,3 +201,35 @@ def test_every_event_channel_has_a_schema():
         assert json.loads(event_schema_json(topic))["properties"]["tick"] == {"type": "integer"}
     for channel in TICK_CHANNELS:
         assert json.loads(schema_json(channel))["type"] == "object"
+
+
+@pytest.mark.parametrize("wait", [True, False])
+def test_a_full_ring_waits_for_the_writer_in_a_headless_run_and_drops_rows_in_a_real_time_one(tmp_path, wait):
+    """A ring of 4 rows: the writer sleeps 5 ms whenever it has caught up, the loop fills the ring meanwhile."""
+    from a1studio.scenarios import Scenario, run_scenario
+
+    path = tmp_path / "r.mcap"
+    result = run_scenario(Scenario(duration_s=1.0), record=RecordConfig(path, ring_rows=4, real_time=not wait))
+    dropped = result["record"]["dropped"]
+    rows = read_recording(path, ()).channels["/loop"].messages
+    if wait:
+        assert dropped == 0 and rows == 1000
+    else:
+        assert dropped > 0 and rows == 1000 - dropped
+        said = [e["text"] for e in read_recording(path, ["/events/recorder"]).events()]
+        assert said and "fell behind" in said[0], said
+
+
+@pytest.mark.skipif(not hasattr(os, "getpriority"), reason="POSIX priorities")
+def test_the_writer_of_a_real_time_loop_yields_the_cpu_and_a_headless_one_does_not(tmp_path):
+    from a1studio.record.header import run_header
+    from a1studio.record.recorder import REAL_TIME_WRITER_NICE, Recorder
+
+    ours = os.getpriority(os.PRIO_PROCESS, 0)
+    for real_time, expected in ((True, min(ours + REAL_TIME_WRITER_NICE, 19)), (False, ours)):
+        header = run_header("test", 0.001, "sim", {}, sim=None, embedded=False, record_every=1)
+        recorder = Recorder(RecordConfig(tmp_path / f"{real_time}.mcap", real_time=real_time), header, 0.001)
+        try:
+            assert os.getpriority(os.PRIO_PROCESS, recorder._process.pid) == expected
+        finally:
+            recorder.close()

@@ -3,9 +3,11 @@ page sent them, and the replay page scrubs to the recorded pose."""
 
 from __future__ import annotations
 
+import contextlib
 import shutil
 import tempfile
 import time
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -64,14 +66,25 @@ def set_slider(page, label: str, lo: float, hi: float, target: float, current, s
     raise AssertionError(f"{label} did not reach {target}")
 
 
-def launch(pw, profile: str):
-    return pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=ARGS, headless=True,
-                                                 viewport={"width": 1400, "height": 900})
+@contextlib.contextmanager
+def studio_page(url: str) -> Iterator:
+    """A headless Chromium page on `url`, once the robot is drawn."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
+        browser = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=ARGS, headless=True,
+                                                        viewport={"width": 1400, "height": 900})
+        try:
+            page = browser.new_page()
+            page.set_default_timeout(90_000)
+            page.goto(url, timeout=30_000)
+            page.wait_for_function(f"() => ({TRUNK_POSITION_JS})() !== null", timeout=30_000)
+            yield page
+        finally:
+            browser.close()
 
 
 def test_a_studio_session_records_the_page_inputs_at_their_ticks(tmp_path):
-    from playwright.sync_api import sync_playwright
-
     values = load_preset("iros2021")
     session = ObservedSession(MujocoRobot(SimConfig()), ParamStore(values))
     settings = RecordingSettings(SessionsFolder(tmp_path / "sessions"), every_ticks=5, header={"preset": "iros2021"})
@@ -80,39 +93,41 @@ def test_a_studio_session_records_the_page_inputs_at_their_ticks(tmp_path):
     try:
         path = start_session_recording(session, settings)
         session.start()
-        with sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
-            browser = launch(pw, profile)
-            try:
-                page = browser.new_page()
-                page.set_default_timeout(90_000)
-                page.goto(studio.url, timeout=30_000)
-                page.wait_for_function(f"() => ({TRUNK_POSITION_JS})() !== null", timeout=30_000)
-                page.mouse.click(500, 300)  # the page has the focus (the 3D view)
-                page.evaluate("() => document.activeElement && document.activeElement.blur()")
-                # Drive with W for 3 s (a key-down every 0.25 s; the command decays once W stops), once the page
-                # has registered its hotkeys.
-                press_until(page, "W", lambda: session.command.vx_mps > 0.0)
-                end = time.monotonic() + 3.0
-                while time.monotonic() < end:
-                    page.keyboard.press("W")
-                    time.sleep(0.25)
-                wait_until(lambda: any(n == "command.vx_mps" for _, n, _ in session.sent), what="W to arrive")
-                click(page.get_by_label("Adaptive (L1)"))
-                wait_until(lambda: session.controller.adaptive, what="the adaptive controller")
-                set_slider(page, "Payload [kg]", 0.0, 15.0, 6.0, lambda: float(session.params["payload.mass_kg"]), 0.1)
-                wait_until(lambda: session.sim_controls.payload.mass_kg == 6.0, timeout_s=20, what="6 kg on")
-                click(page.get_by_role("button", name="Push", exact=True))
-                wait_until(lambda: len(session.push_log) == 1, what="the push")
-                time.sleep(0.5)
-                # The Record button finishes the file; the sessions list shows it.
-                click(page.get_by_role("button", name="Stop recording"))
-                wait_until(lambda: session.recorder is None, timeout_s=30, what="the recording to stop")
-                page.get_by_text(path.name).first.wait_for(timeout=20_000)
-            finally:
-                browser.close()
+        with studio_page(studio.url) as page:
+            page.mouse.click(500, 300)  # the page has the focus (the 3D view)
+            page.evaluate("() => document.activeElement && document.activeElement.blur()")
+            # Drive with W for 3 s (a key-down every 0.25 s; the command decays once W stops), once the page
+            # has registered its hotkeys.
+            press_until(page, "W", lambda: session.command.vx_mps > 0.0)
+            end = time.monotonic() + 3.0
+            while time.monotonic() < end:
+                page.keyboard.press("W")
+                time.sleep(0.25)
+            wait_until(lambda: any(n == "command.vx_mps" for _, n, _ in session.sent), what="W to arrive")
+            click(page.get_by_label("Adaptive (L1)"))
+            wait_until(lambda: session.controller.adaptive, what="the adaptive controller")
+            set_slider(page, "Payload [kg]", 0.0, 15.0, 6.0, lambda: float(session.params["payload.mass_kg"]), 0.1)
+            wait_until(lambda: session.sim_controls.payload.mass_kg == 6.0, timeout_s=20, what="6 kg on")
+            click(page.get_by_role("button", name="Push", exact=True))
+            wait_until(lambda: len(session.push_log) == 1, what="the push")
+            time.sleep(0.5)
+            # The Record button finishes the file; the sessions list shows it.
+            click(page.get_by_role("button", name="Stop recording"))
+            wait_until(lambda: session.recorder is None, timeout_s=30, what="the recording to stop")
+            page.get_by_text(path.name).first.wait_for(timeout=20_000)
+            # Record starts a new file, which still holds every input since the session started.
+            click(page.get_by_role("button", name="Record", exact=True))
+            wait_until(lambda: session.recorder is not None, timeout_s=30, what="a new recording")
+            assert session.recorder is not None
+            again = session.recorder.path
+            time.sleep(0.3)
     finally:
         session.stop()
         studio.close()
+    assert again is not None and again != path
+    before = read_recording(again, ()).header["inputs_before"]
+    assert any(e["kind"] == "push" for e in before)
+    assert any(e["kind"] == "params" and e["data"]["values"].get("l1.adaptive") is True for e in before)
 
     recording = read_recording(path, None)
     sent = session.sent
@@ -147,8 +162,6 @@ def test_a_studio_session_records_the_page_inputs_at_their_ticks(tmp_path):
 
 
 def test_replay_scrubs_to_the_recorded_pose(tmp_path):
-    from playwright.sync_api import sync_playwright
-
     path = tmp_path / "walk.mcap"
     run_scenario(Scenario(controller="adaptive", gait="walk", vx_mps=0.15, payload_kg=6, duration_s=6.0),
                  record=RecordConfig(path))
@@ -162,31 +175,23 @@ def test_replay_scrubs_to_the_recorded_pose(tmp_path):
     data = ReplayData.load(path)
     replay = Replay(data, replay_model(data.recording, tmp_path), port=free_port())
     try:
-        with sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
-            browser = launch(pw, profile)
-            try:
-                page = browser.new_page()
-                page.set_default_timeout(90_000)
-                page.goto(replay.url, timeout=30_000)
-                page.wait_for_function(f"() => ({TRUNK_POSITION_JS})() !== null", timeout=30_000)
-                lo, hi = float(data.t_s[0]), float(data.t_s[-1])
-                for t_s in (2.0, 5.0):
-                    set_slider(page, "Time [s]", lo, hi, t_s, lambda: replay.t_s, 0.001)
-                    page.get_by_text(f"t = {t_s:.3f} s").first.wait_for(timeout=20_000)
-                    expected = pose_at(t_s)
-                    page.wait_for_function(
-                        f"() => {{ const p = ({TRUNK_POSITION_JS})(); return p && Math.abs(p[0] - {expected[0]}) "
-                        f"< 1e-5 && Math.abs(p[1] - {expected[1]}) < 1e-5; }}", timeout=20_000)
-                    shown = np.array(page.evaluate(TRUNK_POSITION_JS))
-                    assert np.max(np.abs(shown - expected)) < 1e-5, (t_s, shown, expected)
-                assert abs(replay.t_s - 5.0) < 1e-9
-                # Play moves the timeline on.
-                click(page.get_by_role("button", name="Play"))
-                wait_until(lambda: replay.t_s > 5.2, timeout_s=20, what="playing to move the time on")
-                click(page.get_by_role("button", name="Pause"))
-                wait_until(lambda: not replay.playing, what="the pause")
-            finally:
-                browser.close()
+        with studio_page(replay.url) as page:
+            lo, hi = float(data.t_s[0]), float(data.t_s[-1])
+            for t_s in (2.0, 5.0):
+                set_slider(page, "Time [s]", lo, hi, t_s, lambda: replay.t_s, 0.001)
+                page.get_by_text(f"t = {t_s:.3f} s").first.wait_for(timeout=20_000)
+                expected = pose_at(t_s)
+                page.wait_for_function(
+                    f"() => {{ const p = ({TRUNK_POSITION_JS})(); return p && Math.abs(p[0] - {expected[0]}) "
+                    f"< 1e-5 && Math.abs(p[1] - {expected[1]}) < 1e-5; }}", timeout=20_000)
+                shown = np.array(page.evaluate(TRUNK_POSITION_JS))
+                assert np.max(np.abs(shown - expected)) < 1e-5, (t_s, shown, expected)
+            assert abs(replay.t_s - 5.0) < 1e-9
+            # Play moves the timeline on.
+            click(page.get_by_role("button", name="Play"))
+            wait_until(lambda: replay.t_s > 5.2, timeout_s=20, what="playing to move the time on")
+            click(page.get_by_role("button", name="Pause"))
+            wait_until(lambda: not replay.playing, what="the pause")
     finally:
         replay.close()
     assert not np.allclose(pose_at(2.0), pose_at(5.0))  # the scrub moved the robot

@@ -131,7 +131,8 @@ def test_both_ends_of_a_zenoh_run_record(tmp_path):
     bridge_file, controller_file = tmp_path / "bridge.mcap", tmp_path / "controller.mcap"
     with bridge(rid, "--pace", "lockstep", "--record", str(bridge_file)) as (endpoint, proc):
         done = subprocess.run(a1studio("scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", rid,
-                                       "--duration", "1", "--record", str(controller_file), "--json"),
+                                       "--duration", "1", "--payload", "6", "--push", "0,40,0@0.5:0.1",
+                                       "--record", str(controller_file), "--json"),
                               capture_output=True, text=True, timeout=300)
         assert done.returncode == 0, done.stderr
         os.kill(proc.pid, signal.SIGTERM)
@@ -154,6 +155,10 @@ def test_both_ends_of_a_zenoh_run_record(tmp_path):
     assert ("/events/arming", "arm requested") in events
     assert ("/events/link", "controller present") in events
     assert ("/events/arming", "the gate is active") in events
+    # The simulation's extras the controller asked for over sim/* are in the bridge's file too.
+    payload = next(e for e in ours.events() if e["channel"] == "/events/payload")
+    push = next(e for e in ours.events() if e["channel"] == "/events/push")
+    assert payload["mass_kg"] == 6.0 and (push["force_y_n"], push["start_s"], push["duration_s"]) == (40.0, 0.5, 0.1)
     # Only the controller knows its internals: the bridge's are null.
     assert np.all(np.isnan(ours.table("/controller/l1")["theta_hat_z_mps2"]))
 

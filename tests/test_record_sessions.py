@@ -41,6 +41,8 @@ def test_a_rotated_part_holds_the_inputs_before_it_and_resimulates_exactly(tmp_p
     changed = {k for entry in second.inputs() if entry["kind"] == "params" for k in entry["data"]["values"]}
     assert {"command.gait", "command.vx_mps", "l1.adaptive", "payload.mass_kg"} <= changed
     assert second.inputs() == first.inputs() and third.inputs()[: len(second.inputs())] == second.inputs()
+    said = [e["text"] for e in read_recording(second.path, ["/events/recorder"]).events()]
+    assert said == ["part 2: the recording goes on from session.mcap"]
     result = resim(second.path, ResimRequest(tmp_path / "again.mcap"))
     assert result["max_deviation_m"] < 1e-9 and result["ticks_compared"] == len(second.table("/trunk/pose"))
 

@@ -256,7 +256,8 @@ def bridge_recorder(args: argparse.Namespace, plant: Plant, config: BridgeConfig
         sim = plant.robot.config if isinstance(plant, SimPlant) else None
     header = run_header("bridge", plant.dt_s, plant.kind, {}, sim=sim, embedded=False, record_every=args.record_every,
                         robot_id=config.robot_id, state_hz=config.state_hz, pace=config.pace)
-    return Recorder(RecordConfig(args.record, every_ticks=args.record_every), header, plant.dt_s,
+    # the bridge's loop is real time: its writer yields the CPU, a full ring drops rows
+    return Recorder(RecordConfig(args.record, every_ticks=args.record_every, real_time=True), header, plant.dt_s,
                     model_attachments(sim))
 
 

@@ -6,8 +6,16 @@ a shared-memory ring (`ring.TickRing`, one `np.concatenate` into the slot),
 and the writer process (`sink`) encodes and writes it, so recording never
 holds the control loop's interpreter lock for more than the copy. Inputs
 (`input`: what `a1studio resim` replays) and events (`event`) are rare and
-go through a queue. Nothing here blocks the loop: a ring the writer cannot
-keep up with drops rows and says so (`/events/recorder`, the summary).
+go through a queue.
+
+Two kinds of producer (`RecordConfig.real_time`). A real-time loop (the
+paced studio, the bridge) comes first: its writer runs at a lower CPU
+priority (`REAL_TIME_WRITER_NICE`), so on a busy machine the loop keeps its
+core and the ring absorbs the writer's lag; when the writer falls a whole
+ring behind, ticks are dropped and said so (`/events/recorder`, the
+summary), the loop never waits. A headless run (a scenario, a resim, an
+unpaced session) comes out complete: its writer runs at the caller's
+priority and a full ring makes the loop wait for it.
 
 Times: a message's log time is the session's tick times the tick period
 (`dt_s`), so it grows strictly even across a simulation reset; the
@@ -22,9 +30,12 @@ import queue
 import subprocess
 import sys
 import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from a1studio.record import sink
 from a1studio.record.capture import StringTable, fill_row, tick_parts
@@ -35,6 +46,8 @@ if TYPE_CHECKING:
     from a1studio.loop import ClosedLoop
 
 START_TIMEOUT_S = 60.0
+FULL_WAIT_S = 0.001  # a headless loop polls a full ring this often
+REAL_TIME_WRITER_NICE = 10  # the writer of a real-time loop yields the CPU to it (and to the page)
 CLOSE_TIMEOUT_S = 300.0
 
 
@@ -45,7 +58,8 @@ class RecordError(RuntimeError):
 @dataclass(frozen=True)
 class RecordConfig:
     """Where to record: the MCAP file (None: live only), every how many ticks, the live Foxglove server (port 0:
-    any free port, None: none), the size at which a file rotates into the next part [bytes], the ring's rows."""
+    any free port, None: none), the size at which a file rotates into the next part [bytes], the ring's rows,
+    and whether the producer is a real-time loop (see the module docstring)."""
 
     path: Path | None = None
     every_ticks: int = 1
@@ -53,6 +67,7 @@ class RecordConfig:
     foxglove_host: str = "127.0.0.1"
     max_file_bytes: int | None = None
     ring_rows: int = 16384
+    real_time: bool = False
 
     def validate(self) -> None:
         """Raise ValueError naming the flag of a bad setting."""
@@ -74,7 +89,7 @@ class Recorder:
         self.command_source = "start"  # who set the operator command last (the session keeps it)
         self.ring = TickRing(config.ring_rows, ROW_WIDTH)
         self._seq = 0
-        self._dropped_seen = 0
+        self._dropping = False  # the ring is full and ticks are being dropped
         self._outbox: queue.SimpleQueue = queue.SimpleQueue()  # to the writer, sent by `_send_thread`
         self._replies: queue.SimpleQueue = queue.SimpleQueue()
         self.strings = StringTable(lambda code, text: self._outbox.put(("string", code, text)))
@@ -83,6 +98,7 @@ class Recorder:
             ring_name=self.ring.name, ring_capacity=self.ring.capacity, ring_width=ROW_WIDTH,
             foxglove_host=config.foxglove_host, foxglove_port=config.foxglove_port,
             max_file_bytes=config.max_file_bytes, attachments=attachments,
+            nice=REAL_TIME_WRITER_NICE if config.real_time else 0,
             start_log_time_ns=start_tick * self.dt_ns)
         self._process = subprocess.Popen([sys.executable, "-m", "a1studio.record.sink"], stdin=subprocess.PIPE,
                                          stdout=subprocess.PIPE)
@@ -111,21 +127,41 @@ class Recorder:
         """Capture the tick `loop` just advanced (every `every_ticks`-th)."""
         if loop.counters.ticks % self.every:
             return
-        row = self.ring.slot()
-        if row is None:
-            return
-        fill_row(row, tick_parts(loop, armed, self.command_source, self.strings))
-        self.ring.publish()
+        row = self._slot(loop.counters.ticks)
+        if row is not None:
+            fill_row(row, tick_parts(loop, armed, self.command_source, self.strings))
+            self.ring.publish()
 
     def write_parts(self, tick: int, parts: list) -> None:
         """Record one row given as parts in `CAPTURE_FIELDS` order (`capture.parts_from`), every `every_ticks`-th
         tick: for what is not a control loop (the bridge)."""
         if tick % self.every:
             return
-        row = self.ring.slot()
+        row = self._slot(tick)
         if row is not None:
             fill_row(row, parts)
             self.ring.publish()
+
+    def _slot(self, tick: int) -> np.ndarray | None:
+        """The ring's row for `tick`; when it is full, wait for the writer (headless, while it runs) or drop
+        the tick (the first and the last dropped tick of a run of them are said on `/events/recorder`)."""
+        row = self.ring.slot()
+        while row is None and not self.config.real_time and self._process.poll() is None:
+            time.sleep(FULL_WAIT_S)
+            row = self.ring.slot()
+        if row is None:
+            self.ring.drop()
+            if not self._dropping:
+                self._dropping = True
+                self._recorder_event(tick, f"the writer fell behind: ticks from {tick} on are not recorded")
+        elif self._dropping:
+            self._dropping = False
+            self._recorder_event(tick, f"recording again from tick {tick} ({self.ring.dropped} tick(s) dropped "
+                                       "so far)")
+        return row
+
+    def _recorder_event(self, tick: int, text: str) -> None:
+        self._outbox.put(("event", "/events/recorder", tick * self.dt_ns, {"tick": tick, "text": text}))
 
     def input(self, tick: int, kind: str, data: dict, seq: int | None = None) -> None:
         """A timed input the loop took at the boundary before tick `tick` (`seq`: its place among the run's inputs;
@@ -136,11 +172,6 @@ class Recorder:
     def event(self, topic: str, tick: int, data: dict) -> None:
         """An event at the boundary before tick `tick` on one of `channels.EVENT_CHANNELS`."""
         self._outbox.put(("event", topic, tick * self.dt_ns, {"tick": tick} | data))
-        dropped = self.ring.dropped
-        if dropped != self._dropped_seen:
-            self._dropped_seen = dropped
-            self._outbox.put(("event", "/events/recorder", tick * self.dt_ns,
-                              {"tick": tick, "text": f"the writer fell behind: {dropped} tick(s) not recorded"}))
 
     # -- finishing ---------------------------------------------------------------------------
     def close(self, result: dict | None = None, timeout_s: float = CLOSE_TIMEOUT_S) -> dict:

@@ -3,8 +3,9 @@
 One producer (the loop thread) and one consumer (the writer process). The
 header holds the rows written and the rows read; the producer writes row
 `written % capacity` and then bumps `written`; the consumer reads up to
-`written` and then bumps `read`. The producer never waits: when the ring is
-full (the writer fell `capacity` rows behind) the row is dropped and counted.
+`written` and then bumps `read`. When the ring is full (the writer fell
+`capacity` rows behind) `slot` returns None and the producer either waits
+or drops the row (`drop` counts it): the ring itself never blocks.
 Publication relies on stores becoming visible in program order (x86-64's
 memory model; each row also carries its tick, which the consumer checks).
 """
@@ -39,12 +40,15 @@ class TickRing:
 
     # -- producer ---------------------------------------------------------------------
     def slot(self) -> np.ndarray | None:
-        """The next row to fill, or None when the ring is full (the row is counted as dropped)."""
+        """The next row to fill, or None when the ring is full."""
         written = int(self.header[WRITTEN])
         if written - int(self.header[READ]) >= self.capacity:
-            self.header[DROPPED] += 1
             return None
         return self.rows[written % self.capacity]
+
+    def drop(self) -> None:
+        """Count a row the producer could not hand over (the ring was full)."""
+        self.header[DROPPED] += 1
 
     def publish(self) -> None:
         """The row from `slot` is filled: hand it to the consumer."""

@@ -23,6 +23,7 @@ its file finished, with every row and event it had handed over.
 from __future__ import annotations
 
 import json
+import os
 import queue
 import sys
 import threading
@@ -69,6 +70,7 @@ class SinkConfig:
     max_file_bytes: int | None = None
     attachments: tuple[tuple[str, str, bytes], ...] = ()  # (name, media type, data)
     start_log_time_ns: int = 0
+    nice: int = 0  # lower the writer's CPU priority by this much (a real-time producer's)
 
 
 @dataclass
@@ -92,6 +94,7 @@ class _Writer:
         self.server: Any = None
         self.part = 1
         self.encoder = TickEncoder()
+        self.last_log_time_ns = config.start_log_time_ns
         self.inputs: list[dict] = []  # the `/inputs` logged so far (the next part's header keeps them)
         schema = foxglove.Schema
         self.tick_channels = [
@@ -111,7 +114,7 @@ class _Writer:
     def _open(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         self.mcap = self.foxglove.open_mcap(str(path), allow_overwrite=True, context=self.context,
-                                            writer_options=self.options(compression_threads=0))
+                                            writer_options=self.options(compression_threads=0, compression_level=1))
         header = self.config.header | {"part": self.part}
         if self.part > 1:  # a part re-simulates on its own: it holds every input since the run started
             header["inputs_before"] = list(self.config.header.get("inputs_before", [])) + self.inputs
@@ -128,8 +131,11 @@ class _Writer:
             return
         self.mcap.close()
         self.part += 1
-        base = Path(self.config.path or "")
+        base, previous = Path(self.config.path or ""), self.path.name
         self._open(base.with_name(f"{base.stem}.part{self.part}{base.suffix}"))
+        self.log_event("/events/recorder", self.last_log_time_ns,
+                       {"tick": self.last_log_time_ns // self.config.dt_ns,
+                        "text": f"part {self.part}: the recording goes on from {previous}"})
 
     def log_event(self, topic: str, log_time_ns: int, data: dict) -> None:
         self.event_channels[topic].log(encode_event(data), log_time=log_time_ns)
@@ -142,6 +148,7 @@ class _Writer:
         for channel, message in zip(self.tick_channels, self.encoder.encode(row, log_time_ns), strict=True):
             channel.log(message, log_time=log_time_ns)
         self.counts.ticks += 1
+        self.last_log_time_ns = log_time_ns
 
     def finish(self, result: dict | None) -> dict:
         if self.mcap is not None:
@@ -170,8 +177,11 @@ def read_frame(stream: IO[bytes]) -> Any:
 
 
 def _reply(message: list) -> None:
-    sys.stdout.write(json.dumps(message) + "\n")
-    sys.stdout.flush()
+    try:
+        sys.stdout.write(json.dumps(message) + "\n")
+        sys.stdout.flush()
+    except BrokenPipeError:
+        pass  # the producer is gone: the file is finished all the same
 
 
 def _read_messages(stream: IO[bytes], into: queue.Queue, ended: threading.Event) -> None:
@@ -186,6 +196,8 @@ def main() -> None:
     fields = read_frame(sys.stdin.buffer)
     fields["attachments"] = tuple(tuple(a) for a in fields["attachments"])
     config = SinkConfig(**fields)
+    if config.nice and hasattr(os, "nice"):  # POSIX
+        os.nice(config.nice)
     events: queue.Queue = queue.Queue()
     producer_gone = threading.Event()
     threading.Thread(target=_read_messages, args=(sys.stdin.buffer, events, producer_gone), daemon=True).start()
