@@ -46,11 +46,14 @@ FIGURES: dict[str, Figure] = {
     "record_overhead_frac": Figure("record", "adaptive walk with 6 kg, recorded at the full control rate: median "
                                    "tick (controller + exchange + capture) with the recorder / without − 1",
                                    "", 3, "≤ 0.10"),
+    "record_overhead_frac_200hz": Figure("record", "the same recorded at the studio's default rate (every 5th tick, "
+                                         "200 Hz)", "", 3),
     "record_tick_us_p50": Figure("record", "the median tick with the recorder", "µs"),
     "record_capture_us_p50": Figure("record", "the loop thread's part of it: copying the tick into the shared "
                                     "ring (tick − controller − exchange), median", "µs"),
-    "record_run_overhead_frac": Figure("record", "wall time of the whole headless run (incl. the final flush) "
-                                       "with / without − 1; the writer runs in its own process", "", 3),
+    "record_run_overhead_frac": Figure("record", "wall time of the whole run at 1 kHz including the final flush "
+                                       "with / without − 1: the writer, in its own process at a lower priority, "
+                                       "catches up after the loop", "", 3),
     "record_writer_cpu_us_per_tick": Figure("record", "the writer process's CPU time per recorded tick (encode + "
                                             "MCAP write, 12 tick channels)", "µs"),
     "record_bytes_per_tick": Figure("record", "file size per recorded tick (JSON, zstd chunks)", "B", 0),

@@ -233,3 +233,14 @@ def test_the_writer_of_a_real_time_loop_yields_the_cpu_and_a_headless_one_does_n
             assert os.getpriority(os.PRIO_PROCESS, recorder._process.pid) == expected
         finally:
             recorder.close()
+
+
+def test_bench_measures_what_recording_costs_the_loop():
+    done = a1studio("bench", "--only", "record", "--quick", "--json")
+    figures = json.loads(done.stdout)
+    assert set(figures) == {"record_overhead_frac", "record_overhead_frac_200hz", "record_tick_us_p50",
+                            "record_capture_us_p50", "record_run_overhead_frac", "record_writer_cpu_us_per_tick",
+                            "record_bytes_per_tick"}
+    assert all(math.isfinite(v) for v in figures.values())
+    assert 0 < figures["record_capture_us_p50"] < figures["record_tick_us_p50"]
+    assert 500 < figures["record_bytes_per_tick"] < 20_000  # JSON rows of 263 numbers, zstd-compressed

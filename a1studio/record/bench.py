@@ -4,7 +4,8 @@ The same closed loop as the controller section (adaptive, walking with 6 kg,
 headless, unpaced) runs alternately without and with a recorder at the full
 control rate, `REPEATS` times each, the recorder set up as for the paced
 studio (`real_time`: its writer yields the CPU to the loop; a 10 s run fits
-the ring, so no tick is dropped). `record_overhead_frac` is the median
+the ring, so no tick is dropped), and once more at the studio's default rate
+(every 5th tick, `record_overhead_frac_200hz`). `record_overhead_frac` is the median
 tick (controller + exchange + capture, `ClosedLoop.tick_s`) with the
 recorder over the median without it, minus one: what the loop thread pays.
 `record_capture_us_p50` is the loop thread's own part of it (the tick minus
@@ -35,7 +36,11 @@ from a1studio.sim_extras import Payload
 REPEATS = 3
 
 
-def _run(duration_s: float, path: Path | None) -> tuple[np.ndarray, np.ndarray, float, dict | None]:
+STUDIO_EVERY_TICKS = 5  # the studio's default rate (200 Hz)
+
+
+def _run(duration_s: float, path: Path | None, every_ticks: int = 1
+         ) -> tuple[np.ndarray, np.ndarray, float, dict | None]:
     """Per-tick times [s], the capture's share of each [s] (the tick minus controller and exchange), the wall time
     [s] including the recorder's close, and its summary."""
     values = load_preset("iros2021") | {"l1.adaptive": True}
@@ -45,8 +50,9 @@ def _run(duration_s: float, path: Path | None) -> tuple[np.ndarray, np.ndarray, 
     loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(values)), timing_ticks=ticks)
     recorder = None
     if path is not None:
-        header = run_header("bench", robot.dt_s, robot.kind, values, sim=robot.config, embedded=True, record_every=1)
-        recorder = Recorder(RecordConfig(path, real_time=True), header, robot.dt_s)  # as the paced studio
+        header = run_header("bench", robot.dt_s, robot.kind, values, sim=robot.config, embedded=True,
+                            record_every=every_ticks)
+        recorder = Recorder(RecordConfig(path, every_ticks=every_ticks, real_time=True), header, robot.dt_s)
         loop.recorder = recorder
     command = Command(vx_mps=0.1, gait="walk")
     wall_start = time.perf_counter()
@@ -60,26 +66,31 @@ def _run(duration_s: float, path: Path | None) -> tuple[np.ndarray, np.ndarray, 
 def bench_figures(quick: bool = False, log: Callable[[str], None] = lambda _: None) -> dict:
     """The recorder's figures (see module docstring)."""
     duration_s = 2.0 if quick else 10.0
-    without, with_recorder, walls_without, walls_with, writer_us, bytes_per_tick, capture = [], [], [], [], [], [], []
+    runs: dict[str, list[float]] = {k: [] for k in ("tick", "tick_full", "tick_studio", "wall", "wall_full",
+                                                     "capture", "writer_us", "bytes")}
     with tempfile.TemporaryDirectory(prefix="a1studio-bench-") as folder:
         for i in range(REPEATS):
-            log(f"closed loop without / with the recorder ({i + 1}/{REPEATS})")
+            log(f"closed loop without / with the recorder at 1 kHz / at 200 Hz ({i + 1}/{REPEATS})")
             ticks, _, wall, _ = _run(duration_s, None)
-            without.append(np.median(ticks))
-            walls_without.append(wall)
+            runs["tick"].append(float(np.median(ticks)))
+            runs["wall"].append(wall)
             path = Path(folder) / f"bench{i}.mcap"
             ticks, captures, wall, summary = _run(duration_s, path)
-            with_recorder.append(np.median(ticks))
-            capture.append(np.median(captures))
-            walls_with.append(wall)
             assert summary is not None
-            writer_us.append(1e6 * summary["writer_cpu_s"] / max(summary["ticks"], 1))
-            bytes_per_tick.append(path.stat().st_size / max(summary["ticks"], 1))
+            runs["tick_full"].append(float(np.median(ticks)))
+            runs["capture"].append(float(np.median(captures)))
+            runs["wall_full"].append(wall)
+            runs["writer_us"].append(1e6 * summary["writer_cpu_s"] / max(summary["ticks"], 1))
+            runs["bytes"].append(path.stat().st_size / max(summary["ticks"], 1))
+            ticks, _, _, _ = _run(duration_s, Path(folder) / f"studio{i}.mcap", STUDIO_EVERY_TICKS)
+            runs["tick_studio"].append(float(np.median(ticks)))
+    median = {k: float(np.median(v)) for k, v in runs.items()}
     return {
-        "record_overhead_frac": float(np.median(with_recorder) / np.median(without) - 1.0),
-        "record_tick_us_p50": float(np.median(with_recorder) * 1e6),
-        "record_capture_us_p50": float(np.median(capture) * 1e6),
-        "record_run_overhead_frac": float(np.median(walls_with) / np.median(walls_without) - 1.0),
-        "record_writer_cpu_us_per_tick": float(np.median(writer_us)),
-        "record_bytes_per_tick": float(np.median(bytes_per_tick)),
+        "record_overhead_frac": median["tick_full"] / median["tick"] - 1.0,
+        "record_overhead_frac_200hz": median["tick_studio"] / median["tick"] - 1.0,
+        "record_tick_us_p50": median["tick_full"] * 1e6,
+        "record_capture_us_p50": median["capture"] * 1e6,
+        "record_run_overhead_frac": median["wall_full"] / median["wall"] - 1.0,
+        "record_writer_cpu_us_per_tick": median["writer_us"],
+        "record_bytes_per_tick": median["bytes"],
     }

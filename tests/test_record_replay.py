@@ -1,0 +1,41 @@
+"""The replay page without a browser: two recordings overlaid (A/B) in the studio's plots, B against A's time."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from a1studio.processes import free_port
+from a1studio.record.recorder import RecordConfig
+from a1studio.scenarios import Scenario, run_scenario
+from a1studio.ui.replay import Replay, ReplayData, replay_model
+
+
+def test_replay_overlays_b_dashed_against_a_in_every_plot(tmp_path):
+    """Standing with 6 kg, baseline: K_P,z = 60 (B) sags less than the preset's gain (A)."""
+    a_path, b_path = tmp_path / "a.mcap", tmp_path / "b.mcap"
+    base = Scenario(gait="stand", payload_kg=6.0, duration_s=3.0)
+    run_scenario(base, record=RecordConfig(a_path))
+    run_scenario(replace(base, overrides={"pd.kp_z": 60.0}), record=RecordConfig(b_path))
+    a, b = ReplayData.load(a_path), ReplayData.load(b_path)
+    replay = Replay(a, replay_model(a.recording, tmp_path), b, port=free_port())
+    try:
+        replay.seek(2.5)
+        for plot in replay.plots:
+            n = len(plot.columns)
+            data, series = plot.handle.data, plot.handle.series
+            assert len(data) == len(series) == 1 + 2 * n
+            assert all(s["label"].startswith("A ") and not s.get("dash") for s in series[1:1 + n])
+            assert all(s["label"].startswith("B ") and s.get("dash") for s in series[1 + n:])
+            times = data[0]
+            assert abs(times[-1] - 2.5) < 0.011 and times[0] >= 2.5 - 10.0
+            for i, column in enumerate(plot.columns):
+                np.testing.assert_array_equal(data[1 + i], np.interp(times, a.t_s, a.plot_columns[column]))
+                np.testing.assert_array_equal(data[1 + n + i], np.interp(times, b.t_s, b.plot_columns[column]))
+        height = next(p for p in replay.plots if p.spec.title.startswith("Height"))
+        actual = height.columns.index("height_m")
+        sag_a, sag_b = (height.handle.data[1 + k * len(height.columns) + actual][-1] for k in (0, 1))
+        assert sag_b - sag_a > 0.01  # the stiffer height gain holds the trunk higher
+    finally:
+        replay.close()
