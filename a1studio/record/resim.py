@@ -12,6 +12,7 @@ the same ticks through the same path:
   (`Session.replay`), from the session's start.
 
 Unchanged, the trunk's trajectory is reproduced exactly (same MuJoCo, same
+code — the JSON gives the recorded and the current `commit` —, same
 numbers: `max_deviation_m` is the largest distance between the recorded and
 the re-simulated trunk positions over the ticks both have). `--set KEY=VALUE`
 changes a parameter from the start (and drops the recorded changes of that
@@ -103,7 +104,8 @@ def resim(path: Path, request: ResimRequest) -> dict:
     max_deviation, compared = deviation(recording, rerun)
     return {"max_deviation_m": max_deviation, "out": str(request.out), "ticks_compared": compared,
             "source": header["source"], "same_model": same_model, "overrides": dict(request.overrides),
-            "controller": request.controller, "run": run}
+            "controller": request.controller, "recorded_commit": header.get("commit"),
+            "commit": rerun.header.get("commit"), "run": run}
 
 
 def _resim_scenario(header: dict, model_path: str | None, request: ResimRequest, record: RecordConfig) -> dict:

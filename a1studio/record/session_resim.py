@@ -58,8 +58,8 @@ def resim_session(recording: Recording, model_path: str | None, request: ResimRe
     header = recording.header
     sim = header["sim"]
     changes = changed_values(request)
-    config = SimConfig(terrain=sim["terrain"], seed=int(sim["seed"]), model_path=model_path,
-                       world=WorldConfig(**sim["world"]))
+    recorded_world = WorldConfig.from_values({f"sim.{k}": v for k, v in sim["world"].items()})  # ParamError if bad
+    config = SimConfig(terrain=sim["terrain"], seed=int(sim["seed"]), model_path=model_path, world=recorded_world)
     robot = MujocoRobot(config)
     values = dict(header["values_at_start"]) | changes
     if any(k.startswith("sim.") for k in changes):  # the world changed from the start

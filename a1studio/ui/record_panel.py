@@ -63,7 +63,7 @@ class RecordingBlock:
         self.listing = gui.add_markdown(self._list_text())
 
     def toggle(self) -> None:
-        """Stop the recording in progress, or start a new one (in a thread of its own: starting takes a second)."""
+        """Stop the recording in progress, or start a new one (starting the writer process takes about a second)."""
         if not self._busy.acquire(blocking=False):
             return
         try:
