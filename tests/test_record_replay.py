@@ -9,16 +9,21 @@ import numpy as np
 from a1studio.processes import free_port
 from a1studio.record.recorder import RecordConfig
 from a1studio.scenarios import Scenario, run_scenario
+from a1studio.sim_extras import Push
 from a1studio.ui.replay import Replay, ReplayData, replay_model
 
 
 def test_replay_overlays_b_dashed_against_a_in_every_plot(tmp_path):
-    """Standing with 6 kg, baseline: K_P,z = 60 (B) sags less than the preset's gain (A)."""
+    """Standing with 6 kg, baseline: K_P,z = 60 (B) sags less than the preset's gain (A); two pushes."""
     a_path, b_path = tmp_path / "a.mcap", tmp_path / "b.mcap"
-    base = Scenario(gait="stand", payload_kg=6.0, duration_s=3.0)
+    pushes = [Push((0.0, 30.0, 0.0), 0.5, 0.1), Push((0.0, -30.0, 0.0), 1.5, 0.1)]
+    base = Scenario(gait="stand", payload_kg=6.0, duration_s=3.0, pushes=pushes)
     run_scenario(base, record=RecordConfig(a_path))
     run_scenario(replace(base, overrides={"pd.kp_z": 60.0}), record=RecordConfig(b_path))
     a, b = ReplayData.load(a_path), ReplayData.load(b_path)
+    # Shown at 100 Hz on round times, with every event of the file.
+    assert np.allclose(a.t_s, 0.01 * np.arange(1, 301)) and np.allclose(b.t_s, a.t_s)
+    assert [p for _, p in a.pushes] == pushes and [p.mass_kg for _, p in a.payloads] == [0.0, 6.0]
     replay = Replay(a, replay_model(a.recording, tmp_path), b, port=free_port())
     try:
         replay.seek(2.5)

@@ -168,9 +168,10 @@ class _Offsets:
         self.good = 0
 
 
-def read_recording(path: str | Path, topics: Iterable[str] | None = (), stride: int = 1) -> Recording:
+def read_recording(path: str | Path, topics: Iterable[str] | None = (), every_ns: int | None = None) -> Recording:
     """Read `path` in one pass: every channel's stats, the header, attachments, and the messages of `topics`
-    decoded (None: every topic; `stride`: keep every stride-th message of each). Raises RecordingError."""
+    decoded (None: every topic; `every_ns`: of the tick channels keep only the messages whose log time is a
+    multiple of it, so a thinned recording stays on round times; events are all kept). Raises RecordingError."""
     path = Path(path)
     wanted = None if topics is None else set(topics)
     if not path.is_file():
@@ -178,7 +179,7 @@ def read_recording(path: str | Path, topics: Iterable[str] | None = (), stride: 
     offsets = _Offsets()
     with path.open("rb") as f:
         try:
-            recording = _read(path, f, wanted, max(int(stride), 1), offsets)
+            recording = _read(path, f, wanted, every_ns, offsets)
         except RecordingError:
             raise
         except Exception as err:  # the mcap reader's errors, zstd, struct, JSON: one line with the offset
@@ -189,10 +190,9 @@ def read_recording(path: str | Path, topics: Iterable[str] | None = (), stride: 
     return recording
 
 
-def _read(path: Path, f: Any, wanted: set[str] | None, stride: int, offsets: _Offsets) -> Recording:
+def _read(path: Path, f: Any, wanted: set[str] | None, every_ns: int | None, offsets: _Offsets) -> Recording:
     schemas: dict[int, str] = {}
     by_id: dict[int, ChannelStats] = {}
-    seen: dict[int, int] = {}
     metadata: dict[str, dict[str, str]] = {}
     attachments: dict[str, bytes] = {}
     messages: dict[str, list[tuple[int, Any]]] = {}
@@ -207,8 +207,7 @@ def _read(path: Path, f: Any, wanted: set[str] | None, stride: int, offsets: _Of
             stats.first_ns = record.log_time if stats.first_ns is None else stats.first_ns
             stats.last_ns = record.log_time
             if wanted is None or stats.topic in wanted:
-                n = seen[record.channel_id] = seen.get(record.channel_id, -1) + 1
-                if n % stride == 0:
+                if every_ns is None or stats.topic not in TICK_CHANNEL_BY_TOPIC or record.log_time % every_ns == 0:
                     messages.setdefault(stats.topic, []).append((record.log_time, _decode(record, stats)))
         elif isinstance(record, Schema):
             schemas[record.id] = record.name

@@ -8,7 +8,8 @@ over a 10 s window ending at the timeline's time. The Timeline panel has
 the time slider (scrub), Play / Pause, the speed (1/4x to 4x) and the
 overlays. With `--compare`, a second recording (B) is drawn dashed in every
 plot against the same time (A/B). The file is read at up to `DISPLAY_HZ`
-rows per second (every n-th recorded row).
+rows per second (the rows on multiples of that period: 0.01 s, 0.02 s, ...,
+so the timeline stops on round times), with every event.
 
 Times are the recording's log times (the session's clock, from its first
 tick); the robot's model comes from the recorded path when its SHA-256
@@ -75,8 +76,8 @@ class ReplayData:
         """Read `path` at up to DISPLAY_HZ rows per second (RecordingError for a broken file)."""
         probe = read_recording(path, ())
         period = probe.dt_s * int(probe.header.get("record_every", 1))
-        stride = max(1, int(round(1.0 / (DISPLAY_HZ * period))))
-        rec = read_recording(path, TOPICS, stride=stride)
+        stride = max(1, int(round(1.0 / (DISPLAY_HZ * period))))  # recorded rows per displayed row
+        rec = read_recording(path, TOPICS, every_ns=int(round(stride * period * 1e9)))
         if not rec.messages.get("/trunk/pose"):
             raise ValueError(f"{path}: no /trunk/pose messages to replay")
         pose, joints, qp, feet = (rec.table(t) for t in ("/trunk/pose", "/joints/state", "/controller/qp", "/feet"))
