@@ -101,6 +101,19 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
           "Proportional gain of the trunk error, acceleration per unit error.", 1.0)
     + _axes("pd.kd", (10, 10, 10, 50, 50, 50), "1/s", "1/s", 0.0, 200.0, "K_D",
             "Derivative gain of the trunk error rate.", 0.5)
+    # Trotting: with two feet down the trunk can be turned only about the support diagonal between
+    # swings, so the trot needs a faster, less damped attitude loop than the paper's walk gains
+    # (K_D = 50 1/s makes the trot drift by tens of degrees). Used in place of pd.* while trotting.
+    + [
+        ParamSpec("trot.kp_roll", 150.0, "1/s^2", 0.0, 500.0, "Trot K_P roll",
+                  "Roll stiffness used while trotting (replaces pd.kp_roll).", step=1.0),
+        ParamSpec("trot.kp_pitch", 150.0, "1/s^2", 0.0, 500.0, "Trot K_P pitch",
+                  "Pitch stiffness used while trotting (replaces pd.kp_pitch).", step=1.0),
+        ParamSpec("trot.kd_roll", 15.0, "1/s", 0.0, 200.0, "Trot K_D roll",
+                  "Roll damping used while trotting (replaces pd.kd_roll).", step=0.5),
+        ParamSpec("trot.kd_pitch", 15.0, "1/s", 0.0, 200.0, "Trot K_D pitch",
+                  "Pitch damping used while trotting (replaces pd.kd_pitch).", step=0.5),
+    ]
     # Balance QP.
     + _axes("qp.s", (5, 5, 10, 50, 25, 20), "", "", 0.0, 1000.0, "S",
             "Weight of the wrench tracking error in the balance QP.", 0.5)

@@ -17,6 +17,13 @@ def _axes(values: Mapping[str, Value], prefix: str) -> np.ndarray:
     return np.array([float(values[f"{prefix}_{axis}"]) for axis in AXES])
 
 
+def _trot_gains(values: Mapping[str, Value], gain: str) -> np.ndarray:
+    """pd.<gain>_* with roll and pitch taken from trot.<gain>_roll, trot.<gain>_pitch."""
+    gains = _axes(values, f"pd.{gain}")
+    gains[3], gains[4] = float(values[f"trot.{gain}_roll"]), float(values[f"trot.{gain}_pitch"])
+    return gains
+
+
 @dataclass(frozen=True)
 class L1Config:
     """L1 adaptation: gamma (6,) per axis, C(s) with omega_n [rad/s] and zeta,
@@ -39,6 +46,8 @@ class ControllerConfig:
 
     kp: np.ndarray
     kd: np.ndarray
+    kp_trot: np.ndarray  # the same with the trot's roll and pitch gains
+    kd_trot: np.ndarray
     qp: QPWeights
     mass_kg: float
     inertia_body_kgm2: np.ndarray  # (3, 3), trunk frame
@@ -54,12 +63,18 @@ class ControllerConfig:
     adaptive: bool
     l1: L1Config
 
+    def pd_gains(self, gait: str) -> tuple[np.ndarray, np.ndarray]:
+        """(K_P, K_D) in use for `gait`: the trot has its own roll and pitch gains."""
+        return (self.kp_trot, self.kd_trot) if gait == "trot" else (self.kp, self.kd)
+
     @classmethod
     def from_values(cls, values: Mapping[str, Value] | None = None) -> "ControllerConfig":
         v = defaults() | dict(values or {})
         return cls(
             kp=_axes(v, "pd.kp"),
             kd=_axes(v, "pd.kd"),
+            kp_trot=_trot_gains(v, "kp"),
+            kd_trot=_trot_gains(v, "kd"),
             qp=QPWeights(_axes(v, "qp.s"), float(v["qp.gamma1"]), float(v["qp.gamma2"]), float(v["qp.mu"]),
                          float(v["qp.fz_min_n"]), float(v["qp.fz_max_n"])),
             mass_kg=float(v["model.mass_kg"]),

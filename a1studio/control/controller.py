@@ -157,11 +157,11 @@ class Controller:
                                        est.pos_m, yaw, dt_s)
         eta, u1, mass_matrix, feet_from_com = control_law(
             est.pos_m, est.rot, est.vel_mps, est.omega_radps, est.feet_rel_m, desired.pos_m, desired.rot,
-            desired.vel_mps, desired.yaw_rate_radps, cfg.kp, cfg.kd, cfg.mass_kg, cfg.inertia_body_kgm2,
+            desired.vel_mps, desired.yaw_rate_radps, *cfg.pd_gains(gait.gait), cfg.mass_kg, cfg.inertia_body_kgm2,
             cfg.com_body_m)
         gravity = cfg.mass_kg * GRAVITY_WRENCH_UNIT
         if self.adaptive:
-            u2 = self.l1.step(eta, feet_from_com, gait.contact, mass_matrix, gravity, dt_s)
+            u2 = self.l1.step(eta, feet_from_com, gait.contact, mass_matrix, gravity, dt_s, gait.gait)
         else:
             u2 = _ZERO6
         b_desired = mass_matrix @ (u1 + u2) + gravity
@@ -179,13 +179,12 @@ class Controller:
         if lifted.any():
             self._swing_start[lifted] = est.feet_world_m[lifted]
         self._was_contact = contact
-        c, s = math.cos(desired.yaw_rad), math.sin(desired.yaw_rad)
-        vel_xy_desired = np.array([c * command.vx_mps - s * command.vy_mps, s * command.vx_mps + c * command.vy_mps])
+        vel_xy_desired = desired.base_vel_mps[:2]
         out = JointCommand()
         requested, saturated = joint_targets(
             state.q_rad, state.dq_radps, state.gyro_radps, est.rot, est.jacobians, result.forces_n, contact,
             gait.swing_progress, self._swing_start, est.pos_m, est.vel_mps, est.ground_plane,
-            desired.base_pos_m[:2], desired.yaw_rad, vel_xy_desired, command.wz_radps, cfg.com_body_m,
+            desired.base_pos_m[:2], desired.yaw_rad, vel_xy_desired, desired.yaw_rate_radps, cfg.com_body_m,
             cfg.raibert_k_s, cfg.swing_height_m, gait.swing_duration_s, gait.stance_duration_s,
             cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad, est.foot_anchor_m,
             out.q_des_rad, out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad, out.tau_ff_nm, self._footholds)

@@ -137,11 +137,15 @@ class L1Adaptation:
 
     def configure(self, config: ControllerConfig) -> None:
         self.config = config
-        key = (tuple(config.kp), tuple(config.kd), config.l1.q_scale, config.l1.q_position)
+        key = (tuple(config.kp), tuple(config.kd), tuple(config.kp_trot), tuple(config.kd_trot),
+               config.l1.q_scale, config.l1.q_position)
         if key != self._gains_key:
-            self.p = lyapunov_p(config.kp, config.kd, lyapunov_q(config.l1.q_scale, config.l1.q_position))
-            self._pt_h = np.ascontiguousarray(self.p[:, 6:].T)  # H^T P (6x12)
+            q = lyapunov_q(config.l1.q_scale, config.l1.q_position)
+            self._p_by_gait = {gait: lyapunov_p(*config.pd_gains(gait), q) for gait in ("walk", "trot")}
+            self._pt_h_by_gait = {gait: np.ascontiguousarray(p[:, 6:].T)  # H^T P (6x12)
+                                  for gait, p in self._p_by_gait.items()}
             self._gains_key = key
+        self.p = self._p_by_gait["walk"]
 
     def _filter(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
         key = (self.config.l1.omega_n_radps, self.config.l1.zeta, dt_s)
@@ -163,27 +167,71 @@ class L1Adaptation:
         self.reference_qp.reset()
 
     def step(self, eta: np.ndarray, feet_rel_m: np.ndarray, contact: np.ndarray, mass_matrix: np.ndarray,
-             gravity_wrench: np.ndarray, dt_s: float) -> np.ndarray:
-        """One tick: returns u2 (6,) and advances predictor, adaptation and filter."""
+             gravity_wrench: np.ndarray, dt_s: float, gait: str = "walk") -> np.ndarray:
+        """One tick: returns u2 (6,) and advances predictor, adaptation and filter. `gait` picks
+        the PD gains of the reference model (and so P), as the controller does."""
         cfg, s = self.config, self.state
         ad, bd = self._filter(dt_s)
+        gains_gait = "trot" if gait == "trot" else "walk"
+        kp, kd = cfg.pd_gains(gains_gait)
+        self.p = self._p_by_gait[gains_gait]
+        pt_h = self._pt_h_by_gait[gains_gait]
+        projector = actuated_projector(feet_rel_m, contact, mass_matrix)
+        _drop_unactuated(s.eta_hat, eta, projector)
         theta_hat, u2, u1_hat, acceleration_hat = _predict(eta, s.alpha_hat, s.beta_hat, s.filter_x, s.eta_hat,
-                                                           cfg.kp, cfg.kd)
+                                                           kp, kd, projector)
         if cfg.l1.reference_qp:
             result = self.reference_qp.solve(feet_rel_m, contact, mass_matrix @ acceleration_hat + gravity_wrench,
                                              cfg.qp)
             acceleration_hat = _achieved_acceleration(feet_rel_m, result.forces_n, mass_matrix, gravity_wrench)
             s.forces_hat_n, s.qp_status = result.forces_n, result.status
-        s.eta_tilde = _advance(eta, theta_hat, acceleration_hat, self._pt_h, cfg.l1.gamma, cfg.l1.alpha_bound,
-                               cfg.l1.beta_bound, ad, bd, dt_s, s.alpha_hat, s.beta_hat, s.eta_hat, s.filter_x)
+        s.eta_tilde = _advance(eta, theta_hat, acceleration_hat, pt_h, cfg.l1.gamma, cfg.l1.alpha_bound,
+                               cfg.l1.beta_bound, ad, bd, dt_s, s.alpha_hat, s.beta_hat, s.eta_hat, s.filter_x,
+                               projector)
         s.theta_hat, s.u2, s.u1_hat = theta_hat, u2, u1_hat
         return u2
 
 
 @njit
-def _predict(eta, alpha_hat, beta_hat, filter_x, eta_hat, kp, kd):
+def actuated_projector(feet_rel_m, contact, mass_matrix):
+    """M_bar-orthogonal projector (6x6) onto the accelerations the stance feet can produce.
+
+    Twists n with n^T A_s = 0 (A_s the stance columns of the wrench matrix) are the motions no foot
+    force does work on: with two feet down, the rotation about the line through them. Accelerations
+    along them cannot be commanded; Pi = I - N (N^T M N)^-1 N^T M removes them (identity for three or
+    more feet not on one line, zero in flight)."""
+    a = wrench_matrix(feet_rel_m)
+    for leg in range(4):
+        if not contact[leg]:
+            a[:, 3 * leg: 3 * leg + 3] = 0.0
+    gram = a @ a.T
+    w, v = np.linalg.eigh(gram)
+    tol = 1e-9 * max(w[-1], 1e-12)
+    count = 0
+    for i in range(6):
+        if w[i] <= tol:
+            count += 1
+    projector = np.eye(6)
+    if count == 0:
+        return projector
+    null = np.ascontiguousarray(v[:, :count])
+    mn = mass_matrix @ null
+    projector -= null @ np.linalg.solve(null.T @ mn, mn.T)
+    return projector
+
+
+@njit
+def _drop_unactuated(eta_hat, eta, projector):
+    """Tie the predictor to the measurement along unactuated directions (both e and de blocks)."""
+    tilde = eta_hat - eta
+    eta_hat[:6] = eta[:6] + projector @ tilde[:6]
+    eta_hat[6:] = eta[6:] + projector @ tilde[6:]
+
+
+@njit
+def _predict(eta, alpha_hat, beta_hat, filter_x, eta_hat, kp, kd, projector):
     """theta_hat, u2 = -C(s) theta_hat (the filter's output), u1_hat and the predictor's acceleration."""
-    theta_hat = alpha_hat * np.linalg.norm(eta) + beta_hat
+    theta_hat = projector @ (alpha_hat * np.linalg.norm(eta) + beta_hat)
     u2 = -filter_x[0].copy()
     u1_hat = -kp * eta_hat[:6] - kd * eta_hat[6:]
     return theta_hat, u2, u1_hat, u1_hat + u2 + theta_hat
@@ -197,10 +245,10 @@ def _achieved_acceleration(feet_rel_m, forces_n, mass_matrix, gravity_wrench):
 
 @njit
 def _advance(eta, theta_hat, acceleration_hat, pt_h, gamma, alpha_bound, beta_bound, ad, bd, dt_s,
-             alpha_hat, beta_hat, eta_hat, filter_x):
+             alpha_hat, beta_hat, eta_hat, filter_x, projector):
     """Adaptation (with projection), exact predictor step and filter step, in place; returns eta_tilde."""
     eta_tilde = eta_hat - eta
-    y_beta = -(pt_h @ eta_tilde)
+    y_beta = -(projector @ (pt_h @ eta_tilde))
     eta_norm = np.linalg.norm(eta)
     alpha_hat += dt_s * gamma * projection(alpha_hat, y_beta * eta_norm, alpha_bound)
     beta_hat += dt_s * gamma * projection(beta_hat, y_beta, beta_bound)

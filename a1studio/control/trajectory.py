@@ -23,6 +23,7 @@ class Desired:
     pos_m: np.ndarray  # trunk origin including the walk's COM shift
     vel_mps: np.ndarray
     base_pos_m: np.ndarray  # the path without the COM shift
+    base_vel_mps: np.ndarray  # its velocity: the rate-limited command, world frame
     yaw_rad: float
     yaw_rate_radps: float
     rot: np.ndarray
@@ -35,7 +36,11 @@ class Desired:
 
 class DesiredTrajectory:
     def __init__(self, height_rate_mps: float = 0.15, max_position_error_m: float = 0.12,
-                 max_yaw_error_rad: float = 0.3, ground_tau_s: float = 0.25):
+                 max_yaw_error_rad: float = 0.3, ground_tau_s: float = 0.25, accel_mps2: float = 1.0,
+                 yaw_accel_radps2: float = 2.0):
+        self.accel_mps2 = accel_mps2
+        self.yaw_accel_radps2 = yaw_accel_radps2
+        self.vx_mps = self.vy_mps = self.wz_radps = 0.0
         self.height_rate_mps = height_rate_mps
         self.max_position_error_m = max_position_error_m
         self.max_yaw_error_rad = max_yaw_error_rad
@@ -54,10 +59,16 @@ class DesiredTrajectory:
         self.ground_m = ground_m
         self._offset_prev = np.zeros(2)
         self._started = True
+        self.vx_mps = self.vy_mps = self.wz_radps = 0.0
 
     def step(self, vx_mps: float, vy_mps: float, wz_radps: float, height_m: float, com_offset_m: np.ndarray,
              ground_m: float, actual_pos_m: np.ndarray, actual_yaw_rad: float, dt_s: float) -> Desired:
         # Plain floats: this runs every tick and numpy's per-call cost dominates at this size.
+        dv, dw = self.accel_mps2 * dt_s, self.yaw_accel_radps2 * dt_s
+        self.vx_mps += min(max(vx_mps - self.vx_mps, -dv), dv)
+        self.vy_mps += min(max(vy_mps - self.vy_mps, -dv), dv)
+        self.wz_radps += min(max(wz_radps - self.wz_radps, -dw), dw)
+        vx_mps, vy_mps, wz_radps = self.vx_mps, self.vy_mps, self.wz_radps
         c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
         vel_x, vel_y = c * vx_mps - s * vy_mps, s * vx_mps + c * vy_mps
         base_x, base_y = float(self.base_xy_m[0]) + vel_x * dt_s, float(self.base_xy_m[1]) + vel_y * dt_s
@@ -91,4 +102,5 @@ class DesiredTrajectory:
         z = self.ground_m + self.height_m
         return Desired(np.array([base_x + offset_x, base_y + offset_y, z]),
                        np.array([vel_x + rate_x, vel_y + rate_y, 0.0]), np.array([base_x, base_y, z]),
+                       np.array([vel_x, vel_y, 0.0]),
                        self.yaw_rad, wz_radps, rot_z(self.yaw_rad), self.height_m)
