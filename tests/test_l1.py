@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from a1studio.control.config import ControllerConfig
-from a1studio.control.l1 import (L1Adaptation, adaptation_spectral_radius, adaptation_stiffness,
+from a1studio.control.l1 import (L1Adaptation, actuated_projector, adaptation_spectral_radius, adaptation_stiffness,
+                                 reference_model_p,
                                  closed_loop_matrix, lowpass_zoh, lyapunov_p, lyapunov_q, projection)
 from a1studio.params import load_preset
 
@@ -120,3 +121,86 @@ def test_under_an_extra_load_the_signs_follow_the_written_convention(scenario):
     # so u2_z = -C(s) theta_hat_z is positive.
     assert adaptive["theta_hat_final"][2] < -0.8 * extra
     assert adaptive["u2_final"][2] == pytest.approx(extra, rel=0.2)
+
+
+def _wrench_accelerations(feet, contact, mass_matrix, rng, count=20):
+    """Accelerations M^-1 A F for random foot forces on the stance feet."""
+    from a1studio.control.qp import wrench_matrix
+
+    a = wrench_matrix(feet)
+    forces = rng.normal(size=(12, count)) * np.repeat(contact, 3)[:, None]
+    return np.linalg.solve(mass_matrix, a @ forces)
+
+
+def test_the_actuated_projector_against_its_closed_forms():
+    rng = np.random.default_rng(3)
+    mass_matrix = np.diag([12.45, 12.45, 12.45, 0.19, 0.37, 0.45])
+    feet = _feet()
+    # Three or four feet not on one line act on every acceleration: the identity.
+    for contact in ([True] * 4, [True, True, True, False]):
+        np.testing.assert_allclose(actuated_projector(feet, np.array(contact), mass_matrix), np.eye(6), atol=1e-9)
+    # In flight nothing can be commanded: zero.
+    np.testing.assert_allclose(actuated_projector(feet, np.zeros(4, bool), mass_matrix), 0.0, atol=1e-9)
+    # Two feet (a trot diagonal): the twist about the line through them, n = [r1 x d; d], is removed,
+    # every acceleration the feet can produce is kept, and Pi is an M-orthogonal projector.
+    contact = np.array([False, True, True, False])  # FL + RR
+    pi = actuated_projector(feet, contact, mass_matrix)
+    d = (feet[1] - feet[2]) / np.linalg.norm(feet[1] - feet[2])
+    twist = np.concatenate([np.cross(feet[1], d), d])
+    np.testing.assert_allclose(pi @ pi, pi, atol=1e-9)
+    np.testing.assert_allclose(mass_matrix @ pi, (mass_matrix @ pi).T, atol=1e-9)
+    np.testing.assert_allclose(pi @ twist, 0.0, atol=1e-9)
+    achievable = _wrench_accelerations(feet, contact, mass_matrix, rng)
+    np.testing.assert_allclose(pi @ achievable, achievable, atol=1e-9)
+    assert np.linalg.matrix_rank(pi, tol=1e-6) == 5
+
+
+def test_adaptation_in_two_leg_support_does_not_wind_up_along_the_support_line():
+    """Two feet down: the plant tips about the support line in a mode no input reaches (here a
+    damped pendulum with a constant lean, as gravity gives it). The estimate learns the actuated
+    part of theta and leaves the lean alone; adapting along every axis winds up to the bound.
+    Plant and predictor both act through Pi (no reference QP, whose S-weighted force distribution
+    is not exactly the M-orthogonal projection)."""
+    config = ControllerConfig.from_values(load_preset("iros2021") | {"l1.reference_qp": False})
+    l1 = L1Adaptation(config)
+    mass_matrix = np.diag([12.45, 12.45, 12.45, 0.19, 0.37, 0.45])
+    gravity = np.array([0, 0, 12.45 * 9.81, 0, 0, 0])
+    feet, contact = _feet(), np.array([False, True, True, False])
+    pi = actuated_projector(feet, contact, mass_matrix)
+    d = (feet[1] - feet[2]) / np.linalg.norm(feet[1] - feet[2])
+    twist = np.concatenate([np.cross(feet[1], d), d])
+
+    def along_twist(x):  # the twist coordinate of x in the M-metric: x = Pi x + c twist
+        return (twist @ mass_matrix @ x) / (twist @ mass_matrix @ twist)
+
+    theta = np.array([0.3, -0.2, -2.0, 0.5, -0.8, 0.1])
+    omega0, lean = 6.0, 0.05  # rad/s and the lean it settles at
+    eta = np.zeros(12)
+    l1.reseed(eta)
+    for _ in range(int(6.0 / DT)):
+        u1 = -config.kp * eta[:6] - config.kd * eta[6:]
+        u2 = l1.step(eta, feet, contact, mass_matrix, gravity, DT)
+        tipping = omega0**2 * (lean - along_twist(eta[:6])) - 1.4 * omega0 * along_twist(eta[6:])
+        acceleration = pi @ (u1 + u2 + theta) + tipping * twist
+        eta = np.concatenate([eta[:6] + DT * eta[6:] + 0.5 * DT**2 * acceleration, eta[6:] + DT * acceleration])
+    assert along_twist(eta[:6]) == pytest.approx(lean, rel=0.05)  # the plant leans as it must
+    np.testing.assert_allclose(l1.state.theta_hat, pi @ theta, atol=0.05)
+    assert np.max(np.abs(l1.state.beta_hat)) < 0.5 * config.l1.beta_bound
+
+
+@pytest.mark.filterwarnings("ignore:Input \"a\" has an eigenvalue pair")
+@pytest.mark.parametrize("change, words", [
+    ({"pd.kp_x": 0.0}, "must be positive"),
+    ({"trot.kd_pitch": 0.0}, "trot"),
+    ({"l1.q_scale": 100.0}, "spectral radius"),
+])
+def test_a_reference_model_that_cannot_work_is_refused_and_nothing_changes(change, words):
+    l1 = L1Adaptation(PAPER)
+    p_before = l1.p.copy()
+    bad = ControllerConfig.from_values(load_preset("iros2021") | change)
+    with pytest.raises(ValueError, match=words):
+        reference_model_p(bad)
+    with pytest.raises(ValueError, match=words):
+        l1.configure(bad)
+    assert l1.config is PAPER
+    np.testing.assert_array_equal(l1.p, p_before)

@@ -112,13 +112,14 @@ class Controller:
 
     # -- configuration ----------------------------------------------------------
     def configure(self, config: ControllerConfig) -> None:
-        """Apply a new configuration at a tick boundary."""
-        switched = config.adaptive != self.config.adaptive
+        """Apply a new configuration at a tick boundary; raises ValueError (and changes nothing)
+        when the L1 reference model cannot take it (see `l1.reference_model_p`)."""
+        switched = config.adaptive != self.adaptive
+        self.l1.configure(config)
         self.config = config
         self.gait.walk_period_s = config.walk_period_s
         self.gait.trot_period_s = config.trot_period_s
         self.gait.com_shift = config.com_shift
-        self.l1.configure(config)
         if switched:
             self.set_adaptive(config.adaptive)
 

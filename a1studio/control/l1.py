@@ -39,6 +39,7 @@ from a1studio.control.jit import njit
 from a1studio.control.qp import BalanceQP, wrench_matrix
 
 PROJECTION_EPS = 0.1
+NOMINAL_DT_S = 0.001  # the 1 kHz control period the checks assume unless told otherwise
 
 
 def lyapunov_q(q_scale: float, q_position: float) -> np.ndarray:
@@ -111,6 +112,30 @@ def adaptation_spectral_radius(kp: np.ndarray, kd: np.ndarray, gamma: np.ndarray
     return float(np.max(np.abs(np.linalg.eigvals(loop))))
 
 
+def reference_model_p(config: ControllerConfig, dt_s: float = NOMINAL_DT_S) -> dict[str, np.ndarray]:
+    """P of the reference model for each gain set ("walk" = pd.*, "trot"), checked usable.
+
+    Raises ValueError naming the gain set when P is not positive definite (a K_P or K_D of zero)
+    or when the adaptation loop, integrated as `_advance` does at `dt_s`, would be unstable
+    (spectral radius >= 1: Gamma or Q too large for the control period)."""
+    q = lyapunov_q(config.l1.q_scale, config.l1.q_position)
+    p_by_gait = {}
+    for gait in ("walk", "trot"):
+        kp, kd = config.pd_gains(gait)
+        label = "pd.*" if gait == "walk" else "trot.* (with pd.*)"
+        try:
+            p = lyapunov_p(kp, kd, q)
+        except ValueError:
+            raise ValueError(f"gains {label}: every K_P and K_D must be positive for the L1 reference model "
+                             f"(K_P {kp.tolist()}, K_D {kd.tolist()})") from None
+        radius = adaptation_spectral_radius(kp, kd, config.l1.gamma, p, dt_s)
+        if radius >= 1.0:
+            raise ValueError(f"gains {label}: the adaptation loop would be unstable at {1e3 * dt_s:g} ms "
+                             f"(spectral radius {radius:.3f} >= 1); lower l1.gamma_* or l1.q_scale/q_position")
+        p_by_gait[gait] = p
+    return p_by_gait
+
+
 @dataclass
 class L1State:
     eta_hat: np.ndarray = field(default_factory=lambda: np.zeros(12))
@@ -135,16 +160,17 @@ class L1Adaptation:
         self._filter_key: tuple | None = None
         self.configure(config)
 
-    def configure(self, config: ControllerConfig) -> None:
-        self.config = config
+    def configure(self, config: ControllerConfig, dt_s: float = NOMINAL_DT_S) -> None:
+        """Take a new configuration, or raise ValueError and keep the old one (all or nothing)."""
         key = (tuple(config.kp), tuple(config.kd), tuple(config.kp_trot), tuple(config.kd_trot),
-               config.l1.q_scale, config.l1.q_position)
+               config.l1.q_scale, config.l1.q_position, tuple(config.l1.gamma), dt_s)
         if key != self._gains_key:
-            q = lyapunov_q(config.l1.q_scale, config.l1.q_position)
-            self._p_by_gait = {gait: lyapunov_p(*config.pd_gains(gait), q) for gait in ("walk", "trot")}
+            p_by_gait = reference_model_p(config, dt_s)  # raises before anything changes
+            self._p_by_gait = p_by_gait
             self._pt_h_by_gait = {gait: np.ascontiguousarray(p[:, 6:].T)  # H^T P (6x12)
-                                  for gait, p in self._p_by_gait.items()}
+                                  for gait, p in p_by_gait.items()}
             self._gains_key = key
+        self.config = config
         self.p = self._p_by_gait["walk"]
 
     def _filter(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
