@@ -179,6 +179,22 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
                   step=0.1),
         ParamSpec("swing.stance_kd_nms_per_rad", 0.0, "N m s/rad", 0.0, 5.0, "Stance K_d",
                   "Joint damping added on stance legs.", step=0.1),
+        # Calibration of the robot: what its owner measured (defaults: the realistic world's A1).
+        ParamSpec("estimator.foot_stiffness_n_per_m", 3000.0, "N/m", 0.0, 1e6, "Foot stiffness",
+                  "How hard the rubber feet are: a foot pressing with F sinks F / k (0: rigid feet). The "
+                  "estimator takes the height from the contact point, not from the foot sphere.", step=100.0),
+        ParamSpec("estimator.foot_damping_nspm", 193.0, "N s/m", 0.0, 1e4, "Foot damping",
+                  "The rubber's damping: F = k s + c ds/dt (193 N s/m: a 12.45 kg A1 critically damped on four "
+                  "3000 N/m feet).", step=1.0),
+        # The joints' own losses, fed forward (what the robot's motors and gearboxes are believed to have).
+        ParamSpec("joints.damping_nms_per_rad", 2.0, "N m s/rad", 0.0, 5.0, "Joint damping (thigh, calf)",
+                  "Viscous loss of the thigh and calf joints, fed forward on the joint speeds the motion asks for.", step=0.1),
+        ParamSpec("joints.abduction_damping_nms_per_rad", 1.0, "N m s/rad", 0.0, 5.0, "Joint damping (abduction)",
+                  "Viscous loss of the abduction joints, fed forward like the others.", step=0.1),
+        ParamSpec("joints.friction_nm", 0.2, "N m", 0.0, 2.0, "Joint friction",
+                  "Dry friction of every joint, fed forward like the damping.", step=0.01),
+        ParamSpec("joints.friction_speed_radps", 0.1, "rad/s", 0.01, 2.0, "Friction smoothing speed",
+                  "Joint speed over which the friction feed-forward reaches its full value (tanh).", step=0.01),
         # Operator command (live input, not saved in presets).
         ParamSpec("command.vx_mps", 0.0, "m/s", -0.6, 0.6, "Forward speed", persist=False, step=0.01),
         ParamSpec("command.vy_mps", 0.0, "m/s", -0.3, 0.3, "Lateral speed", persist=False, step=0.01),

@@ -79,9 +79,10 @@ def test_footholds_are_pinned_stance_feet_and_planned_swing_landings():
     leg = int(swing[0])
     feet = np.array([robot.data.site(f"{name}_foot").xpos for name in ("FR", "FL", "RR", "RL")])
     stance = out.contact
-    np.testing.assert_allclose(out.footholds_m[stance], feet[stance], atol=0.02)  # pinned where they stand
+    contact_points = feet - [0.0, 0.0, 0.02]  # foot centres minus the foot radius
+    np.testing.assert_allclose(out.footholds_m[stance], contact_points[stance], atol=0.01)  # pinned where they stand
     ahead = out.footholds_m[leg, 0] - feet[leg, 0]
-    assert 0.0 < ahead < 0.25 and abs(out.footholds_m[leg, 2] - 0.02) < 0.01  # ahead, on the ground
+    assert 0.0 < ahead < 0.25 and abs(out.footholds_m[leg, 2]) < 0.01  # ahead, on the ground
 
 
 def test_the_trot_gains_keep_the_trunk_level_where_the_walk_gains_do_not(scenario):

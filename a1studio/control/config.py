@@ -60,8 +60,13 @@ class ControllerConfig:
     swing_kp_nm_per_rad: float
     swing_kd_nms_per_rad: float
     stance_kd_nms_per_rad: float
+    joint_damping_nms_per_rad: np.ndarray  # (12,) the joints' own viscous loss, fed forward on stance legs
+    joint_friction_nm: np.ndarray  # (12,) their dry friction
+    friction_speed_radps: float
     adaptive: bool
     l1: L1Config
+    foot_stiffness_n_per_m: float  # the feet's calibration (0: rigid) ...
+    foot_damping_nspm: float  # ... and the rubber's damping
 
     def pd_gains(self, gait: str) -> tuple[np.ndarray, np.ndarray]:
         """(K_P, K_D) in use for `gait`: the trot has its own roll and pitch gains."""
@@ -89,6 +94,13 @@ class ControllerConfig:
             swing_kp_nm_per_rad=float(v["swing.kp_nm_per_rad"]),
             swing_kd_nms_per_rad=float(v["swing.kd_nms_per_rad"]),
             stance_kd_nms_per_rad=float(v["swing.stance_kd_nms_per_rad"]),
+            joint_damping_nms_per_rad=np.tile([float(v["joints.abduction_damping_nms_per_rad"]),
+                                               float(v["joints.damping_nms_per_rad"]),
+                                               float(v["joints.damping_nms_per_rad"])], 4),
+            joint_friction_nm=np.full(12, float(v["joints.friction_nm"])),
+            friction_speed_radps=float(v["joints.friction_speed_radps"]),
+            foot_stiffness_n_per_m=float(v["estimator.foot_stiffness_n_per_m"]),
+            foot_damping_nspm=float(v["estimator.foot_damping_nspm"]),
             adaptive=bool(v["l1.adaptive"]),
             l1=L1Config(_axes(v, "l1.gamma"), float(v["l1.omega_n_radps"]), float(v["l1.zeta"]),
                         float(v["l1.q_scale"]), float(v["l1.q_position"]), float(v["l1.alpha_bound"]), float(v["l1.beta_bound"]),

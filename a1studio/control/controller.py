@@ -117,6 +117,8 @@ class Controller:
         switched = config.adaptive != self.adaptive
         self.l1.configure(config)
         self.config = config
+        self.estimator.foot_stiffness_n_per_m = config.foot_stiffness_n_per_m
+        self.estimator.foot_damping_nspm = config.foot_damping_nspm
         self.gait.walk_period_s = config.walk_period_s
         self.gait.trot_period_s = config.trot_period_s
         self.gait.com_shift = config.com_shift
@@ -167,13 +169,13 @@ class Controller:
             u2 = _ZERO6
         b_desired = mass_matrix @ (u1 + u2) + gravity
         result = self.qp.solve(feet_from_com, gait.contact, b_desired, cfg.qp)
-        command_out = self._joint_command(state, est, gait, desired, command, result)
+        command_out = self._joint_command(state, est, gait, desired, eta, result)
         self._record(eta, u1, u2, b_desired, result, gait, desired)
         self.output.feet_from_com_m = feet_from_com
         return command_out
 
     def _joint_command(self, state: RobotState, est: Estimate, gait: GaitState, desired: Desired,
-                       command: Command, result: QPResult) -> JointCommand:
+                       eta: np.ndarray, result: QPResult) -> JointCommand:
         cfg = self.config
         contact = gait.contact
         lifted = self._was_contact & ~contact
@@ -181,13 +183,18 @@ class Controller:
             self._swing_start[lifted] = est.feet_world_m[lifted]
         self._was_contact = contact
         vel_xy_desired = desired.base_vel_mps[:2]
+        kp, kd = cfg.pd_gains(gait.gait)
+        desired_twist = np.concatenate([desired.vel_mps, desired.omega_radps])
+        reference_twist = np.concatenate([desired_twist - kp / kd * eta[:6], desired_twist])
         out = JointCommand()
         requested, saturated = joint_targets(
             state.q_rad, state.dq_radps, state.gyro_radps, est.rot, est.jacobians, result.forces_n, contact,
             gait.swing_progress, self._swing_start, est.pos_m, est.vel_mps, est.ground_plane,
-            desired.base_pos_m[:2], desired.yaw_rad, vel_xy_desired, desired.yaw_rate_radps, cfg.com_body_m,
+            desired.base_pos_m[:2], desired.yaw_rad, vel_xy_desired, desired.yaw_rate_radps, reference_twist,
+            cfg.com_body_m,
             cfg.raibert_k_s, cfg.swing_height_m, gait.swing_duration_s, gait.stance_duration_s,
-            cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad, est.foot_anchor_m,
+            cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad,
+            cfg.joint_damping_nms_per_rad, cfg.joint_friction_nm, cfg.friction_speed_radps, est.foot_anchor_m,
             out.q_des_rad, out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad, out.tau_ff_nm, self._footholds)
         self.output.footholds_m = self._footholds
         self.output.tau_requested_nm = requested

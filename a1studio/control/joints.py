@@ -1,7 +1,19 @@
 """From the QP's foot forces and the swing plan to the per-joint motor command.
 
 Stance legs: tau = -J^T R^T F (F the ground's force on the foot, world frame;
-J the leg Jacobian in the trunk frame), q_des = q, no stiffness. Swing legs:
+J the leg Jacobian in the trunk frame), q_des = q, no stiffness, plus what the
+joint's own damping b and dry friction f take away, b w + f tanh(w / v_f), so
+the ground receives the force the QP chose. w is the joint speed that the
+trunk's *reference* motion implies with the foot still (J w = -R^T v_r -
+omega_r,body x p), where the reference twist is the desired one plus the PD
+law's own correction, v_r = v_d - (K_P / K_D) e (per axis): it is zero only
+when the trunk is where it should be, so the friction cannot hold the trunk
+off target (a dead band of about a centimetre in height otherwise), and it
+does not feed back the measured speed: a wrong b or f biases the forces a
+little but never injects energy into the loop (feeding back the measured
+speed with b above the joint's true damping makes the stance legs negative
+dampers and the trunk's height loop unstable). v_f smooths the friction's
+sign near standstill. Swing legs:
 joint targets from the swing trajectory, tracked by the motor's PD. Every leg
 also gets its own gravity torque. The feed-forward torque is clipped to the
 actuator limit; the torque each joint would need is returned so saturation
@@ -10,38 +22,60 @@ can be counted. Compiled (runs every tick).
 
 from __future__ import annotations
 
+import math
+
 from a1studio.control.jit import njit
+from a1studio.control.kinematics import FOOT_RADIUS_M
 from a1studio.control.leg_gravity import leg_gravity_compensation
-from a1studio.control.swing import swing_joints
+from a1studio.control.rotation import cross3
+from a1studio.control.swing import solve3, swing_joints
 from a1studio.robot import TORQUE_LIMIT_NM
 
 
 @njit
 def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, swing_start, pos_m, vel_mps,
-                  ground_plane, base_xy_m, yaw_rad, vel_xy_desired, wz_radps, com_body_m, raibert_k_s,
+                  ground_plane, base_xy_m, yaw_rad, vel_xy_desired, wz_radps, reference_twist, com_body_m, raibert_k_s,
                   swing_height_m, swing_duration_s, stance_duration_s, swing_kp, swing_kd, stance_kd,
-                  foot_anchor_m, q_des, dq_des, kp, kd, tau_ff, footholds_m):
-    """Fill q_des, dq_des, kp, kd, tau_ff (12,) and footholds_m (4, 3: where each foot is pinned, or where
-    a swing foot will land; odometry frame) in place; return (requested torque (12,), saturated joints)."""
+                  joint_damping, joint_friction_nm, friction_speed_radps, foot_anchor_m, q_des, dq_des, kp, kd,
+                  tau_ff, footholds_m):
+    """Fill q_des, dq_des, kp, kd, tau_ff (12,) and footholds_m (4, 3: the contact point where each foot is
+    pinned, or where a swing foot will touch down; odometry frame) in place; return (requested torque (12,),
+    saturated joints). joint_damping (12,) [N m s/rad] and joint_friction_nm (12,) are the joints' own losses;
+    reference_twist (6,) the trunk's reference [v; omega] (world, see the module docstring)."""
+    foot_radius_m = FOOT_RADIUS_M
     gravity_body = rot[2] * -9.81  # R^T (0, 0, -g)
     tau_ff[:] = leg_gravity_compensation(q, gravity_body)
     q_des[:] = q
     dq_des[:] = 0.0
     kp[:] = 0.0
     kd[:] = stance_kd
+    vel_reference_body = rot.T @ reference_twist[:3]
+    omega_reference_body = rot.T @ reference_twist[3:6]
+    vel_desired_body = rot.T @ reference_twist[6:9]
+    omega_desired_body = rot.T @ reference_twist[9:]
     for leg in range(4):
         j = 3 * leg
         if contact[leg]:
             force_body = rot.T @ forces[j: j + 3]
             tau_ff[j: j + 3] -= jacobians[leg].T @ force_body
+            foot_b = rot.T @ (foot_anchor_m[leg] - pos_m)
+            speed = solve3(jacobians[leg], -vel_reference_body - cross3(omega_reference_body, foot_b))
+            speed_d = solve3(jacobians[leg], -vel_desired_body - cross3(omega_desired_body, foot_b))
+            for i in range(3):
+                tau_ff[j + i] += (joint_damping[j + i] * speed_d[i]
+                                  + joint_friction_nm[j + i] * math.tanh(speed[i] / friction_speed_radps))
             footholds_m[leg] = foot_anchor_m[leg]
         else:
             q_leg, dq_leg, footholds_m[leg] = swing_joints(leg, swing_progress[leg], swing_start[leg], base_xy_m, yaw_rad,
                                          vel_xy_desired, wz_radps, com_body_m, raibert_k_s, swing_height_m,
                                          swing_duration_s, stance_duration_s, ground_plane, pos_m, vel_mps, rot,
                                          jacobians[leg], gyro)
+            footholds_m[leg, 2] -= foot_radius_m  # the contact point, as for stance feet
             q_des[j: j + 3] = q_leg
             dq_des[j: j + 3] = dq_leg
+            for i in range(3):
+                tau_ff[j + i] += (joint_damping[j + i] * dq_leg[i]
+                                  + joint_friction_nm[j + i] * math.tanh(dq_leg[i] / friction_speed_radps))
             kp[j: j + 3] = swing_kp
             kd[j: j + 3] = swing_kd
     requested = tau_ff + kp * (q_des - q) + kd * (dq_des - dq)
