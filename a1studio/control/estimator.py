@@ -58,6 +58,7 @@ class Estimate:
     jacobians: np.ndarray
     foot_anchor_m: np.ndarray = field(default_factory=lambda: np.zeros((4, 3)))  # pinned contact points
     ground_plane: np.ndarray = field(default_factory=lambda: np.zeros(3))  # z = a + b x + c y
+    foot_sink_rate_mps: np.ndarray = field(default_factory=lambda: np.zeros(4))  # how fast each foot sinks in
 
     def ground_z(self, x_m: float, y_m: float) -> float:
         """Ground height [m] at (x, y) from the plane through the pinned feet."""
@@ -93,7 +94,7 @@ def foot_sink_step(sink_m: float, foot_force_n: float, stiffness_n_per_m: float,
 @njit
 def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, height_gains, contact_force_n,
               foot_radius_m, foot_stiffness_n_per_m, foot_damping_nspm, pos, vel, anchor, was_contact, vertical,
-              sink):
+              sink, sink_rate):
     """One estimator tick; updates pos, vel, anchor (contact points), was_contact, the vertical
     filter's [z, vz] and each foot's sink in place.
 
@@ -110,8 +111,10 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, h
     rho = np.empty(4)
     for leg in range(4):
         force = foot_force[leg] if foot_force[leg] >= contact_force_n else 0.0
-        sink[leg] = min(foot_sink_step(sink[leg], force, foot_stiffness_n_per_m, foot_damping_nspm, dt_s),
+        previous = sink[leg]
+        sink[leg] = min(foot_sink_step(previous, force, foot_stiffness_n_per_m, foot_damping_nspm, dt_s),
                         foot_radius_m)
+        sink_rate[leg] = (sink[leg] - previous) / dt_s
         rho[leg] = foot_radius_m - sink[leg]
     # Velocity: accelerometer prediction, corrected by leg odometry (touching feet roll, never slip).
     vel += (rot @ acc + GRAVITY_VECTOR) * dt_s
@@ -181,6 +184,7 @@ class StateEstimator:
         self._was_contact = np.ones(4, bool)
         self._vertical = np.zeros(2)  # the vertical filter's [z, vz]
         self._sink_m = np.zeros(4)
+        self._sink_rate_mps = np.zeros(4)
         self._initialised = False
         self._plane_ready = False
         self.ground_plane = np.zeros(3)
@@ -210,13 +214,14 @@ class StateEstimator:
             state.q_rad, state.dq_radps, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n,
             np.asarray(contact, bool), dt_s, min(dt_s / self.velocity_tau_s, 1.0), self._height_gains(dt_s),
             self.contact_force_n, self.foot_radius_m, self.foot_stiffness_n_per_m, self.foot_damping_nspm,
-            self.pos_m, self.vel_mps, self.anchor_m, self._was_contact, self._vertical, self._sink_m)
+            self.pos_m, self.vel_mps, self.anchor_m, self._was_contact, self._vertical, self._sink_m,
+            self._sink_rate_mps)
         if landed or not self._plane_ready:
             self.ground_plane = fit_ground_plane(self.anchor_m)
             self._ground_m = float(self.anchor_m[:, 2].mean())
             self._plane_ready = True
         return Estimate(self.pos_m.copy(), self.vel_mps.copy(), rot, omega, feet_body, feet_rel, jacobians,
-                        self.anchor_m, self.ground_plane)
+                        self.anchor_m, self.ground_plane, self._sink_rate_mps)
 
     def _height_gains(self, dt_s: float) -> np.ndarray:
         """Per-tick gains of the vertical filter: a critically damped second-order loop at

@@ -36,7 +36,8 @@ from a1studio.robot import TORQUE_LIMIT_NM
 def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, swing_start, pos_m, vel_mps,
                   ground_plane, base_xy_m, yaw_rad, vel_xy_desired, wz_radps, reference_twist, com_body_m, raibert_k_s,
                   swing_height_m, swing_duration_s, stance_duration_s, swing_kp, swing_kd, stance_kd,
-                  joint_damping, joint_friction_nm, friction_speed_radps, foot_anchor_m, q_des, dq_des, kp, kd,
+                  joint_damping, joint_friction_nm, friction_speed_radps, foot_anchor_m, foot_sink_rate_mps,
+                  q_des, dq_des, kp, kd,
                   tau_ff, footholds_m):
     """Fill q_des, dq_des, kp, kd, tau_ff (12,) and footholds_m (4, 3: the contact point where each foot is
     pinned, or where a swing foot will touch down; odometry frame) in place; return (requested torque (12,),
@@ -59,8 +60,9 @@ def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, 
             force_body = rot.T @ forces[j: j + 3]
             tau_ff[j: j + 3] -= jacobians[leg].T @ force_body
             foot_b = rot.T @ (foot_anchor_m[leg] - pos_m)
-            speed = solve3(jacobians[leg], -vel_reference_body - cross3(omega_reference_body, foot_b))
-            speed_d = solve3(jacobians[leg], -vel_desired_body - cross3(omega_desired_body, foot_b))
+            sinking_body = rot[2] * -foot_sink_rate_mps[leg]  # R^T (0, 0, -ds/dt): the foot centre goes down
+            speed = solve3(jacobians[leg], sinking_body - vel_reference_body - cross3(omega_reference_body, foot_b))
+            speed_d = solve3(jacobians[leg], sinking_body - vel_desired_body - cross3(omega_desired_body, foot_b))
             for i in range(3):
                 tau_ff[j + i] += (joint_damping[j + i] * speed_d[i]
                                   + joint_friction_nm[j + i] * math.tanh(speed[i] / friction_speed_radps))
