@@ -14,9 +14,12 @@ the robot advances one tick and the new state is returned.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from a1studio.sim_extras import SimExtras
 
 LEG_NAMES = ("FR", "FL", "RR", "RL")
 JOINT_NAMES = tuple(f"{leg}_{part}" for leg in LEG_NAMES for part in ("hip", "thigh", "calf"))
@@ -26,6 +29,10 @@ JOINT_LOWER_RAD = np.tile([-0.8029, -1.0472, -2.6965], 4)
 JOINT_UPPER_RAD = np.tile([0.8029, 4.1888, -0.9163], 4)
 STAND_Q_RAD = np.tile([0.0, 0.9, -1.8], 4)
 GRAVITY_MPS2 = 9.81
+
+
+class RobotUnavailable(Exception):
+    """The robot stopped answering or accepting commands (a link's watchdog tripped, the bridge is gone)."""
 
 
 def _zeros(n: int) -> np.ndarray:
@@ -64,7 +71,7 @@ class JointCommand:
     tau_ff_nm: np.ndarray = field(default_factory=lambda: _zeros(12))
 
     @classmethod
-    def damping(cls, q_rad: np.ndarray, kd_nms_per_rad: float = 1.5) -> "JointCommand":
+    def damping(cls, q_rad: np.ndarray, kd_nms_per_rad: float = 1.5) -> JointCommand:
         """Hold nothing, damp everything: q_des = q, kp = 0, kd small."""
         return cls(q_des_rad=np.array(q_rad, dtype=float), kd_nms_per_rad=np.full(12, kd_nms_per_rad))
 
@@ -80,10 +87,19 @@ def motor_torque(cmd: JointCommand, q_rad: np.ndarray, dq_radps: np.ndarray) -> 
 
 
 class RobotBackend(Protocol):
-    """A robot the control loop can drive, simulated or real."""
+    """A robot the control loop can drive, simulated or real.
+
+    `sim_extras` is the one way to ask "is this a simulation?": the payload,
+    pushes, ground truth and reset of a simulated robot, or None for a real one.
+    """
 
     kind: str  # "sim" or "real"
     dt_s: float
+
+    @property
+    def sim_extras(self) -> SimExtras | None:
+        """The simulation-only side, or None for a real robot."""
+        ...
 
     def read_state(self) -> RobotState:
         """The latest state, without advancing."""
@@ -94,4 +110,5 @@ class RobotBackend(Protocol):
         ...
 
     def close(self) -> None:
+        """Release the robot (sockets, sessions); the backend is not used afterwards."""
         ...

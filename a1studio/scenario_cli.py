@@ -9,12 +9,14 @@ import sys
 
 from a1studio.control.gait import GAITS
 from a1studio.params import ParamError, spec
-from a1studio.scenarios import CONTROLLERS, Scenario, run_scenario
-from a1studio.sim.mujoco_robot import TERRAINS
-from a1studio.sim.push import Push
+from a1studio.scenarios import CONTROLLERS, STAND_HEIGHT_M, Scenario, run_scenario
+from a1studio.sim.model_flag import add_model_flag
+from a1studio.sim.model_loader import TERRAINS
+from a1studio.sim_extras import Push
 
 
 def finite_float(text: str) -> float:
+    """argparse type: a finite number."""
     try:
         value = float(text)
     except ValueError:
@@ -25,6 +27,7 @@ def finite_float(text: str) -> float:
 
 
 def vector3(text: str) -> tuple[float, float, float]:
+    """argparse type: X,Y,Z, three finite numbers."""
     parts = text.split(",")
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(f"expected X,Y,Z, got {text!r}")
@@ -33,6 +36,7 @@ def vector3(text: str) -> tuple[float, float, float]:
 
 
 def push_spec(text: str) -> Push:
+    """argparse type: a push `FX,FY,FZ@T:DUR[~HZ]`."""
     try:
         return Push.parse(text)
     except ValueError as err:
@@ -72,13 +76,14 @@ def add_robot_flags(parser: argparse.ArgumentParser) -> None:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `a1studio scenario` to the command line."""
     p = subparsers.add_parser("scenario", help="run one headless closed-loop scenario")
     p.add_argument("--controller", choices=CONTROLLERS, default="baseline")
     p.add_argument("--gait", choices=GAITS, default="stand")
     p.add_argument("--vx", type=finite_float, default=0.0, help="forward speed [m/s]")
     p.add_argument("--vy", type=finite_float, default=0.0, help="lateral speed [m/s]")
     p.add_argument("--wz", type=finite_float, default=0.0, help="yaw rate [rad/s]")
-    p.add_argument("--height", type=finite_float, default=0.28, help="body height above the feet [m]")
+    p.add_argument("--height", type=finite_float, default=STAND_HEIGHT_M, help="body height above the feet [m]")
     p.add_argument("--duration", type=finite_float, default=5.0, help="simulated time [s]")
     p.add_argument("--payload", type=finite_float, default=0.0, help="load on the back [kg], 0-15")
     p.add_argument("--payload-offset", type=vector3, default=(0.0, 0.0, 0.0), metavar="X,Y,Z",
@@ -89,6 +94,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--adaptive-at", type=finite_float, default=None, metavar="T",
                    help="start with the baseline and switch the adaptive controller on at T [s]")
     p.add_argument("--terrain", choices=tuple(TERRAINS), default="flat")
+    add_model_flag(p, "; with --robot zenoh, what the controller drives")
     p.add_argument("--preset", default="iros2021", help="preset name in presets/ or a path to a .toml file")
     p.add_argument("--set", type=override, action="append", default=[], metavar="KEY=VALUE",
                    help="override one parameter, e.g. pd.kp_z=60 (repeatable)")
@@ -99,16 +105,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """The scenario the flags describe."""
     return Scenario(
         controller=args.controller, gait=args.gait, vx_mps=args.vx, vy_mps=args.vy, wz_radps=args.wz,
         height_m=args.height, duration_s=args.duration, payload_kg=args.payload,
         payload_offset_m=args.payload_offset, payload_at_s=args.payload_at, pushes=list(args.push),
         terrain=args.terrain, preset=args.preset, seed=args.seed, adaptive_at_s=args.adaptive_at,
-        overrides=dict(args.set),
+        overrides=dict(args.set), model_path=args.model,
     )
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run `a1studio scenario` and print its JSON; bad values exit with 2 and one line."""
     scenario = scenario_from_args(args)
     try:
         scenario.validate()
@@ -126,6 +134,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.json:
         sys.stderr.write("\n")
     print(json.dumps(result))
+    if result["stopped_by_robot"]:
+        sys.stderr.write(f"a1studio scenario: the robot ended the run at {result['simulated_s']:g} s: "
+                         f"{result['stopped_by_robot']}\n")
+        return 1
     return 0
 
 

@@ -4,9 +4,18 @@ import numpy as np
 import pytest
 
 from a1studio.control.config import ControllerConfig
-from a1studio.control.l1 import (L1Adaptation, actuated_projector, adaptation_spectral_radius, adaptation_stiffness,
-                                 reference_model_p,
-                                 closed_loop_matrix, lowpass_zoh, lyapunov_p, lyapunov_q, projection)
+from a1studio.control.l1 import (
+    L1Adaptation,
+    actuated_projector,
+    adaptation_spectral_radius,
+    adaptation_stiffness,
+    closed_loop_matrix,
+    lowpass_zoh,
+    lyapunov_p,
+    lyapunov_q,
+    projection,
+    reference_model_p,
+)
 from a1studio.params import load_preset
 
 DT = 0.001
@@ -137,8 +146,8 @@ def test_the_actuated_projector_against_its_closed_forms():
     mass_matrix = np.diag([12.45, 12.45, 12.45, 0.19, 0.37, 0.45])
     feet = _feet()
     # Three or four feet not on one line act on every acceleration: the identity.
-    for contact in ([True] * 4, [True, True, True, False]):
-        np.testing.assert_allclose(actuated_projector(feet, np.array(contact), mass_matrix), np.eye(6), atol=1e-9)
+    for stance in ([True] * 4, [True, True, True, False]):
+        np.testing.assert_allclose(actuated_projector(feet, np.array(stance), mass_matrix), np.eye(6), atol=1e-9)
     # In flight nothing can be commanded: zero.
     np.testing.assert_allclose(actuated_projector(feet, np.zeros(4, bool), mass_matrix), 0.0, atol=1e-9)
     # Two feet (a trot diagonal): the twist about the line through them, n = [r1 x d; d], is removed,

@@ -16,7 +16,7 @@ import subprocess
 import sys
 import threading
 import time
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 import pytest
@@ -28,7 +28,7 @@ from a1studio.link.config import LinkConfig, open_session
 from a1studio.processes import free_endpoint, free_port, ready_child
 from a1studio.robot import STAND_Q_RAD, JointCommand
 from a1studio.scenarios import Scenario, run_scenario
-from a1studio.sim.payload import Payload
+from a1studio.sim_extras import Payload
 
 PYTHON = sys.executable
 READY_TIMEOUT_S = 30.0
@@ -82,7 +82,7 @@ class Observer:
             after = self.status.seq if self.status else 0
             ok = self.cond.wait_for(lambda: self.status is not None and self.status.seq > after
                                     and want(self.status), timeout_s)
-            assert ok, f"no matching status within {timeout_s} s; last: {self.status}"
+            assert ok and self.status is not None, f"no matching status within {timeout_s} s; last: {self.status}"
             return self.status
 
     def put(self, key: str, data: bytes) -> None:
@@ -126,7 +126,7 @@ class Commander:
         except LinkError as err:
             self.error = err
 
-    def __enter__(self) -> "Commander":
+    def __enter__(self) -> Commander:
         self.thread.start()
         return self
 
@@ -167,7 +167,8 @@ def test_info_status_and_sim_extras():
 
 def test_bad_commands_are_rejected_and_counted_while_the_robot_stands():
     rid = "badcmd"
-    with bridge(rid, "--pace", "lockstep") as (endpoint, proc), robot(endpoint, rid) as r, observer(endpoint, rid) as obs:
+    with bridge(rid, "--pace", "lockstep") as (endpoint, proc), robot(endpoint, rid) as r, \
+            observer(endpoint, rid) as obs:
         with Commander(r, stand_command()) as commander:
             before = obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > 300)
             height_before = trunk_height_m(r)
@@ -270,10 +271,11 @@ def test_adaptive_walks_6kg_over_zenoh_like_in_process(pace):
                                       *scenario_args(10.0)), capture_output=True, text=True, timeout=180,
                              preexec_fn=real_time_priority)
         after = obs.wait_status(lambda s: not s.controller_alive, timeout_s=10.0)
-    remote = json.loads(out.stdout) if out.returncode == 0 else {"fell": True}
-    if pace == "realtime" and remote["fell"]:
+    assert out.returncode in (0, 1) and out.stdout, out.stderr  # a crash is a failure, starved or not
+    remote = json.loads(out.stdout)  # a clean end: the JSON, with why the robot ended it early if it did
+    if pace == "realtime" and (remote["fell"] or remote["stopped_by_robot"]):
         skip_if_starved(after, "real-time walk")
-    assert out.returncode == 0, out.stderr
+    assert out.returncode == 0 and remote["stopped_by_robot"] is None, out.stderr
     assert not remote["fell"] and remote["simulated_s"] == pytest.approx(10.0)
     assert after.rejected == dict.fromkeys(p.REJECT_CAUSES, 0) and after.liveliness_trips == 0
     local = run_scenario(Scenario(controller="adaptive", gait="walk", vx_mps=0.1, payload_kg=6.0, duration_s=10.0))
@@ -294,13 +296,14 @@ def test_sigkill_of_the_controller_damps_within_100_ms_and_the_robot_settles(pac
                                          *scenario_args(60.0)), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 preexec_fn=real_time_priority)
         try:
-            walking = obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > 1000
+            walking = obs.wait_status(lambda s: (s.mode == p.MODE_ACTIVE and s.accepted > 1000)
                                       or s.stale_trips > 0 or ctrl.poll() is not None, timeout_s=60.0)
-            if pace == "realtime":
+            if pace == "realtime" and ctrl.poll() in (None, 0):  # skip only a clean run the machine starved
                 skip_if_starved(walking, "real-time walk before the kill")
             assert walking.mode == p.MODE_ACTIVE and walking.controller_alive, walking
             with obs.cond:
-                assert obs.truth.pos_m[2] > 0.2, "the robot must be walking, not down, when the controller dies"
+                assert obs.truth is not None and obs.truth.pos_m[2] > 0.2, \
+                    "the robot must be walking, not down, when the controller dies"
             os.kill(ctrl.pid, signal.SIGKILL)
             ctrl.wait(timeout=5)
         finally:

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 import numpy as np
 
 from a1studio.control.qp import QPWeights
-from a1studio.params import Value, defaults
+from a1studio.params import ParamError, Value, defaults
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -22,6 +22,15 @@ def _trot_gains(values: Mapping[str, Value], gain: str) -> np.ndarray:
     gains = _axes(values, f"pd.{gain}")
     gains[3], gains[4] = float(values[f"trot.{gain}_roll"]), float(values[f"trot.{gain}_pitch"])
     return gains
+def nominal_inertia(values: Mapping[str, Value]) -> np.ndarray:
+    """The nominal inertia tensor (3, 3) [kg m^2] from the `model.i*` values; ParamError unless positive definite."""
+    i = {key: float(values[f"model.i{key}_kgm2"]) for key in ("xx", "yy", "zz", "xy", "xz", "yz")}
+    tensor = np.array([[i["xx"], i["xy"], i["xz"]], [i["xy"], i["yy"], i["yz"]], [i["xz"], i["yz"], i["zz"]]])
+    smallest = float(np.linalg.eigvalsh(tensor)[0])
+    if smallest <= 0:
+        raise ParamError(f"model.i*: the nominal inertia tensor must be positive definite "
+                         f"(its smallest principal moment is {smallest:.3g} kg m^2)")
+    return tensor
 
 
 @dataclass(frozen=True)
@@ -73,7 +82,8 @@ class ControllerConfig:
         return (self.kp_trot, self.kd_trot) if gait == "trot" else (self.kp, self.kd)
 
     @classmethod
-    def from_values(cls, values: Mapping[str, Value] | None = None) -> "ControllerConfig":
+    def from_values(cls, values: Mapping[str, Value] | None = None) -> ControllerConfig:
+        """The configuration for a set of registry values (defaults for anything missing)."""
         v = defaults() | dict(values or {})
         return cls(
             kp=_axes(v, "pd.kp"),
@@ -83,8 +93,7 @@ class ControllerConfig:
             qp=QPWeights(_axes(v, "qp.s"), float(v["qp.gamma1"]), float(v["qp.gamma2"]), float(v["qp.mu"]),
                          float(v["qp.fz_min_n"]), float(v["qp.fz_max_n"])),
             mass_kg=float(v["model.mass_kg"]),
-            inertia_body_kgm2=np.diag([float(v["model.ixx_kgm2"]), float(v["model.iyy_kgm2"]),
-                                       float(v["model.izz_kgm2"])]),
+            inertia_body_kgm2=nominal_inertia(v),
             com_body_m=np.array([float(v["model.com_x_m"]), float(v["model.com_y_m"]), float(v["model.com_z_m"])]),
             walk_period_s=float(v["gait.walk_period_s"]),
             trot_period_s=float(v["gait.trot_period_s"]),
@@ -103,6 +112,7 @@ class ControllerConfig:
             foot_damping_nspm=float(v["estimator.foot_damping_nspm"]),
             adaptive=bool(v["l1.adaptive"]),
             l1=L1Config(_axes(v, "l1.gamma"), float(v["l1.omega_n_radps"]), float(v["l1.zeta"]),
-                        float(v["l1.q_scale"]), float(v["l1.q_position"]), float(v["l1.alpha_bound"]), float(v["l1.beta_bound"]),
+                        float(v["l1.q_scale"]), float(v["l1.q_position"]), float(v["l1.alpha_bound"]),
+                        float(v["l1.beta_bound"]),
                         bool(v["l1.reference_qp"])),
         )

@@ -15,11 +15,13 @@ Conventions (world / odometry frame unless said otherwise):
 - F (12,) is the force the ground applies on each foot; stance joint torques
   are tau = -J^T R^T F (J in the trunk frame), plus every leg's own gravity
   torque (the QP's legs are massless; the A1's weigh 1.9 kg each).
+- The robot's body (link offsets and lengths, leg masses and COMs, foot
+  radius) is `RobotFacts`, derived from its model once at start
+  (a1studio.control.model_facts); it never changes with the parameters.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,12 +29,14 @@ import numpy as np
 from a1studio.control.config import ControllerConfig
 from a1studio.control.estimator import Estimate, StateEstimator
 from a1studio.control.gait import GaitScheduler, GaitState
-from a1studio.control.l1 import L1Adaptation
 from a1studio.control.jit import njit
 from a1studio.control.joints import joint_targets
+from a1studio.control.l1 import L1Adaptation
+from a1studio.control.model_facts import RobotFacts, default_facts
 from a1studio.control.qp import BalanceQP, QPResult
 from a1studio.control.rotation import log_so3, yaw_of
 from a1studio.control.trajectory import Desired, DesiredTrajectory
+from a1studio.params import spec
 from a1studio.robot import GRAVITY_MPS2, JointCommand, RobotState
 
 GRAVITY_WRENCH_UNIT = np.array([0.0, 0.0, GRAVITY_MPS2, 0.0, 0.0, 0.0])
@@ -47,7 +51,7 @@ class Command:
     vx_mps: float = 0.0
     vy_mps: float = 0.0
     wz_radps: float = 0.0
-    height_m: float = 0.28
+    height_m: float = float(spec("command.height_m").default)
     gait: str = "stand"
 
 
@@ -94,10 +98,12 @@ def control_law(pos_m, rot, vel_mps, omega_radps, feet_rel_m, pos_desired_m, rot
 class Controller:
     """Pure control law with its own small state; `step` does no I/O."""
 
-    def __init__(self, config: ControllerConfig | None = None):
+    def __init__(self, config: ControllerConfig | None = None, facts: RobotFacts | None = None):
+        """`facts`: the robot driven (default: models/a1.xml); `config`: everything tunable."""
         self.config = config or ControllerConfig.from_values()
-        self.gait = GaitScheduler()
-        self.estimator = StateEstimator()
+        self.facts = facts or default_facts()
+        self.gait = GaitScheduler(feet_xy_m=self.facts.nominal_feet_xy_m)
+        self.estimator = StateEstimator(facts=self.facts)
         self.trajectory = DesiredTrajectory()
         self.qp = BalanceQP()
         self.l1 = L1Adaptation(self.config)
@@ -112,10 +118,15 @@ class Controller:
 
     # -- configuration ----------------------------------------------------------
     def configure(self, config: ControllerConfig) -> None:
-        """Apply a new configuration at a tick boundary; raises ValueError (and changes nothing)
-        when the L1 reference model cannot take it (see `l1.reference_model_p`)."""
+        """Apply a new configuration at a tick boundary, all or nothing.
+
+        The L1 part (P of every gain set, filter, stability checks: see
+        `l1.reference_model_p`) is built and checked first; if it is refused
+        (ValueError) nothing changes: not the gains, not the gait, not the
+        baseline/adaptive switch.
+        """
+        self.l1.configure(config)  # raises before storing anything
         switched = config.adaptive != self.adaptive
-        self.l1.configure(config)
         self.config = config
         self.estimator.foot_stiffness_n_per_m = config.foot_stiffness_n_per_m
         self.estimator.foot_damping_nspm = config.foot_damping_nspm
@@ -126,16 +137,25 @@ class Controller:
             self.set_adaptive(config.adaptive)
 
     def set_adaptive(self, on: bool) -> None:
-        """Switch baseline <-> adaptive at the next tick; the L1 filter state is kept
-        and the predictor is re-seeded to the measured eta (no jolt)."""
+        """Switch baseline <-> adaptive at the next tick, without a jolt.
+
+        Switching on starts the adaptation from rest (theta_hat = 0, filter at
+        rest) with the predictor seeded at the measured eta, so u2 grows from
+        zero; this holds for a re-enable too: estimates from an earlier
+        adaptive spell are dropped (see `L1Adaptation.reseed`). The filter
+        state is carried only while the adaptive controller stays on;
+        switching off removes u2 (the baseline has none).
+        """
         if on and not self.adaptive:
             self.l1.reseed(self.output.eta)
         self.adaptive = on
 
     def reset_adaptation(self) -> None:
+        """Forget the L1 estimates (theta_hat = 0, filter at rest), the predictor at the measured eta."""
         self.l1.reset(self.output.eta)
 
     def reset(self) -> None:
+        """Start afresh: gait standing, estimator, QP warm start and adaptation reset."""
         self.gait.reset()
         self.estimator.reset()
         self.qp.reset()
@@ -145,6 +165,7 @@ class Controller:
 
     # -- the control law ---------------------------------------------------------
     def step(self, state: RobotState, command: Command, dt_s: float) -> JointCommand:
+        """One control tick: the joint command for `state` under `command`; every internal lands in `output`."""
         cfg = self.config
         self.gait.request(command.gait, backward=command.vx_mps < -BACKWARD_WALK_MPS)
         gait = self.gait.step(dt_s)
@@ -176,7 +197,7 @@ class Controller:
 
     def _joint_command(self, state: RobotState, est: Estimate, gait: GaitState, desired: Desired,
                        eta: np.ndarray, result: QPResult) -> JointCommand:
-        cfg = self.config
+        cfg, facts = self.config, self.facts
         contact = gait.contact
         lifted = self._was_contact & ~contact
         if lifted.any():
@@ -195,8 +216,9 @@ class Controller:
             cfg.raibert_k_s, cfg.swing_height_m, gait.swing_duration_s, gait.stance_duration_s,
             cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad,
             cfg.joint_damping_nms_per_rad, cfg.joint_friction_nm, cfg.friction_speed_radps, est.foot_anchor_m,
-            est.foot_sink_rate_mps,
-            out.q_des_rad, out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad, out.tau_ff_nm, self._footholds)
+            est.foot_sink_rate_mps, facts.leg_geometry, facts.leg_links, facts.nominal_feet_xy_m,
+            facts.foot_radius_m, out.q_des_rad, out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad,
+            out.tau_ff_nm, self._footholds)
         self.output.footholds_m = self._footholds
         self.output.tau_requested_nm = requested
         self.output.saturated_joints = saturated

@@ -25,14 +25,14 @@ height climb step after step).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from a1studio.control.kinematics import FOOT_RADIUS_M, leg_kinematics
 from a1studio.control.jit import njit
+from a1studio.control.kinematics import leg_kinematics
+from a1studio.control.model_facts import RobotFacts, default_facts
 from a1studio.control.rotation import cross3, quat_to_rot
 from a1studio.robot import GRAVITY_MPS2, RobotState
 
@@ -67,6 +67,7 @@ class Estimate:
 
     @property
     def feet_world_m(self) -> np.ndarray:
+        """The feet in the odometry frame [m] (4, 3)."""
         return self.pos_m + self.feet_rel_m
 
 
@@ -93,8 +94,8 @@ def foot_sink_step(sink_m: float, foot_force_n: float, stiffness_n_per_m: float,
 
 @njit
 def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, height_gains, contact_force_n,
-              foot_radius_m, foot_stiffness_n_per_m, foot_damping_nspm, pos, vel, anchor, was_contact, vertical,
-              sink, sink_rate):
+              geometry, foot_radius_m, foot_stiffness_n_per_m, foot_damping_nspm, pos, vel, anchor, was_contact,
+              vertical, sink, sink_rate):
     """One estimator tick; updates pos, vel, anchor (contact points), was_contact, the vertical
     filter's [z, vz] and each foot's sink in place.
 
@@ -103,7 +104,7 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, h
     """
     rot = quat_to_rot(quat)
     omega = rot @ gyro
-    feet_body, jacobians = leg_kinematics(q)
+    feet_body, jacobians = leg_kinematics(q, geometry)
     feet_rel = feet_body @ rot.T
     # Feet on the ground: scheduled down and pressing (a foot scheduled down but still in the air, or
     # scheduled up but still loaded, tells nothing of the trunk's motion and must not be pinned).
@@ -166,17 +167,20 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, h
 class StateEstimator:
     """Trunk pose and velocity from IMU, encoders and foot force sensors (module docstring).
 
-    `foot_stiffness_n_per_m` is the feet's calibration (0: rigid feet); `foot_radius_m` their radius.
+    `facts`: the robot's leg geometry and foot radius (default: models/a1.xml);
+    `foot_stiffness_n_per_m` and `foot_damping_nspm` the feet's calibration (k = 0: rigid feet).
     """
 
-    def __init__(self, velocity_tau_s: float = 0.02, contact_force_n: float = 5.0,
-                 foot_radius_m: float = FOOT_RADIUS_M, foot_stiffness_n_per_m: float = 0.0,
-                 foot_damping_nspm: float = 0.0, height_bandwidth_radps: float = 20.0):
+    def __init__(self, velocity_tau_s: float = 0.02, contact_force_n: float = 5.0, facts: RobotFacts | None = None,
+                 foot_stiffness_n_per_m: float = 0.0, foot_damping_nspm: float = 0.0,
+                 height_bandwidth_radps: float = 20.0):
+        """See the class docstring; `height_bandwidth_radps` is the vertical filter's bandwidth."""
+        self.facts = facts or default_facts()
+        self.foot_radius_m = self.facts.foot_radius_m
         self.foot_damping_nspm = foot_damping_nspm
         self.velocity_tau_s = velocity_tau_s
         self.height_bandwidth_radps = height_bandwidth_radps
         self.contact_force_n = contact_force_n
-        self.foot_radius_m = foot_radius_m
         self.foot_stiffness_n_per_m = foot_stiffness_n_per_m
         self.pos_m = np.zeros(3)
         self.vel_mps = np.zeros(3)
@@ -191,13 +195,14 @@ class StateEstimator:
         self._ground_m = 0.0
 
     def reset(self) -> None:
+        """Re-initialise at the next update (from the current leg kinematics, at rest)."""
         self._initialised = False
         self._plane_ready = False
 
     def update(self, state: RobotState, contact: np.ndarray, dt_s: float) -> Estimate:
         """One tick: the estimate for `state` with the gait's stance schedule `contact` (4,) bool."""
         if not self._initialised:
-            feet_body, _ = leg_kinematics(state.q_rad)
+            feet_body, _ = leg_kinematics(state.q_rad, self.facts.leg_geometry)
             feet_rel = feet_body @ quat_to_rot(state.quat_wxyz).T
             k = self.foot_stiffness_n_per_m
             self._sink_m = np.minimum(np.maximum(state.foot_force_n, 0.0) / k, self.foot_radius_m) if k > 0 \
@@ -213,9 +218,9 @@ class StateEstimator:
         rot, omega, feet_body, feet_rel, jacobians, landed = _estimate(
             state.q_rad, state.dq_radps, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n,
             np.asarray(contact, bool), dt_s, min(dt_s / self.velocity_tau_s, 1.0), self._height_gains(dt_s),
-            self.contact_force_n, self.foot_radius_m, self.foot_stiffness_n_per_m, self.foot_damping_nspm,
-            self.pos_m, self.vel_mps, self.anchor_m, self._was_contact, self._vertical, self._sink_m,
-            self._sink_rate_mps)
+            self.contact_force_n, self.facts.leg_geometry, self.foot_radius_m, self.foot_stiffness_n_per_m,
+            self.foot_damping_nspm, self.pos_m, self.vel_mps, self.anchor_m, self._was_contact, self._vertical,
+            self._sink_m, self._sink_rate_mps)
         if landed or not self._plane_ready:
             self.ground_plane = fit_ground_plane(self.anchor_m)
             self._ground_m = float(self.anchor_m[:, 2].mean())

@@ -19,6 +19,8 @@ phase is below the swing fraction and stands for the rest of the cycle.
 Gait changes (and walk order changes) wait for the next swing boundary, so
 no foot is dropped mid-swing. Entering the walk, the trunk first shifts over
 the first intersection with all four feet down (a lead-in of a quarter cycle).
+The support triangles are laid out on the nominal feet of the robot's model
+(`RobotFacts.nominal_feet_xy_m`: under the thigh joints, trunk frame).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from a1studio.control.kinematics import HIP_LENGTH_M, HIP_OFFSETS_M, LEG_SIDE
+from a1studio.control.model_facts import default_facts
 
 GAITS = ("stand", "walk", "trot")
 _ALL_STANCE = np.ones(4, bool)
@@ -37,11 +39,11 @@ _NO_PROGRESS = np.zeros(4)
 _NO_PROGRESS.setflags(write=False)
 WALK_ORDER = (0, 1, 3, 2)  # FR, FL, RL, RR
 WALK_ORDER_BACKWARD = (2, 3, 1, 0)  # RR, RL, FL, FR
-NOMINAL_FEET_XY_M = HIP_OFFSETS_M[:, :2] + np.outer(LEG_SIDE, [0.0, HIP_LENGTH_M])
 
 
 @dataclass(frozen=True)
 class GaitPattern:
+    """A gait: its name, each leg's phase offset (4,) and the swing fraction of the cycle (0 for stand)."""
     name: str
     offsets: np.ndarray  # (4,) phase offset of each leg
     swing_fraction: float  # 0 for stand
@@ -53,6 +55,7 @@ class GaitPattern:
 
 
 def pattern(name: str, backward: bool = False) -> GaitPattern:
+    """The pattern of gait `name` (stand, walk, trot); `backward` selects the walk's mirror order."""
     if name == "stand":
         return GaitPattern("stand", np.zeros(4), 0.0)
     if name == "walk":
@@ -70,9 +73,8 @@ def _incentre(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     return (la * a + lb * b + lc * c) / (la + lb + lc)
 
 
-def walk_transition_points(order: tuple[int, ...] = WALK_ORDER,
-                           feet_xy_m: np.ndarray = NOMINAL_FEET_XY_M) -> np.ndarray:
-    """(4, 2) trunk offsets at the start of each walk slot (body frame, m).
+def walk_transition_points(order: tuple[int, ...], feet_xy_m: np.ndarray) -> np.ndarray:
+    """(4, 2) trunk offsets at the start of each walk slot (body frame, m), feet at `feet_xy_m` (4, 2).
 
     Slot k starts when leg order[k-1] lands and order[k] lifts; the
     safe region is the triangle of the two other feet and the body centre.
@@ -107,7 +109,11 @@ class GaitState:
 
 
 class GaitScheduler:
-    def __init__(self, walk_period_s: float = 1.2, trot_period_s: float = 0.36):
+    """The contact schedule over time: cycle phase, gait changes at swing boundaries, the walk's trunk shift."""
+
+    def __init__(self, walk_period_s: float = 1.2, trot_period_s: float = 0.36, feet_xy_m: np.ndarray | None = None):
+        """`feet_xy_m` (4, 2): the nominal feet, trunk frame [m] (default: those of models/a1.xml)."""
+        self.feet_xy_m = default_facts().nominal_feet_xy_m if feet_xy_m is None else np.asarray(feet_xy_m)
         self.walk_period_s = walk_period_s
         self.trot_period_s = trot_period_s
         self.current = pattern("stand")
@@ -118,7 +124,7 @@ class GaitScheduler:
         self._offset = np.zeros(2)
         self._ramp_s = 0.0  # time left in a return-to-centre ramp
         self._ramp_total_s = 0.0
-        self._transitions = walk_transition_points()
+        self._transitions = walk_transition_points(WALK_ORDER, self.feet_xy_m)
         self._transition_list = self._transitions.tolist()
         self._offsets = self.current.offsets.tolist()
         self.backward = False
@@ -126,6 +132,7 @@ class GaitScheduler:
         self.com_shift = 0.5
 
     def period_s(self) -> float:
+        """The cycle period [s] of the current gait."""
         return self.walk_period_s if self.current.name == "walk" else self.trot_period_s
 
     def request(self, gait: str, backward: bool = False) -> None:
@@ -136,6 +143,7 @@ class GaitScheduler:
         self._requested_backward = backward
 
     def reset(self) -> None:
+        """Back to standing at phase 0."""
         self.current, self.requested, self.phase = pattern("stand"), "stand", 0.0
         self._offsets = self.current.offsets.tolist()
         self._lead_in_s = self._ramp_s = 0.0
@@ -146,7 +154,8 @@ class GaitScheduler:
         self.backward = self._requested_backward
         self.current = pattern(gait, self.backward)
         self._offsets = self.current.offsets.tolist()
-        self._transitions = walk_transition_points(WALK_ORDER_BACKWARD if self.backward else WALK_ORDER)
+        self._transitions = walk_transition_points(WALK_ORDER_BACKWARD if self.backward else WALK_ORDER,
+                                                   self.feet_xy_m)
         self._transition_list = self._transitions.tolist()
         self.phase = 0.0
         if gait == "walk":
@@ -181,7 +190,8 @@ class GaitScheduler:
             slot = int(self.phase * 4) % 4
             u = smoothstep(self.phase * 4 - slot)
             (sx, sy), (ex, ey) = self._transition_list[slot], self._transition_list[(slot + 1) % 4]
-            self._offset = np.array([self.com_shift * ((1 - u) * sx + u * ex), self.com_shift * ((1 - u) * sy + u * ey)])
+            self._offset = np.array([self.com_shift * ((1 - u) * sx + u * ex),
+                                     self.com_shift * ((1 - u) * sy + u * ey)])
         elif self._ramp_s > 0:
             self._ramp_s = max(self._ramp_s - dt_s, 0.0)
             self._offset = (1 - smoothstep(1 - self._ramp_s / self._ramp_total_s)) * self._offset_from

@@ -17,7 +17,9 @@ sign near standstill. Swing legs:
 joint targets from the swing trajectory, tracked by the motor's PD. Every leg
 also gets its own gravity torque. The feed-forward torque is clipped to the
 actuator limit; the torque each joint would need is returned so saturation
-can be counted. Compiled (runs every tick).
+can be counted. The robot's figures (`geometry`, `links`, `nominal_feet_xy_m`,
+`foot_radius_m`) are those of its model, a1studio.control.model_facts.RobotFacts.
+Compiled (runs every tick).
 """
 
 from __future__ import annotations
@@ -25,7 +27,6 @@ from __future__ import annotations
 import math
 
 from a1studio.control.jit import njit
-from a1studio.control.kinematics import FOOT_RADIUS_M
 from a1studio.control.leg_gravity import leg_gravity_compensation
 from a1studio.control.rotation import cross3
 from a1studio.control.swing import solve3, swing_joints
@@ -37,15 +38,13 @@ def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, 
                   ground_plane, base_xy_m, yaw_rad, vel_xy_desired, wz_radps, reference_twist, com_body_m, raibert_k_s,
                   swing_height_m, swing_duration_s, stance_duration_s, swing_kp, swing_kd, stance_kd,
                   joint_damping, joint_friction_nm, friction_speed_radps, foot_anchor_m, foot_sink_rate_mps,
-                  q_des, dq_des, kp, kd,
-                  tau_ff, footholds_m):
+                  geometry, links, nominal_feet_xy_m, foot_radius_m, q_des, dq_des, kp, kd, tau_ff, footholds_m):
     """Fill q_des, dq_des, kp, kd, tau_ff (12,) and footholds_m (4, 3: the contact point where each foot is
     pinned, or where a swing foot will touch down; odometry frame) in place; return (requested torque (12,),
     saturated joints). joint_damping (12,) [N m s/rad] and joint_friction_nm (12,) are the joints' own losses;
-    reference_twist (6,) the trunk's reference [v; omega] (world, see the module docstring)."""
-    foot_radius_m = FOOT_RADIUS_M
+    reference_twist (12,) the trunk's reference and desired [v; omega] (world, see the module docstring)."""
     gravity_body = rot[2] * -9.81  # R^T (0, 0, -g)
-    tau_ff[:] = leg_gravity_compensation(q, gravity_body)
+    tau_ff[:] = leg_gravity_compensation(q, gravity_body, geometry, links)
     q_des[:] = q
     dq_des[:] = 0.0
     kp[:] = 0.0
@@ -68,10 +67,10 @@ def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, 
                                   + joint_friction_nm[j + i] * math.tanh(speed[i] / friction_speed_radps))
             footholds_m[leg] = foot_anchor_m[leg]
         else:
-            q_leg, dq_leg, footholds_m[leg] = swing_joints(leg, swing_progress[leg], swing_start[leg], base_xy_m, yaw_rad,
-                                         vel_xy_desired, wz_radps, com_body_m, raibert_k_s, swing_height_m,
+            q_leg, dq_leg, footholds_m[leg] = swing_joints(leg, swing_progress[leg], swing_start[leg], base_xy_m,
+                                         yaw_rad, vel_xy_desired, wz_radps, com_body_m, raibert_k_s, swing_height_m,
                                          swing_duration_s, stance_duration_s, ground_plane, pos_m, vel_mps, rot,
-                                         jacobians[leg], gyro)
+                                         jacobians[leg], gyro, geometry, nominal_feet_xy_m, foot_radius_m)
             footholds_m[leg, 2] -= foot_radius_m  # the contact point, as for stance feet
             q_des[j: j + 3] = q_leg
             dq_des[j: j + 3] = dq_leg

@@ -130,14 +130,16 @@ def reference_model_p(config: ControllerConfig, dt_s: float = NOMINAL_DT_S) -> d
                              f"(K_P {kp.tolist()}, K_D {kd.tolist()})") from None
         radius = adaptation_spectral_radius(kp, kd, config.l1.gamma, p, dt_s)
         if radius >= 1.0:
-            raise ValueError(f"gains {label}: the adaptation loop would be unstable at {1e3 * dt_s:g} ms "
-                             f"(spectral radius {radius:.3f} >= 1); lower l1.gamma_* or l1.q_scale/q_position")
+            raise ValueError(f"gains {label}: the adaptation loop would diverge at a {1e3 * dt_s:g} ms tick "
+                             f"(spectral radius {radius:.4f} >= 1): lower Gamma, l1.q_scale or l1.q_position")
         p_by_gait[gait] = p
     return p_by_gait
 
 
 @dataclass
 class L1State:
+    """The L1 internals of one tick: predictor eta_hat, estimates alpha_hat, beta_hat, theta_hat, the filter state,
+    eta_tilde, u2, u1_hat and the reference QP's forces."""
     eta_hat: np.ndarray = field(default_factory=lambda: np.zeros(12))
     alpha_hat: np.ndarray = field(default_factory=lambda: np.zeros(6))
     beta_hat: np.ndarray = field(default_factory=lambda: np.zeros(6))
@@ -153,37 +155,56 @@ class L1State:
 class L1Adaptation:
     """The state predictor, adaptation law and filter of the L1 controller."""
 
+    p: np.ndarray  # the Lyapunov P (12x12) of the current gains
+
     def __init__(self, config: ControllerConfig):
         self.state = L1State()
         self.reference_qp = BalanceQP()
         self._gains_key: tuple | None = None
         self._filter_key: tuple | None = None
+        self._p_by_gait: dict[str, np.ndarray] = {}
+        self.dt_s = NOMINAL_DT_S  # the control period of the latest tick [s]
         self.configure(config)
 
-    def configure(self, config: ControllerConfig, dt_s: float = NOMINAL_DT_S) -> None:
-        """Take a new configuration, or raise ValueError and keep the old one (all or nothing)."""
+    def configure(self, config: ControllerConfig) -> None:
+        """Take a new configuration, all or nothing.
+
+        P and H^T P of each gain set (pd.*, and the trot's) and the filter are
+        computed and checked first (P positive definite, the discrete adaptation
+        loop stable at the control period of the latest tick, 1 ms before the
+        first: `reference_model_p`); only when every check passes is anything
+        stored. Raises ValueError, naming the gain set and the cause, and keeps
+        the old configuration otherwise.
+        """
         key = (tuple(config.kp), tuple(config.kd), tuple(config.kp_trot), tuple(config.kd_trot),
-               config.l1.q_scale, config.l1.q_position, tuple(config.l1.gamma), dt_s)
-        if key != self._gains_key:
-            p_by_gait = reference_model_p(config, dt_s)  # raises before anything changes
-            self._p_by_gait = p_by_gait
-            self._pt_h_by_gait = {gait: np.ascontiguousarray(p[:, 6:].T)  # H^T P (6x12)
-                                  for gait, p in p_by_gait.items()}
-            self._gains_key = key
+               config.l1.q_scale, config.l1.q_position, tuple(config.l1.gamma), self.dt_s)
+        p_by_gait = self._p_by_gait if key == self._gains_key else reference_model_p(config, self.dt_s)
+        filter_key = (config.l1.omega_n_radps, config.l1.zeta, self.dt_s)
+        ad, bd = lowpass_zoh(*filter_key)
         self.config = config
-        self.p = self._p_by_gait["walk"]
+        self._p_by_gait, self._gains_key = p_by_gait, key
+        self._pt_h_by_gait = {gait: np.ascontiguousarray(p[:, 6:].T) for gait, p in p_by_gait.items()}  # H^T P
+        self.p = p_by_gait["walk"]
+        self._ad, self._bd, self._filter_key = ad, bd, filter_key
 
     def _filter(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
         key = (self.config.l1.omega_n_radps, self.config.l1.zeta, dt_s)
         if key != self._filter_key:
             self._ad, self._bd = lowpass_zoh(*key)
             self._filter_key = key
+            self.dt_s = dt_s
         return self._ad, self._bd
 
     def reseed(self, eta: np.ndarray) -> None:
-        """Start the predictor at the measured state (on switching adaptive on)."""
-        self.state.eta_hat = np.array(eta, dtype=float)
-        self.reference_qp.reset()
+        """Start the adaptation afresh when the adaptive controller is switched on.
+
+        theta_hat = 0 (alpha_hat, beta_hat and the filter at rest) and the
+        predictor at the measured eta, so u2 grows from zero through C(s).
+        Estimates left from an earlier adaptive spell are dropped, never
+        applied: they describe the robot as it was then, and applying them at
+        once would be a step in u2.
+        """
+        self.reset(eta)
 
     def reset(self, eta: np.ndarray | None = None) -> None:
         """Forget the adaptation: theta_hat = 0, filter at rest, predictor at eta."""

@@ -1,6 +1,6 @@
 """`a1studio bridge`, `status`, `estop` and `arm`: the zenoh link from the command line.
 
-    a1studio bridge --sim [--listen tcp/127.0.0.1:7447] [--robot-id a1] [--terrain flat|slope]
+    a1studio bridge --sim [--listen tcp/127.0.0.1:7447] [--robot-id a1] [--terrain flat|slope] [--model PATH]
     a1studio bridge --hardware [--live] ...
     a1studio status --connect tcp/127.0.0.1:7447 [--robot-id a1] [--json]
     a1studio estop  --connect tcp/127.0.0.1:7447 [--robot-id a1]
@@ -25,7 +25,8 @@ import zenoh
 from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.safety import SafetyConfig
-from a1studio.sim.mujoco_robot import TERRAINS
+from a1studio.sim.model_flag import add_model_flag
+from a1studio.sim.model_loader import TERRAINS
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
@@ -47,12 +48,14 @@ def _link_config(args: argparse.Namespace) -> LinkConfig:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `bridge`, `status`, `estop`, `arm` and `router` to the command line."""
     b = subparsers.add_parser("bridge", help="serve a simulated or real A1 over zenoh, with the safety gate")
     target = b.add_mutually_exclusive_group(required=True)
     target.add_argument("--sim", action="store_true", help="a MuJoCo A1 at 1 kHz, paced to real time")
     target.add_argument("--hardware", action="store_true", help="the real A1 over unitree_legged_sdk")
     b.add_argument("--live", action="store_true", help="with --hardware: really send torques (default: dry run)")
     b.add_argument("--terrain", choices=tuple(TERRAINS), default="flat", help="with --sim")
+    add_model_flag(b, "; with --sim")
     b.add_argument("--seed", type=int, default=0, help="with --sim: sensor noise seed")
     b.add_argument("--state-hz", type=float, default=500.0,
                    help="state publish (= control) rate [Hz]: 500 (default) or 1000; physics runs at 1 kHz")
@@ -115,17 +118,21 @@ def _fail(command: str, message: str, code: int = 2) -> int:
 
 
 def run_bridge(args: argparse.Namespace) -> int:
-    from a1studio.link.bridge import Bridge, BridgeConfig, SimPlant
+    """`a1studio bridge`: serve a simulated or real A1 until SIGINT / SIGTERM."""
+    from a1studio.link.bridge import Bridge, BridgeConfig, Plant, SimPlant
     from a1studio.sim.mujoco_robot import SimConfig
 
     try:
         config = BridgeConfig(robot_id=args.robot_id, link=_link_config(args), state_hz=args.state_hz, pace=args.pace,
                               safety=SafetyConfig(stale_ms=args.stale_ms, passive_after_ms=args.passive_after_ms))
+        plant: Plant
         if args.sim:
             if args.live:
                 raise ValueError("--live: only with --hardware")
-            plant = SimPlant(SimConfig(terrain=args.terrain, seed=args.seed))
+            plant = SimPlant(SimConfig(terrain=args.terrain, seed=args.seed, model_path=args.model))
         else:
+            if args.model:
+                raise ValueError("--model: only with --sim (the real A1 is what it is)")
             from a1studio.link.hardware import HardwarePlant
 
             plant = HardwarePlant.open(live=args.live)
@@ -181,6 +188,7 @@ def _wait_status(session: zenoh.Session, robot_id: str, timeout_s: float, want=l
 
 
 def run_status(args: argparse.Namespace) -> int:
+    """`a1studio status`: print one status of a bridge."""
     try:
         session = _session(args)
     except ValueError as err:
@@ -202,6 +210,7 @@ def run_status(args: argparse.Namespace) -> int:
 
 
 def run_estop(args: argparse.Namespace) -> int:
+    """`a1studio estop`: latch a bridge's e-stop, re-sent until the bridge confirms it."""
     try:
         session = _session(args)
     except ValueError as err:
@@ -223,6 +232,7 @@ def run_estop(args: argparse.Namespace) -> int:
 
 
 def run_arm(args: argparse.Namespace) -> int:
+    """`a1studio arm`: arm (or `--disarm`) a bridge."""
     try:
         session = _session(args)
     except ValueError as err:

@@ -10,45 +10,30 @@ pushes, and ground truth (`true_pose`) for measuring errors.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from a1studio.robot import JOINT_NAMES, LEG_NAMES, JointCommand, RobotState, motor_torque
-from a1studio.sim.payload import Payload, PayloadSlot
-from a1studio.sim.push import PUSH_POINTS, Push, wrench_at_com
+from a1studio.sim.model_loader import load_scene
+from a1studio.sim.payload import PayloadSlot
+from a1studio.sim.push import wrench_at_com
+from a1studio.sim_extras import PUSH_POINTS, Payload, Push, TruePose
 
-MODELS_DIR = Path(__file__).resolve().parent.parent.parent / "models"
-TERRAINS = {"flat": "scene_flat.xml", "slope": "scene_slope.xml"}
 _DOWN = np.array([0.0, 0.0, -1.0])
 _TERRAIN_GROUP = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
 
 
-def scene_path(terrain: str) -> Path:
-    if terrain not in TERRAINS:
-        raise ValueError(f"unknown terrain {terrain!r} (choose from {', '.join(TERRAINS)})")
-    return MODELS_DIR / TERRAINS[terrain]
-
-
 @dataclass(frozen=True)
 class SimConfig:
+    """The simulation: terrain, sensor-noise seed and noise levels (gyro [rad/s], accelerometer [m/s^2], encoders
+    [rad])."""
     terrain: str = "flat"
     seed: int = 0
+    model_path: str | None = None  # an A1 MJCF (a1studio.sim.model_loader); None: models/a1.xml
     gyro_noise_radps: float = 0.002  # std of white noise on each gyro axis
     acc_noise_mps2: float = 0.02
     encoder_noise_rad: float = 0.0
-
-
-@dataclass(frozen=True)
-class TruePose:
-    """Ground truth of the trunk frame, world: position [m], quaternion wxyz,
-    linear velocity [m/s], angular velocity [rad/s]."""
-
-    pos_m: np.ndarray
-    quat_wxyz: np.ndarray
-    linvel_mps: np.ndarray
-    angvel_radps: np.ndarray
 
 
 class MujocoRobot:
@@ -58,13 +43,16 @@ class MujocoRobot:
 
     def __init__(self, config: SimConfig = SimConfig()):
         self.config = config
-        self.model = mujoco.MjModel.from_xml_path(str(scene_path(config.terrain)))
+        loaded = load_scene(config.model_path, config.terrain)
+        self.model = loaded.model
+        self.facts = loaded.facts  # what the robot is, for the controller that drives it
         self.data = mujoco.MjData(self.model)
         self.dt_s = float(self.model.opt.timestep)
         self.payload = PayloadSlot(self.model)
         self.trunk_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
         self._push_sites = {
-            point: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "imu" if point == "center" else f"push_{point}")
+            point: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE,
+                                     "imu" if point == "center" else f"push_{point}")
             for point in PUSH_POINTS
         }
         self._sensor = {name: self._sensor_slice(name) for name in ("imu_quat", "imu_gyro", "imu_acc")}
@@ -80,6 +68,7 @@ class MujocoRobot:
 
     # -- the robot interface -------------------------------------------------
     def reset(self, keyframe: str = "stand") -> RobotState:
+        """Back to the keyframe (standing), clock at zero, no pushes, the payload kept."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(keyframe).id)
         self.payload.apply(self.data, self.payload.current)
         mujoco.mj_forward(self.model, self.data)
@@ -90,6 +79,7 @@ class MujocoRobot:
         return self.read_state()
 
     def read_state(self) -> RobotState:
+        """The sensors now (see module docstring), with their noise."""
         d, c = self.data, self.config
         sd = d.sensordata
         gyro = sd[self._sensor["imu_gyro"]] + c.gyro_noise_radps * self.rng.standard_normal(3)
@@ -110,11 +100,13 @@ class MujocoRobot:
         )
 
     def exchange(self, cmd: JointCommand) -> RobotState:
+        """Apply `cmd` through the motor law, advance one tick and return the new state."""
         self.command = cmd
         self.step_physics()
         return self.read_state()
 
     def step_physics(self) -> None:
+        """One physics tick under the latest command and the active pushes."""
         d = self.data
         d.ctrl[:] = motor_torque(self.command, d.qpos[7:19], d.qvel[6:18])
         self._apply_pushes(float(d.time))
@@ -124,11 +116,18 @@ class MujocoRobot:
     def close(self) -> None:
         """Nothing to release: the model and data go with the object."""
 
+    @property
+    def sim_extras(self) -> MujocoRobot:
+        """This robot is a simulation: it offers the `SimExtras` itself."""
+        return self
+
     # -- sim-only extras -------------------------------------------------------
     def set_payload(self, payload: Payload) -> None:
+        """Put `payload` on the trunk (see `sim.payload.PayloadSlot.apply`)."""
         self.payload.apply(self.data, payload)
 
     def add_push(self, push: Push) -> None:
+        """Schedule `push` (its window in simulation time); raises ValueError for an unknown point."""
         if push.point not in self._push_sites:
             raise ValueError(f"unknown push point {push.point!r} (choose from {', '.join(PUSH_POINTS)})")
         self.pushes.append(push)
@@ -149,6 +148,7 @@ class MujocoRobot:
         return float(point_m[2] - distance) if distance >= 0 else 0.0
 
     def true_pose(self) -> TruePose:
+        """The trunk's true pose and velocity now (angular velocity in the world frame)."""
         d = self.data
         return TruePose(d.qpos[0:3].copy(), d.qpos[3:7].copy(), d.qvel[0:3].copy(),
                         d.xmat[self.trunk_id].reshape(3, 3) @ d.qvel[3:6])

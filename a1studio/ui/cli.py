@@ -4,22 +4,24 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import copy
 import sys
 import threading
-from typing import Iterator
-
-import mujoco
+from collections.abc import Iterator
 
 from a1studio.params import ParamError, ParamStore, load_preset
 from a1studio.robot import RobotBackend
 from a1studio.scenario_cli import add_robot_flags, finite_float
 from a1studio.scenarios import warm_up
 from a1studio.session import SPEED_MAX, SPEED_MIN, Session, SessionConfig
-from a1studio.sim.mujoco_robot import TERRAINS, MujocoRobot, SimConfig, scene_path
+from a1studio.sim.model_flag import add_model_flag
+from a1studio.sim.model_loader import TERRAINS, load_scene, robot_facts
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from a1studio.ui.app import Studio, StudioConfig
 
 
 def port_number(text: str) -> int:
+    """argparse type: a TCP port 1..65535."""
     try:
         port = int(text)
     except ValueError:
@@ -30,6 +32,7 @@ def port_number(text: str) -> int:
 
 
 def speed_factor(text: str) -> float:
+    """argparse type: a simulation speed factor within the session's range."""
     speed = finite_float(text)
     if not SPEED_MIN <= speed <= SPEED_MAX:
         raise argparse.ArgumentTypeError(f"expected {SPEED_MIN:g} to {SPEED_MAX:g}, got {speed:g}")
@@ -37,10 +40,12 @@ def speed_factor(text: str) -> float:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `a1studio serve` to the command line."""
     p = subparsers.add_parser("serve", help="start the browser studio")
     p.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1)")
     p.add_argument("--port", type=port_number, default=8080, help="port; a taken port moves on to the next")
     p.add_argument("--terrain", choices=tuple(TERRAINS), default="flat")
+    add_model_flag(p, "; with --robot zenoh, what the controller drives and the page draws")
     p.add_argument("--preset", default="iros2021", help="preset name in presets/ or a path to a .toml file")
     p.add_argument("--speed", type=speed_factor, default=1.0, help="simulated seconds per second, 0.25 to 4")
     p.add_argument("--seed", type=int, default=0)
@@ -50,6 +55,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 @contextlib.contextmanager
 def open_robot(args: argparse.Namespace) -> Iterator[RobotBackend]:
+    """The robot the flags name: the embedded simulation or a bridge over zenoh (never armed here)."""
     if args.robot == "zenoh":
         from a1studio.link.client import open_zenoh_robot
 
@@ -58,34 +64,48 @@ def open_robot(args: argparse.Namespace) -> Iterator[RobotBackend]:
                               mode=args.zenoh_mode) as robot:
             yield robot
     else:
-        robot = MujocoRobot(SimConfig(terrain=args.terrain, seed=args.seed))
+        sim_robot = MujocoRobot(SimConfig(terrain=args.terrain, seed=args.seed, model_path=args.model))
         try:
-            yield robot
+            yield sim_robot
         finally:
-            robot.close()
+            sim_robot.close()
 
 
 def scene_terrain(args: argparse.Namespace, robot: RobotBackend) -> str:
     """The terrain to draw: the sim bridge's own (from its `info`), flat for a real robot."""
-    if args.robot != "zenoh":
-        return args.terrain
-    return str(robot.info.get("terrain", "flat"))  # type: ignore[attr-defined]
+    from a1studio.link.client import ZenohRobot
+
+    if not isinstance(robot, ZenohRobot):
+        return str(args.terrain)
+    return str(robot.info.get("terrain", "flat"))
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run `a1studio serve` until Ctrl-C."""
     try:
         preset_values = load_preset(args.preset)
     except ParamError as err:
         sys.stderr.write(f"a1studio serve: --preset: {err}\n")
         return 2
+    try:
+        robot_facts(args.model)  # a file that is no A1 fails now, before the warm-up
+    except ValueError as err:
+        sys.stderr.write(f"a1studio serve: --model: {err}\n")
+        return 2
     sys.stderr.write("a1studio serve: preparing the 1 kHz control path (a first run compiles it, ~20 s)\n")
     warm_up()
     try:
         with open_robot(args) as robot:
-            session = Session(robot, ParamStore(preset_values), SessionConfig(speed=args.speed))
-            model = mujoco.MjModel.from_xml_path(str(scene_path(scene_terrain(args, robot))))
+            # The page draws the robot from its own copy of the model; the facts tell the controller what it drives.
+            if isinstance(robot, MujocoRobot):
+                model, facts = copy.deepcopy(robot.model), robot.facts
+            else:
+                scene = load_scene(args.model, scene_terrain(args, robot))
+                model, facts = scene.model, scene.facts
+            start_values = facts.nominal_values() | preset_values
+            session = Session(robot, ParamStore(start_values), SessionConfig(speed=args.speed), facts)
             studio = Studio(session, model, StudioConfig(host=args.host, port=args.port, preset=args.preset),
-                            preset_values)
+                            start_values)
             session.start()
             try:
                 print(f"A1 Studio on {studio.url}  (robot: {robot.kind}; Ctrl-C to stop)", flush=True)

@@ -32,9 +32,10 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from a1studio.params import ParamError, SPECS
+from a1studio.params import SPECS, ParamError
+from a1studio.resources import data_dir
 
-PANELS_DIR = Path(__file__).resolve().parent.parent.parent / "web_panels"
+PANELS_DIR = data_dir("a1studio.web_panels")
 WIDGETS_BY_KIND = {
     "float": ("slider", "number"),
     "bool": ("checkbox",),
@@ -48,6 +49,7 @@ CAPABILITIES = {
 
 @dataclass(frozen=True)
 class ParamEntry:
+    """A registry parameter shown with a widget (slider, number, checkbox, dropdown, buttons)."""
     name: str
     widget: str
     requires: frozenset[str] = frozenset()
@@ -55,18 +57,21 @@ class ParamEntry:
 
 @dataclass(frozen=True)
 class ActionEntry:
+    """A button that runs one of `ui.actions.ACTIONS`."""
     action: str
     requires: frozenset[str] = frozenset()
 
 
 @dataclass(frozen=True)
 class BlockEntry:
+    """A block built in code (status, plots, joystick, ...)."""
     block: str
     requires: frozenset[str] = frozenset()
 
 
 @dataclass(frozen=True)
 class FolderEntry:
+    """A sub-folder of parameters."""
     title: str
     params: tuple[ParamEntry, ...]
     expanded: bool = False
@@ -78,6 +83,7 @@ Entry = ParamEntry | ActionEntry | BlockEntry | FolderEntry
 
 @dataclass(frozen=True)
 class PanelSpec:
+    """One panel of the page: title, order, what the robot must offer (`requires`), entries and extra tables."""
     title: str
     order: float
     expanded: bool
@@ -128,6 +134,7 @@ def _entry(table: dict, where: str, actions: set[str], blocks: set[str]) -> Entr
 
 
 def parse_panel(text: str, source: str, actions: set[str], blocks: set[str]) -> PanelSpec:
+    """Parse one panel spec (TOML text); raises ParamError naming `source` and the bad entry."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:

@@ -1,0 +1,71 @@
+"""The session's handling of a simulated robot's extras: the payload it carries, the pushes, the reset.
+
+Only the control loop thread calls these (the session posts them as actions).
+A robot without `sim_extras` (a real A1) refuses each with a clear error.
+"""
+
+from __future__ import annotations
+
+import collections
+
+from a1studio.params import Value, spec
+from a1studio.robot import RobotState
+from a1studio.sim_extras import PUSH_DIRECTIONS, Payload, Push, SimExtras
+
+
+class SimControls:
+    """Payload on/off and its values, the push log, the reset; for `sim` (None: a real robot)."""
+
+    def __init__(self, sim: SimExtras | None, kind: str):
+        self.sim = sim
+        self.kind = kind
+        self.payload_on = True
+        self.payload_sent: Payload | None = None  # what the robot carries; None: unknown (send ours)
+        self.push_log: collections.deque[Push] = collections.deque(maxlen=20)
+
+    def require(self, what: str) -> SimExtras:
+        """The sim extras, or RuntimeError naming `what` needs them."""
+        if self.sim is None:
+            raise RuntimeError(f"{what} needs a simulated robot (this one is {self.kind!r})")
+        return self.sim
+
+    def sync_payload(self, values: dict[str, Value]) -> None:
+        """Put the payload of the `payload.*` values (or none, when off) on the robot if it differs."""
+        if self.sim is None:
+            return
+        wanted = Payload(float(values["payload.mass_kg"]) if self.payload_on else 0.0,
+                         (float(values["payload.offset_x_m"]), float(values["payload.offset_y_m"]),
+                          float(values["payload.offset_z_m"])))
+        if wanted != self.payload_sent:
+            self.sim.set_payload(wanted)
+            self.payload_sent = wanted
+
+    def push(self, push: Push) -> None:
+        """Apply `push` and log it."""
+        self.require("push").add_push(push)
+        self.push_log.append(push)
+
+    def reset(self, values: dict[str, Value]) -> RobotState:
+        """Reset the simulation (clock at zero, pushes gone) and put the payload back."""
+        state = self.require("reset").reset()
+        self.push_log.clear()
+        self.payload_sent = None  # a sim bridge drops the payload on reset: put ours back
+        self.sync_payload(values)
+        return state
+
+    @property
+    def payload(self) -> Payload:
+        """The payload on the robot (none when unknown)."""
+        return self.payload_sent or Payload()
+
+
+def push_settings(values: dict[str, Value], direction: str | None = None, force_n: float | None = None,
+                  duration_s: float | None = None, point: str | None = None
+                  ) -> tuple[tuple[float, float, float], float, str]:
+    """(force vector [N, world], duration [s], point) of a push; what is left out comes from the
+    `push.*` values. Raises ParamError for a bad direction, point, force or duration."""
+    unit = PUSH_DIRECTIONS[str(spec("push.direction").check(direction or values["push.direction"]))]
+    point = str(spec("push.point").check(point or values["push.point"]))
+    force = float(spec("push.force_n").check(values["push.force_n"] if force_n is None else force_n))
+    duration = float(spec("push.duration_s").check(values["push.duration_s"] if duration_s is None else duration_s))
+    return (force * unit[0], force * unit[1], force * unit[2]), duration, point
