@@ -205,8 +205,7 @@ class Controller:
         self._was_contact = contact
         vel_xy_desired = desired.base_vel_mps[:2]
         kp, kd = cfg.pd_gains(gait.gait)
-        desired_twist = np.concatenate([desired.vel_mps, desired.omega_radps])
-        reference_twist = np.concatenate([desired_twist - kp / kd * eta[:6], desired_twist])
+        reference_twist = np.concatenate([desired.vel_mps, desired.omega_radps]) - kp / kd * eta[:6]
         out = JointCommand()
         requested, saturated = joint_targets(
             state.q_rad, state.dq_radps, state.gyro_radps, est.rot, est.jacobians, result.forces_n, contact,

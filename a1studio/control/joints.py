@@ -2,18 +2,20 @@
 
 Stance legs: tau = -J^T R^T F (F the ground's force on the foot, world frame;
 J the leg Jacobian in the trunk frame), q_des = q, no stiffness, plus what the
-joint's own damping b and dry friction f take away, b w + f tanh(w / v_f), so
-the ground receives the force the QP chose. w is the joint speed that the
-trunk's *reference* motion implies with the foot still (J w = -R^T v_r -
-omega_r,body x p), where the reference twist is the desired one plus the PD
-law's own correction, v_r = v_d - (K_P / K_D) e (per axis): it is zero only
-when the trunk is where it should be, so the friction cannot hold the trunk
-off target (a dead band of about a centimetre in height otherwise), and it
-does not feed back the measured speed: a wrong b or f biases the forces a
-little but never injects energy into the loop (feeding back the measured
-speed with b above the joint's true damping makes the stance legs negative
-dampers and the trunk's height loop unstable). v_f smooths the friction's
-sign near standstill. Swing legs:
+joint's own losses take away, so that the ground receives the force the QP
+chose: the viscous loss b dq at the measured joint speed, and the dry
+friction f tanh(w / v_f) at the joint speed w the trunk's *reference* motion
+implies with the foot still (J w = d_sink - R^T v_r - omega_r,body x p, the
+foot centre sinking into its rubber at d_sink; v_r = v_d - (K_P / K_D) e per
+axis, the PD law's own correction, zero only when the trunk is on target), so
+friction cannot hold the trunk off target (a dead band of about a centimetre
+in height otherwise) nor chatter at standstill. The viscous part is exact when
+b is the joint's true damping; it feeds the measured speed back, so a b above
+the true one makes the stance legs negative dampers: up to about 0.5 N m s/rad
+too much, the height loop's own damping (K_D,z m) absorbs it, far beyond it the
+trunk bounces away. Uncompensated damping of 0.5 N m s/rad or more tilts a trot
+by degrees (it opposes the periodic stance motion the trot relies on). v_f
+smooths the friction's sign near standstill. Swing legs:
 joint targets from the swing trajectory, tracked by the motor's PD. Every leg
 also gets its own gravity torque. The feed-forward torque is clipped to the
 actuator limit; the torque each joint would need is returned so saturation
@@ -42,7 +44,7 @@ def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, 
     """Fill q_des, dq_des, kp, kd, tau_ff (12,) and footholds_m (4, 3: the contact point where each foot is
     pinned, or where a swing foot will touch down; odometry frame) in place; return (requested torque (12,),
     saturated joints). joint_damping (12,) [N m s/rad] and joint_friction_nm (12,) are the joints' own losses;
-    reference_twist (12,) the trunk's reference and desired [v; omega] (world, see the module docstring)."""
+    reference_twist (6,) the trunk's reference [v; omega] (world, see the module docstring)."""
     gravity_body = rot[2] * -9.81  # R^T (0, 0, -g)
     tau_ff[:] = leg_gravity_compensation(q, gravity_body, geometry, links)
     q_des[:] = q
@@ -51,8 +53,6 @@ def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, 
     kd[:] = stance_kd
     vel_reference_body = rot.T @ reference_twist[:3]
     omega_reference_body = rot.T @ reference_twist[3:6]
-    vel_desired_body = rot.T @ reference_twist[6:9]
-    omega_desired_body = rot.T @ reference_twist[9:]
     for leg in range(4):
         j = 3 * leg
         if contact[leg]:
@@ -61,9 +61,8 @@ def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, 
             foot_b = rot.T @ (foot_anchor_m[leg] - pos_m)
             sinking_body = rot[2] * -foot_sink_rate_mps[leg]  # R^T (0, 0, -ds/dt): the foot centre goes down
             speed = solve3(jacobians[leg], sinking_body - vel_reference_body - cross3(omega_reference_body, foot_b))
-            speed_d = solve3(jacobians[leg], sinking_body - vel_desired_body - cross3(omega_desired_body, foot_b))
             for i in range(3):
-                tau_ff[j + i] += (joint_damping[j + i] * speed_d[i]
+                tau_ff[j + i] += (joint_damping[j + i] * dq[j + i]
                                   + joint_friction_nm[j + i] * math.tanh(speed[i] / friction_speed_radps))
             footholds_m[leg] = foot_anchor_m[leg]
         else:
