@@ -86,9 +86,9 @@ class Session:
         self.dt_s = float(robot.dt_s)
         self.messages = MessageLog()
         self.telemetry = Telemetry(int(config.telemetry_s / (self.dt_s * config.telemetry_every_ticks)) + 1)
-        self.sim_controls = SimControls(self.sim, robot.kind)
         self.clients = 0
         self._link = robot if isinstance(robot, LinkedRobot) else None
+        self.sim_controls = SimControls(self.sim, robot.kind, embedded=self._link is None)
         self.arming = ArmingControl(self._link, self.messages.add)
         self.link_error = ""  # the last robot I/O failure, "" once exchanges work again
         self.link_failures = 0
@@ -104,6 +104,7 @@ class Session:
         self._thread: threading.Thread | None = None
         self._rtf_samples: collections.deque[tuple[float, float]] = collections.deque(maxlen=12)
         self.sim_controls.sync_payload(self.live.applied)
+        self.sim_controls.sync_world(self.live.applied)
         self.frame = self._make_frame()
 
     # -- lifecycle ---------------------------------------------------------------
@@ -364,6 +365,8 @@ class Session:
         self.command = command_from(self.live.applied)
         if any(k.startswith("payload.") for k in changed):
             self.sim_controls.sync_payload(self.live.applied)
+        if any(k.startswith("sim.") for k in changed):
+            self.sim_controls.sync_world(self.live.applied)
 
     def _request_steps(self, ticks: int) -> None:
         self._steps_requested += max(int(ticks), 0)

@@ -1,7 +1,10 @@
-"""The session's handling of a simulated robot's extras: the payload it carries, the pushes, the reset.
+"""The session's handling of a simulated robot's extras: the payload it carries, the pushes, the reset,
+and the simulated world (the `sim.*` parameters) of an embedded simulation.
 
 Only the control loop thread calls these (the session posts them as actions).
-A robot without `sim_extras` (a real A1) refuses each with a clear error.
+A robot without `sim_extras` (a real A1) refuses each with a clear error. A
+sim bridge's world is its own (`a1studio bridge --sim --world ...`): the
+`sim.*` values reach only a simulation that runs in the studio.
 """
 
 from __future__ import annotations
@@ -10,17 +13,21 @@ import collections
 
 from a1studio.params import Value, spec
 from a1studio.robot import RobotState
+from a1studio.sim.world import WorldConfig
 from a1studio.sim_extras import PUSH_DIRECTIONS, Payload, Push, SimExtras
 
 
 class SimControls:
-    """Payload on/off and its values, the push log, the reset; for `sim` (None: a real robot)."""
+    """Payload on/off and its values, the push log, the reset, the world; for `sim` (None: a real robot),
+    `embedded` when the simulation runs in this process (not behind a bridge)."""
 
-    def __init__(self, sim: SimExtras | None, kind: str):
+    def __init__(self, sim: SimExtras | None, kind: str, embedded: bool = True):
         self.sim = sim
         self.kind = kind
+        self.embedded = embedded
         self.payload_on = True
         self.payload_sent: Payload | None = None  # what the robot carries; None: unknown (send ours)
+        self.world_sent: WorldConfig | None = None  # the world the embedded simulation runs; None: unknown
         self.push_log: collections.deque[Push] = collections.deque(maxlen=20)
 
     def require(self, what: str) -> SimExtras:
@@ -39,6 +46,16 @@ class SimControls:
         if wanted != self.payload_sent:
             self.sim.set_payload(wanted)
             self.payload_sent = wanted
+
+    def sync_world(self, values: dict[str, Value]) -> None:
+        """Put the world of the `sim.*` values into an embedded simulation if it differs; raises ParamError
+        for values that make no world (nothing changes then)."""
+        if self.sim is None or not self.embedded:
+            return
+        wanted = WorldConfig.from_values(values)
+        if wanted != self.world_sent:
+            self.sim.set_world(wanted)
+            self.world_sent = wanted
 
     def push(self, push: Push) -> None:
         """Apply `push` and log it."""

@@ -1,10 +1,12 @@
 """What only a simulated robot offers, asked one way: the `SimExtras` protocol and its value types.
 
 A backend that simulates the robot (in process, or a sim bridge over zenoh)
-exposes `sim_extras`: an object with the payload, pushes, ground truth and
-reset; a real robot's `sim_extras` is None. The value types (`Payload`,
-`Push`, `TruePose`) import no MuJoCo, so the robot side of the link and the
-tools built on it run where MuJoCo is not installed.
+exposes `sim_extras`: an object with the payload, pushes, ground truth,
+reset and world; a real robot's `sim_extras` is None. The value types
+(`Payload`, `Push`, `TruePose`) import no MuJoCo, so the robot side of the
+link and the tools built on it run where MuJoCo is not installed (the
+world, `a1studio.sim.world.WorldConfig`, is named here for type checking
+only).
 
 Units: kg, m, N, s; positions and forces in the world frame unless a name
 says trunk frame.
@@ -14,11 +16,14 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
 from a1studio.robot import RobotState
+
+if TYPE_CHECKING:
+    from a1studio.sim.world import WorldConfig
 
 PUSH_POINTS = ("center", "front", "back", "left", "right", "top")  # named sites on the trunk
 PUSH_DIRECTIONS = {  # unit vectors, world frame
@@ -106,7 +111,7 @@ class TruePose:
 
 @runtime_checkable
 class SimExtras(Protocol):
-    """The simulation-only side of a robot backend (payload, pushes, truth, reset)."""
+    """The simulation-only side of a robot backend (payload, pushes, truth, reset, world)."""
 
     def set_payload(self, payload: Payload) -> None:
         """Put `payload` on the trunk (replacing the one there); the controller is not told."""
@@ -126,4 +131,10 @@ class SimExtras(Protocol):
 
     def reset(self) -> RobotState:
         """Back to the standing start, clock at zero, no pushes; returns the new state."""
+        ...
+
+    def set_world(self, world: WorldConfig) -> None:
+        """Make the simulation live in `world` (joints, feet, latency, sensors, trunk mass, bumps) from the next
+        tick; the controller is not told. Raises RuntimeError where the world is fixed elsewhere (a sim bridge's
+        is set where it runs)."""
         ...

@@ -10,6 +10,7 @@ from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot
 from a1studio.params import load_preset
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+from a1studio.sim.world import WorldConfig, load_world
 from a1studio.sim_extras import Payload
 
 
@@ -19,7 +20,8 @@ from a1studio.sim_extras import Payload
     ("trot", 0.3, 0.0, 0.2, 0.03, 0.25),  # two feet down and foot impacts: the velocity filter lags, odometry drifts
 ])
 def test_the_estimate_follows_the_true_trunk(gait, vx, payload_kg, velocity_mps, height_m, drift_m):
-    robot = MujocoRobot(SimConfig(acc_noise_mps2=0.3, gyro_noise_radps=0.01))  # noisier than the default sensors
+    noisier = {"sim.acc_noise_mps2": 0.3, "sim.gyro_noise_radps": 0.01}  # than the ideal world's sensors
+    robot = MujocoRobot(SimConfig(world=WorldConfig.from_values(load_world("ideal") | noisier)))
     robot.set_payload(Payload(payload_kg))
     controller = Controller(ControllerConfig.from_values(load_preset("iros2021")))
     command = Command(vx_mps=vx, gait=gait)

@@ -35,7 +35,8 @@ def test_the_wheel_installs_into_a_fresh_venv_and_runs_outside_the_checkout(tmp_
     elsewhere.mkdir()
     where = _run([str(venv / "bin" / "python"), "-c", "import a1studio; print(a1studio.__file__)"], elsewhere)
     assert str(venv) in where.stdout and str(ROOT) not in where.stdout, where.stdout  # not the checkout
-    scenario = _run([str(venv / "bin" / "a1studio"), "scenario", "--duration", "1", "--json"], elsewhere)
+    scenario = _run([str(venv / "bin" / "a1studio"), "scenario", "--duration", "1", "--world", "realistic", "--json"],
+                    elsewhere)  # the world files come with the package too
     assert scenario.returncode == 0, scenario.stderr
     result = json.loads(scenario.stdout)
     assert result["fell"] is False and result["simulated_s"] == 1.0

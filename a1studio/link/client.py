@@ -21,7 +21,7 @@ import threading
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 import zenoh
@@ -30,6 +30,9 @@ from a1studio.link import protocol as p
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.robot import JointCommand, RobotState, RobotUnavailable
 from a1studio.sim_extras import Payload, Push, TruePose
+
+if TYPE_CHECKING:
+    from a1studio.sim.world import WorldConfig
 
 STALE_AFTER_S = 0.1
 LOST_AFTER_S = 1.0
@@ -276,6 +279,11 @@ class ZenohRobot:
         """Schedule `push` in the bridge's simulation time (sim bridge only)."""
         self._sim("push", {"force_n": list(push.force_n), "start_s": push.start_s, "duration_s": push.duration_s,
                            "point": push.point, "wave_hz": push.wave_hz})
+
+    def set_world(self, world: WorldConfig) -> None:
+        """Refused: a sim bridge's world is set where it runs (`a1studio bridge --sim --world ...`)."""
+        raise RuntimeError("set_world: a sim bridge's world is its own; start it with a1studio bridge --sim "
+                           "--world NAME|PATH")
 
     def true_pose(self) -> TruePose:
         """The latest ground truth the sim bridge published."""

@@ -59,7 +59,8 @@ log = logging.getLogger(__name__)
 
 MODELS_DIR = data_dir("a1studio.models")
 DEFAULT_MODEL = MODELS_DIR / "a1.xml"
-TERRAINS = {"flat": "scene_flat.xml", "slope": "scene_slope.xml"}
+TERRAINS = {"flat": "scene_flat.xml", "slope": "scene_slope.xml", "rough": "scene_rough.xml"}
+FLOOR_TERRAINS = ("flat", "rough")  # heights are measured from the floor (z = 0), not the bump below
 TIMESTEP_S = 0.001  # one physics step per control tick
 FOOT_SITE_MARGIN_M = 0.005  # the touch zone reaches this far beyond the foot sphere
 FOOT_SITE_TOLERANCE_M = 0.001
@@ -68,7 +69,7 @@ PUSH_FACES = ("front", "back", "left", "right", "top")
 
 
 def scene_path(terrain: str) -> Path:
-    """The scene file of `terrain` (flat, slope); raises ValueError for another name."""
+    """The scene file of `terrain` (flat, slope, rough); raises ValueError for another name."""
     if terrain not in TERRAINS:
         raise ValueError(f"unknown terrain {terrain!r} (choose from {', '.join(TERRAINS)})")
     return MODELS_DIR / TERRAINS[terrain]

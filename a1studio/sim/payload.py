@@ -15,6 +15,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from a1studio.sim.world import recompute_constants
 from a1studio.sim_extras import EMPTY_MASS_KG, Payload
 
 
@@ -46,9 +47,5 @@ class PayloadSlot:
         m.geom_size[self.geom_id] = np.asarray(payload.size_m) / 2
         self._rgba[3] = 1.0 if payload.mass_kg > 0 else 0.0
         m.geom_rgba[self.geom_id] = self._rgba
-        # mj_setConst works from qpos0 and leaves MjData there: keep the live state.
-        saved = (data.time, data.qpos.copy(), data.qvel.copy(), data.act.copy(), data.ctrl.copy())
-        mujoco.mj_setConst(m, data)
-        data.time, data.qpos[:], data.qvel[:], data.act[:], data.ctrl[:] = saved
-        mujoco.mj_forward(m, data)
+        recompute_constants(m, data)
         self.current = payload
