@@ -214,14 +214,16 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
         ParamSpec("swing.stance_kd_nms_per_rad", 0.0, "N m s/rad", 0.0, 5.0, "Stance K_d",
                   "Joint damping added on stance legs.", step=0.1),
         # Calibration of the robot: what its owner measured (defaults: the realistic world's A1).
-        ParamSpec("estimator.foot_stiffness_n_per_m", 3000.0, "N/m", 0.0, 1e6, "Foot stiffness",
-                  "How hard the rubber feet are: a foot pressing with F sinks F / k (0: rigid feet). The "
-                  "estimator takes the height from the contact point, not from the foot sphere.", step=100.0),
-        ParamSpec("estimator.foot_damping_nspm", 193.0, "N s/m", 0.0, 1e4, "Foot damping",
-                  "The rubber's damping: F = k s + c ds/dt (193 N s/m: a 12.45 kg A1 critically damped on four "
-                  "3000 N/m feet).", step=1.0),
+        ParamSpec("estimator.foot_stiffness_n_per_m", 1500.0, "N/m", 0.0, 1e6, "Foot stiffness",
+                  "How hard the fresh rubber of the feet is (0: rigid feet); the estimator takes the height from "
+                  "the contact point, not from the foot sphere.", step=100.0),
+        ParamSpec("estimator.foot_damping_nspm", 137.0, "N s/m", 0.0, 1e4, "Foot damping",
+                  "The fresh rubber's damping: F = g(s) (k s + c ds/dt) (137 N s/m: a 12.45 kg A1 critically "
+                  "damped on four 1500 N/m feet).", step=1.0),
+        ParamSpec("estimator.foot_rubber_m", 0.02, "m", 0.002, 0.05, "Foot rubber depth",
+                  "The depth over which the rubber hardens (a1studio/control/foot_rubber.py).", step=0.001),
         # The joints' own losses, fed forward (what the robot's motors and gearboxes are believed to have).
-        ParamSpec("joints.damping_nms_per_rad", 2.0, "N m s/rad", 0.0, 5.0, "Joint damping (thigh, calf)",
+        ParamSpec("joints.damping_nms_per_rad", 1.0, "N m s/rad", 0.0, 5.0, "Joint damping (thigh, calf)",
                   "Viscous loss of the thigh and calf joints, fed forward on the joint speeds the motion asks for.",
                   step=0.1),
         ParamSpec("joints.abduction_damping_nms_per_rad", 1.0, "N m s/rad", 0.0, 5.0, "Joint damping (abduction)",
@@ -262,10 +264,13 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
         ParamSpec("sim.foot_contact", _DEFAULT_WORLD_SIM["foot_contact"], kind="choice",
                   choices=("stiff", "compliant"), label="Foot contact",
                   doc="stiff: the contact as the model file sets it (MuJoCo's default: about 0.5 mm under the "
-                      "standing load); compliant: a linear spring-damper of the stiffness and damping below."),
+                      "standing load); compliant: rubber of the stiffness, depth and damping below that hardens "
+                      "as it is squeezed (a1studio/control/foot_rubber.py)."),
         _sim("foot_stiffness_n_per_m", "N/m", 500.0, 200000.0, "Foot stiffness",
-             "Compliant feet: normal force per metre the foot sinks in; the standing robot sinks about "
-             "weight / (4 stiffness).", 100.0),
+             "Compliant feet: the fresh rubber's normal force per metre the foot sinks in.", 100.0),
+        _sim("foot_rubber_m", "m", 0.002, 0.05, "Foot rubber depth",
+             "Compliant feet: the depth over which the rubber hardens (23 times stiffer once squeezed that far).",
+             0.001),
         _sim("foot_damping_ratio", "", 0.05, 3.0, "Foot damping ratio",
              "Compliant feet: damping ratio of the trunk bouncing on its four feet (1: critically damped).", 0.05),
         _sim("foot_friction", "", 0.1, 2.0, "Foot friction",

@@ -46,7 +46,7 @@ from a1studio.sim.model_loader import FLOOR_TERRAINS, robot_facts
 from a1studio.sim.mujoco_robot import MujocoRobot
 from a1studio.sim.options import sim_config
 from a1studio.sim.randomize import randomize_scenario
-from a1studio.sim.world import load_world
+from a1studio.sim.world import load_world, robot_calibration
 from a1studio.sim_extras import Payload, Push, SimExtras, TruePose
 
 CONTROLLERS = ("baseline", "adaptive")
@@ -114,11 +114,12 @@ class Trace:
 
 
 def parameter_values(scenario: Scenario, facts: RobotFacts | None = None) -> dict[str, Value]:
-    """Registry defaults, the world, the robot's nominal model (`facts`, default models/a1.xml), the preset, the
-    overrides."""
+    """Registry defaults, the world and the robot's calibration in it (`robot_calibration`), the robot's
+    nominal model (`facts`, default models/a1.xml), the preset, the overrides."""
     facts = facts or default_facts()
-    values = (defaults() | load_world(scenario.world) | facts.nominal_values() | load_preset(scenario.preset)
-              | dict(scenario.overrides))
+    world = load_world(scenario.world)
+    values = (defaults() | world | robot_calibration(world, facts.mass_kg) | facts.nominal_values()
+              | load_preset(scenario.preset) | dict(scenario.overrides))
     values["l1.adaptive"] = scenario.controller == "adaptive" and scenario.adaptive_at_s is None
     return values
 

@@ -75,7 +75,8 @@ class ControllerConfig:
     adaptive: bool
     l1: L1Config
     foot_stiffness_n_per_m: float  # the feet's calibration (0: rigid) ...
-    foot_damping_nspm: float  # ... and the rubber's damping
+    foot_damping_nspm: float  # ... the rubber's damping ...
+    foot_rubber_m: float  # ... and depth (a1studio.control.foot_rubber)
 
     def pd_gains(self, gait: str) -> tuple[np.ndarray, np.ndarray]:
         """(K_P, K_D) in use for `gait`: the trot has its own roll and pitch gains."""
@@ -110,6 +111,7 @@ class ControllerConfig:
             friction_speed_radps=float(v["joints.friction_speed_radps"]),
             foot_stiffness_n_per_m=float(v["estimator.foot_stiffness_n_per_m"]),
             foot_damping_nspm=float(v["estimator.foot_damping_nspm"]),
+            foot_rubber_m=float(v["estimator.foot_rubber_m"]),
             adaptive=bool(v["l1.adaptive"]),
             l1=L1Config(_axes(v, "l1.gamma"), float(v["l1.omega_n_radps"]), float(v["l1.zeta"]),
                         float(v["l1.q_scale"]), float(v["l1.q_position"]), float(v["l1.alpha_bound"]),

@@ -130,6 +130,7 @@ class Controller:
         self.config = config
         self.estimator.foot_stiffness_n_per_m = config.foot_stiffness_n_per_m
         self.estimator.foot_damping_nspm = config.foot_damping_nspm
+        self.estimator.foot_rubber_m = config.foot_rubber_m
         self.gait.walk_period_s = config.walk_period_s
         self.gait.trot_period_s = config.trot_period_s
         self.gait.com_shift = config.com_shift

@@ -8,10 +8,10 @@ with time constant `velocity_tau_s`. Horizontal position integrates the
 velocity. Height comes from leg kinematics: each stance foot's *contact
 point* is pinned on the ground where the foot landed.
 
-Feet are spheres of radius r that give under load (rubber, a spring k [N/m]
-and a damper c [N s/m]: F = k s + c ds/dt; k = 0 means rigid), so a foot's
-centre is rho = r - s above its contact point; s is tracked from the force
-sensor through that model (at rest s = F / k).
+Feet are spheres of radius r that give under load (rubber that hardens as it
+is squeezed, a1studio.control.foot_rubber: F = g(s) (k s + c ds/dt); k = 0
+means rigid), so a foot's centre is rho = r - s above its contact point; s is
+tracked from the force sensor through that model.
 Leg odometry takes the stance foot as rolling without slipping on level
 ground: its centre moves at omega_calf x (rho z_hat) + (d rho / dt) z_hat,
 omega_calf the calf's angular velocity in the world (without the second term
@@ -25,11 +25,11 @@ height climb step after step).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from a1studio.control.foot_rubber import sink_at_rest_m, sink_step_m
 from a1studio.control.jit import njit
 from a1studio.control.kinematics import leg_kinematics
 from a1studio.control.model_facts import RobotFacts, default_facts
@@ -79,23 +79,9 @@ def fit_ground_plane(contacts_m: np.ndarray) -> np.ndarray:
 
 
 @njit
-def foot_sink_step(sink_m: float, foot_force_n: float, stiffness_n_per_m: float, damping_nspm: float,
-                   dt_s: float) -> float:
-    """The rubber's compression [m] one tick on: F = k s + c ds/dt, solved exactly for F held over the tick
-    (rigid feet, k <= 0: always 0). At an impact the force sensor reads mostly the damper, so F / k would
-    overstate the sink by as much as the whole compression."""
-    if stiffness_n_per_m <= 0.0:
-        return 0.0
-    settled = max(foot_force_n, 0.0) / stiffness_n_per_m
-    if damping_nspm <= 0.0:
-        return settled
-    return settled + (sink_m - settled) * math.exp(-dt_s * stiffness_n_per_m / damping_nspm)
-
-
-@njit
 def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, height_gains, contact_force_n,
-              geometry, foot_radius_m, foot_stiffness_n_per_m, foot_damping_nspm, pos, vel, anchor, was_contact,
-              vertical, sink, sink_rate):
+              geometry, foot_radius_m, foot_stiffness_n_per_m, foot_damping_nspm, foot_rubber_m, pos, vel, anchor,
+              was_contact, vertical, sink, sink_rate):
     """One estimator tick; updates pos, vel, anchor (contact points), was_contact, the vertical
     filter's [z, vz] and each foot's sink in place.
 
@@ -113,7 +99,7 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, h
     for leg in range(4):
         force = foot_force[leg] if foot_force[leg] >= contact_force_n else 0.0
         previous = sink[leg]
-        sink[leg] = min(foot_sink_step(previous, force, foot_stiffness_n_per_m, foot_damping_nspm, dt_s),
+        sink[leg] = min(sink_step_m(previous, force, foot_stiffness_n_per_m, foot_damping_nspm, foot_rubber_m, dt_s),
                         foot_radius_m)
         sink_rate[leg] = (sink[leg] - previous) / dt_s
         rho[leg] = foot_radius_m - sink[leg]
@@ -168,16 +154,18 @@ class StateEstimator:
     """Trunk pose and velocity from IMU, encoders and foot force sensors (module docstring).
 
     `facts`: the robot's leg geometry and foot radius (default: models/a1.xml);
-    `foot_stiffness_n_per_m` and `foot_damping_nspm` the feet's calibration (k = 0: rigid feet).
+    `foot_stiffness_n_per_m`, `foot_damping_nspm` and `foot_rubber_m` the feet's calibration (k = 0:
+    rigid feet; a1studio.control.foot_rubber).
     """
 
     def __init__(self, velocity_tau_s: float = 0.02, contact_force_n: float = 5.0, facts: RobotFacts | None = None,
-                 foot_stiffness_n_per_m: float = 0.0, foot_damping_nspm: float = 0.0,
+                 foot_stiffness_n_per_m: float = 0.0, foot_damping_nspm: float = 0.0, foot_rubber_m: float = 0.02,
                  height_bandwidth_radps: float = 20.0):
         """See the class docstring; `height_bandwidth_radps` is the vertical filter's bandwidth."""
         self.facts = facts or default_facts()
         self.foot_radius_m = self.facts.foot_radius_m
         self.foot_damping_nspm = foot_damping_nspm
+        self.foot_rubber_m = foot_rubber_m
         self.velocity_tau_s = velocity_tau_s
         self.height_bandwidth_radps = height_bandwidth_radps
         self.contact_force_n = contact_force_n
@@ -204,9 +192,8 @@ class StateEstimator:
         if not self._initialised:
             feet_body, _ = leg_kinematics(state.q_rad, self.facts.leg_geometry)
             feet_rel = feet_body @ quat_to_rot(state.quat_wxyz).T
-            k = self.foot_stiffness_n_per_m
-            self._sink_m = np.minimum(np.maximum(state.foot_force_n, 0.0) / k, self.foot_radius_m) if k > 0 \
-                else np.zeros(4)  # standing still: settled
+            self._sink_m = np.array([min(sink_at_rest_m(f, self.foot_stiffness_n_per_m, self.foot_rubber_m),
+                                         self.foot_radius_m) for f in state.foot_force_n])  # standing still
             rho = self.foot_radius_m - self._sink_m
             self.pos_m = np.array([0.0, 0.0, float(np.mean(rho - feet_rel[:, 2]))])
             self.vel_mps = np.zeros(3)
@@ -219,8 +206,8 @@ class StateEstimator:
             state.q_rad, state.dq_radps, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n,
             np.asarray(contact, bool), dt_s, min(dt_s / self.velocity_tau_s, 1.0), self._height_gains(dt_s),
             self.contact_force_n, self.facts.leg_geometry, self.foot_radius_m, self.foot_stiffness_n_per_m,
-            self.foot_damping_nspm, self.pos_m, self.vel_mps, self.anchor_m, self._was_contact, self._vertical,
-            self._sink_m, self._sink_rate_mps)
+            self.foot_damping_nspm, self.foot_rubber_m, self.pos_m, self.vel_mps, self.anchor_m, self._was_contact,
+            self._vertical, self._sink_m, self._sink_rate_mps)
         if landed or not self._plane_ready:
             self.ground_plane = fit_ground_plane(self.anchor_m)
             self._ground_m = float(self.anchor_m[:, 2].mean())

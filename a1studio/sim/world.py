@@ -15,23 +15,26 @@ descriptions in one world compare.
 `a1studio.sim.imperfections`.
 
 Compliant feet, the mapping to MuJoCo (see MuJoCo's "Solver parameters").
-With a constant impedance d (solimp = (d, d, ...)), direct solref
-(-S, -B), an elliptic cone and the foot's priority, a contact whose normal
-force is F at rest satisfies R F = -(S/d) r, with the regulariser
-R = (1 - d)/d * w and w the translational inverse weight of the foot's body
-(`body_invweight0`, from mj_setConst). So the foot behaves as a spring and a
-damper in N/m and N s/m:
+With direct solref (-S, -B), an impedance d(r) from solimp (d0, dmax, w, 0.5,
+2), an elliptic cone and the foot's priority, a contact whose normal force is
+F satisfies R F = -(S/d) r - (B/d) v, with the regulariser R = (1 - d)/d * w_b
+and w_b the translational inverse weight of the foot's body
+(`body_invweight0`, from mj_setConst). With S = k (1 - d0) w_b and
+B = c (1 - d0) w_b the foot is rubber that hardens as it is squeezed:
 
-    F = k s + c v,   S = k (1 - d) w,   B = c (1 - d) w,
+    F = g(s) (k s + c v),   g(s) = (1 - d0) / (1 - d(s)),
 
-s the depth the foot sinks in, v its speed into the ground. The damping c
-gives the trunk bouncing on its four feet the damping ratio zeta:
-c = 2 zeta sqrt(k M / 4), M the robot's mass as the model file builds it
-(without a load: the feet stay the same rubber whatever the robot carries). A robot of weight W
-standing still on four feet sinks W / (4 k) on average. The elliptic cone
-with impratio 100 (as MuJoCo Menagerie's A1) keeps friction from creeping;
-d = 0.3 keeps the constraint's own acceleration term (a "virtual mass"
-d / ((1 - d) w), 0.26 kg per foot here) small against the ~3 kg each foot carries.
+s the depth the foot sinks in, v its speed into the ground, k and c the fresh
+rubber's stiffness and damping (N/m, N s/m); g rises from 1 at s = 0 to
+(1 - dmax)/(1 - d0) ... 23 at the rubber's depth w (`foot_rubber_m`). The law,
+its constants and its inverse live in a1studio.control.foot_rubber (the
+estimator's model of the same feet). The damping c gives the trunk bouncing
+on its four fresh feet the damping ratio zeta: c = 2 zeta sqrt(k M / 4), M the
+robot's mass as the model file builds it (without a load: the feet stay the
+same rubber whatever the robot carries). The elliptic cone with impratio 100
+(as MuJoCo Menagerie's A1) keeps friction from creeping; d0 = 0.3 keeps the
+constraint's own acceleration term (a "virtual mass" d / ((1 - d) w_b),
+0.26 kg per foot here) small against the ~3 kg each foot carries.
 """
 
 from __future__ import annotations
@@ -46,11 +49,12 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from a1studio.control.foot_rubber import D0, DMAX, MIDPOINT, POWER
 from a1studio.control.model_facts import foot_geom_ids
 from a1studio.params import REGISTRY, WORLDS_DIR, ParamError, Value, validate
 from a1studio.robot import LEG_NAMES
 
-FOOT_IMPEDANCE = 0.3  # the constant solimp d of compliant feet
+FOOT_IMPEDANCE = D0  # the solimp d of fresh rubber (a1studio.control.foot_rubber)
 COMPLIANT_IMPRATIO = 100.0  # friction-to-normal impedance ratio with compliant feet
 SIM_GROUP = "sim"
 BUMP_PREFIX = "rough_bump"  # geoms of the rough terrain (models/scene_rough.xml; not the slope's bump_1, bump_2)
@@ -66,6 +70,7 @@ class WorldConfig:
     armature_kgm2: float
     foot_contact: str  # "stiff" (as the model file has it) or "compliant"
     foot_stiffness_n_per_m: float
+    foot_rubber_m: float
     foot_damping_ratio: float
     foot_friction: float
     latency_ticks: float  # whole ticks of the simulation step
@@ -155,6 +160,23 @@ def foot_damping_nms_per_m(stiffness_n_per_m: float, damping_ratio: float, robot
     return 2.0 * damping_ratio * math.sqrt(stiffness_n_per_m * robot_mass_kg / 4.0)
 
 
+def robot_calibration(world_values: Mapping[str, Value], robot_mass_kg: float) -> dict[str, Value]:
+    """The controller's calibration parameters for a robot in this world: what a careful owner would
+    have measured of it (the feet's rubber, the joints' losses). Take it from the *nominal* world: a
+    randomised world perturbs the robot, never what its owner believes of it."""
+    world = WorldConfig.from_values(world_values)
+    compliant = world.foot_contact == "compliant"
+    return {
+        "estimator.foot_stiffness_n_per_m": world.foot_stiffness_n_per_m if compliant else 0.0,
+        "estimator.foot_damping_nspm": foot_damping_nms_per_m(world.foot_stiffness_n_per_m, world.foot_damping_ratio,
+                                                              robot_mass_kg) if compliant else 0.0,
+        "estimator.foot_rubber_m": world.foot_rubber_m,
+        "joints.damping_nms_per_rad": world.joint_damping_nms_per_rad,
+        "joints.abduction_damping_nms_per_rad": world.abduction_damping_nms_per_rad,
+        "joints.friction_nm": world.joint_friction_nm,
+    }
+
+
 def recompute_constants(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     """`mj_setConst` (after changing masses, inertias or armature; MuJoCo issues #609, #764), keeping the
     live state: mj_setConst works from qpos0 and leaves MjData there."""
@@ -217,7 +239,7 @@ class WorldSlot:
         for geom, body in zip(self.feet, self.foot_bodies, strict=True):
             m.geom_solref[geom] = foot_spring_solref(world.foot_stiffness_n_per_m, damping,
                                                      float(m.body_invweight0[body, 0]))
-            m.geom_solimp[geom] = (FOOT_IMPEDANCE, FOOT_IMPEDANCE, 0.001, 0.5, 2.0)
+            m.geom_solimp[geom] = (D0, DMAX, world.foot_rubber_m, MIDPOINT, POWER)
         m.opt.cone, m.opt.impratio = mujoco.mjtCone.mjCONE_ELLIPTIC, COMPLIANT_IMPRATIO
 
     # -- the bumps of the rough terrain ----------------------------------------------------------

@@ -17,7 +17,7 @@ from a1studio.session import SPEED_MAX, SPEED_MIN, Session, SessionConfig
 from a1studio.sim.model_loader import TERRAINS, load_scene
 from a1studio.sim.mujoco_robot import MujocoRobot
 from a1studio.sim.options import add_sim_flags, chosen_world, model_is_an_a1, sim_config
-from a1studio.sim.world import load_world
+from a1studio.sim.world import load_world, robot_calibration
 from a1studio.ui.app import Studio, StudioConfig
 
 
@@ -108,7 +108,8 @@ def run(args: argparse.Namespace) -> int:
                 scene = load_scene(args.model, scene_terrain(args, robot))
                 model, facts = scene.model, scene.facts
             # also the reference for "differs from the preset" in the page
-            start_values = world_values | facts.nominal_values() | preset_values
+            start_values = (world_values | robot_calibration(world_values, facts.mass_kg) | facts.nominal_values()
+                            | preset_values)
             session = Session(robot, ParamStore(start_values), SessionConfig(speed=args.speed), facts)
             studio = Studio(session, model, StudioConfig(host=args.host, port=args.port, preset=args.preset),
                             start_values)
