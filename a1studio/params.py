@@ -131,15 +131,18 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
             "Derivative gain of the trunk error rate.", 0.5)
     # Trotting: with two feet down the trunk can be turned only about the support diagonal between
     # swings, so the trot needs a faster, less damped attitude loop than the paper's walk gains
-    # (K_D = 50 1/s makes the trot drift by tens of degrees). Used in place of pd.* while trotting.
+    # (K_D = 50 1/s makes the trot drift by tens of degrees). Roll, the axis of least inertia, gets
+    # the stiffer loop: a load on the back raises the centre of mass, and with K_P,roll = 150 the
+    # loaded trot settles into a tilted gait (+-10-20 degrees, either side) that adaptation flips
+    # between. Used in place of pd.* while trotting.
     + [
-        ParamSpec("trot.kp_roll", 150.0, "1/s^2", 0.0, 500.0, "Trot K_P roll",
+        ParamSpec("trot.kp_roll", 250.0, "1/s^2", 1.0, 500.0, "Trot K_P roll",
                   "Roll stiffness used while trotting (replaces pd.kp_roll).", step=1.0),
-        ParamSpec("trot.kp_pitch", 150.0, "1/s^2", 0.0, 500.0, "Trot K_P pitch",
+        ParamSpec("trot.kp_pitch", 150.0, "1/s^2", 1.0, 500.0, "Trot K_P pitch",
                   "Pitch stiffness used while trotting (replaces pd.kp_pitch).", step=1.0),
-        ParamSpec("trot.kd_roll", 15.0, "1/s", 0.0, 200.0, "Trot K_D roll",
+        ParamSpec("trot.kd_roll", 15.0, "1/s", 0.5, 200.0, "Trot K_D roll",
                   "Roll damping used while trotting (replaces pd.kd_roll).", step=0.5),
-        ParamSpec("trot.kd_pitch", 15.0, "1/s", 0.0, 200.0, "Trot K_D pitch",
+        ParamSpec("trot.kd_pitch", 15.0, "1/s", 0.5, 200.0, "Trot K_D pitch",
                   "Pitch damping used while trotting (replaces pd.kd_pitch).", step=0.5),
     ]
     # Balance QP.
