@@ -30,9 +30,9 @@ Value = float | bool | str
 PRESETS_DIR = data_dir("a1studio.presets")
 WORLDS_DIR = PRESETS_DIR / "worlds"
 # The simulated world when none is named: the `sim.*` defaults below are read from
-# presets/worlds/<DEFAULT_WORLD>.toml. "ideal" is today's simulation; "realistic"
-# once the controller holds there (see presets/worlds/).
-DEFAULT_WORLD = "ideal"
+# presets/worlds/<DEFAULT_WORLD>.toml: the realistic A1 (see presets/worlds/; "ideal" is the
+# model file's own physics, the world of every result before issue 8).
+DEFAULT_WORLD = "realistic"
 
 
 class ParamError(ValueError):
@@ -217,13 +217,13 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
         ParamSpec("swing.stance_kd_nms_per_rad", 0.0, "N m s/rad", 0.0, 5.0, "Stance K_d",
                   "Joint damping added on stance legs.", step=0.1),
         # Calibration of the robot: what its owner measured (defaults: the realistic world's A1).
-        ParamSpec("estimator.foot_stiffness_n_per_m", 1500.0, "N/m", 0.0, 1e6, "Foot stiffness",
+        ParamSpec("estimator.foot_stiffness_n_per_m", 900.0, "N/m", 0.0, 1e6, "Foot stiffness",
                   "How hard the fresh rubber of the feet is (0: rigid feet); the estimator takes the height from "
                   "the contact point, not from the foot sphere.", step=100.0),
-        ParamSpec("estimator.foot_damping_nspm", 137.0, "N s/m", 0.0, 1e4, "Foot damping",
-                  "The fresh rubber's damping: F = g(s) (k s + c ds/dt) (137 N s/m: a 12.45 kg A1 critically "
-                  "damped on four 1500 N/m feet).", step=1.0),
-        ParamSpec("estimator.foot_rubber_m", 0.02, "m", 0.002, 0.05, "Foot rubber depth",
+        ParamSpec("estimator.foot_damping_nspm", 106.0, "N s/m", 0.0, 1e4, "Foot damping",
+                  "The fresh rubber's damping: F = g(s) (k s + c ds/dt) (106 N s/m: a 12.45 kg A1 critically "
+                  "damped on four 900 N/m feet).", step=1.0),
+        ParamSpec("estimator.foot_rubber_m", 0.024, "m", 0.002, 0.05, "Foot rubber depth",
                   "The depth over which the rubber hardens (a1studio/control/foot_rubber.py).", step=0.001),
         # The joints' own losses, fed forward (what the robot's motors and gearboxes are believed to have).
         ParamSpec("joints.damping_nms_per_rad", 1.0, "N m s/rad", 0.0, 5.0, "Joint damping (thigh, calf)",

@@ -25,19 +25,28 @@ def run(trajectory: DesiredTrajectory, seconds: float, vx=0.0, vy=0.0, wz=0.0, h
     return desired
 
 
-def test_a_straight_command_integrates_to_a_straight_line():
-    trajectory = DesiredTrajectory()
+def test_a_straight_command_ramps_at_the_acceleration_limit_then_integrates_to_a_straight_line():
+    """Each speed rises by a dt per tick until it meets the command: after T the path has covered
+    v (T - v / (2 a) + dt / 2), the exact sum of the discrete ramp and the straight run."""
+    accel = 1.0
+    trajectory = DesiredTrajectory(accel_mps2=accel)
     trajectory.reset(np.array([0.1, -0.2, 0.28]), 0.0, 0.0)
-    d = run(trajectory, 2.0, vx=0.2, vy=-0.1)
-    np.testing.assert_allclose(d.pos_m[:2], [0.1 + 0.4, -0.2 - 0.2], atol=1e-9)
+    d = run(trajectory, 0.05, vx=0.2, vy=-0.1)
+    np.testing.assert_allclose(d.vel_mps, [0.05, -0.05, 0.0], atol=1e-12)  # still ramping at 1 m/s^2
+    trajectory.reset(np.array([0.1, -0.2, 0.28]), 0.0, 0.0)
+    t = 2.0
+    d = run(trajectory, t, vx=0.2, vy=-0.1)
+    covered = [v * (t - abs(v) / (2 * accel) + DT / 2) for v in (0.2, -0.1)]
+    np.testing.assert_allclose(d.pos_m[:2], np.array([0.1, -0.2]) + covered, atol=1e-9)
     np.testing.assert_allclose(d.vel_mps, [0.2, -0.1, 0.0], atol=1e-12)
     assert d.yaw_rad == 0.0 and d.yaw_rate_radps == 0.0
 
 
 @pytest.mark.parametrize("vx, vy, wz", [(0.2, 0.0, 0.5), (0.1, 0.05, -0.3)])
 def test_a_turning_command_follows_the_circle(vx, vy, wz):
-    """Constant heading-frame velocity and yaw rate: x' = R(yaw) v, yaw = wz t, integrated in closed form."""
-    trajectory = DesiredTrajectory()
+    """Constant heading-frame velocity and yaw rate (no acceleration limit): x' = R(yaw) v, yaw = wz t,
+    integrated in closed form."""
+    trajectory = DesiredTrajectory(accel_mps2=math.inf, yaw_accel_radps2=math.inf)
     trajectory.reset(np.array([0.0, 0.0, 0.28]), 0.0, 0.0)
     t = 3.0
     d = run(trajectory, t, vx=vx, vy=vy, wz=wz)

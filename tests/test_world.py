@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from studio_fixture import wait_until
 
+from a1studio.control.foot_rubber import sink_at_rest_m, solref_for
 from a1studio.params import WORLDS_DIR, ParamError, ParamStore, load_preset
 from a1studio.robot import GRAVITY_MPS2, JointCommand
 from a1studio.scenarios import Scenario, run_scenario
@@ -17,7 +18,7 @@ from a1studio.sim.model_loader import load_scene
 from a1studio.sim.mujoco_robot import MujocoRobot
 from a1studio.sim.options import sim_config
 from a1studio.sim.payload import PayloadSlot
-from a1studio.sim.world import FOOT_IMPEDANCE, WorldConfig, load_world, world_defaults, world_names
+from a1studio.sim.world import WorldConfig, load_world, world_defaults, world_names
 from a1studio.sim_extras import Payload
 
 
@@ -83,23 +84,23 @@ def test_ideal_world_is_exactly_the_model_files_physics():
     assert np.array_equal(robot.data.qpos, data.qpos)
 
 
-@pytest.mark.parametrize("stiffness_n_per_m, payload_kg", [(3000.0, 0.0), (8000.0, 0.0), (3000.0, 6.0)])
-def test_compliant_feet_sink_weight_over_four_stiffness(stiffness_n_per_m, payload_kg):
-    """Closed form: each foot sinks F / k; the standing robot W / (4 k) on average (3000 N/m: about 1 cm).
-    8000 N/m and a 6 kg load are cases the mapping was not tuned on."""
-    robot = robot_in("realistic", {"sim.foot_stiffness_n_per_m": stiffness_n_per_m})
+@pytest.mark.parametrize("stiffness_n_per_m, rubber_m, payload_kg",
+                         [(900.0, 0.024, 0.0), (3000.0, 0.012, 0.0), (900.0, 0.024, 6.0)])
+def test_compliant_feet_sink_as_the_rubber_law_says(stiffness_n_per_m, rubber_m, payload_kg):
+    """Closed form: a foot pressing with F sinks s with F = g(s) k s (a1studio.control.foot_rubber); the
+    realistic feet (900 N/m, 2.4 cm) sink about 1 cm under the standing load. 3000 N/m over 1.2 cm and a
+    6 kg load are cases the mapping was not tuned on."""
+    robot = robot_in("realistic", {"sim.foot_stiffness_n_per_m": stiffness_n_per_m, "sim.foot_rubber_m": rubber_m})
     run_scenario(Scenario(controller="adaptive", payload_kg=payload_kg, duration_s=3.0, world="realistic"),
                  robot=robot)
     contacts = foot_contacts(robot)
     assert len(contacts) == 4
     for sink_m, force_n in contacts:
-        assert sink_m == pytest.approx(force_n / stiffness_n_per_m, rel=0.01)
+        assert sink_m == pytest.approx(sink_at_rest_m(force_n, stiffness_n_per_m, rubber_m), rel=0.01)
     mass_kg = float(robot.model.body_subtreemass[robot.trunk_id])
     assert sum(f for _, f in contacts) == pytest.approx(mass_kg * GRAVITY_MPS2, rel=0.01)  # standing still
-    mean_sink = np.mean([s for s, _ in contacts])
-    assert mean_sink == pytest.approx(mass_kg * GRAVITY_MPS2 / (4 * stiffness_n_per_m), rel=0.01)
-    if stiffness_n_per_m == 3000.0 and payload_kg == 0.0:
-        assert 0.009 < mean_sink < 0.011
+    if (stiffness_n_per_m, rubber_m, payload_kg) == (900.0, 0.024, 0.0):
+        assert np.mean([s for s, _ in contacts]) == pytest.approx(0.010, abs=0.001)
 
 
 def test_stiff_feet_hardly_sink():
@@ -180,6 +181,6 @@ def test_payload_keeps_the_foot_stiffness():
     robot.set_payload(Payload(8.0))
     after = robot.model.geom_solref[foot]
     body = robot.world_slot.foot_bodies[0]
-    scale = (1 - FOOT_IMPEDANCE) * robot.model.body_invweight0[body, 0]
-    assert -after[0] / scale == pytest.approx(3000.0)
+    stiffness = load_world("realistic")["sim.foot_stiffness_n_per_m"]
+    assert after[0] == pytest.approx(solref_for(stiffness, 1.0, float(robot.model.body_invweight0[body, 0]))[0])
     assert not np.array_equal(before, after)

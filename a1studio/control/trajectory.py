@@ -1,8 +1,10 @@
 """The desired trunk trajectory, integrated from the operator's velocity command.
 
 Odometry frame (see estimator). The command (vx, vy) is in the heading frame
-(rotated by the desired yaw), wz about world z. Desired accelerations are
-zero, as in the paper. Roll and pitch are desired level. The height is
+(rotated by the desired yaw), wz about world z. The command is followed at
+most at `accel_mps2` and `yaw_accel_radps2` (a step from the pad or a scenario
+would otherwise jerk the trunk, and a trot started at full speed tips over).
+Desired accelerations are zero, as in the paper. Roll and pitch are desired level. The height is
 above the ground under the feet and moves at most `height_rate_mps`.
 If the robot falls behind, the desired point is dragged along so the
 position error never exceeds `max_position_error_m` (no wind-up).

@@ -14,27 +14,16 @@ descriptions in one world compare.
 `mj_setConst` computes); sensor noise, bias drift and latency live in
 `a1studio.sim.imperfections`.
 
-Compliant feet, the mapping to MuJoCo (see MuJoCo's "Solver parameters").
-With direct solref (-S, -B), an impedance d(r) from solimp (d0, dmax, w, 0.5,
-2), an elliptic cone and the foot's priority, a contact whose normal force is
-F satisfies R F = -(S/d) r - (B/d) v, with the regulariser R = (1 - d)/d * w_b
-and w_b the translational inverse weight of the foot's body
-(`body_invweight0`, from mj_setConst). With S = k (1 - d0) w_b and
-B = c (1 - d0) w_b the foot is rubber that hardens as it is squeezed:
-
-    F = g(s) (k s + c v),   g(s) = (1 - d0) / (1 - d(s)),
-
-s the depth the foot sinks in, v its speed into the ground, k and c the fresh
-rubber's stiffness and damping (N/m, N s/m); g rises from 1 at s = 0 to
-(1 - dmax)/(1 - d0) ... 23 at the rubber's depth w (`foot_rubber_m`). The law,
-its constants and its inverse live in a1studio.control.foot_rubber (the
-estimator's model of the same feet). The damping c gives the trunk bouncing
-on its four fresh feet the damping ratio zeta: c = 2 zeta sqrt(k M / 4), M the
-robot's mass as the model file builds it (without a load: the feet stay the
-same rubber whatever the robot carries). The elliptic cone with impratio 100
-(as MuJoCo Menagerie's A1) keeps friction from creeping; d0 = 0.3 keeps the
-constraint's own acceleration term (a "virtual mass" d / ((1 - d) w_b),
-0.26 kg per foot here) small against the ~3 kg each foot carries.
+Compliant feet: rubber that hardens as it is squeezed, with the law, its
+mapping to MuJoCo's solref/solimp and its inverse in
+a1studio.control.foot_rubber (the estimator's model of the same feet). The
+fresh rubber's damping c gives the trunk bouncing on its four feet the damping
+ratio zeta: c = 2 zeta sqrt(k M / 4), M the robot's mass as the model file
+builds it (without a load: the feet stay the same rubber whatever the robot
+carries). The elliptic cone with impratio 100 (as MuJoCo Menagerie's A1)
+keeps friction from creeping; solimp's d0 = 0.3 keeps the constraint's own
+acceleration term (a "virtual mass" d / ((1 - d) w_b), 0.26 kg per foot at
+first) small against the ~3 kg each foot carries.
 """
 
 from __future__ import annotations
@@ -49,12 +38,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from a1studio.control.foot_rubber import D0, DMAX, MIDPOINT, POWER
+from a1studio.control.foot_rubber import D0, DMAX, MIDPOINT, POWER, solref_for
 from a1studio.control.model_facts import foot_geom_ids
 from a1studio.params import REGISTRY, WORLDS_DIR, ParamError, Value, validate
 from a1studio.robot import LEG_NAMES
 
-FOOT_IMPEDANCE = D0  # the solimp d of fresh rubber (a1studio.control.foot_rubber)
 COMPLIANT_IMPRATIO = 100.0  # friction-to-normal impedance ratio with compliant feet
 SIM_GROUP = "sim"
 BUMP_PREFIX = "rough_bump"  # geoms of the rough terrain (models/scene_rough.xml; not the slope's bump_1, bump_2)
@@ -148,13 +136,6 @@ def load_world(name_or_path: str) -> dict[str, Value]:
     return merged
 
 
-def foot_spring_solref(stiffness_n_per_m: float, damping_nms_per_m: float, inverse_weight: float,
-                       impedance: float = FOOT_IMPEDANCE) -> tuple[float, float]:
-    """Direct solref (-S, -B) making a contact a spring k [N/m] and damper c [N s/m] (module docstring)."""
-    scale = (1.0 - impedance) * inverse_weight
-    return -stiffness_n_per_m * scale, -damping_nms_per_m * scale
-
-
 def foot_damping_nms_per_m(stiffness_n_per_m: float, damping_ratio: float, robot_mass_kg: float) -> float:
     """Damping per foot for the trunk bouncing on four feet at `damping_ratio`: 2 zeta sqrt(k M / 4)."""
     return 2.0 * damping_ratio * math.sqrt(stiffness_n_per_m * robot_mass_kg / 4.0)
@@ -237,8 +218,7 @@ class WorldSlot:
             return
         damping = foot_damping_nms_per_m(world.foot_stiffness_n_per_m, world.foot_damping_ratio, self.robot_mass_kg)
         for geom, body in zip(self.feet, self.foot_bodies, strict=True):
-            m.geom_solref[geom] = foot_spring_solref(world.foot_stiffness_n_per_m, damping,
-                                                     float(m.body_invweight0[body, 0]))
+            m.geom_solref[geom] = solref_for(world.foot_stiffness_n_per_m, damping, float(m.body_invweight0[body, 0]))
             m.geom_solimp[geom] = (D0, DMAX, world.foot_rubber_m, MIDPOINT, POWER)
         m.opt.cone, m.opt.impratio = mujoco.mjtCone.mjCONE_ELLIPTIC, COMPLIANT_IMPRATIO
 
