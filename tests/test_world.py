@@ -181,6 +181,6 @@ def test_payload_keeps_the_foot_stiffness():
     robot.set_payload(Payload(8.0))
     after = robot.model.geom_solref[foot]
     body = robot.world_slot.foot_bodies[0]
-    stiffness = load_world("realistic")["sim.foot_stiffness_n_per_m"]
+    stiffness = float(load_world("realistic")["sim.foot_stiffness_n_per_m"])
     assert after[0] == pytest.approx(solref_for(stiffness, 1.0, float(robot.model.body_invweight0[body, 0]))[0])
     assert not np.array_equal(before, after)
