@@ -113,9 +113,11 @@ def test_constant_uncertainty_is_learned_and_the_prediction_error_vanishes(refer
 
 
 def test_under_an_extra_load_the_signs_follow_the_written_convention(scenario):
+    # The ideal world: frictionless joints, so the feet carry the whole weight through the QP's
+    # forces (in the realistic world the joints' static friction holds a few newtons of it).
     load_kg, nominal_kg, robot_kg = 6.0, PAPER.mass_kg, 12.453
-    baseline = scenario(controller="baseline", payload_kg=load_kg, duration_s=4.0)
-    adaptive = scenario(controller="adaptive", payload_kg=load_kg, duration_s=4.0)
+    baseline = scenario(controller="baseline", payload_kg=load_kg, duration_s=4.0, world="ideal")
+    adaptive = scenario(controller="adaptive", payload_kg=load_kg, duration_s=4.0, world="ideal")
     assert not baseline["fell"] and not adaptive["fell"]
     assert adaptive["z_err_final_m"] < 0.3 * baseline["z_err_final_m"]
     # At rest both carry the true weight ...
