@@ -66,11 +66,10 @@ def battery(quick: bool) -> list[BatteryCase]:
                                                                  duration_s=walk_s), True))
     for speed, load in TROTS:
         cases.append(BatteryCase(f"trot {speed:g} m/s {load:g} kg",
-                                 Scenario(gait="trot", vx_mps=speed, payload_kg=load, duration_s=trot_s,
-                                          preset="trot"), load > 0))
+                                 Scenario(gait="trot", vx_mps=speed, payload_kg=load, duration_s=trot_s), load > 0))
     push = Push((0.0, PUSH_N, 0.0), trot_s / 2.0, 0.1)
     cases.append(BatteryCase(f"trot 0.3 m/s, {PUSH_N:g} N push", Scenario(gait="trot", vx_mps=0.3, duration_s=trot_s,
-                                                                        preset="trot", pushes=[push]), False))
+                                                                        pushes=[push]), False))
     return cases
 
 

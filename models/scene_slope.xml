@@ -4,6 +4,7 @@
   (1-2.5 cm boards and bumps) on it, then a plateau. Boxes only.
 -->
 <mujoco model="a1 slope">
+  <compiler angle="radian"/>  <!-- the euler angles below are in radians; the A1 is attached to this scene, its compiler settings do not reach here -->
   <option timestep="0.001" integrator="implicitfast"/>
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>

@@ -213,3 +213,15 @@ def test_a_missing_texture_file_leaves_its_material_untextured(tmp_path, caplog)
     assert m.material("painted").id >= 0 and m.mat_texid[m.material("painted").id].max() == -1
     with pytest.raises(KeyError):
         m.texture("skin")
+
+
+def test_the_slope_scene_keeps_its_angles_in_radians():
+    """The A1 is attached to the scene, so the scene's own compiler setting decides its euler angles:
+    the ramp rises 12 degrees (in degrees, 0.21 would be a flat 20 cm wall)."""
+    model = MujocoRobot(SimConfig(terrain="slope")).model
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    ramp = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "ramp")
+    normal = data.geom_xmat[ramp].reshape(3, 3)[:, 2]  # the box's top face normal, world frame
+    assert np.degrees(np.arccos(normal[2])) == pytest.approx(12.0, abs=0.01)
+    assert normal[0] < 0  # rising forward

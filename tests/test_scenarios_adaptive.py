@@ -32,6 +32,14 @@ def test_adaptive_climbs_the_slope_with_a_load_and_a_varying_vertical_force(scen
     assert r["forward_m"] > 1.0
 
 
+
+def test_a_swing_foot_that_lands_early_stands_on_rough_ground(scenario):
+    """On the bumps of the rough terrain a trotting swing foot lands before its schedule ends; taken as
+    standing (a1studio.control.touchdown) it carries load instead of being driven on into the bump."""
+    r = scenario(controller="adaptive", gait="trot", vx_mps=0.3, payload_kg=6.0, terrain="rough", duration_s=10.0)
+    assert not r["fell"]
+    assert r["roll_err_max_deg"] < 7.0 and r["pitch_err_max_deg"] < 7.0
+
 JOLT_WINDOW_TICKS = 20  # C(s) at 400 rad/s settles in ~10 ms: a jolt from the switch shows here
 JOLT_MARGIN_N = 0.5  # per tick, on top of what the same gait phase did one cycle earlier
 

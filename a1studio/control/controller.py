@@ -35,6 +35,7 @@ from a1studio.control.l1 import L1Adaptation
 from a1studio.control.model_facts import RobotFacts, default_facts
 from a1studio.control.qp import BalanceQP, QPResult
 from a1studio.control.rotation import log_so3, yaw_of
+from a1studio.control.touchdown import EarlyTouchdown
 from a1studio.control.trajectory import Desired, DesiredTrajectory
 from a1studio.params import spec
 from a1studio.robot import GRAVITY_MPS2, JointCommand, RobotState
@@ -103,6 +104,7 @@ class Controller:
         self.config = config or ControllerConfig.from_values()
         self.facts = facts or default_facts()
         self.gait = GaitScheduler(feet_xy_m=self.facts.nominal_feet_xy_m)
+        self.touchdown = EarlyTouchdown()
         self.estimator = StateEstimator(facts=self.facts)
         self.trajectory = DesiredTrajectory()
         self.qp = BalanceQP()
@@ -158,6 +160,7 @@ class Controller:
     def reset(self) -> None:
         """Start afresh: gait standing, estimator, QP warm start and adaptation reset."""
         self.gait.reset()
+        self.touchdown.reset()
         self.estimator.reset()
         self.qp.reset()
         self.l1.reset()
@@ -169,7 +172,7 @@ class Controller:
         """One control tick: the joint command for `state` under `command`; every internal lands in `output`."""
         cfg = self.config
         self.gait.request(command.gait, backward=command.vx_mps < -BACKWARD_WALK_MPS)
-        gait = self.gait.step(dt_s)
+        gait = self.touchdown.apply(self.gait.step(dt_s), state.foot_force_n)
         est = self.estimator.update(state, gait.contact, dt_s)
         yaw = yaw_of(est.rot)
         if not self._initialised:
