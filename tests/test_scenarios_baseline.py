@@ -63,11 +63,13 @@ def test_footholds_are_pinned_stance_feet_and_planned_swing_landings():
 
     from a1studio.control.config import ControllerConfig
     from a1studio.control.controller import Command, Controller
-    from a1studio.params import load_preset
-    from a1studio.sim.mujoco_robot import MujocoRobot
+    from a1studio.scenarios import Scenario, parameter_values
+    from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+    from a1studio.sim.world import WorldConfig
 
-    robot = MujocoRobot()
-    controller = Controller(ControllerConfig.from_values(load_preset("iros2021")))
+    values = parameter_values(Scenario())  # the realistic world: rubber feet that sink ~1 cm
+    robot = MujocoRobot(SimConfig(world=WorldConfig.from_values(values)))
+    controller = Controller(ControllerConfig.from_values(values))
     command = Command(vx_mps=0.1, gait="walk")
     state = robot.read_state()
     for _ in range(1000):
@@ -79,7 +81,7 @@ def test_footholds_are_pinned_stance_feet_and_planned_swing_landings():
     leg = int(swing[0])
     feet = np.array([robot.data.site(f"{name}_foot").xpos for name in ("FR", "FL", "RR", "RL")])
     stance = out.contact
-    contact_points = feet - [0.0, 0.0, 0.02]  # foot centres minus the foot radius
+    contact_points = feet * [1.0, 1.0, 0.0]  # under the foot centres, on the floor (z = 0)
     np.testing.assert_allclose(out.footholds_m[stance], contact_points[stance], atol=0.01)  # pinned where they stand
     ahead = out.footholds_m[leg, 0] - feet[leg, 0]
     assert 0.0 < ahead < 0.25 and abs(out.footholds_m[leg, 2]) < 0.01  # ahead, on the ground
