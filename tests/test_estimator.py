@@ -8,8 +8,8 @@ import pytest
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot
-from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from a1studio.scenarios import Scenario, parameter_values
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from a1studio.sim.world import WorldConfig
 from a1studio.sim_extras import Payload
 
