@@ -22,7 +22,6 @@ Conventions (world / odometry frame unless said otherwise):
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -36,6 +35,7 @@ from a1studio.control.l1 import L1Adaptation
 from a1studio.control.model_facts import RobotFacts, default_facts
 from a1studio.control.qp import BalanceQP, QPResult
 from a1studio.control.rotation import log_so3, yaw_of
+from a1studio.control.touchdown import EarlyTouchdown
 from a1studio.control.trajectory import Desired, DesiredTrajectory
 from a1studio.params import spec
 from a1studio.robot import GRAVITY_MPS2, JointCommand, RobotState
@@ -104,6 +104,7 @@ class Controller:
         self.config = config or ControllerConfig.from_values()
         self.facts = facts or default_facts()
         self.gait = GaitScheduler(feet_xy_m=self.facts.nominal_feet_xy_m)
+        self.touchdown = EarlyTouchdown()
         self.estimator = StateEstimator(facts=self.facts)
         self.trajectory = DesiredTrajectory()
         self.qp = BalanceQP()
@@ -121,13 +122,17 @@ class Controller:
     def configure(self, config: ControllerConfig) -> None:
         """Apply a new configuration at a tick boundary, all or nothing.
 
-        The L1 part (P, filter, stability checks) is built and checked first;
-        if it is refused (ValueError) nothing changes: not the gains, not the
-        gait, not the baseline/adaptive switch.
+        The L1 part (P of every gain set, filter, stability checks: see
+        `l1.reference_model_p`) is built and checked first; if it is refused
+        (ValueError) nothing changes: not the gains, not the gait, not the
+        baseline/adaptive switch.
         """
         self.l1.configure(config)  # raises before storing anything
-        switched = config.adaptive != self.config.adaptive
+        switched = config.adaptive != self.adaptive
         self.config = config
+        self.estimator.foot_stiffness_n_per_m = config.foot_stiffness_n_per_m
+        self.estimator.foot_damping_nspm = config.foot_damping_nspm
+        self.estimator.foot_rubber_m = config.foot_rubber_m
         self.gait.walk_period_s = config.walk_period_s
         self.gait.trot_period_s = config.trot_period_s
         self.gait.com_shift = config.com_shift
@@ -155,6 +160,7 @@ class Controller:
     def reset(self) -> None:
         """Start afresh: gait standing, estimator, QP warm start and adaptation reset."""
         self.gait.reset()
+        self.touchdown.reset()
         self.estimator.reset()
         self.qp.reset()
         self.l1.reset()
@@ -166,7 +172,7 @@ class Controller:
         """One control tick: the joint command for `state` under `command`; every internal lands in `output`."""
         cfg = self.config
         self.gait.request(command.gait, backward=command.vx_mps < -BACKWARD_WALK_MPS)
-        gait = self.gait.step(dt_s)
+        gait = self.touchdown.apply(self.gait.step(dt_s), state.foot_force_n)
         est = self.estimator.update(state, gait.contact, dt_s)
         yaw = yaw_of(est.rot)
         if not self._initialised:
@@ -179,39 +185,43 @@ class Controller:
                                        est.pos_m, yaw, dt_s)
         eta, u1, mass_matrix, feet_from_com = control_law(
             est.pos_m, est.rot, est.vel_mps, est.omega_radps, est.feet_rel_m, desired.pos_m, desired.rot,
-            desired.vel_mps, desired.yaw_rate_radps, cfg.kp, cfg.kd, cfg.mass_kg, cfg.inertia_body_kgm2,
+            desired.vel_mps, desired.yaw_rate_radps, *cfg.pd_gains(gait.gait), cfg.mass_kg, cfg.inertia_body_kgm2,
             cfg.com_body_m)
         gravity = cfg.mass_kg * GRAVITY_WRENCH_UNIT
         if self.adaptive:
-            u2 = self.l1.step(eta, feet_from_com, gait.contact, mass_matrix, gravity, dt_s)
+            u2 = self.l1.step(eta, feet_from_com, gait.contact, mass_matrix, gravity, dt_s, gait.gait)
         else:
             u2 = _ZERO6
         b_desired = mass_matrix @ (u1 + u2) + gravity
         result = self.qp.solve(feet_from_com, gait.contact, b_desired, cfg.qp)
-        command_out = self._joint_command(state, est, gait, desired, command, result)
+        command_out = self._joint_command(state, est, gait, desired, eta, result)
         self._record(eta, u1, u2, b_desired, result, gait, desired)
         self.output.feet_from_com_m = feet_from_com
         return command_out
 
     def _joint_command(self, state: RobotState, est: Estimate, gait: GaitState, desired: Desired,
-                       command: Command, result: QPResult) -> JointCommand:
+                       eta: np.ndarray, result: QPResult) -> JointCommand:
         cfg, facts = self.config, self.facts
         contact = gait.contact
         lifted = self._was_contact & ~contact
         if lifted.any():
             self._swing_start[lifted] = est.feet_world_m[lifted]
         self._was_contact = contact
-        c, s = math.cos(desired.yaw_rad), math.sin(desired.yaw_rad)
-        vel_xy_desired = np.array([c * command.vx_mps - s * command.vy_mps, s * command.vx_mps + c * command.vy_mps])
+        vel_xy_desired = desired.base_vel_mps[:2]
+        kp, kd = cfg.pd_gains(gait.gait)
+        reference_twist = np.concatenate([desired.vel_mps, desired.omega_radps]) - kp / kd * eta[:6]
         out = JointCommand()
         requested, saturated = joint_targets(
             state.q_rad, state.dq_radps, state.gyro_radps, est.rot, est.jacobians, result.forces_n, contact,
             gait.swing_progress, self._swing_start, est.pos_m, est.vel_mps, est.ground_plane,
-            desired.base_pos_m[:2], desired.yaw_rad, vel_xy_desired, command.wz_radps, cfg.com_body_m,
+            desired.base_pos_m[:2], desired.yaw_rad, vel_xy_desired, desired.yaw_rate_radps, reference_twist,
+            cfg.com_body_m,
             cfg.raibert_k_s, cfg.swing_height_m, gait.swing_duration_s, gait.stance_duration_s,
-            cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad, est.foot_anchor_m,
-            facts.leg_geometry, facts.leg_links, facts.nominal_feet_xy_m, facts.foot_radius_m, out.q_des_rad,
-            out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad, out.tau_ff_nm, self._footholds)
+            cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad,
+            cfg.joint_damping_nms_per_rad, cfg.joint_friction_nm, cfg.friction_speed_radps, est.foot_anchor_m,
+            est.foot_sink_rate_mps, facts.leg_geometry, facts.leg_links, facts.nominal_feet_xy_m,
+            facts.foot_radius_m, out.q_des_rad, out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad,
+            out.tau_ff_nm, self._footholds)
         self.output.footholds_m = self._footholds
         self.output.tau_requested_nm = requested
         self.output.saturated_joints = saturated
