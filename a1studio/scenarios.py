@@ -245,6 +245,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     errors = _Errors(int(round(cycle_s / dt)))
     fz_totals = np.zeros(ticks)
     fell, ground_z, ticks_done, stopped = False, 0.0, 0, None
+    tilt_after_switch_deg = None if scenario.adaptive_at_s is None else np.zeros(2)  # |roll|, |pitch| max
     wall_start = time.perf_counter()
     for k in range(ticks):
         t = k * dt
@@ -273,6 +274,8 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         z_error = pose.pos_m[2] - ground_z - out.desired_height_m
         if t + dt >= SETTLE_S:
             errors.add(z_error, rpy, out.desired_yaw_rad, pose)
+        if tilt_after_switch_deg is not None and controller.adaptive:
+            np.maximum(tilt_after_switch_deg, np.degrees(np.abs(rpy[:2])), out=tilt_after_switch_deg)
         if trace is not None and k % trace.every == 0:
             l1 = controller.l1.state
             trace.rows.append([t, z_error, np.degrees(rpy[1]), np.degrees(rpy[0]), float(out.forces_n[2::3].sum()),
@@ -301,6 +304,9 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "fell": fell,
         "stopped_by_robot": stopped,  # why the robot ended the run early (over a link), None if it did not
         **errors.metrics(final_n, dt, commanded),
+        # With --adaptive-at: the largest tilt [deg] from the switch on (None without a switch).
+        "roll_err_max_after_switch_deg": None if tilt_after_switch_deg is None else float(tilt_after_switch_deg[0]),
+        "pitch_err_max_after_switch_deg": None if tilt_after_switch_deg is None else float(tilt_after_switch_deg[1]),
         "forward_m": float(displacement @ heading_x),
         "lateral_m": float(displacement @ heading_y),
         "yaw_change_deg": float(np.degrees(_wrap_rad(end_yaw - start_yaw))),

@@ -57,3 +57,13 @@ def test_the_reproduction_csv_writes_nan_for_what_was_not_measured(tmp_path):
     assert math.isnan(float(rows[0]["z_err_max_m"])) and rows[0]["fell"] == "True"
     assert float(rows[1]["z_err_max_m"]) == standing["z_err_max_m"]
     assert "fell at" in (tmp_path / "report.md").read_text()
+
+
+def test_the_tilt_after_a_switch_counts_from_the_switch_on():
+    push = Push((0.0, 30.0, 0.0), 1.2, 0.2)  # rolls the standing robot before the switch
+    switched = run_scenario(Scenario(controller="adaptive", adaptive_at_s=2.5, duration_s=3.5, pushes=[push]))
+    assert not switched["fell"] and switched["roll_err_max_deg"] > 1.0
+    assert 0.0 < switched["roll_err_max_after_switch_deg"] < 0.5 * switched["roll_err_max_deg"]
+    assert switched["pitch_err_max_after_switch_deg"] <= switched["pitch_err_max_deg"]
+    unswitched = run_scenario(Scenario(controller="adaptive", duration_s=1.5))
+    assert unswitched["roll_err_max_after_switch_deg"] is None
