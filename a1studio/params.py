@@ -30,9 +30,9 @@ Value = float | bool | str
 PRESETS_DIR = data_dir("a1studio.presets")
 WORLDS_DIR = PRESETS_DIR / "worlds"
 # The simulated world when none is named: the `sim.*` defaults below are read from
-# presets/worlds/<DEFAULT_WORLD>.toml. "ideal" is today's simulation; "realistic"
-# once the controller holds there (see presets/worlds/).
-DEFAULT_WORLD = "ideal"
+# presets/worlds/<DEFAULT_WORLD>.toml: the realistic A1 (see presets/worlds/; "ideal" is the
+# model file's own physics, the world of every result before issue 8).
+DEFAULT_WORLD = "realistic"
 
 
 class ParamError(ValueError):
@@ -129,6 +129,22 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
           "Proportional gain of the trunk error, acceleration per unit error.", 1.0)
     + _axes("pd.kd", (10, 10, 10, 50, 50, 50), "1/s", "1/s", 0.5, 200.0, "K_D",
             "Derivative gain of the trunk error rate.", 0.5)
+    # Trotting: with two feet down the trunk can be turned only about the support diagonal between
+    # swings, so the trot needs a faster, less damped attitude loop than the paper's walk gains
+    # (K_D = 50 1/s makes the trot drift by tens of degrees). Roll, the axis of least inertia, gets
+    # the stiffer loop: a load on the back raises the centre of mass, and with K_P,roll = 150 the
+    # loaded trot settles into a tilted gait (+-10-20 degrees, either side) that adaptation flips
+    # between. Used in place of pd.* while trotting.
+    + [
+        ParamSpec("trot.kp_roll", 250.0, "1/s^2", 1.0, 500.0, "Trot K_P roll",
+                  "Roll stiffness used while trotting (replaces pd.kp_roll).", step=1.0),
+        ParamSpec("trot.kp_pitch", 150.0, "1/s^2", 1.0, 500.0, "Trot K_P pitch",
+                  "Pitch stiffness used while trotting (replaces pd.kp_pitch).", step=1.0),
+        ParamSpec("trot.kd_roll", 15.0, "1/s", 0.5, 200.0, "Trot K_D roll",
+                  "Roll damping used while trotting (replaces pd.kd_roll).", step=0.5),
+        ParamSpec("trot.kd_pitch", 15.0, "1/s", 0.5, 200.0, "Trot K_D pitch",
+                  "Pitch damping used while trotting (replaces pd.kd_pitch).", step=0.5),
+    ]
     # Balance QP.
     + _axes("qp.s", (5, 5, 10, 50, 25, 20), "", "", 0.0, 1000.0, "S",
             "Weight of the wrench tracking error in the balance QP.", 0.5)
@@ -200,6 +216,25 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
                   step=0.1),
         ParamSpec("swing.stance_kd_nms_per_rad", 0.0, "N m s/rad", 0.0, 5.0, "Stance K_d",
                   "Joint damping added on stance legs.", step=0.1),
+        # Calibration of the robot: what its owner measured (defaults: the realistic world's A1).
+        ParamSpec("estimator.foot_stiffness_n_per_m", 900.0, "N/m", 0.0, 1e6, "Foot stiffness",
+                  "How hard the fresh rubber of the feet is (0: rigid feet); the estimator takes the height from "
+                  "the contact point, not from the foot sphere.", step=100.0),
+        ParamSpec("estimator.foot_damping_nspm", 106.0, "N s/m", 0.0, 1e4, "Foot damping",
+                  "The fresh rubber's damping: F = g(s) (k s + c ds/dt) (106 N s/m: a 12.45 kg A1 critically "
+                  "damped on four 900 N/m feet).", step=1.0),
+        ParamSpec("estimator.foot_rubber_m", 0.024, "m", 0.002, 0.05, "Foot rubber depth",
+                  "The depth over which the rubber hardens (a1studio/control/foot_rubber.py).", step=0.001),
+        # The joints' own losses, fed forward (what the robot's motors and gearboxes are believed to have).
+        ParamSpec("joints.damping_nms_per_rad", 1.0, "N m s/rad", 0.0, 5.0, "Joint damping (thigh, calf)",
+                  "Viscous loss of the thigh and calf joints, fed forward on the joint speeds the motion asks for.",
+                  step=0.1),
+        ParamSpec("joints.abduction_damping_nms_per_rad", 1.0, "N m s/rad", 0.0, 5.0, "Joint damping (abduction)",
+                  "Viscous loss of the abduction joints, fed forward like the others.", step=0.1),
+        ParamSpec("joints.friction_nm", 0.2, "N m", 0.0, 2.0, "Joint friction",
+                  "Dry friction of every joint, fed forward like the damping.", step=0.01),
+        ParamSpec("joints.friction_speed_radps", 0.1, "rad/s", 0.01, 2.0, "Friction smoothing speed",
+                  "Joint speed over which the friction feed-forward reaches its full value (tanh).", step=0.01),
         # Operator command (live input, not saved in presets).
         ParamSpec("command.vx_mps", 0.0, "m/s", -0.6, 0.6, "Forward speed", persist=False, step=0.01),
         ParamSpec("command.vy_mps", 0.0, "m/s", -0.3, 0.3, "Lateral speed", persist=False, step=0.01),
@@ -232,10 +267,13 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
         ParamSpec("sim.foot_contact", _DEFAULT_WORLD_SIM["foot_contact"], kind="choice",
                   choices=("stiff", "compliant"), label="Foot contact",
                   doc="stiff: the contact as the model file sets it (MuJoCo's default: about 0.5 mm under the "
-                      "standing load); compliant: a linear spring-damper of the stiffness and damping below."),
+                      "standing load); compliant: rubber of the stiffness, depth and damping below that hardens "
+                      "as it is squeezed (a1studio/control/foot_rubber.py)."),
         _sim("foot_stiffness_n_per_m", "N/m", 500.0, 200000.0, "Foot stiffness",
-             "Compliant feet: normal force per metre the foot sinks in; the standing robot sinks about "
-             "weight / (4 stiffness).", 100.0),
+             "Compliant feet: the fresh rubber's normal force per metre the foot sinks in.", 100.0),
+        _sim("foot_rubber_m", "m", 0.002, 0.05, "Foot rubber depth",
+             "Compliant feet: the depth over which the rubber hardens (23 times stiffer once squeezed that far).",
+             0.001),
         _sim("foot_damping_ratio", "", 0.05, 3.0, "Foot damping ratio",
              "Compliant feet: damping ratio of the trunk bouncing on its four feet (1: critically damped).", 0.05),
         _sim("foot_friction", "", 0.1, 2.0, "Foot friction",

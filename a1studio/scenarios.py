@@ -48,7 +48,7 @@ from a1studio.sim.model_loader import FLOOR_TERRAINS, robot_facts
 from a1studio.sim.mujoco_robot import MujocoRobot
 from a1studio.sim.options import sim_config
 from a1studio.sim.randomize import randomize_scenario
-from a1studio.sim.world import load_world
+from a1studio.sim.world import load_world, robot_calibration
 from a1studio.sim_extras import Payload, Push, SimExtras, TruePose
 
 if TYPE_CHECKING:
@@ -137,11 +137,12 @@ class Trace:
 
 
 def parameter_values(scenario: Scenario, facts: RobotFacts | None = None) -> dict[str, Value]:
-    """Registry defaults, the world, the robot's nominal model (`facts`, default models/a1.xml), the preset, the
-    overrides."""
+    """Registry defaults, the world and the robot's calibration in it (`robot_calibration`), the robot's
+    nominal model (`facts`, default models/a1.xml), the preset, the overrides."""
     facts = facts or default_facts()
-    values = (defaults() | load_world(scenario.world) | facts.nominal_values() | load_preset(scenario.preset)
-              | dict(scenario.overrides))
+    world = load_world(scenario.world)
+    values = (defaults() | world | robot_calibration(world, facts.mass_kg) | facts.nominal_values()
+              | load_preset(scenario.preset) | dict(scenario.overrides))
     values["l1.adaptive"] = scenario.controller == "adaptive" and scenario.adaptive_at_s is None
     return values
 
@@ -276,6 +277,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     errors = _Errors(int(round(cycle_s / dt)))
     fz_totals = np.zeros(ticks)
     fell, ground_z, ticks_done, stopped = False, 0.0, 0, None
+    tilt_after_switch_deg = None if scenario.adaptive_at_s is None else np.zeros(2)  # |roll|, |pitch| max
     wall_start = time.perf_counter()
     try:
         for k in range(ticks):
@@ -312,6 +314,8 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
             z_error = pose.pos_m[2] - ground_z - out.desired_height_m
             if t + dt >= SETTLE_S:
                 errors.add(z_error, rpy, out.desired_yaw_rad, pose)
+            if tilt_after_switch_deg is not None and controller.adaptive:
+                np.maximum(tilt_after_switch_deg, np.degrees(np.abs(rpy[:2])), out=tilt_after_switch_deg)
             if trace is not None and k % trace.every == 0:
                 l1 = controller.l1.state
                 trace.rows.append([t, z_error, np.degrees(rpy[1]), np.degrees(rpy[0]), float(out.forces_n[2::3].sum()),
@@ -344,6 +348,9 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "fell": fell,
         "stopped_by_robot": stopped,  # why the robot ended the run early (over a link), None if it did not
         **errors.metrics(final_n, dt, commanded),
+        # With --adaptive-at: the largest tilt [deg] from the switch on (None without a switch).
+        "roll_err_max_after_switch_deg": None if tilt_after_switch_deg is None else float(tilt_after_switch_deg[0]),
+        "pitch_err_max_after_switch_deg": None if tilt_after_switch_deg is None else float(tilt_after_switch_deg[1]),
         "forward_m": float(displacement @ heading_x),
         "lateral_m": float(displacement @ heading_y),
         "yaw_change_deg": float(np.degrees(_wrap_rad(end_yaw - start_yaw))),

@@ -63,11 +63,13 @@ def test_footholds_are_pinned_stance_feet_and_planned_swing_landings():
 
     from a1studio.control.config import ControllerConfig
     from a1studio.control.controller import Command, Controller
-    from a1studio.params import load_preset
-    from a1studio.sim.mujoco_robot import MujocoRobot
+    from a1studio.scenarios import Scenario, parameter_values
+    from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+    from a1studio.sim.world import WorldConfig
 
-    robot = MujocoRobot()
-    controller = Controller(ControllerConfig.from_values(load_preset("iros2021")))
+    values = parameter_values(Scenario())  # the realistic world: rubber feet that sink ~1 cm
+    robot = MujocoRobot(SimConfig(world=WorldConfig.from_values(values)))
+    controller = Controller(ControllerConfig.from_values(values))
     command = Command(vx_mps=0.1, gait="walk")
     state = robot.read_state()
     for _ in range(1000):
@@ -79,14 +81,16 @@ def test_footholds_are_pinned_stance_feet_and_planned_swing_landings():
     leg = int(swing[0])
     feet = np.array([robot.data.site(f"{name}_foot").xpos for name in ("FR", "FL", "RR", "RL")])
     stance = out.contact
-    np.testing.assert_allclose(out.footholds_m[stance], feet[stance], atol=0.02)  # pinned where they stand
+    contact_points = feet * [1.0, 1.0, 0.0]  # under the foot centres, on the floor (z = 0)
+    np.testing.assert_allclose(out.footholds_m[stance], contact_points[stance], atol=0.01)  # pinned where they stand
     ahead = out.footholds_m[leg, 0] - feet[leg, 0]
-    assert 0.0 < ahead < 0.25 and abs(out.footholds_m[leg, 2] - 0.02) < 0.01  # ahead, on the ground
+    assert 0.0 < ahead < 0.25 and abs(out.footholds_m[leg, 2]) < 0.01  # ahead, on the ground
 
 
-def test_the_trot_preset_keeps_the_trunk_level_where_the_paper_gains_do_not(scenario):
-    paper = scenario(gait="trot", vx_mps=0.3, duration_s=5.0)
-    trot = scenario(gait="trot", vx_mps=0.3, duration_s=5.0, preset="trot")
+def test_the_trot_gains_keep_the_trunk_level_where_the_walk_gains_do_not(scenario):
+    walk_gains = {"trot.kp_roll": 80.0, "trot.kp_pitch": 80.0, "trot.kd_roll": 50.0, "trot.kd_pitch": 50.0}
+    with_walk_gains = scenario(gait="trot", vx_mps=0.3, duration_s=5.0, overrides=walk_gains)
+    trot = scenario(gait="trot", vx_mps=0.3, duration_s=5.0)
     assert not trot["fell"] and trot["forward_m"] > 1.1
-    assert trot["pitch_err_max_deg"] < 12 and trot["roll_err_max_deg"] < 12
-    assert paper["pitch_err_max_deg"] > 2 * trot["pitch_err_max_deg"]
+    assert trot["pitch_err_max_deg"] < 10 and trot["roll_err_max_deg"] < 10
+    assert with_walk_gains["pitch_err_max_deg"] > 2 * trot["pitch_err_max_deg"]
