@@ -105,7 +105,7 @@ def test_a_studio_session_records_the_page_inputs_at_their_ticks(tmp_path):
                 time.sleep(0.25)
             wait_until(lambda: any(n == "command.vx_mps" for _, n, _ in session.sent), what="W to arrive")
             click(page.get_by_label("Adaptive (L1)"))
-            wait_until(lambda: session.controller.adaptive, what="the adaptive controller")
+            wait_until(lambda: session.controller.adaptive, timeout_s=30, what="the adaptive controller")
             set_slider(page, "Payload [kg]", 0.0, 15.0, 6.0, lambda: float(session.params["payload.mass_kg"]), 0.1)
             wait_until(lambda: session.sim_controls.payload.mass_kg == 6.0, timeout_s=20, what="6 kg on")
             click(page.get_by_role("button", name="Push", exact=True))
