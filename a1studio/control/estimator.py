@@ -20,7 +20,8 @@ in stance and its force sensor reads at least `contact_force_n`; only such
 feet are pinned and enter the odometry (a foot scheduled down but still in
 the air would be pinned too high, and a foot scheduled up but still loaded
 would report the rebound of its rubber as trunk motion: either makes the
-height climb step after step).
+height climb step after step). A sensor that reads NaN (feet not calibrated)
+leaves that foot's contact to the schedule.
 """
 
 from __future__ import annotations
@@ -94,10 +95,13 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, h
     feet_rel = feet_body @ rot.T
     # Feet on the ground: scheduled down and pressing (a foot scheduled down but still in the air, or
     # scheduled up but still loaded, tells nothing of the trunk's motion and must not be pinned).
-    touching = stance & (foot_force >= contact_force_n)
+    # A foot whose sensor reads NaN (uncalibrated, a1studio calibrate-feet) is taken from the schedule,
+    # and as rigid: the rubber's sink is then unknown.
+    known = np.isfinite(foot_force)
+    touching = stance & (np.logical_not(known) | (foot_force >= contact_force_n))
     rho = np.empty(4)
     for leg in range(4):
-        force = foot_force[leg] if foot_force[leg] >= contact_force_n else 0.0
+        force = foot_force[leg] if known[leg] and foot_force[leg] >= contact_force_n else 0.0
         previous = sink[leg]
         sink[leg] = min(sink_step_m(previous, force, foot_stiffness_n_per_m, foot_damping_nspm, foot_rubber_m, dt_s),
                         foot_radius_m)
