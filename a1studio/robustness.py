@@ -24,13 +24,12 @@ import csv
 import json
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from a1studio.progress import show_progress
+from a1studio.pool import run_jobs
 from a1studio.provenance import command_line, source_commit
 from a1studio.scenarios import CONTROLLERS, FALL_TILT_DEG, Scenario, run_scenario
 from a1studio.sim.options import add_sim_flags, chosen_world, model_is_an_a1, seed_argument, whole_number_from
@@ -103,18 +102,9 @@ def run_case(case: BatteryCase, controller: str, world: str, world_seed: int, mo
 def run_all(cases: list[BatteryCase], world: str, seeds: list[int], workers: int,
             model_path: str | None = None) -> list[dict]:
     """Every (world, case, controller) run in `workers` processes, with a progress bar; rows in job order."""
-    jobs = [(case, controller, seed) for seed in seeds for case in cases for controller in CONTROLLERS]
-    rows: list[dict] = []
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(run_case, case, controller, world, seed, model_path): (case, controller, seed)
-                   for case, controller, seed in jobs}
-        for done, future in enumerate(as_completed(futures), 1):
-            rows.append(future.result())
-            case, controller, seed = futures[future]
-            show_progress(done / len(jobs), f"{done}/{len(jobs)} world {seed}: {case.name} ({controller})")
-    sys.stderr.write("\n")
-    order = {(case.name, controller): i for i, (case, controller, _) in enumerate(jobs)}
-    return sorted(rows, key=lambda r: (r["world_seed"], order[(r["scenario"], r["controller"])]))
+    jobs = [(case, controller, world, seed, model_path) for seed in seeds for case in cases
+            for controller in CONTROLLERS]
+    return run_jobs(run_case, jobs, workers, lambda job: f"world {job[3]}: {job[0].name} ({job[1]})")
 
 
 def summarize(rows: list[dict], cases: list[BatteryCase], world: str, seeds: list[int], commit: str,

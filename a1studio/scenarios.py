@@ -15,6 +15,13 @@ absolute values:
   trunk between support triangles within a cycle by design), against the
   command (zero while standing, which ignores the speed command); RMS.
 
+Effort, over the whole run (also a run that fell): `torque_sq_mean_nm2`, the
+mean over ticks and joints of the squared applied torque [N^2 m^2];
+`torque_saturation_frac`, the fraction of ticks with a joint at the limit;
+`friction_edge_frac`, the fraction of stance-foot ticks whose QP force sits
+at the friction pyramid's edge (|f_x| or |f_y| >= `FRICTION_EDGE` mu f_z):
+no slack left before the foot would slip on ground of the assumed friction.
+
 A run that falls before `SETTLE_S` measured nothing: its error metrics are
 None (`null` in the JSON, NaN in a CSV), never 0. A robot that stops
 accepting commands (over a link: its watchdog tripped) ends the run early;
@@ -56,7 +63,9 @@ SETTLE_S = 1.0
 FINAL_WINDOW_S = 2.0
 GROUND_RAY_EVERY_TICKS = 20  # the terrain height under the trunk changes slowly: ray-cast this often
 ERROR_METRICS = ("z_err_rms_m", "z_err_max_m", "z_err_final_m", "pitch_err_max_deg", "roll_err_max_deg",
-                 "yaw_err_max_deg", "vx_err_rms_mps", "vy_err_rms_mps", "wz_err_rms_radps")
+                 "pitch_err_rms_deg", "roll_err_rms_deg", "yaw_err_max_deg", "vx_err_rms_mps", "vy_err_rms_mps",
+                 "wz_err_rms_radps")
+FRICTION_EDGE = 0.95  # a stance foot's QP force at the friction pyramid's edge: |f_x| or |f_y| >= this * mu f_z
 
 
 STAND_HEIGHT_M = float(spec("command.height_m").default)
@@ -185,6 +194,8 @@ class _Errors:
             "z_err_final_m": float(np.mean(z[-final_n:])),
             "pitch_err_max_deg": float(max(self.pitch_deg)),
             "roll_err_max_deg": float(max(self.roll_deg)),
+            "pitch_err_rms_deg": float(np.sqrt(np.mean(np.square(self.pitch_deg)))),
+            "roll_err_rms_deg": float(np.sqrt(np.mean(np.square(self.roll_deg)))),
             "yaw_err_max_deg": float(max(self.yaw_deg)),
             "vx_err_rms_mps": float(velocity_rms[0]),
             "vy_err_rms_mps": float(velocity_rms[1]),
@@ -243,6 +254,8 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     cycle_s = controller.config.trot_period_s if scenario.gait == "trot" else controller.config.walk_period_s
     errors = _Errors(int(round(cycle_s / dt)))
     fz_totals = np.zeros(ticks)
+    torque_sq_sum, stance_ticks, edge_ticks = 0.0, 0, 0
+    mu = controller.config.qp.mu
     fell, ground_z, ticks_done, stopped = False, 0.0, 0, None
     wall_start = time.perf_counter()
     for k in range(ticks):
@@ -261,6 +274,11 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         ticks_done = k + 1
         out = controller.output
         fz_totals[k] = out.forces_n[2::3].sum()
+        torque_sq_sum += float(np.mean(np.square(loop.state.tau_est_nm)))
+        forces = out.forces_n.reshape(4, 3)[out.contact]
+        stance_ticks += len(forces)
+        edge_ticks += int(np.count_nonzero(np.maximum(np.abs(forces[:, 0]), np.abs(forces[:, 1]))
+                                           >= FRICTION_EDGE * mu * forces[:, 2]))
 
         pose = sim.true_pose()
         rpy = rpy_from_rot(quat_to_rot(pose.quat_wxyz))
@@ -304,6 +322,8 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "lateral_m": float(displacement @ heading_y),
         "yaw_change_deg": float(np.degrees(_wrap_rad(end_yaw - start_yaw))),
         "torque_saturation_frac": loop.counters.saturation_ticks / max(ticks_done, 1),
+        "torque_sq_mean_nm2": torque_sq_sum / max(ticks_done, 1),
+        "friction_edge_frac": edge_ticks / max(stance_ticks, 1),
         "tick_us_p50": loop.controller_s.percentile_us(50),
         "tick_us_p99": loop.controller_s.percentile_us(99),
         "real_time_factor": ticks_done * dt / wall_s if wall_s > 0 else 0.0,

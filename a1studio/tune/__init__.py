@@ -1,0 +1,1 @@
+"""Auto-tuning: Optuna studies of controller parameters over scenario batteries."""
