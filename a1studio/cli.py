@@ -1,4 +1,4 @@
-"""`a1studio` command line: scenario, bench, reproduce, robustness, serve, bridge, status.
+"""`a1studio` command line: scenario, bench, reproduce, robustness, tune, serve, bridge, status.
 
 Every sub-command lives in its own module, which adds its parser through a
 `register(subparsers)` function and sets `func` to the handler. Handlers
@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "a1studio.bench",
     "a1studio.reproduce",
     "a1studio.robustness",
+    "a1studio.tune.cli",
     "a1studio.ui.cli",
     "a1studio.link.cli",
 )
