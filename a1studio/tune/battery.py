@@ -21,6 +21,7 @@ A battery is a TOML file in presets/batteries/ (shipped in the package as
     [[scenario]]               # the battery (at least one)
     name = "trot 0.3 m/s 6 kg"
     weight = 1.0
+    seeds = [3]                # this scenario's own worlds (default: the battery's)
     gait = "trot"
     vx_mps = 0.3
     payload_kg = 6.0
@@ -32,7 +33,7 @@ A battery is a TOML file in presets/batteries/ (shipped in the package as
 
 A scenario's keys are `Scenario` fields (gait, vx_mps, vy_mps, wz_radps,
 height_m, duration_s, payload_kg, payload_offset_m, payload_at_s, terrain,
-controller) plus name, weight, push and set. The held-out set is every
+controller) plus name, weight, seeds, push and set. The held-out set is every
 battery and held-out scenario in every held-out world: none of those runs is
 evaluated during the study.
 """
@@ -69,6 +70,7 @@ class BatteryScenario:
     name: str
     scenario: Scenario
     weight: float = 1.0
+    seeds: tuple[int, ...] = ()  # its own random worlds (none: the battery's)
 
 
 @dataclass(frozen=True)
@@ -101,17 +103,21 @@ class Battery:
     cost: CostScales = field(default_factory=CostScales)
 
     def runs(self) -> list[BatteryRun]:
-        """The study's runs, scenario by scenario in file order, each in every seed (the pruning steps follow
+        """The study's runs, scenario by scenario in file order, each in its seeds (the pruning steps follow
         this order)."""
-        return self._runs(self.scenarios, self.seeds)
+        return [self._run(s, seed) for s in self.scenarios for seed in s.seeds or self.seeds]
+
+    def runs_of_first(self, scenarios: int) -> int:
+        """How many runs the first `scenarios` scenarios make."""
+        return sum(len(s.seeds or self.seeds) for s in self.scenarios[:scenarios])
 
     def heldout_runs(self) -> list[BatteryRun]:
         """Every battery and held-out scenario in every held-out world."""
-        return self._runs(self.scenarios + self.heldout, self.heldout_seeds)
+        return [self._run(s, seed) for s in self.scenarios + self.heldout for seed in self.heldout_seeds]
 
-    def _runs(self, scenarios: tuple[BatteryScenario, ...], seeds: tuple[int, ...]) -> list[BatteryRun]:
-        return [BatteryRun(s.name, replace(s.scenario, preset=self.preset, world=self.world, randomize=seed),
-                           s.weight, seed) for s in scenarios for seed in seeds]
+    def _run(self, s: BatteryScenario, seed: int) -> BatteryRun:
+        return BatteryRun(s.name, replace(s.scenario, preset=self.preset, world=self.world, randomize=seed),
+                          s.weight, seed)
 
 
 def battery_names() -> tuple[str, ...]:
@@ -155,16 +161,17 @@ def _battery(name: str, document: dict, source: str) -> Battery:
     load_world(world)
     controller = str(head.get("controller", "adaptive"))
     defaults = Scenario(controller=controller, duration_s=float(head.get("duration_s", 4.0)))
-    seeds = _seeds(head.get("seeds", [0]), "seeds")
-    heldout_seeds = _seeds(head.get("heldout_seeds", []), "heldout_seeds")
-    if set(seeds) & set(heldout_seeds):
-        raise BatteryError(f"{source}: heldout_seeds must not repeat seeds ({sorted(set(seeds) & set(heldout_seeds))})")
+    seeds = _seeds(head.get("seeds", [0]), "[battery] seeds")
+    heldout_seeds = _seeds(head.get("heldout_seeds", []), "[battery] heldout_seeds")
     scenarios = tuple(_scenario(t, defaults, f"[[scenario]] {i + 1}") for i, t in enumerate(document.get("scenario",
                                                                                                         [])))
     if not scenarios:
         raise BatteryError(f"{source}: the battery is empty (no [[scenario]])")
     if not seeds:
         raise BatteryError(f"{source}: the battery is empty (no seeds)")
+    seen = set(seeds).union(*(s.seeds for s in scenarios)) & set(heldout_seeds)
+    if seen:
+        raise BatteryError(f"{source}: heldout_seeds must not repeat seeds the study runs ({sorted(seen)})")
     heldout = tuple(_scenario(t, defaults, f"[[heldout]] {i + 1}") for i, t in enumerate(document.get("heldout", [])))
     names = [s.name for s in scenarios + heldout]
     if len(set(names)) != len(names):
@@ -188,12 +195,12 @@ def _table(value: object, where: str, allowed: tuple[str, ...]) -> dict:
 def _seeds(value: object, key: str) -> tuple[int, ...]:
     if not isinstance(value, list) or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
                                               for s in value):
-        raise BatteryError(f"[battery] {key}: expected a list of whole numbers >= 0, got {value!r}")
+        raise BatteryError(f"{key}: expected a list of whole numbers >= 0, got {value!r}")
     return tuple(value)
 
 
 def _scenario(table: object, defaults: Scenario, where: str) -> BatteryScenario:
-    table = _table(table, where, ("name", "weight", "push", "set", *SCENARIO_KEYS))
+    table = _table(table, where, ("name", "weight", "seeds", "push", "set", *SCENARIO_KEYS))
     if not isinstance(table.get("name"), str) or not table["name"]:
         raise BatteryError(f"{where}: needs a name")
     where = f"scenario {table['name']!r}"
@@ -222,4 +229,4 @@ def _scenario(table: object, defaults: Scenario, where: str) -> BatteryScenario:
         raise BatteryError(f"{where}: gait must be one of {', '.join(GAITS)}, got {scenario.gait!r}")
     if scenario.terrain not in TERRAINS:
         raise BatteryError(f"{where}: terrain must be one of {', '.join(TERRAINS)}, got {scenario.terrain!r}")
-    return BatteryScenario(table["name"], scenario, float(weight))
+    return BatteryScenario(table["name"], scenario, float(weight), _seeds(table.get("seeds", []), f"{where}: seeds"))

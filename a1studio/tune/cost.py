@@ -84,7 +84,7 @@ def run_cost(result: Mapping, scales: CostScales) -> float:
 
 def score_run(name: str, seed: int, weight: float, result: Mapping, scales: CostScales) -> RunScore:
     """The score of one run from its `run_scenario` result."""
-    return RunScore(name, seed, weight, run_cost(result, scales), bool(result["fell"]), float(tilt_deg(result)))
+    return RunScore(name, seed, weight, run_cost(result, scales), bool(result["fell"]), float(tilt_deg(dict(result))))
 
 
 def battery_cost(scores: Sequence[RunScore]) -> float:

@@ -41,22 +41,27 @@ class SearchDimension:
         return f"{self.name} in [{self.lo:.4g}, {self.hi:.4g}]{unit} ({'log' if self.log else 'linear'})"
 
 
+def _refusal(s: ParamSpec) -> str | None:
+    """Why `s` cannot be tuned, or None."""
+    if s.group in LIVE_GROUPS:
+        return f"parameter {s.name!r} is not a controller parameter (group {s.group!r})"
+    if s.kind != "float":
+        return f"parameter {s.name!r} is a {s.kind}, only numbers can be tuned"
+    return None
+
+
 def resolve_name(text: str) -> ParamSpec:
-    """The spec of a tunable parameter named in full or by its key; ParamError names the problem."""
-    if text in SPECS:
-        found = SPECS[text]
-    else:
-        matches = [s for s in REGISTRY if s.key == text]
-        if not matches:
-            raise ParamError(f"unknown parameter {text!r} (not in the registry; e.g. kp_z or pd.kp_z)")
-        if len(matches) > 1:
-            raise ParamError(f"parameter {text!r} is ambiguous: {', '.join(s.name for s in matches)}")
-        found = matches[0]
-    if found.group in LIVE_GROUPS:
-        raise ParamError(f"parameter {found.name!r} is not a controller parameter (group {found.group!r})")
-    if found.kind != "float":
-        raise ParamError(f"parameter {found.name!r} is a {found.kind}, only numbers can be tuned")
-    return found
+    """The spec of a tunable parameter named in full or by its key (the one tunable parameter with that key);
+    ParamError names the problem."""
+    matches = [SPECS[text]] if text in SPECS else [s for s in REGISTRY if s.key == text]
+    if not matches:
+        raise ParamError(f"unknown parameter {text!r} (not in the registry; e.g. kp_z or pd.kp_z)")
+    tunable = [s for s in matches if _refusal(s) is None]
+    if len(tunable) > 1:
+        raise ParamError(f"parameter {text!r} is ambiguous: {', '.join(s.name for s in tunable)}")
+    if not tunable:
+        raise ParamError(str(_refusal(matches[0])))
+    return tunable[0]
 
 
 def _range(text: str, s: ParamSpec) -> tuple[float, float]:

@@ -10,8 +10,9 @@ waiting trials, the first of them the starting preset's values; each worker
 claims one waiting trial at a time (a compare-and-set of its state in the
 storage, row-locked on PostgreSQL) until the queue is empty, so however many
 workers on however many machines join, the study runs exactly N trials and
-none twice. Every worker samples with its own TPE sampler (constant liar: it
-knows what the running trials are trying) under the constraints of
+none twice. Processes count, top up and claim one at a time
+(`study_lock`). Every worker samples with its own TPE sampler (constant
+liar: it knows what the running trials are trying) under the constraints of
 a1studio.tune.cost (falls and tilt are infeasible) and prunes a trial whose
 cost after the first scenarios is worse than the median of the finished trials
 at the same run (the starting trial is never pruned).
@@ -25,6 +26,9 @@ again (Optuna's RetryFailedTrialCallback).
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import hashlib
 import multiprocessing
 import os
 import signal
@@ -32,18 +36,19 @@ import socket
 import threading
 import time
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
 import optuna
+import sqlalchemy
 from optuna.storages import RDBStorage, RetryHeartbeatStaleTrialCallback, fail_stale_trials
 from optuna.trial import FrozenTrial, TrialState
 
 from a1studio.params import Value
-from a1studio.scenarios import run_scenario
+from a1studio.scenarios import Scenario, run_scenario
 from a1studio.tune.battery import Battery, load_battery
 from a1studio.tune.cost import RunScore, battery_cost, constraints
 from a1studio.tune.evaluate import RunFunction, SettingRefused, refused_scores, score_runs
@@ -132,7 +137,7 @@ def make_pruner(spec: StudySpec, battery: Battery) -> optuna.pruners.BasePruner:
     if spec.prune_after <= 0:
         return optuna.pruners.NopPruner()
     return optuna.pruners.MedianPruner(n_startup_trials=4,
-                                       n_warmup_steps=spec.prune_after * len(battery.seeds) - 1)
+                                       n_warmup_steps=max(battery.runs_of_first(spec.prune_after) - 1, 0))
 
 
 def prepare_study(spec: StudySpec, battery: Battery, start: Mapping[str, Value]) -> optuna.Study:
@@ -157,32 +162,55 @@ def prepare_study(spec: StudySpec, battery: Battery, start: Mapping[str, Value])
             raise StudyError(f"--study {spec.study}: the study in {display_url(spec.storage)} has another "
                              + "; ".join(f"{k} ({stored.get(k)})" for k in different)
                              + "; give another --study name") from None
-    live = study.get_trials(deepcopy=False, states=LIVE_STATES)
-    missing = spec.trials - len(live)
-    if missing > 0 and not any(t.user_attrs.get("start") for t in live):
-        study.enqueue_trial({d.name: float(start[d.name]) for d in spec.space}, user_attrs={"start": True})
-        missing -= 1
-    for _ in range(max(missing, 0)):
-        study.enqueue_trial({})
+    with study_lock(storage, spec):
+        live = study.get_trials(deepcopy=False, states=LIVE_STATES)
+        missing = spec.trials - len(live)
+        if missing > 0 and not any(t.user_attrs.get("start") for t in live):
+            study.enqueue_trial({d.name: float(start[d.name]) for d in spec.space}, user_attrs={"start": True})
+            missing -= 1
+        for _ in range(max(missing, 0)):
+            study.enqueue_trial({})
     return study
 
 
-def claim_trial(study: optuna.Study, storage: RDBStorage, trials: int) -> tuple[optuna.Trial, int] | None:
-    """Take one waiting trial (and its id) while the study has fewer than `trials` finished or running; None when
-    there is none left. Never creates a trial: a trial is only ever taken from the queue."""
-    study_id = storage.get_study_id_from_name(study.study_name)
-    every = study.get_trials(deepcopy=False)  # through the study: its storage's cache learns the waiting trials
-    if sum(t.state in (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING) for t in every) >= trials:
-        return None
-    for frozen in every:
-        if frozen.state != TrialState.WAITING:
-            continue
-        trial_id = storage.get_trial_id_from_study_id_trial_number(study_id, frozen.number)
-        try:
-            if storage.set_trial_state_values(trial_id, TrialState.RUNNING):
-                return optuna.Trial(study, trial_id), trial_id
-        except optuna.exceptions.UpdateFinishedTrialError:
-            continue  # another worker took and finished it
+@contextlib.contextmanager
+def study_lock(storage: RDBStorage, spec: StudySpec) -> Iterator[None]:
+    """One process at a time counts, tops up or claims from a study's queue: a PostgreSQL advisory lock (every
+    machine), a lock file beside an SQLite database (this machine: SQLite has no row locks, so two workers could
+    otherwise both see a trial waiting and both take it); other databases rely on their row locks alone."""
+    if storage.engine.dialect.name == "postgresql":
+        key = int.from_bytes(hashlib.sha1(spec.study.encode()).digest()[:8], "big", signed=True)
+        with storage.engine.connect() as connection:
+            connection.execute(sqlalchemy.text("SELECT pg_advisory_lock(:key)"), {"key": key})
+            try:
+                yield
+            finally:
+                connection.execute(sqlalchemy.text("SELECT pg_advisory_unlock(:key)"), {"key": key})
+    elif storage.engine.dialect.name == "sqlite" and storage.engine.url.database not in (None, "", ":memory:"):
+        with open(f"{storage.engine.url.database}.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            yield
+    else:
+        yield
+
+
+def claim_trial(study: optuna.Study, storage: RDBStorage, spec: StudySpec) -> tuple[optuna.Trial, int] | None:
+    """Take one waiting trial (and its id) while the study has fewer than `spec.trials` finished or running; None
+    when there is none left. Never creates a trial: a trial is only ever taken from the queue."""
+    with study_lock(storage, spec):
+        study_id = storage.get_study_id_from_name(study.study_name)
+        every = study.get_trials(deepcopy=False)  # through the study: its storage's cache learns the waiting trials
+        if sum(t.state in (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING) for t in every) >= spec.trials:
+            return None
+        for frozen in every:
+            if frozen.state != TrialState.WAITING:
+                continue
+            trial_id = storage.get_trial_id_from_study_id_trial_number(study_id, frozen.number)
+            try:
+                if storage.set_trial_state_values(trial_id, TrialState.RUNNING):
+                    return optuna.Trial(study, trial_id), trial_id
+            except optuna.exceptions.UpdateFinishedTrialError:
+                continue  # another worker took and finished it
     return None
 
 
@@ -222,32 +250,26 @@ def run_trial(study: optuna.Study, trial: optuna.Trial, battery: Battery, spec: 
 
 
 class StopSignal:
-    """SIGINT and SIGTERM request a stop; inside an `interruptible` call they abandon it at once
-    (KeyboardInterrupt), elsewhere (storage calls) the worker stops at the next trial."""
+    """SIGINT and SIGTERM request a stop; `run` abandons its scenario at the next check (every half second of
+    simulated time: its progress callback raises KeyboardInterrupt), never in the middle of a storage call."""
 
     def __init__(self) -> None:
         self.requested = False
-        self._inside = False
         signal.signal(signal.SIGINT, self._handle)
         signal.signal(signal.SIGTERM, self._handle)
 
     def _handle(self, _signum: int, _frame: object) -> None:
         self.requested = True
-        if self._inside:
-            self._inside = False
+
+    def check(self, _fraction: float = 0.0) -> None:
+        """Raise KeyboardInterrupt once a stop was requested."""
+        if self.requested:
             raise KeyboardInterrupt
 
-    def interruptible(self, function: RunFunction) -> RunFunction:
-        """`function`, abandoned at once on a stop request."""
-        def call(scenario):
-            if self.requested:
-                raise KeyboardInterrupt
-            self._inside = True
-            try:
-                return function(scenario)
-            finally:
-                self._inside = False
-        return call
+    def run(self, scenario: Scenario) -> dict:
+        """`run_scenario`, abandoned on a stop request."""
+        self.check()
+        return run_scenario(scenario, progress=self.check)
 
 
 class Heartbeat:
@@ -281,16 +303,15 @@ def work(spec: StudySpec, worker: int) -> None:
     storage = open_storage(spec.storage)
     study = optuna.load_study(study_name=spec.study, storage=storage, sampler=make_sampler(spec, worker),
                               pruner=make_pruner(spec, battery))
-    run = stop.interruptible(run_scenario)
     while not stop.requested:
         fail_stale_trials(study)
-        claimed = claim_trial(study, storage, spec.trials)
+        claimed = claim_trial(study, storage, spec)
         if claimed is None:
             return
         trial, trial_id = claimed
         with Heartbeat(storage, trial_id):
             try:
-                run_trial(study, trial, battery, spec, run)
+                run_trial(study, trial, battery, spec, stop.run)
             except KeyboardInterrupt:
                 RETRY(study, study.tell(trial, state=TrialState.FAIL))
                 return
@@ -339,9 +360,32 @@ def progress_of(study: optuna.Study, total: int) -> StudyProgress:
 def run_workers(spec: StudySpec, study: optuna.Study, workers: int,
                 on_progress: Callable[[StudyProgress], None] = lambda _: None,
                 stop: threading.Event | None = None, poll_s: float = 1.0) -> bool:
-    """Run `workers` worker processes on this machine until the queue is empty; True if they were stopped
-    (Ctrl-C here, or `stop` set), in which case the same study continues later. Raises RuntimeError when a
-    worker failed."""
+    """Run `workers` worker processes on this machine while the queue has trials for them, then wait for the
+    trials other machines still run; True if stopped (Ctrl-C here, or `stop` set), in which case the same study
+    continues later. Raises RuntimeError when a worker failed."""
+    try:
+        while True:
+            fail_stale_trials(study)  # a dead worker's trial goes back into the queue
+            trials = study.get_trials(deepcopy=False)
+            taken = sum(t.state in (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING) for t in trials)
+            if taken < spec.trials and any(t.state == TrialState.WAITING for t in trials):
+                if _run_processes(spec, study, workers, on_progress, stop, poll_s):
+                    return True
+            elif any(t.state == TrialState.RUNNING for t in trials):
+                on_progress(progress_of(study, spec.trials))
+                if stop is not None and stop.wait(poll_s):
+                    return True
+                if stop is None:
+                    time.sleep(poll_s)
+            else:
+                on_progress(progress_of(study, spec.trials))
+                return False
+    except KeyboardInterrupt:
+        return True
+
+
+def _run_processes(spec: StudySpec, study: optuna.Study, workers: int, on_progress: Callable[[StudyProgress], None],
+                   stop: threading.Event | None, poll_s: float) -> bool:
     context = multiprocessing.get_context("spawn")  # no fork of a process that runs threads (the studio)
     processes = [context.Process(target=work, args=(spec, i), name=f"a1studio-tune-{i}") for i in range(workers)]
     for process in processes:
@@ -359,7 +403,6 @@ def run_workers(spec: StudySpec, study: optuna.Study, workers: int,
         _interrupt(processes)
         for process in processes:
             process.join()
-    on_progress(progress_of(study, spec.trials))
     failed = [p.name for p in processes if p.exitcode != 0]
     if failed and not stopped:
         raise RuntimeError(f"worker process(es) {', '.join(failed)} failed (see above)")
