@@ -17,11 +17,11 @@ a1studio.tune.cost (falls and tilt are infeasible) and prunes a trial whose
 cost after the first scenarios is worse than the median of the finished trials
 at the same run (the starting trial is never pruned).
 
-Stopping: SIGINT or SIGTERM (Ctrl-C) stops a worker at once; its trial is
-marked failed and queued again with the same values, so the same command
+Stopping: SIGINT or SIGTERM (Ctrl-C) stops a worker within half a second of
+simulated time; its trial is marked failed and queued again with the same values, so the same command
 continues where it stopped. A worker killed outright stops its heartbeat;
 after `GRACE_PERIOD_S` the next worker to claim a trial fails it and queues it
-again (Optuna's RetryFailedTrialCallback).
+again (Optuna's RetryHeartbeatStaleTrialCallback).
 """
 
 from __future__ import annotations
@@ -361,52 +361,47 @@ def run_workers(spec: StudySpec, study: optuna.Study, workers: int,
                 on_progress: Callable[[StudyProgress], None] = lambda _: None,
                 stop: threading.Event | None = None, poll_s: float = 1.0) -> bool:
     """Run `workers` worker processes on this machine while the queue has trials for them, then wait for the
-    trials other machines still run; True if stopped (Ctrl-C here, or `stop` set), in which case the same study
-    continues later. Raises RuntimeError when a worker failed."""
+    trials other machines still run; True if stopped (`stop` set, or Ctrl-C when called from the main thread),
+    in which case the same study continues later. Raises RuntimeError when a worker failed."""
+    stop = stop or threading.Event()
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, lambda *_: stop.set()) if main else None
     try:
-        while True:
-            fail_stale_trials(study)  # a dead worker's trial goes back into the queue
+        while not stop.is_set():
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                fail_stale_trials(study)  # a dead worker's trial goes back into the queue
             trials = study.get_trials(deepcopy=False)
             taken = sum(t.state in (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING) for t in trials)
+            on_progress(progress_of(study, spec.trials))
             if taken < spec.trials and any(t.state == TrialState.WAITING for t in trials):
-                if _run_processes(spec, study, workers, on_progress, stop, poll_s):
-                    return True
+                _run_processes(spec, study, workers, on_progress, stop, poll_s)
             elif any(t.state == TrialState.RUNNING for t in trials):
-                on_progress(progress_of(study, spec.trials))
-                if stop is not None and stop.wait(poll_s):
-                    return True
-                if stop is None:
-                    time.sleep(poll_s)
+                stop.wait(poll_s)  # trials other machines run
             else:
-                on_progress(progress_of(study, spec.trials))
                 return False
-    except KeyboardInterrupt:
         return True
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
 
 
 def _run_processes(spec: StudySpec, study: optuna.Study, workers: int, on_progress: Callable[[StudyProgress], None],
-                   stop: threading.Event | None, poll_s: float) -> bool:
+                   stop: threading.Event, poll_s: float) -> None:
     context = multiprocessing.get_context("spawn")  # no fork of a process that runs threads (the studio)
     processes = [context.Process(target=work, args=(spec, i), name=f"a1studio-tune-{i}") for i in range(workers)]
     for process in processes:
         process.start()
-    stopped = False
-    try:
-        while any(p.is_alive() for p in processes):
-            if stop is not None and stop.is_set() and not stopped:
-                stopped = True
-                _interrupt(processes)
-            on_progress(progress_of(study, spec.trials))
-            wait([p.sentinel for p in processes if p.is_alive()], timeout=poll_s)
-    except KeyboardInterrupt:
-        stopped = True
-        _interrupt(processes)
-        for process in processes:
-            process.join()
+    interrupted = False
+    while any(p.is_alive() for p in processes):
+        if stop.is_set() and not interrupted:
+            interrupted = True
+            _interrupt(processes)
+        on_progress(progress_of(study, spec.trials))
+        wait([p.sentinel for p in processes if p.is_alive()], timeout=poll_s)
     failed = [p.name for p in processes if p.exitcode != 0]
-    if failed and not stopped:
+    if failed and not interrupted:
         raise RuntimeError(f"worker process(es) {', '.join(failed)} failed (see above)")
-    return stopped
 
 
 def _interrupt(processes: list) -> None:
