@@ -44,12 +44,13 @@ from a1studio.ui.push import PushPresetsBlock
 from a1studio.ui.robot_link import RobotLinkBlock
 from a1studio.ui.scene import CAMERA_OFFSET_M, StudioScene
 from a1studio.ui.status import MessagesBlock, StatusBlock, build_simulation
+from a1studio.ui.tune import TuneBlock
 from a1studio.ui.widgets import Guard, ParamBinder
 
 log = logging.getLogger(__name__)
 
 BLOCKS = {"status", "messages", "simulation", "joystick", "payload_toggle", "push_presets", "plots", "presets",
-          "overlays", "robot_link"}
+          "overlays", "robot_link", "tune"}
 
 
 class Updatable(Protocol):
@@ -166,6 +167,8 @@ class Studio:
             self.presets = PresetsBlock(gui, session, guard, self.config.presets_dir, self.config.preset,
                                         self._preset_values)
             self._status.append(self.presets)
+        elif block == "tune":
+            self._status.append(TuneBlock(gui, session, guard))
         elif block == "robot_link":
             self.robot_link = RobotLinkBlock(gui, session, guard)
             self._status.append(self.robot_link)
