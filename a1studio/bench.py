@@ -1,4 +1,4 @@
-"""`a1studio bench`: controller, closed-loop, studio and link figures measured in one run.
+"""`a1studio bench`: controller, closed-loop, studio, link and tuning figures measured in one run.
 
 Speed is measured here and written into BENCHMARKS.md, never asserted in
 unit tests. The machine is small and noisy: every figure is a median (or a
@@ -27,7 +27,7 @@ from a1studio.scenarios import warm_up
 from a1studio.sim.mujoco_robot import MujocoRobot
 from a1studio.sim_extras import Payload
 
-SECTIONS = ("controller", "studio", "zenoh")
+SECTIONS = ("controller", "studio", "zenoh", "tune")
 
 
 def _closed_loop(adaptive: bool, duration_s: float, record_qp: list | None = None) -> tuple[np.ndarray, float]:
@@ -94,7 +94,7 @@ def _section(module_name: str, log: Callable[[str], None], quick: bool) -> dict:
 
 def run_bench(sections: tuple[str, ...] = SECTIONS, quick: bool = False,
               log: Callable[[str], None] = lambda _: None) -> dict:
-    """Warm up, then measure `sections` (controller, studio, zenoh); returns {figure: value}."""
+    """Warm up, then measure `sections` (controller, studio, zenoh, tune); returns {figure: value}."""
     log("warming up (numba compiles the control path on a first run)")
     warm_up()
     figures: dict = {}
@@ -104,12 +104,14 @@ def run_bench(sections: tuple[str, ...] = SECTIONS, quick: bool = False,
         figures |= _section("a1studio.ui.bench", log, quick)
     if "zenoh" in sections:
         figures |= _section("a1studio.link.bench", log, quick)
+    if "tune" in sections:
+        figures |= _section("a1studio.tune.bench", log, quick)
     return figures
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add `a1studio bench` to the command line."""
-    p = subparsers.add_parser("bench", help="measure controller, closed-loop, studio and zenoh speed")
+    p = subparsers.add_parser("bench", help="measure controller, closed-loop, studio, zenoh and tuning speed")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--markdown", action="store_true",
                    help="write BENCHMARKS.md and the raw BENCHMARKS.json (into --out)")

@@ -53,11 +53,16 @@ FIGURES: dict[str, Figure] = {
     "zenoh_rtt_us_p99": Figure("zenoh", "the same, p99", "µs", 0),
     "zenoh_loop_cmd_age_ms_p99": Figure("zenoh", "500 Hz closed loop against `a1studio bridge --sim`: publish a "
                                         "command → receive the state acknowledging it, p99", "ms", 2),
+    "tune_trial_s": Figure("tune", "one full trial of the trot-loaded battery (7 runs of 3.5 s, adaptive, random "
+                           "realistic worlds), scored, on one core", "s"),
+    "tune_trials_per_min_per_core": Figure("tune", "full trials of trot-loaded per minute per core (pruned trials "
+                                           "cost less)", "", 2),
 }
 SECTION_TITLES = {"controller": "Controller (walking with an unknown 6 kg load)",
                   "studio": "Studio (one headless websocket client connected)",
-                  "zenoh": "Zenoh link (two processes on 127.0.0.1, peer mode, multicast scouting off)"}
-LIBRARIES = ("numpy", "numba", "osqp", "mujoco", "viser", "eclipse-zenoh")
+                  "zenoh": "Zenoh link (two processes on 127.0.0.1, peer mode, multicast scouting off)",
+                  "tune": "Tuning (a1studio tune's trials on the trot-loaded battery)"}
+LIBRARIES = ("numpy", "numba", "osqp", "mujoco", "viser", "eclipse-zenoh", "optuna")
 
 
 def environment() -> dict[str, object]:

@@ -162,3 +162,12 @@ def test_ctrl_c_stops_the_study_and_the_same_command_continues_it(tmp_path):
     retried = [t for t in finished if t.params == failed[0].params]
     assert len(retried) == 1 and retried[0].number > failed[0].number  # the interrupted trial ran again, once
     assert len(after) == 6 + 1  # six trials and the failed record, nothing lost, nothing twice
+
+
+def test_the_bench_reports_trials_per_minute_per_core():
+    p = subprocess.run([*A1STUDIO, "bench", "--only", "tune", "--quick", "--json"], capture_output=True, text=True,
+                       timeout=TIMEOUT_S)
+    assert p.returncode == 0, p.stderr
+    figures = json.loads(p.stdout)
+    assert figures["tune_trial_s"] > 0
+    assert figures["tune_trials_per_min_per_core"] == pytest.approx(60.0 / figures["tune_trial_s"])
