@@ -23,7 +23,7 @@ from pathlib import Path
 
 import tomli_w
 
-from a1studio.resources import data_dir
+from a1studio.resources import data_dir, named_toml, toml_names
 
 Value = float | bool | str
 
@@ -304,14 +304,9 @@ def flatten_preset(document: Mapping[str, object], source: str = "preset") -> di
 
 def resolve_preset(name_or_path: str) -> Path:
     """A preset name (file in presets/) or a path to a TOML file."""
-    path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        candidate = path
-    else:
-        candidate = PRESETS_DIR / f"{name_or_path}.toml"
-    if not candidate.is_file():
-        known = ", ".join(sorted(p.stem for p in PRESETS_DIR.glob("*.toml")))
-        raise ParamError(f"preset {name_or_path!r} not found (known presets: {known})")
+    candidate = named_toml(name_or_path, PRESETS_DIR)
+    if candidate is None:
+        raise ParamError(f"preset {name_or_path!r} not found (known presets: {', '.join(toml_names(PRESETS_DIR))})")
     return candidate
 
 

@@ -17,3 +17,16 @@ def data_dir(package: str) -> Path:
     if not path.is_dir():
         raise RuntimeError(f"{package}: installed as {path}, which is not a folder; install a1studio unzipped")
     return path
+
+
+def toml_names(directory: Path) -> tuple[str, ...]:
+    """The names of the TOML files in `directory` (presets, worlds, batteries), sorted."""
+    return tuple(sorted(p.stem for p in directory.glob("*.toml")))
+
+
+def named_toml(name_or_path: str, directory: Path) -> Path | None:
+    """A path (a .toml suffix or an existing file) as given, a name as `directory/NAME.toml`; None when that file
+    does not exist."""
+    path = Path(name_or_path)
+    candidate = path if path.suffix == ".toml" or path.exists() else directory / f"{name_or_path}.toml"
+    return candidate if candidate.is_file() else None

@@ -20,14 +20,27 @@ def test_the_shipped_batteries_load_and_trot_loaded_is_the_issues_list():
         assert b.heldout and b.heldout_seeds and not set(b.seeds) & set(b.heldout_seeds)
 
 
-def test_every_scenario_runs_in_every_seed_and_the_held_out_set_shares_no_run():
+def test_every_scenario_runs_in_its_seeds_and_the_held_out_set_shares_no_run():
     battery = load_battery("trot-loaded")
     runs, heldout = battery.runs(), battery.heldout_runs()
-    assert [(r.name, r.seed) for r in runs] == [(s.name, seed) for s in battery.scenarios for seed in battery.seeds]
+    assert [(r.name, r.seed) for r in runs] == [(s.name, s.seeds[0]) for s in battery.scenarios]  # a world each
+    assert len({r.seed for r in runs}) == len(runs) == 7 and battery.runs_of_first(2) == 2
     assert all(r.scenario.randomize == r.seed and r.scenario.world == "realistic" and r.scenario.preset == "trot"
                for r in runs + heldout)
     assert not {(r.name, r.seed) for r in runs} & {(r.name, r.seed) for r in heldout}
     assert {r.name for r in heldout} == {s.name for s in battery.scenarios + battery.heldout}
+
+
+def test_a_scenario_without_seeds_runs_in_every_seed_of_the_battery(tmp_path):
+    path = tiny_battery(tmp_path)
+    path.write_text(path.read_text().replace("seeds = [1]", "seeds = [1, 2]", 1)
+                    .replace('payload_kg = 3.0', 'payload_kg = 3.0\nseeds = [5]'))
+    battery = load_battery(str(path))
+    assert [(r.name, r.seed) for r in battery.runs()] == [("stand 6 kg", 1), ("stand 6 kg", 2), ("stand 3 kg", 5)]
+    assert battery.runs_of_first(1) == 2 and battery.runs_of_first(2) == 3
+    path.write_text(path.read_text().replace("seeds = [5]", "seeds = [7]"))
+    with pytest.raises(BatteryError, match=r"heldout_seeds must not repeat seeds the study runs \(\[7\]\)"):
+        load_battery(str(path))
 
 
 def test_tuned_values_go_under_a_scenarios_own_settings(tmp_path):

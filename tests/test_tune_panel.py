@@ -29,8 +29,9 @@ def test_a_study_from_the_page_and_its_best_trial_loaded_live(tmp_path):
         block.update()
         assert "finished" in block.status.content and "3 / 3 trials" in block.status.content
         assert not block.load_button.disabled and len(block.history.data[0]) >= 1
+        assert block.study is not None
         study = optuna.load_study(study_name=block.study.study_name, storage=block.storage)
-        best = min((t for t in study.get_trials() if t.value is not None), key=lambda t: t.value)
+        best = min((t for t in study.get_trials() if t.value is not None), key=lambda t: float(t.value or 0.0))
         block.load_best()
         expected = load_preset("iros2021") | best.params
         wait_until(lambda: all(studio.session.live.applied[k] == v for k, v in expected.items()), timeout_s=10,

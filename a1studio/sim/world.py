@@ -48,6 +48,7 @@ import numpy as np
 
 from a1studio.control.model_facts import foot_geom_ids
 from a1studio.params import REGISTRY, WORLDS_DIR, ParamError, Value, validate
+from a1studio.resources import named_toml, toml_names
 from a1studio.robot import LEG_NAMES
 
 FOOT_IMPEDANCE = 0.3  # the constant solimp d of compliant feet
@@ -105,14 +106,13 @@ def world_defaults() -> dict[str, Value]:
 
 def world_names() -> tuple[str, ...]:
     """The worlds in presets/worlds/, by name."""
-    return tuple(sorted(p.stem for p in WORLDS_DIR.glob("*.toml")))
+    return toml_names(WORLDS_DIR)
 
 
 def resolve_world(name_or_path: str) -> Path:
     """A world name (file in presets/worlds/) or a path to a TOML file."""
-    path = Path(name_or_path)
-    candidate = path if path.suffix == ".toml" or path.exists() else WORLDS_DIR / f"{name_or_path}.toml"
-    if not candidate.is_file():
+    candidate = named_toml(name_or_path, WORLDS_DIR)
+    if candidate is None:
         raise ParamError(f"world {name_or_path!r} not found (known worlds: {', '.join(world_names())}, or a path "
                          f"to a .toml file with a [sim] table)")
     return candidate

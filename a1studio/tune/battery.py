@@ -45,6 +45,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 from a1studio.params import PRESETS_DIR, ParamError, Value, load_preset, spec, validate
+from a1studio.resources import named_toml, toml_names
 from a1studio.scenarios import SETTLE_S, Scenario
 from a1studio.sim.model_loader import TERRAINS
 from a1studio.sim.world import load_world
@@ -122,14 +123,13 @@ class Battery:
 
 def battery_names() -> tuple[str, ...]:
     """The batteries in presets/batteries/, by name."""
-    return tuple(sorted(p.stem for p in BATTERIES_DIR.glob("*.toml")))
+    return toml_names(BATTERIES_DIR)
 
 
 def resolve_battery(name_or_path: str) -> Path:
     """A battery name (presets/batteries/NAME.toml) or a path to a TOML file."""
-    path = Path(name_or_path)
-    candidate = path if path.suffix == ".toml" or path.exists() else BATTERIES_DIR / f"{name_or_path}.toml"
-    if not candidate.is_file():
+    candidate = named_toml(name_or_path, BATTERIES_DIR)
+    if candidate is None:
         raise BatteryError(f"battery {name_or_path!r} not found (known batteries: {', '.join(battery_names())}, "
                            "or a path to a .toml file)")
     return candidate

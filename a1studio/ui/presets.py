@@ -11,6 +11,7 @@ from pathlib import Path
 import viser
 
 from a1studio.params import ParamError, Value, defaults, load_preset, save_preset, spec
+from a1studio.resources import toml_names
 from a1studio.session import Session
 from a1studio.ui.widgets import Guard, widget_label
 
@@ -19,7 +20,7 @@ MAX_DIFF_LINES = 12
 
 def preset_names(directory: Path) -> tuple[str, ...]:
     """Names of the presets in `directory`."""
-    return tuple(sorted(p.stem for p in directory.glob("*.toml")))
+    return toml_names(directory)
 
 
 class PresetsBlock:
