@@ -23,8 +23,8 @@ def test_the_shipped_batteries_load_and_trot_loaded_is_the_issues_list():
 def test_every_scenario_runs_in_its_seeds_and_the_held_out_set_shares_no_run():
     battery = load_battery("trot-loaded")
     runs, heldout = battery.runs(), battery.heldout_runs()
-    assert [(r.name, r.seed) for r in runs] == [(s.name, s.seeds[0]) for s in battery.scenarios]  # a world each
-    assert len({r.seed for r in runs}) == len(runs) == 7 and battery.runs_of_first(2) == 2
+    assert [(r.name, r.seed) for r in runs] == [(s.name, seed) for s in battery.scenarios for seed in s.seeds]
+    assert len({r.seed for r in runs}) == len(runs) == 10 and battery.runs_of_first(2) == 4  # worlds of their own
     assert all(r.scenario.randomize == r.seed and r.scenario.world == "realistic" and r.scenario.preset == "trot"
                for r in runs + heldout)
     assert not {(r.name, r.seed) for r in runs} & {(r.name, r.seed) for r in heldout}

@@ -21,7 +21,9 @@ def test_a_runs_cost_is_the_rms_of_the_scaled_errors_plus_the_effort_terms():
     scaled = [0.01 / 0.02, 2.0 / 4.0, 4.0 / 4.0, 0.05 / 0.1, 0.02 / 0.1, 0.1 / 0.5]
     expected = math.sqrt(sum(e * e for e in scaled) / 6) + 0.5 * 100.0 / TORQUE_LIMIT_NM**2 + 3.0 * 0.01 + 0.25 * 0.2
     assert run_cost(RESULT, scales) == pytest.approx(expected, rel=1e-12)
-    assert run_cost(RESULT | {"fell": True, "z_err_rms_m": None}, scales) == 40.0
+    fell = RESULT | {"fell": True, "z_err_rms_m": None, "duration_s": 4.0}
+    assert run_cost(fell | {"simulated_s": 1.0}, scales) == pytest.approx(40.0 * 1.75)
+    assert run_cost(fell | {"simulated_s": 4.0}, scales) == 40.0
 
 
 def test_the_battery_cost_is_the_weighted_mean_and_the_constraints_count_falls_and_tilt():

@@ -6,7 +6,8 @@ One run (a scenario in one random world) costs
                        vx_rms / velocity_mps, vy_rms / velocity_mps, wz_rms / yaw_rate_radps)
     effort   = torque_weight * mean (tau / 33.5 N m)^2 + saturation_weight * torque_saturation_frac
                + friction_weight * friction_edge_frac
-    cost     = tracking + effort, or `fall` for a run that fell
+    cost     = tracking + effort; for a run that fell: fall * (2 - t_fall / duration), between `fall` (at the
+               very end) and twice that (at once), so that holding on longer is better
 
 (errors measured by `run_scenario` over t >= 1 s, see a1studio.scenarios). The
 battery's cost is the weighted mean of its runs' costs. Constraints, reported
@@ -35,7 +36,7 @@ class CostScales:
     torque_weight: float = 1.0  # times the mean of (tau / TORQUE_LIMIT_NM)^2 over joints and ticks
     saturation_weight: float = 2.0  # times the fraction of ticks with a joint at the torque limit
     friction_weight: float = 1.0  # times the fraction of stance-foot ticks at the friction pyramid's edge
-    fall: float = 50.0
+    fall: float = 50.0  # the least a fall costs
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -71,7 +72,7 @@ class RunScore:
 def run_cost(result: Mapping, scales: CostScales) -> float:
     """The cost of one `run_scenario` result (see the module docstring)."""
     if result["fell"]:
-        return scales.fall
+        return scales.fall * (2.0 - min(result["simulated_s"] / result["duration_s"], 1.0))
     errors = (result["z_err_rms_m"] / scales.height_m, result["roll_err_rms_deg"] / scales.attitude_deg,
               result["pitch_err_rms_deg"] / scales.attitude_deg, result["vx_err_rms_mps"] / scales.velocity_mps,
               result["vy_err_rms_mps"] / scales.velocity_mps, result["wz_err_rms_radps"] / scales.yaw_rate_radps)

@@ -4,7 +4,7 @@
 scores each (a1studio.tune.cost); `after_run` sees the scores so far after
 each run, which is where a study reports its intermediate cost and prunes. A
 setting the controller refuses (no Lyapunov P, an adaptation loop that would
-diverge: `run_scenario` raises ValueError) scores as falls in every run.
+diverge: `run_scenario` raises ValueError) scores as falls at once in every run.
 `score_job` is the same for a single run in a worker process (the held-out
 set).
 """
@@ -27,7 +27,7 @@ class SettingRefused(ValueError):
 
 def refused_scores(runs: Sequence[BatteryRun], scales: CostScales) -> list[RunScore]:
     """Every run scored as a fall (a refused setting)."""
-    return [RunScore(r.name, r.seed, r.weight, scales.fall, True, FALL_TILT_DEG) for r in runs]
+    return [RunScore(r.name, r.seed, r.weight, 2.0 * scales.fall, True, FALL_TILT_DEG) for r in runs]
 
 
 def score_runs(runs: Sequence[BatteryRun], values: Mapping[str, Value], scales: CostScales,

@@ -58,6 +58,7 @@ DEFAULT_STORAGE = "sqlite:///out/tune/studies.sqlite3"
 HEARTBEAT_S = 10
 GRACE_PERIOD_S = 60
 MAX_RETRIES = 3
+OPEN_ATTEMPTS = 3
 LIVE_STATES = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING, TrialState.WAITING)
 FINISHED_STATES = (TrialState.COMPLETE, TrialState.PRUNED)
 CONSTRAINTS = ("falls", "tilt_over_limit_deg")  # a1studio.tune.cost.constraints, <= 0: feasible
@@ -113,13 +114,21 @@ def open_storage(url: str) -> RDBStorage:
         connect_args["timeout"] = 60.0  # seconds a writer waits for the others' locks
     elif url.startswith("postgresql"):
         connect_args["connect_timeout"] = 10
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            return RDBStorage(url, engine_kwargs={"connect_args": connect_args}, heartbeat_interval=HEARTBEAT_S,
-                              grace_period=GRACE_PERIOD_S, heartbeat_stale_trial_callback=RETRY)
-    except Exception as err:  # SQLAlchemy's and the drivers' errors have no common base worth naming
-        raise StudyError(f"--storage {display_url(url)}: cannot open the storage ({_first_line(err)})") from None
+    attempt = 0
+    while True:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                return RDBStorage(url, engine_kwargs={"connect_args": connect_args}, heartbeat_interval=HEARTBEAT_S,
+                                  grace_period=GRACE_PERIOD_S, heartbeat_stale_trial_callback=RETRY)
+        except Exception as err:  # SQLAlchemy's and the drivers' errors have no common base worth naming
+            # Two machines opening a new database at once both create Optuna's tables; one of them fails
+            # (PostgreSQL: a duplicate key in pg_type) and finds the tables on the next attempt.
+            attempt += 1
+            if attempt == OPEN_ATTEMPTS or isinstance(err, ImportError | ValueError):
+                raise StudyError(f"--storage {display_url(url)}: cannot open the storage ({_first_line(err)})") \
+                    from None
+            time.sleep(attempt)
 
 
 def make_sampler(spec: StudySpec, worker: int) -> optuna.samplers.BaseSampler:
