@@ -53,8 +53,9 @@ FIGURES: dict[str, Figure] = {
     "zenoh_rtt_us_p99": Figure("zenoh", "the same, p99", "µs", 0),
     "zenoh_loop_cmd_age_ms_p99": Figure("zenoh", "500 Hz closed loop against `a1studio bridge --sim`: publish a "
                                         "command → receive the state acknowledging it, p99", "ms", 2),
-    "tune_trial_s": Figure("tune", "one full trial of the trot-loaded battery (7 runs of 3.5 s, adaptive, random "
-                           "realistic worlds), scored, on one core", "s"),
+    "tune_trial_s": Figure("tune", "one full trial of the trot-loaded battery (10 runs of 3.5 s, adaptive, random "
+                           "realistic worlds), scored, on one core: wall time", "s"),
+    "tune_trial_cpu_s": Figure("tune", "the same trial's CPU time (what it costs on a core of its own)", "s"),
     "tune_trials_per_min_per_core": Figure("tune", "full trials of trot-loaded per minute per core (pruned trials "
                                            "cost less)", "", 2),
 }

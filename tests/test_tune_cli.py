@@ -169,7 +169,7 @@ def test_the_bench_reports_trials_per_minute_per_core():
                        timeout=TIMEOUT_S)
     assert p.returncode == 0, p.stderr
     figures = json.loads(p.stdout)
-    assert figures["tune_trial_s"] > 0
+    assert figures["tune_trial_s"] > 0 and figures["tune_trial_cpu_s"] > 0
     assert figures["tune_trials_per_min_per_core"] == pytest.approx(60.0 / figures["tune_trial_s"])
 
 
