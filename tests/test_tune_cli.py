@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 import tomllib
+from collections.abc import Callable
 
 import optuna
 import pytest
@@ -120,30 +121,38 @@ def test_the_report_and_optunas_plots(short_study):
         assert (out / png).stat().st_size > 10_000 and f"({png})" in report
 
 
+def stop_while_running(command: list[str], storage: str, study: str, complete: int,
+                       stop: Callable[[subprocess.Popen], None]) -> tuple[subprocess.Popen, str]:
+    """Start `command` in a session of its own, `stop` it once `complete` trials are done and the next one runs;
+    returns the process (ended) and its stderr."""
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    try:
+        deadline = time.monotonic() + TIMEOUT_S
+        while time.monotonic() < deadline:
+            time.sleep(0.5)
+            try:
+                states = [t.state for t in trials_of(storage, study)]
+            except KeyError:
+                continue
+            if states.count(TrialState.COMPLETE) >= complete and TrialState.RUNNING in states:
+                break
+        time.sleep(1.0)
+        stop(process)
+        _, stderr = process.communicate(timeout=120)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    return process, stderr
+
+
 def test_ctrl_c_stops_the_study_and_the_same_command_continues_it(tmp_path):
     storage = f"sqlite:///{tmp_path}/studies.db"
     command = [*A1STUDIO, "tune", "--battery", str(tiny_battery(tmp_path)), "--params", "kp_z,kd_z", "--trials",
                "6", "--workers", "1", "--prune-after", "0", "--storage", storage, "--study", "resumed", "--out",
                str(tmp_path / "out"), "--json"]
-    first = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                             start_new_session=True)
-    try:
-        deadline = time.monotonic() + TIMEOUT_S
-        while time.monotonic() < deadline:  # two trials done, the third one running
-            time.sleep(0.5)
-            try:
-                trials = trials_of(storage, "resumed")
-            except KeyError:
-                continue
-            states = [t.state for t in trials]
-            if states.count(TrialState.COMPLETE) >= 2 and TrialState.RUNNING in states:
-                break
-        time.sleep(1.0)
-        os.killpg(first.pid, signal.SIGINT)  # Ctrl-C: the whole foreground group
-        _, stderr = first.communicate(timeout=120)
-    finally:
-        if first.poll() is None:
-            os.killpg(first.pid, signal.SIGKILL)
+    # Ctrl-C: the whole foreground group
+    first, stderr = stop_while_running(command, storage, "resumed", 2, lambda p: os.killpg(p.pid, signal.SIGINT))
     assert first.returncode == 130, stderr
     assert "run the same command to continue the study" in stderr.strip().splitlines()[-1]
     before = {t.number: t for t in trials_of(storage, "resumed")}
@@ -162,6 +171,23 @@ def test_ctrl_c_stops_the_study_and_the_same_command_continues_it(tmp_path):
     retried = [t for t in finished if t.params == failed[0].params]
     assert len(retried) == 1 and retried[0].number > failed[0].number  # the interrupted trial ran again, once
     assert len(after) == 6 + 1  # six trials and the failed record, nothing lost, nothing twice
+
+
+def test_a_kill_of_the_command_alone_stops_its_workers_and_requeues_the_running_trial(tmp_path):
+    storage = f"sqlite:///{tmp_path}/studies.db"
+    command = [*A1STUDIO, "tune", "--battery", str(tiny_battery(tmp_path)), "--params", "kp_z", "--trials", "6",
+               "--workers", "1", "--prune-after", "0", "--storage", storage, "--study", "killed"]
+    process, stderr = stop_while_running(command, storage, "killed", 1, lambda p: p.send_signal(signal.SIGTERM))
+    assert process.returncode == 130, stderr
+    assert "run the same command to continue the study" in stderr.strip().splitlines()[-1]
+    trials = trials_of(storage, "killed")
+    states = [t.state for t in trials]
+    assert TrialState.RUNNING not in states and states.count(TrialState.FAIL) == 1  # the worker stopped its trial
+    failed = next(t for t in trials if t.state == TrialState.FAIL)
+    assert failed.params in [t.params for t in trials if t.state == TrialState.WAITING]  # queued again
+    worker_pid = int(failed.user_attrs["worker"].rsplit(":", 1)[1])
+    with pytest.raises(ProcessLookupError):  # no worker left behind
+        os.kill(worker_pid, 0)
 
 
 def test_the_bench_reports_trials_per_minute_per_core():

@@ -17,7 +17,8 @@ a1studio.tune.cost (falls and tilt are infeasible) and prunes a trial whose
 cost after the first scenarios is worse than the median of the finished trials
 at the same run (the starting trial is never pruned).
 
-Stopping: SIGINT or SIGTERM (Ctrl-C) stops a worker within half a second of
+Stopping: SIGINT or SIGTERM (Ctrl-C, or a kill of the command alone: it passes
+the request on to its workers) stops a worker within half a second of
 simulated time; its trial is marked failed and queued again with the same values, so the same command
 continues where it stopped. A worker killed outright stops its heartbeat;
 after `GRACE_PERIOD_S` the next worker to claim a trial fails it and queues it
@@ -61,6 +62,7 @@ MAX_RETRIES = 3
 OPEN_ATTEMPTS = 3
 LIVE_STATES = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING, TrialState.WAITING)
 FINISHED_STATES = (TrialState.COMPLETE, TrialState.PRUNED)
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)  # Ctrl-C, and a polite kill of the command or of one worker
 CONSTRAINTS = ("falls", "tilt_over_limit_deg")  # a1studio.tune.cost.constraints, <= 0: feasible
 with warnings.catch_warnings():
     warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
@@ -264,8 +266,8 @@ class StopSignal:
 
     def __init__(self) -> None:
         self.requested = False
-        signal.signal(signal.SIGINT, self._handle)
-        signal.signal(signal.SIGTERM, self._handle)
+        for number in STOP_SIGNALS:
+            signal.signal(number, self._handle)
 
     def _handle(self, _signum: int, _frame: object) -> None:
         self.requested = True
@@ -370,11 +372,12 @@ def run_workers(spec: StudySpec, study: optuna.Study, workers: int,
                 on_progress: Callable[[StudyProgress], None] = lambda _: None,
                 stop: threading.Event | None = None, poll_s: float = 1.0) -> bool:
     """Run `workers` worker processes on this machine while the queue has trials for them, then wait for the
-    trials other machines still run; True if stopped (`stop` set, or Ctrl-C when called from the main thread),
-    in which case the same study continues later. Raises RuntimeError when a worker failed."""
+    trials other machines still run; True if stopped (`stop` set, or SIGINT / SIGTERM when called from the main
+    thread: the workers are asked to stop too), in which case the same study continues later. Raises RuntimeError
+    when a worker failed."""
     stop = stop or threading.Event()
     main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, lambda *_: stop.set()) if main else None
+    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in STOP_SIGNALS} if main else {}
     try:
         while not stop.is_set():
             with warnings.catch_warnings():
@@ -391,8 +394,8 @@ def run_workers(spec: StudySpec, study: optuna.Study, workers: int,
                 return False
         return True
     finally:
-        if main:
-            signal.signal(signal.SIGINT, previous)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
 
 
 def _run_processes(spec: StudySpec, study: optuna.Study, workers: int, on_progress: Callable[[StudyProgress], None],
