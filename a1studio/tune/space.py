@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from a1studio.live_params import LIVE_GROUPS
 from a1studio.params import REGISTRY, SPECS, ParamError, ParamSpec, Value
 
-DEFAULT_SPAN = 4.0
+DEFAULT_SPAN = 2.0  # the start is a hand-tuned setting: refine it (x/÷ 4 in nine gains draws mostly falls)
 
 
 @dataclass(frozen=True)
