@@ -4,6 +4,8 @@ same moment on one study finish N trials in total, none lost, none run twice."""
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
 
@@ -30,8 +32,13 @@ def test_two_processes_share_one_study_on_a_real_server(tmp_path, postgres_url):
     command = [*A1STUDIO, "tune", "--battery", str(battery), "--params", "kp_z,kd_z", "--trials", str(TRIALS),
                "--workers", "1", "--storage", postgres_url, "--study", "shared", "--json"]
     machines = [subprocess.Popen([*command, "--out", str(tmp_path / f"out{i}")], stdout=subprocess.PIPE,
-                                 stderr=subprocess.PIPE, text=True) for i in range(2)]
-    outputs = [m.communicate(timeout=900) for m in machines]
+                                 stderr=subprocess.PIPE, text=True, start_new_session=True) for i in range(2)]
+    try:
+        outputs = [m.communicate(timeout=900) for m in machines]
+    finally:  # no "machine" (nor its workers) outlives the test
+        for machine in machines:
+            if machine.poll() is None:
+                os.killpg(machine.pid, signal.SIGKILL)
     for machine, (_, stderr) in zip(machines, outputs, strict=True):
         assert machine.returncode == 0, stderr
     trials = optuna.load_study(study_name="shared", storage=postgres_url).get_trials()
