@@ -39,6 +39,7 @@ from a1studio.control.jit import njit
 from a1studio.control.qp import BalanceQP, wrench_matrix
 
 PROJECTION_EPS = 0.1
+NOMINAL_DT_S = 0.001  # the 1 kHz control period the checks assume unless told otherwise
 
 
 def lyapunov_q(q_scale: float, q_position: float) -> np.ndarray:
@@ -111,6 +112,30 @@ def adaptation_spectral_radius(kp: np.ndarray, kd: np.ndarray, gamma: np.ndarray
     return float(np.max(np.abs(np.linalg.eigvals(loop))))
 
 
+def reference_model_p(config: ControllerConfig, dt_s: float = NOMINAL_DT_S) -> dict[str, np.ndarray]:
+    """P of the reference model for each gain set ("walk" = pd.*, "trot"), checked usable.
+
+    Raises ValueError naming the gain set when P is not positive definite (a K_P or K_D of zero)
+    or when the adaptation loop, integrated as `_advance` does at `dt_s`, would be unstable
+    (spectral radius >= 1: Gamma or Q too large for the control period)."""
+    q = lyapunov_q(config.l1.q_scale, config.l1.q_position)
+    p_by_gait = {}
+    for gait in ("walk", "trot"):
+        kp, kd = config.pd_gains(gait)
+        label = "pd.*" if gait == "walk" else "trot.* (with pd.*)"
+        try:
+            p = lyapunov_p(kp, kd, q)
+        except ValueError:
+            raise ValueError(f"gains {label}: every K_P and K_D must be positive for the L1 reference model "
+                             f"(K_P {kp.tolist()}, K_D {kd.tolist()})") from None
+        radius = adaptation_spectral_radius(kp, kd, config.l1.gamma, p, dt_s)
+        if radius >= 1.0:
+            raise ValueError(f"gains {label}: the adaptation loop would diverge at a {1e3 * dt_s:g} ms tick "
+                             f"(spectral radius {radius:.4f} >= 1): lower Gamma, l1.q_scale or l1.q_position")
+        p_by_gait[gait] = p
+    return p_by_gait
+
+
 @dataclass
 class L1State:
     """The L1 internals of one tick: predictor eta_hat, estimates alpha_hat, beta_hat, theta_hat, the filter state,
@@ -137,29 +162,29 @@ class L1Adaptation:
         self.reference_qp = BalanceQP()
         self._gains_key: tuple | None = None
         self._filter_key: tuple | None = None
-        self.dt_s = 0.001  # the control period of the latest tick [s]
+        self._p_by_gait: dict[str, np.ndarray] = {}
+        self.dt_s = NOMINAL_DT_S  # the control period of the latest tick [s]
         self.configure(config)
 
     def configure(self, config: ControllerConfig) -> None:
         """Take a new configuration, all or nothing.
 
-        P, H^T P and the filter are computed and checked first (P positive
-        definite, the discrete adaptation loop stable at the control period of
-        the latest tick, 1 ms before the first); only when every check passes is
-        anything stored. Raises ValueError, naming the cause, and keeps the old
-        configuration otherwise.
+        P and H^T P of each gain set (pd.*, and the trot's) and the filter are
+        computed and checked first (P positive definite, the discrete adaptation
+        loop stable at the control period of the latest tick, 1 ms before the
+        first: `reference_model_p`); only when every check passes is anything
+        stored. Raises ValueError, naming the gain set and the cause, and keeps
+        the old configuration otherwise.
         """
-        key = (tuple(config.kp), tuple(config.kd), config.l1.q_scale, config.l1.q_position)
-        p = self.p if key == self._gains_key else lyapunov_p(
-            config.kp, config.kd, lyapunov_q(config.l1.q_scale, config.l1.q_position))
-        radius = adaptation_spectral_radius(config.kp, config.kd, config.l1.gamma, p, self.dt_s)
-        if radius >= 1.0:
-            raise ValueError(f"the adaptation loop would diverge at a {1e3 * self.dt_s:g} ms tick (spectral radius "
-                             f"{radius:.4f} >= 1): lower Gamma, l1.q_scale or l1.q_position")
+        key = (tuple(config.kp), tuple(config.kd), tuple(config.kp_trot), tuple(config.kd_trot),
+               config.l1.q_scale, config.l1.q_position, tuple(config.l1.gamma), self.dt_s)
+        p_by_gait = self._p_by_gait if key == self._gains_key else reference_model_p(config, self.dt_s)
         filter_key = (config.l1.omega_n_radps, config.l1.zeta, self.dt_s)
         ad, bd = lowpass_zoh(*filter_key)
         self.config = config
-        self.p, self._pt_h, self._gains_key = p, np.ascontiguousarray(p[:, 6:].T), key  # H^T P (6x12)
+        self._p_by_gait, self._gains_key = p_by_gait, key
+        self._pt_h_by_gait = {gait: np.ascontiguousarray(p[:, 6:].T) for gait, p in p_by_gait.items()}  # H^T P
+        self.p = p_by_gait["walk"]
         self._ad, self._bd, self._filter_key = ad, bd, filter_key
 
     def _filter(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -189,27 +214,71 @@ class L1Adaptation:
         self.reference_qp.reset()
 
     def step(self, eta: np.ndarray, feet_rel_m: np.ndarray, contact: np.ndarray, mass_matrix: np.ndarray,
-             gravity_wrench: np.ndarray, dt_s: float) -> np.ndarray:
-        """One tick: returns u2 (6,) and advances predictor, adaptation and filter."""
+             gravity_wrench: np.ndarray, dt_s: float, gait: str = "walk") -> np.ndarray:
+        """One tick: returns u2 (6,) and advances predictor, adaptation and filter. `gait` picks
+        the PD gains of the reference model (and so P), as the controller does."""
         cfg, s = self.config, self.state
         ad, bd = self._filter(dt_s)
+        gains_gait = "trot" if gait == "trot" else "walk"
+        kp, kd = cfg.pd_gains(gains_gait)
+        self.p = self._p_by_gait[gains_gait]
+        pt_h = self._pt_h_by_gait[gains_gait]
+        projector = actuated_projector(feet_rel_m, contact, mass_matrix)
+        _drop_unactuated(s.eta_hat, eta, projector)
         theta_hat, u2, u1_hat, acceleration_hat = _predict(eta, s.alpha_hat, s.beta_hat, s.filter_x, s.eta_hat,
-                                                           cfg.kp, cfg.kd)
+                                                           kp, kd, projector)
         if cfg.l1.reference_qp:
             result = self.reference_qp.solve(feet_rel_m, contact, mass_matrix @ acceleration_hat + gravity_wrench,
                                              cfg.qp)
             acceleration_hat = _achieved_acceleration(feet_rel_m, result.forces_n, mass_matrix, gravity_wrench)
             s.forces_hat_n, s.qp_status = result.forces_n, result.status
-        s.eta_tilde = _advance(eta, theta_hat, acceleration_hat, self._pt_h, cfg.l1.gamma, cfg.l1.alpha_bound,
-                               cfg.l1.beta_bound, ad, bd, dt_s, s.alpha_hat, s.beta_hat, s.eta_hat, s.filter_x)
+        s.eta_tilde = _advance(eta, theta_hat, acceleration_hat, pt_h, cfg.l1.gamma, cfg.l1.alpha_bound,
+                               cfg.l1.beta_bound, ad, bd, dt_s, s.alpha_hat, s.beta_hat, s.eta_hat, s.filter_x,
+                               projector)
         s.theta_hat, s.u2, s.u1_hat = theta_hat, u2, u1_hat
         return u2
 
 
 @njit
-def _predict(eta, alpha_hat, beta_hat, filter_x, eta_hat, kp, kd):
+def actuated_projector(feet_rel_m, contact, mass_matrix):
+    """M_bar-orthogonal projector (6x6) onto the accelerations the stance feet can produce.
+
+    Twists n with n^T A_s = 0 (A_s the stance columns of the wrench matrix) are the motions no foot
+    force does work on: with two feet down, the rotation about the line through them. Accelerations
+    along them cannot be commanded; Pi = I - N (N^T M N)^-1 N^T M removes them (identity for three or
+    more feet not on one line, zero in flight)."""
+    a = wrench_matrix(feet_rel_m)
+    for leg in range(4):
+        if not contact[leg]:
+            a[:, 3 * leg: 3 * leg + 3] = 0.0
+    gram = a @ a.T
+    w, v = np.linalg.eigh(gram)
+    tol = 1e-9 * max(w[-1], 1e-12)
+    count = 0
+    for i in range(6):
+        if w[i] <= tol:
+            count += 1
+    projector = np.eye(6)
+    if count == 0:
+        return projector
+    null = np.ascontiguousarray(v[:, :count])
+    mn = mass_matrix @ null
+    projector -= null @ np.linalg.solve(null.T @ mn, mn.T)
+    return projector
+
+
+@njit
+def _drop_unactuated(eta_hat, eta, projector):
+    """Tie the predictor to the measurement along unactuated directions (both e and de blocks)."""
+    tilde = eta_hat - eta
+    eta_hat[:6] = eta[:6] + projector @ tilde[:6]
+    eta_hat[6:] = eta[6:] + projector @ tilde[6:]
+
+
+@njit
+def _predict(eta, alpha_hat, beta_hat, filter_x, eta_hat, kp, kd, projector):
     """theta_hat, u2 = -C(s) theta_hat (the filter's output), u1_hat and the predictor's acceleration."""
-    theta_hat = alpha_hat * np.linalg.norm(eta) + beta_hat
+    theta_hat = projector @ (alpha_hat * np.linalg.norm(eta) + beta_hat)
     u2 = -filter_x[0].copy()
     u1_hat = -kp * eta_hat[:6] - kd * eta_hat[6:]
     return theta_hat, u2, u1_hat, u1_hat + u2 + theta_hat
@@ -223,10 +292,10 @@ def _achieved_acceleration(feet_rel_m, forces_n, mass_matrix, gravity_wrench):
 
 @njit
 def _advance(eta, theta_hat, acceleration_hat, pt_h, gamma, alpha_bound, beta_bound, ad, bd, dt_s,
-             alpha_hat, beta_hat, eta_hat, filter_x):
+             alpha_hat, beta_hat, eta_hat, filter_x, projector):
     """Adaptation (with projection), exact predictor step and filter step, in place; returns eta_tilde."""
     eta_tilde = eta_hat - eta
-    y_beta = -(pt_h @ eta_tilde)
+    y_beta = -(projector @ (pt_h @ eta_tilde))
     eta_norm = np.linalg.norm(eta)
     alpha_hat += dt_s * gamma * projection(alpha_hat, y_beta * eta_norm, alpha_bound)
     beta_hat += dt_s * gamma * projection(beta_hat, y_beta, beta_bound)
