@@ -14,7 +14,7 @@ def test_the_shipped_batteries_load_and_trot_loaded_is_the_issues_list():
     assert {("trot", v, kg, 0) for v in (0.3, 0.5) for kg in (0.0, 3.0, 6.0)} | {("trot", 0.3, 0.0, 1)} == cases
     push = next(s for s in battery.scenarios if s.scenario.pushes).scenario.pushes[0]
     assert abs(push.force_n[1]) == 60.0 and 0 < push.start_s < push.start_s + push.duration_s < 4.0
-    assert battery.world == "realistic" and battery.preset == "trot" and battery.seeds
+    assert battery.world == "realistic" and battery.preset == "iros2021" and battery.seeds
     for name in battery_names():
         b = load_battery(name)
         assert b.heldout and b.heldout_seeds and not set(b.seeds) & set(b.heldout_seeds)
@@ -25,7 +25,7 @@ def test_every_scenario_runs_in_its_seeds_and_the_held_out_set_shares_no_run():
     runs, heldout = battery.runs(), battery.heldout_runs()
     assert [(r.name, r.seed) for r in runs] == [(s.name, seed) for s in battery.scenarios for seed in s.seeds]
     assert len({r.seed for r in runs}) == len(runs) == 10 and battery.runs_of_first(2) == 4  # worlds of their own
-    assert all(r.scenario.randomize == r.seed and r.scenario.world == "realistic" and r.scenario.preset == "trot"
+    assert all(r.scenario.randomize == r.seed and r.scenario.world == "realistic" and r.scenario.preset == "iros2021"
                for r in runs + heldout)
     assert not {(r.name, r.seed) for r in runs} & {(r.name, r.seed) for r in heldout}
     assert {r.name for r in heldout} == {s.name for s in battery.scenarios + battery.heldout}

@@ -206,13 +206,13 @@ def test_the_tuned_preset_is_the_batterys_preset_with_the_best_values(tmp_path):
     from a1studio.tune.report import Setting, write_preset
 
     battery = load_battery("trot-loaded")
-    best = optuna.trial.create_trial(params={"pd.kp_roll": 210.0, "l1.gamma_z": 7000.0}, value=3.5,
-                                     distributions={"pd.kp_roll": FloatDistribution(40, 600, log=True),
+    best = optuna.trial.create_trial(params={"trot.kp_roll": 210.0, "l1.gamma_z": 7000.0}, value=3.5,
+                                     distributions={"trot.kp_roll": FloatDistribution(60, 500, log=True),
                                                     "l1.gamma_z": FloatDistribution(1250, 20000, log=True)})
     best.number = 17
     path = write_preset(tmp_path, "s1", battery, Setting("best", best, [], []), "abc123")
     assert path == tmp_path / "presets" / "tuned-s1.toml"
-    assert load_preset(str(path)) == load_preset("trot") | {"pd.kp_roll": 210.0, "l1.gamma_z": 7000.0}
+    assert load_preset(str(path)) == load_preset("iros2021") | {"trot.kp_roll": 210.0, "l1.gamma_z": 7000.0}
     meta = tomllib.loads(path.read_text())["meta"]
     assert (meta["study"], meta["trial"], meta["battery"], meta["commit"], meta["based_on"]) == \
-        ("s1", 17, "trot-loaded", "abc123", "trot")
+        ("s1", 17, "trot-loaded", "abc123", "iros2021")

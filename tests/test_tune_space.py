@@ -1,20 +1,18 @@
 """Search spaces from the registry: names by key or in full, windows around the start, log scales, refusals."""
 
-from dataclasses import replace
-
 import pytest
 
 from a1studio.params import SPECS, ParamError, defaults, load_preset
 from a1studio.tune.space import resolve_name, search_space
 
-START = defaults() | load_preset("trot")
+START = defaults() | load_preset("iros2021")
 
 
 def test_names_by_key_or_in_full_and_windows_around_the_start():
-    space = search_space("kp_roll, pd.kd_z,gamma_z", START, span=4.0)
-    assert [d.name for d in space] == ["pd.kp_roll", "pd.kd_z", "l1.gamma_z"]
+    space = search_space("trot.kp_roll, pd.kd_z,gamma_z", START, span=4.0)
+    assert [d.name for d in space] == ["trot.kp_roll", "pd.kd_z", "l1.gamma_z"]
     kp_roll, kd_z, gamma_z = space
-    assert (kp_roll.lo, kp_roll.hi, kp_roll.log) == (150.0 / 4, min(150.0 * 4, SPECS["pd.kp_roll"].hi), True)
+    assert (kp_roll.lo, kp_roll.hi, kp_roll.log) == (250.0 / 4, SPECS["trot.kp_roll"].hi, True)  # cut at 500
     assert (kd_z.lo, kd_z.hi) == (10.0 / 4, 40.0)
     assert (gamma_z.lo, gamma_z.hi) == (5000.0 / 4, SPECS["l1.gamma_z"].hi)  # cut to the registry's range
     assert all(d.contains(float(START[d.name])) for d in space)
@@ -49,11 +47,8 @@ def test_bad_parameters_are_refused_with_the_reason(text, message):
     assert message in str(err.value)
 
 
-def test_a_key_is_the_one_tunable_parameter_with_it_and_ambiguous_between_two(monkeypatch):
+def test_a_key_is_the_one_tunable_parameter_with_it_and_ambiguous_between_two():
     assert resolve_name("mass_kg").name == "model.mass_kg"  # payload.mass_kg is the world's, not the controller's
-    import a1studio.tune.space as space
-
-    twin = replace(SPECS["pd.kp_roll"], name="trot.kp_roll")
-    monkeypatch.setattr(space, "REGISTRY", (*space.REGISTRY, twin))
     with pytest.raises(ParamError, match="'kp_roll' is ambiguous: pd.kp_roll, trot.kp_roll"):
-        resolve_name("kp_roll")
+        resolve_name("kp_roll")  # the walk's and the trot's
+    assert resolve_name("trot.kp_roll").name == "trot.kp_roll"

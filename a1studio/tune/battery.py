@@ -7,7 +7,7 @@ A battery is a TOML file in presets/batteries/ (shipped in the package as
     description = "..."
 
     [battery]
-    preset = "trot"            # the starting setting; tuned values go on top of it
+    preset = "iros2021"        # the starting setting; tuned values go on top of it
     controller = "adaptive"    # every scenario's, unless it names its own
     world = "realistic"        # the random worlds are drawn around it (presets/worlds/)
     seeds = [0, 1]             # every scenario runs in each of these random worlds (fixed: reproducible)

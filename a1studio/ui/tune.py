@@ -35,7 +35,7 @@ from a1studio.tune.study import (
 )
 from a1studio.ui.widgets import Guard
 
-DEFAULT_PARAMS = "kp_roll,kp_pitch,kd_roll,kd_pitch,kp_z,kd_z,gamma_z"
+DEFAULT_PARAMS = "trot.kp_roll,trot.kp_pitch,trot.kd_roll,trot.kd_pitch,kp_z,kd_z,gamma_z"
 
 
 class TuneBlock:
