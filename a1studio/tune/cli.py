@@ -1,6 +1,7 @@
 """`a1studio tune`: an Optuna study of controller parameters over a battery, on the local cores or many machines.
 
-    a1studio tune --battery trot-loaded --params trot.kp_roll,trot.kp_pitch,trot.kd_roll,trot.kd_pitch,kp_z,kd_z,gamma_z \
+    a1studio tune --battery trot-loaded \
+        --params trot.kp_roll,trot.kp_pitch,trot.kd_roll,trot.kd_pitch,kp_z,kd_z,gamma_z \
         --trials 40 --workers 2 [--storage URL] [--study NAME] [--out DIR] [--json]
 
 Runs K worker processes here until the study has N trials (a1studio.tune.study),
