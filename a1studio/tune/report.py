@@ -157,14 +157,15 @@ def write_report(directory: Path, data: dict, battery: Battery, space: Sequence[
     """report.md: provenance, the parameters, best vs start on the battery and held out, the plots."""
     better = data["best_cost"] / data["start_cost"] if data["start_cost"] > 0 else math.nan
     heldout = data["heldout_best_cost"] / data["heldout_start_cost"] if data["heldout_start_cost"] > 0 else math.nan
+    worlds = ", ".join(map(str, sorted({r.seed for r in battery.runs()})))  # the scenarios' own and the battery's
     lines = [
         f"# Tuning study `{data['study']}` on battery `{battery.name}`", "",
         f"Produced by `{command_line()}` from commit {data['commit']} "
         f"({datetime.now(UTC).date().isoformat()}); storage {data['storage']}. "
         f"{battery.description or ''}", "",
         f"Starting preset `{battery.preset}`, {battery.scenarios[0].scenario.controller} controller, random worlds "
-        f"around `{battery.world}`: the battery runs in worlds {', '.join(map(str, battery.seeds))}; held out: "
-        f"{len(best.heldout)} runs (every battery and held-out scenario in worlds "
+        f"around `{battery.world}`: the battery runs in worlds {worlds}; held out: {len(best.heldout)} runs "
+        f"(every battery and held-out scenario in worlds "
         f"{', '.join(map(str, battery.heldout_seeds))}), none of them seen by the study. Cost: a1studio/tune/cost.py "
         f"(a fall costs {battery.cost.fall:g}); constraints: no fall, roll and pitch below "
         f"{battery.max_tilt_deg:g} deg.", "",
