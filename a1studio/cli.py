@@ -1,4 +1,5 @@
-"""`a1studio` command line: scenario, bench, reproduce, robustness, serve, bridge, status, info, resim, replay.
+"""`a1studio` command line: scenario, bench, reproduce, robustness, tune, serve, bridge, status, info, resim,
+replay.
 
 Every sub-command lives in its own module, which adds its parser through a
 `register(subparsers)` function and sets `func` to the handler. Handlers
@@ -18,6 +19,7 @@ COMMAND_MODULES = (
     "a1studio.bench",
     "a1studio.reproduce",
     "a1studio.robustness",
+    "a1studio.tune.cli",
     "a1studio.ui.cli",
     "a1studio.link.cli",
     "a1studio.link.calibrate",

@@ -45,12 +45,13 @@ from a1studio.ui.record_panel import RecordingBlock, RecordingSettings
 from a1studio.ui.robot_link import RobotLinkBlock
 from a1studio.ui.scene import CAMERA_OFFSET_M, StudioScene
 from a1studio.ui.status import MessagesBlock, StatusBlock, build_simulation
+from a1studio.ui.tune import TuneBlock
 from a1studio.ui.widgets import Guard, ParamBinder
 
 log = logging.getLogger(__name__)
 
 BLOCKS = {"status", "messages", "simulation", "joystick", "payload_toggle", "push_presets", "plots", "presets",
-          "overlays", "robot_link", "recording"}
+          "overlays", "robot_link", "recording", "tune"}
 
 
 class Updatable(Protocol):
@@ -168,6 +169,8 @@ class Studio:
             self.presets = PresetsBlock(gui, session, guard, self.config.presets_dir, self.config.preset,
                                         self._preset_values)
             self._status.append(self.presets)
+        elif block == "tune":
+            self._status.append(TuneBlock(gui, session, guard))
         elif block == "robot_link":
             self.robot_link = RobotLinkBlock(gui, session, guard)
             self._status.append(self.robot_link)
