@@ -81,12 +81,18 @@ def test_studio_in_a_real_browser():
 
             # Moving the Payload [kg] slider puts a load on the simulated robot.
             slider = row_of(page, "Payload [kg]").locator(".mantine-Slider-root")
-            slider.scroll_into_view_if_needed()
-            box = slider.bounding_box()
-            page.mouse.click(box["x"] + 0.4 * box["width"], box["y"] + box["height"] / 2)  # about 6 kg
             sim = session.robot
             assert isinstance(sim, MujocoRobot)
-            wait_until(lambda: sim.payload.current.mass_kg > 1.0, what="a payload on the robot")
+            for attempt in range(3):  # on a loaded machine the panel can still be settling: click where it is now
+                slider.scroll_into_view_if_needed()
+                box = slider.bounding_box()
+                page.mouse.click(box["x"] + 0.4 * box["width"], box["y"] + box["height"] / 2)  # about 6 kg
+                try:
+                    wait_until(lambda: sim.payload.current.mass_kg > 1.0, what="a payload on the robot")
+                    break
+                except AssertionError:
+                    if attempt == 2:
+                        raise
             assert sim.model.body_mass[sim.payload.body_id] > 1.0
 
             page.wait_for_function("() => window.__viserMutable.nodeRefFromName['/trunk/payload']?.visible === true",
