@@ -90,8 +90,10 @@ def test_a_dry_run_sends_nothing_and_publishes_the_robots_state():
         first = link.read_state()
         status = obs.wait_status(lambda s: s.rx_valid > 300)
         assert not status.robot_lost and status.tx_frames == 0 and status.rx_bad == 0
+        # The state keeps flowing (read on the link's own clock: a loaded machine may deliver it late).
+        wait_until(lambda: link.read_state().tick > first.tick, what="a newer robot state over zenoh")
         later = link.read_state()
-        assert later.tick > first.tick and link.kind == "real" and link.info["live"] is False
+        assert link.kind == "real" and link.info["live"] is False
         np.testing.assert_allclose(later.q_rad, STAND_Q_RAD, atol=0.05)  # fake-a1 holds the keyframe
         assert obs.wait_status(lambda s: s.rx_valid > status.rx_valid + 300).tx_frames == 0
         stats = fake.control.query("stats")
