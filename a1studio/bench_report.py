@@ -43,6 +43,20 @@ FIGURES: dict[str, Figure] = {
     "closed_loop_rtf": Figure("controller", "headless MuJoCo (1 kHz) + baseline controller, walking with 6 kg: "
                               "real-time factor", "×", goal="≥ 4"),
     "closed_loop_rtf_adaptive": Figure("controller", "the same with the adaptive controller", "×"),
+    "record_overhead_frac": Figure("record", "adaptive walk with 6 kg, recorded at the full control rate: median "
+                                   "tick (controller + exchange + capture) with the recorder / without − 1",
+                                   "", 3, "≤ 0.10"),
+    "record_overhead_frac_200hz": Figure("record", "the same recorded at the studio's default rate (every 5th tick, "
+                                         "200 Hz)", "", 3),
+    "record_tick_us_p50": Figure("record", "the median tick with the recorder", "µs"),
+    "record_capture_us_p50": Figure("record", "the loop thread's part of it: copying the tick into the shared "
+                                    "ring (tick − controller − exchange), median", "µs"),
+    "record_run_overhead_frac": Figure("record", "wall time of the whole run at 1 kHz including the final flush "
+                                       "with / without − 1: the writer, in its own process at a lower priority, "
+                                       "catches up after the loop", "", 3),
+    "record_writer_cpu_us_per_tick": Figure("record", "the writer process's CPU time per recorded tick (encode + "
+                                            "MCAP write, 12 tick channels)", "µs"),
+    "record_bytes_per_tick": Figure("record", "file size per recorded tick (JSON, zstd chunks)", "B", 0),
     "scene_update_ms_p50": Figure("studio", "one pose update of the whole robot (kinematics, every body, "
                                   "overlays, one flushed message window), p50", "ms", 2, "≤ 1 ms"),
     "scene_update_with_camera_ms_p50": Figure("studio", "the same plus moving the client's following camera, p50",
@@ -53,11 +67,18 @@ FIGURES: dict[str, Figure] = {
     "zenoh_rtt_us_p99": Figure("zenoh", "the same, p99", "µs", 0),
     "zenoh_loop_cmd_age_ms_p99": Figure("zenoh", "500 Hz closed loop against `a1studio bridge --sim`: publish a "
                                         "command → receive the state acknowledging it, p99", "ms", 2),
+    "tune_trial_s": Figure("tune", "one full trial of the trot-loaded battery (10 runs of 3.5 s, adaptive, random "
+                           "realistic worlds), scored, on one core: wall time", "s"),
+    "tune_trial_cpu_s": Figure("tune", "the same trial's CPU time (what it costs on a core of its own)", "s"),
+    "tune_trials_per_min_per_core": Figure("tune", "full trials of trot-loaded per minute per core (pruned trials "
+                                           "cost less)", "", 2),
 }
 SECTION_TITLES = {"controller": "Controller (walking with an unknown 6 kg load)",
+                  "record": "Recorder (a1studio.record: MCAP at 1 kHz)",
                   "studio": "Studio (one headless websocket client connected)",
-                  "zenoh": "Zenoh link (two processes on 127.0.0.1, peer mode, multicast scouting off)"}
-LIBRARIES = ("numpy", "numba", "osqp", "mujoco", "viser", "eclipse-zenoh")
+                  "zenoh": "Zenoh link (two processes on 127.0.0.1, peer mode, multicast scouting off)",
+                  "tune": "Tuning (a1studio tune's trials on the trot-loaded battery)"}
+LIBRARIES = ("numpy", "numba", "osqp", "mujoco", "viser", "eclipse-zenoh", "optuna")
 
 
 def environment() -> dict[str, object]:

@@ -1,4 +1,5 @@
-"""`a1studio` command line: scenario, bench, reproduce, robustness, serve, bridge, status.
+"""`a1studio` command line: scenario, bench, reproduce, robustness, tune, serve, bridge, status, info, resim,
+replay.
 
 Every sub-command lives in its own module, which adds its parser through a
 `register(subparsers)` function and sets `func` to the handler. Handlers
@@ -18,11 +19,13 @@ COMMAND_MODULES = (
     "a1studio.bench",
     "a1studio.reproduce",
     "a1studio.robustness",
+    "a1studio.tune.cli",
     "a1studio.ui.cli",
     "a1studio.link.cli",
     "a1studio.link.calibrate",
     "a1studio.link.hold",
     "a1studio.link.fake_a1",
+    "a1studio.record.cli",
 )
 
 

@@ -10,6 +10,7 @@ import sys
 from a1studio.control.gait import GAITS
 from a1studio.params import ParamError, spec
 from a1studio.progress import show_progress
+from a1studio.record.cli import add_record_flags
 from a1studio.scenarios import CONTROLLERS, STAND_HEIGHT_M, Scenario, run_scenario
 from a1studio.sim.model_loader import TERRAINS
 from a1studio.sim.options import add_sim_flags, chosen_world
@@ -101,6 +102,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="override one parameter, e.g. pd.kp_z=60 (repeatable)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print only the JSON object (default prints it too)")
+    add_record_flags(p)
     add_robot_flags(p)
     p.set_defaults(func=run)
 
@@ -118,7 +120,10 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 def run(args: argparse.Namespace) -> int:
     """Run `a1studio scenario` and print its JSON; bad values exit with 2 and one line."""
+    from a1studio.record.recorder import RecordConfig, RecordError
+
     scenario = scenario_from_args(args)
+    record = RecordConfig(args.record, every_ticks=args.record_every) if args.record is not None else None
     try:
         scenario.validate()
         if args.robot == "zenoh":
@@ -130,10 +135,11 @@ def run(args: argparse.Namespace) -> int:
 
             with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=True,
                                   mode=args.zenoh_mode) as robot:
-                result = run_scenario(scenario, progress=None if args.json else _progress, robot=robot)
+                result = run_scenario(scenario, progress=None if args.json else _progress, robot=robot,
+                                      record=record)
         else:
-            result = run_scenario(scenario, progress=None if args.json else _progress)
-    except (ValueError, ParamError) as err:
+            result = run_scenario(scenario, progress=None if args.json else _progress, record=record)
+    except (ValueError, ParamError, RecordError) as err:
         sys.stderr.write(f"a1studio scenario: {err}\n")
         return 2
     if not args.json:

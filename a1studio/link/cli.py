@@ -38,6 +38,8 @@ from a1studio.link.limits import LimitConfig, roll_pitch_yaw_rad
 from a1studio.link.plant import Plant
 from a1studio.link.remote import DEFAULT_ESTOP_COMBO, parse_combo
 from a1studio.link.safety import SafetyConfig
+from a1studio.record.cli import add_record_flags
+from a1studio.record.recorder import Recorder, RecordError
 from a1studio.robot import JOINT_NAMES
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
@@ -107,6 +109,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     b.add_argument("--temperature-limit", type=float, default=lim.temperature_limit_c,
                    help="any motor hotter -> damping [degC]")
     _link_flags(b, [DEFAULT_ENDPOINT])
+    add_record_flags(b)
     b.set_defaults(func=run_bridge)
 
     s = subparsers.add_parser("status", help="print a bridge's status (mode, command age, trips, rejections)")
@@ -206,9 +209,18 @@ def run_bridge(args: argparse.Namespace) -> int:
         plant = _plant(args, safety)
     except ValueError as err:
         return _fail("bridge", str(err))
+    recorder: Recorder | None = None
     try:
-        bridge = Bridge(plant, config)
-    except ValueError as err:
+        recorder = bridge_recorder(args, plant, config)
+        if recorder is None:
+            bridge = Bridge(plant, config)
+        else:
+            from a1studio.link.bridge_record import RecordingBridge
+
+            bridge = RecordingBridge(plant, config, recorder)
+    except (ValueError, RecordError) as err:
+        if recorder is not None:
+            recorder.close()
         plant.close()
         return _fail("bridge", str(err))
     stop = threading.Event()
@@ -225,7 +237,28 @@ def run_bridge(args: argparse.Namespace) -> int:
         return _fail("bridge", str(err), 1)
     finally:
         plant.close()
+        if recorder is not None:
+            recorder.close()
     return 0
+
+
+def bridge_recorder(args: argparse.Namespace, plant: Plant, config: BridgeConfig) -> Recorder | None:
+    """The recorder of `bridge --record FILE` (None without it)."""
+    if args.record is None:
+        return None
+    from a1studio.record.header import model_attachments, run_header
+    from a1studio.record.recorder import RecordConfig
+
+    sim = None
+    if plant.kind == "sim":  # the simulator is loaded already: a real robot's bridge never imports it
+        from a1studio.link.sim_plant import SimPlant
+
+        sim = plant.robot.config if isinstance(plant, SimPlant) else None
+    header = run_header("bridge", plant.dt_s, plant.kind, {}, sim=sim, embedded=False, record_every=args.record_every,
+                        robot_id=config.robot_id, state_hz=config.state_hz, pace=config.pace)
+    # the bridge's loop is real time: its writer yields the CPU, a full ring drops rows
+    return Recorder(RecordConfig(args.record, every_ticks=args.record_every, real_time=True), header, plant.dt_s,
+                    model_attachments(sim))
 
 
 def _session(args: argparse.Namespace) -> zenoh.Session:

@@ -58,5 +58,5 @@ class RemoteDrive:
             return
         self._sent = values
         if any(values) and self.session.params["command.gait"] == "stand":
-            self.session.set_param("command.gait", "walk")
-        self.session.update_params(dict(zip(AXIS_PARAMS, values, strict=True)))
+            self.session.set_param("command.gait", "walk", "remote")
+        self.session.update_params(dict(zip(AXIS_PARAMS, values, strict=True)), "remote")
