@@ -231,6 +231,10 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
                   step=0.1),
         ParamSpec("joints.abduction_damping_nms_per_rad", 1.0, "N m s/rad", 0.0, 5.0, "Joint damping (abduction)",
                   "Viscous loss of the abduction joints, fed forward like the others.", step=0.1),
+        ParamSpec("joints.stance_damping_frac", 0.75, "", 0.0, 1.0, "Stance damping share",
+                  "Share of the believed viscous loss fed forward on the *measured* stance joint speeds. It feeds "
+                  "speed back, so a share well above true/believed makes the stance legs negative dampers; 0.75 "
+                  "held worlds with 0.57 times the believed damping (a1studio/control/joints.py).", step=0.05),
         ParamSpec("joints.friction_nm", 0.2, "N m", 0.0, 2.0, "Joint friction",
                   "Dry friction of every joint, fed forward like the damping.", step=0.01),
         ParamSpec("joints.friction_speed_radps", 0.1, "rad/s", 0.01, 2.0, "Friction smoothing speed",

@@ -72,6 +72,7 @@ class ControllerConfig:
     joint_damping_nms_per_rad: np.ndarray  # (12,) the joints' own viscous loss, fed forward on stance legs
     joint_friction_nm: np.ndarray  # (12,) their dry friction
     friction_speed_radps: float
+    stance_damping_frac: float  # share of the viscous loss fed forward on the measured stance joint speeds
     adaptive: bool
     l1: L1Config
     foot_stiffness_n_per_m: float  # the feet's calibration (0: rigid) ...
@@ -109,6 +110,7 @@ class ControllerConfig:
                                                float(v["joints.damping_nms_per_rad"])], 4),
             joint_friction_nm=np.full(12, float(v["joints.friction_nm"])),
             friction_speed_radps=float(v["joints.friction_speed_radps"]),
+            stance_damping_frac=float(v["joints.stance_damping_frac"]),
             foot_stiffness_n_per_m=float(v["estimator.foot_stiffness_n_per_m"]),
             foot_damping_nspm=float(v["estimator.foot_damping_nspm"]),
             foot_rubber_m=float(v["estimator.foot_rubber_m"]),

@@ -218,7 +218,8 @@ class Controller:
             cfg.com_body_m,
             cfg.raibert_k_s, cfg.swing_height_m, gait.swing_duration_s, gait.stance_duration_s,
             cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad,
-            cfg.joint_damping_nms_per_rad, cfg.joint_friction_nm, cfg.friction_speed_radps, est.foot_anchor_m,
+            cfg.joint_damping_nms_per_rad, cfg.joint_friction_nm, cfg.friction_speed_radps, cfg.stance_damping_frac,
+            est.foot_anchor_m,
             est.foot_sink_rate_mps, facts.leg_geometry, facts.leg_links, facts.nominal_feet_xy_m,
             facts.foot_radius_m, out.q_des_rad, out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad,
             out.tau_ff_nm, self._footholds)
