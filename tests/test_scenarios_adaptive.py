@@ -40,6 +40,15 @@ def test_a_swing_foot_that_lands_early_stands_on_rough_ground(scenario):
     assert not r["fell"]
     assert r["roll_err_max_deg"] < 7.0 and r["pitch_err_max_deg"] < 7.0
 
+def test_the_trot_holds_on_joints_with_less_damping_than_believed(scenario):
+    """Joints with 0.57 times the damping the controller believes (the low end of the random worlds): fed
+    back in full on the stance legs, the surplus made negative dampers of them (roll and pitch 25-30 deg)."""
+    weak = {"sim.joint_damping_nms_per_rad": 0.57, "sim.abduction_damping_nms_per_rad": 0.57}
+    r = scenario(controller="adaptive", gait="trot", vx_mps=0.3, duration_s=5.0, overrides=weak)
+    assert not r["fell"]
+    assert r["roll_err_max_deg"] < 8.0 and r["pitch_err_max_deg"] < 8.0
+
+
 JOLT_WINDOW_TICKS = 20  # C(s) at 400 rad/s settles in ~10 ms: a jolt from the switch shows here
 JOLT_MARGIN_N = 0.5  # per tick, on top of what the same gait phase did one cycle earlier
 
