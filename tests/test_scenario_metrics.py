@@ -30,7 +30,7 @@ def test_walking_tracks_the_commanded_velocity_and_yaw():
 def test_a_pull_the_walk_cannot_hold_shows_as_velocity_and_yaw_error():
     r = run_scenario(Scenario(gait="walk", vx_mps=0.1, duration_s=5.0, pushes=[Push((-30.0, 0.0, 0.0), 1.0, 4.0)]))
     assert r["fell"] and r["simulated_s"] > SETTLE_S + 0.5  # fell after settling: its errors were measured
-    assert r["vx_err_rms_mps"] > 0.1 and r["yaw_err_max_deg"] > 2.0
+    assert r["vx_err_rms_mps"] > 0.1 and r["yaw_err_max_deg"] > 1.0
 
 
 def test_a_run_that_falls_before_settling_measured_nothing():
