@@ -149,7 +149,7 @@ def test_export_csv_round_trips_the_numbers(recorded, tmp_path):
 
 
 def test_export_parquet_round_trips_the_numbers(recorded, tmp_path):
-    pq = pytest.importorskip("pyarrow.parquet")
+    import pyarrow.parquet as pq  # a test dependency (the [test] extra): missing, the test fails
     a1studio("export", str(recorded), "--parquet", str(tmp_path / "pq"))
     table = pq.read_table(tmp_path / "pq" / "joints.state.parquet").to_pydict()
     joints = read_recording(recorded, ["/joints/state"]).table("/joints/state")
