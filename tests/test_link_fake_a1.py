@@ -194,7 +194,8 @@ def test_a_joint_past_a_limit_trips_damping_with_that_cause_and_the_bridge_lives
     rid = f"trip{cause}"
     # The trip's damping must outlast the checks below on a loaded machine: the bridge's own fall-back to passive
     # (1 s after the last command by default) is another test's subject.
-    with fake_a1("lockstep") as fake, hardware_bridge(rid, fake, *LOCKSTEP, *limits, *HOLD_DAMPING) as (endpoint, bridge), \
+    with fake_a1("lockstep") as fake, \
+            hardware_bridge(rid, fake, *LOCKSTEP, *limits, *HOLD_DAMPING) as (endpoint, bridge), \
             observer(endpoint, rid) as obs:
         fake.control.query("hang", height_m=0.6)  # legs free in the air
         with robot(endpoint, rid) as link, Commander(link, swing_calf(10.0)) as commander:

@@ -49,6 +49,33 @@ def test_the_trot_holds_on_joints_with_less_damping_than_believed(scenario):
     assert r["roll_err_max_deg"] < 8.0 and r["pitch_err_max_deg"] < 8.0
 
 
+
+# -- footholds around the trunk that is, not the one that should be -------------------------------------
+@pytest.mark.parametrize("controller", ["baseline", "adaptive"])
+def test_the_loaded_trot_stays_level_under_either_controller(scenario, controller):
+    """6 kg on the trotting robot. With footholds planned around the desired path the baseline (9 cm low)
+    drifted sideways off its support lines, leaned past 20 deg and fell at 5.9 s."""
+    r = scenario(controller=controller, gait="trot", vx_mps=0.3, payload_kg=6.0, duration_s=8.0)
+    assert not r["fell"] and r["forward_m"] > 2.0
+    assert r["roll_err_max_deg"] < 10.0 and r["pitch_err_max_deg"] < 10.0
+
+
+def test_switching_to_adaptive_mid_loaded_trot_stays_level(scenario):
+    """The baseline trots with 6 kg for 5 s, then the adaptive layer takes the load off the PD error
+    (issue 8: not fallen, no roll/pitch peak above 10 deg after the switch; it fell at 7.8 s before)."""
+    r = scenario(controller="adaptive", gait="trot", vx_mps=0.3, payload_kg=6.0, duration_s=8.0, adaptive_at_s=5.0)
+    assert not r["fell"] and r["z_err_final_m"] < 0.02
+    assert r["roll_err_max_after_switch_deg"] < 10.0 and r["pitch_err_max_after_switch_deg"] < 10.0
+
+
+@pytest.mark.parametrize("controller", ["baseline", "adaptive"])
+def test_a_60n_shove_while_trotting_is_caught(scenario, controller):
+    """0.1 s of 60 N sideways (0.48 m/s): footholds under the displaced trunk catch it; around the
+    desired path both controllers fell."""
+    r = scenario(controller=controller, gait="trot", vx_mps=0.3, duration_s=7.0,
+                 pushes=[Push((0.0, 60.0, 0.0), 4.0, 0.1)])
+    assert not r["fell"] and r["forward_m"] > 1.6
+
 JOLT_WINDOW_TICKS = 20  # C(s) at 400 rad/s settles in ~10 ms: a jolt from the switch shows here
 JOLT_MARGIN_N = 0.5  # per tick, on top of what the same gait phase did one cycle earlier
 

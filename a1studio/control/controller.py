@@ -208,13 +208,17 @@ class Controller:
             self._swing_start[lifted] = est.feet_world_m[lifted]
         self._was_contact = contact
         vel_xy_desired = desired.base_vel_mps[:2]
+        # Footholds are laid out around where the trunk is, not where it should be: the estimated position less
+        # the walk's COM shift. Around the desired path, a trunk pushed or drifted sideways (up to the
+        # trajectory's 12 cm lag) stands beside its support line and leans: the loaded trot tipped over that way.
+        hip_base_xy = est.pos_m[:2] - desired.pos_m[:2] + desired.base_pos_m[:2]
         kp, kd = cfg.pd_gains(gait.gait)
         reference_twist = np.concatenate([desired.vel_mps, desired.omega_radps]) - kp / kd * eta[:6]
         out = JointCommand()
         requested, saturated = joint_targets(
             state.q_rad, state.dq_radps, state.gyro_radps, est.rot, est.jacobians, result.forces_n, contact,
             gait.swing_progress, self._swing_start, est.pos_m, est.vel_mps, est.ground_plane,
-            desired.base_pos_m[:2], desired.yaw_rad, vel_xy_desired, desired.yaw_rate_radps, reference_twist,
+            hip_base_xy, desired.yaw_rad, vel_xy_desired, desired.yaw_rate_radps, reference_twist,
             cfg.com_body_m,
             cfg.raibert_k_s, cfg.swing_height_m, gait.swing_duration_s, gait.stance_duration_s,
             cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad,

@@ -4,7 +4,10 @@ The foot moves from its lift-off point to the foothold with a smoothstep in
 x and y and a sin^2 bump of `height_m` in z, so position and velocity are
 continuous at lift-off and touchdown. Footholds follow the Raibert
 heuristic: under the hip at mid-stance, corrected by the velocity error,
-laid out around the nominal COM so support lines pass under it. The joint
+laid out around the nominal COM so support lines pass under it. The hip is
+the trunk's estimated one (the controller passes the estimate less the
+walk's COM shift), never the desired path's: a foothold planned from where
+the trunk should be leaves a displaced trunk beside its support line. The joint
 targets come from analytic inverse kinematics. The robot's figures come from
 its model (a1studio.control.model_facts: `geometry` is
 `RobotFacts.leg_geometry`, `nominal_feet_xy_m` its `nominal_feet_xy_m`).
@@ -76,7 +79,7 @@ def swing_joints(leg: int, progress: float, start_m: np.ndarray, base_xy_m: np.n
                  foot_radius_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(q_des, dq_des, foothold) of a swing `leg` at `progress`, lifted off at `start_m` (world).
 
-    base_xy_m, yaw_rad: the desired path without the walk's COM shift; pos_m,
+    base_xy_m: the estimated trunk position less the walk's COM shift; yaw_rad: the desired yaw; pos_m,
     vel_mps, rot: the estimated trunk state; ground_plane: z = a + b x + c y.
     """
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
