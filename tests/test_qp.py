@@ -1,8 +1,9 @@
 """The balance QP against hand-solved cases."""
 
 import numpy as np
+import osqp
 
-from a1studio.control.qp import BalanceQP, QPWeights, wrench_matrix
+from a1studio.control.qp import BalanceQP, QPWeights, friction_matrix, wrench_matrix
 
 FEET = np.array([[0.18, -0.13, -0.28], [0.18, 0.13, -0.28], [-0.18, -0.13, -0.28], [-0.18, 0.13, -0.28]])
 WEIGHTS = QPWeights(np.array([5, 5, 10, 50, 25, 20.0]), 0.01, 0.001, 0.6, 5.0, 250.0)
@@ -60,3 +61,50 @@ def test_inactive_constraints_give_the_unconstrained_closed_form():
     fz = expected[2::3]
     assert np.all(fz > 5.0) and np.all(np.abs(expected[0::3]) < 1.2 * fz) and np.all(np.abs(expected[1::3]) < 1.2 * fz)
     np.testing.assert_allclose(result.forces_n, expected, atol=1e-3)
+
+
+def _walk_like_inputs(ticks: int = 400, seed: int = 3):
+    """Random feet, wrenches and a contact pattern lifting one leg at a time; mu and F_z,max change midway."""
+    rng = np.random.default_rng(seed)
+    for tick in range(ticks):
+        feet = FEET + rng.normal(0.0, 0.01, (4, 3))
+        contact = np.ones(4, bool)
+        if (tick // 40) % 2:
+            contact[(tick // 80) % 4] = False
+        b = np.array([0, 0, MG, 0, 0, 0]) + rng.normal(0.0, [15, 15, 20, 2, 2, 1])
+        weights = WEIGHTS if tick < ticks // 2 else QPWeights(WEIGHTS.s, 0.02, 0.002, 0.45, 8.0, 180.0)
+        yield feet, contact, b, weights
+
+
+def _bounds_with_inf(contact, w: QPWeights):
+    """l, u of the friction/normal rows written out independently, with +-inf as the public API takes them."""
+    lower, upper = np.zeros(20), np.zeros(20)
+    for leg in np.flatnonzero(contact):
+        r = 5 * leg
+        lower[r:r + 5] = [-np.inf, 0.0, -np.inf, 0.0, w.fz_min_n]
+        upper[r:r + 5] = [0.0, np.inf, 0.0, np.inf, w.fz_max_n]
+    return lower, upper
+
+
+def test_per_tick_path_matches_the_public_osqp_api_bit_for_bit():
+    qp = BalanceQP()
+    twin = osqp.OSQP()
+    twin.setup(**qp.setup_problem)
+    mu = WEIGHTS.mu
+    iterations = set()
+    for feet, contact, b, w in _walk_like_inputs():
+        result = qp.solve(feet, contact, b, w)
+        px, q, _, _ = (t.copy() for t in qp.terms)
+        lower, upper = _bounds_with_inf(contact, w)
+        update = dict(Px=px, q=q, l=lower, u=upper)
+        if w.mu != mu:
+            mu = w.mu
+            update["Ax"] = friction_matrix(mu).data
+        twin.update(**update)
+        reference = twin.solve(raise_error=False)
+        expected = reference.x * np.repeat(contact, 3)
+        assert result.solved and reference.info.status == result.status
+        assert reference.info.iter == result.iterations
+        assert np.array_equal(expected.view(np.int64), result.forces_n.view(np.int64))  # every bit
+        iterations.add(result.iterations)
+    assert len(iterations) > 1  # warm starts that converge at once would prove little

@@ -69,19 +69,31 @@ def wrench_matrix(r_feet_m: np.ndarray) -> np.ndarray:
 
 
 @njit
-def qp_terms(r_feet_m: np.ndarray, s: np.ndarray, gamma1: float, gamma2: float, b_desired: np.ndarray,
-             previous_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """OSQP's P (upper triangle, column-major values) and q for the balance QP."""
+def fill_qp_terms(r_feet_m: np.ndarray, s: np.ndarray, gamma1: float, gamma2: float, b_desired: np.ndarray,
+                  previous_n: np.ndarray, contact: np.ndarray, fz_min_n: float, fz_max_n: float, infinity: float,
+                  px: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+    """OSQP's P (upper triangle, column-major values (78,)), q (12,) and the bounds l, u (20,), in place.
+
+    Bounds of the 20 friction/normal rows: stance legs bounded, swing legs pinned to 0 (l = u = 0);
+    "unbounded" is +-`infinity` (OSQP_INFTY: what `osqp.OSQP.update` clips +-inf to)."""
     a = wrench_matrix(r_feet_m)
     a_s = a.T * s  # A^T S
     hessian = 2.0 * (a_s @ a)
-    px = np.empty(len(UPPER_ROWS))
     for k in range(len(UPPER_ROWS)):
         px[k] = hessian[UPPER_ROWS[k], UPPER_COLS[k]]
         if UPPER_ROWS[k] == UPPER_COLS[k]:
             px[k] += 2.0 * (gamma1 + gamma2)
-    gradient = -2.0 * (a_s @ b_desired + gamma2 * previous_n)
-    return px, gradient
+    gradient = a_s @ b_desired
+    for k in range(NUM_FORCES):
+        q[k] = -2.0 * (gradient[k] + gamma2 * previous_n[k])
+    lower[:] = 0.0
+    upper[:] = 0.0
+    for leg in range(4):
+        if contact[leg]:
+            r = ROWS_PER_LEG * leg
+            lower[r], upper[r + 1] = -infinity, infinity  # Fx - mu Fz <= 0, Fx + mu Fz >= 0
+            lower[r + 2], upper[r + 3] = -infinity, infinity
+            lower[r + 4], upper[r + 4] = fz_min_n, fz_max_n
 
 
 def friction_matrix(mu: float) -> sp.csc_matrix:
@@ -99,33 +111,35 @@ def friction_matrix(mu: float) -> sp.csc_matrix:
     return sp.csc_matrix(np.vstack(rows))
 
 
-@njit
-def constraint_bounds(contact: np.ndarray, fz_min_n: float, fz_max_n: float) -> tuple[np.ndarray, np.ndarray]:
-    """(l, u) of the 20 friction/normal rows: stance legs bounded, swing legs pinned to 0."""
-    lower, upper = np.zeros(4 * ROWS_PER_LEG), np.zeros(4 * ROWS_PER_LEG)
-    for leg in range(4):
-        if contact[leg]:
-            r = ROWS_PER_LEG * leg
-            lower[r], upper[r + 1] = -np.inf, np.inf  # Fx - mu Fz <= 0, Fx + mu Fz >= 0
-            lower[r + 2], upper[r + 3] = -np.inf, np.inf
-            lower[r + 4], upper[r + 4] = fz_min_n, fz_max_n
-    return lower, upper
-
-
 class BalanceQP:
-    """One balance QP, warm-started from its previous solution every tick."""
+    """One balance QP, warm-started from its previous solution every tick.
+
+    The problem is set up once through osqp's public API (`solver`); each tick
+    then writes P, q, l and u into preallocated buffers (`terms`) and hands
+    them to the compiled solver object `osqp.OSQP` wraps, skipping the
+    wrapper's per-call work that changes nothing here: argument clipping
+    (done by `fill_qp_terms`), the derivative cache, and the result
+    namespace built from every info field. `tests/test_qp.py` checks this
+    path against `solver.update` + `solver.solve` bit for bit.
+    """
 
     def __init__(self, eps: float = 1e-4, max_iter: int = 400):
         self._mu = 0.6
         p0 = sp.csc_matrix((np.ones(len(UPPER_ROWS)), (UPPER_ROWS, UPPER_COLS)), shape=(NUM_FORCES, NUM_FORCES))
-        self._a_constraint = friction_matrix(self._mu)
-        lower, upper = constraint_bounds(np.ones(4, bool), 0.0, 100.0)
+        self.terms = (np.zeros(len(UPPER_ROWS)), np.zeros(NUM_FORCES), np.zeros(4 * ROWS_PER_LEG),
+                      np.zeros(4 * ROWS_PER_LEG))  # P values, q, l, u of the latest solve
+        _, _, lower, upper = self.terms
+        fill_qp_terms(np.zeros((4, 3)), np.ones(6), 0.0, 0.0, np.zeros(6), np.zeros(NUM_FORCES), np.ones(4, np.bool_),
+                      0.0, 100.0, np.inf, *self.terms)  # set up with all four feet down
         self.solver = osqp.OSQP()
-        self.solver.setup(
-            p0, np.zeros(NUM_FORCES), self._a_constraint, lower, upper,
+        self.setup_problem = dict(
+            P=p0, q=np.zeros(NUM_FORCES), A=friction_matrix(self._mu), l=lower.copy(), u=upper.copy(),
             verbose=False, polishing=False, warm_starting=True,
             eps_abs=eps, eps_rel=eps, max_iter=max_iter, adaptive_rho=True, check_termination=5, scaling=0,
-        )
+        )  # the arguments of `solver.setup`, for a twin solver driven through the public API
+        self.solver.setup(**self.setup_problem)
+        self._compiled = self.solver._solver  # the extension's solver: update_data_vec/_mat, solve, info, solution
+        self._infinity = float(self.solver.constant("OSQP_INFTY"))
         self.previous_n = np.zeros(NUM_FORCES)
 
     def reset(self, forces_n: np.ndarray | None = None) -> None:
@@ -135,19 +149,23 @@ class BalanceQP:
     def solve(self, r_feet_m: np.ndarray, contact: np.ndarray, b_desired: np.ndarray, w: QPWeights) -> QPResult:
         """Forces (12,) for foot positions r (4,3) relative to the COM, world frame."""
         contact = np.asarray(contact, bool)
-        px, gradient = qp_terms(r_feet_m, w.s, w.gamma1, w.gamma2, b_desired, self.previous_n)
-        lower, upper = constraint_bounds(contact, w.fz_min_n, w.fz_max_n)
-        update = dict(Px=px, q=gradient, l=lower, u=upper)
+        px, q, lower, upper = self.terms
+        fill_qp_terms(r_feet_m, w.s, w.gamma1, w.gamma2, b_desired, self.previous_n, contact, w.fz_min_n,
+                      w.fz_max_n, self._infinity, px, q, lower, upper)
+        solver = self._compiled
+        solver.update_data_vec(q=q, l=lower, u=upper)
         if w.mu != self._mu:
             self._mu = w.mu
-            update["Ax"] = friction_matrix(w.mu).data
-        self.solver.update(**update)
-        result = self.solver.solve(raise_error=False)
-        status = result.info.status
-        solved = result.info.status_val in _SOLVED and bool(np.isfinite(result.x).all())
+            solver.update_data_mat(P_x=px, P_i=None, A_x=friction_matrix(w.mu).data, A_i=None)
+        else:
+            solver.update_data_mat(P_x=px, P_i=None, A_x=None, A_i=None)
+        solver.solve()
+        info = solver.info
+        x = solver.solution.x
+        solved = info.status_val in _SOLVED and bool(np.isfinite(x).all())
         if solved:
-            forces = result.x * np.repeat(contact, 3)
+            forces = x * np.repeat(contact, 3)
         else:
             forces = self.previous_n.copy()
         self.previous_n = forces
-        return QPResult(forces, status, bool(solved), int(result.info.iter))
+        return QPResult(forces, info.status, bool(solved), int(info.iter))
