@@ -81,7 +81,8 @@ class ControlOutput:
 @njit
 def control_law(pos_m, rot, vel_mps, omega_radps, feet_rel_m, pos_desired_m, rot_desired, vel_desired_mps,
                 yaw_rate_desired_radps, kp, kd, mass_kg, inertia_body_kgm2, com_body_m):
-    """eta (12), u1 = -K_P e - K_D de (6), M_bar (6x6, world) and the QP's lever arms (4, 3)."""
+    """eta (12), u1 = -K_P e - K_D de (6), M_bar (6x6, world), the QP's lever arms (4, 3) and the swing
+    legs' reference twist [v_d; omega_d] - K_P / K_D e (6)."""
     eta = np.empty(12)
     eta[:3] = pos_m - pos_desired_m
     eta[3:6] = log_so3(rot @ rot_desired.T)
@@ -93,7 +94,28 @@ def control_law(pos_m, rot, vel_mps, omega_radps, feet_rel_m, pos_desired_m, rot
     mass_matrix[0, 0] = mass_matrix[1, 1] = mass_matrix[2, 2] = mass_kg
     mass_matrix[3:, 3:] = rot @ inertia_body_kgm2 @ rot.T
     feet_from_com = feet_rel_m - rot @ com_body_m
-    return eta, u1, mass_matrix, feet_from_com
+    reference_twist = np.empty(6)
+    reference_twist[:3] = vel_desired_mps
+    reference_twist[3:5] = 0.0
+    reference_twist[5] = yaw_rate_desired_radps
+    reference_twist -= kp / kd * eta[:6]
+    return eta, u1, mass_matrix, feet_from_com, reference_twist
+
+
+@njit
+def wrench_demand(mass_matrix, u1, u2, gravity_wrench):
+    """b_d = M_bar (u1 + u2) + G_bar (6,)."""
+    return mass_matrix @ (u1 + u2) + gravity_wrench
+
+
+@njit
+def track_lift_off(was_contact, contact, pos_m, feet_rel_m, swing_start_m):
+    """Legs lifting off this tick start their swing where their foot is (odometry frame); in place,
+    `was_contact` becomes `contact`."""
+    for leg in range(4):
+        if was_contact[leg] and not contact[leg]:
+            swing_start_m[leg] = pos_m + feet_rel_m[leg]
+        was_contact[leg] = contact[leg]
 
 
 class Controller:
@@ -130,6 +152,7 @@ class Controller:
         self.l1.configure(config)  # raises before storing anything
         switched = config.adaptive != self.adaptive
         self.config = config
+        self._gravity_wrench = config.mass_kg * GRAVITY_WRENCH_UNIT  # G_bar [N, N m]
         self.estimator.foot_stiffness_n_per_m = config.foot_stiffness_n_per_m
         self.estimator.foot_damping_nspm = config.foot_damping_nspm
         self.estimator.foot_rubber_m = config.foot_rubber_m
@@ -183,33 +206,28 @@ class Controller:
         desired = self.trajectory.step(command.vx_mps * moving, command.vy_mps * moving, command.wz_radps * moving,
                                        command.height_m, gait.com_offset_m, self.estimator.ground_height_m(),
                                        est.pos_m, yaw, dt_s)
-        eta, u1, mass_matrix, feet_from_com = control_law(
+        eta, u1, mass_matrix, feet_from_com, reference_twist = control_law(
             est.pos_m, est.rot, est.vel_mps, est.omega_radps, est.feet_rel_m, desired.pos_m, desired.rot,
             desired.vel_mps, desired.yaw_rate_radps, *cfg.pd_gains(gait.gait), cfg.mass_kg, cfg.inertia_body_kgm2,
             cfg.com_body_m)
-        gravity = cfg.mass_kg * GRAVITY_WRENCH_UNIT
+        gravity = self._gravity_wrench
         if self.adaptive:
             u2 = self.l1.step(eta, feet_from_com, gait.contact, mass_matrix, gravity, dt_s, gait.gait)
         else:
             u2 = _ZERO6
-        b_desired = mass_matrix @ (u1 + u2) + gravity
+        b_desired = wrench_demand(mass_matrix, u1, u2, gravity)
         result = self.qp.solve(feet_from_com, gait.contact, b_desired, cfg.qp)
-        command_out = self._joint_command(state, est, gait, desired, eta, result)
+        command_out = self._joint_command(state, est, gait, desired, reference_twist, result)
         self._record(eta, u1, u2, b_desired, result, gait, desired)
         self.output.feet_from_com_m = feet_from_com
         return command_out
 
     def _joint_command(self, state: RobotState, est: Estimate, gait: GaitState, desired: Desired,
-                       eta: np.ndarray, result: QPResult) -> JointCommand:
+                       reference_twist: np.ndarray, result: QPResult) -> JointCommand:
         cfg, facts = self.config, self.facts
         contact = gait.contact
-        lifted = self._was_contact & ~contact
-        if lifted.any():
-            self._swing_start[lifted] = est.feet_world_m[lifted]
-        self._was_contact = contact
+        track_lift_off(self._was_contact, contact, est.pos_m, est.feet_rel_m, self._swing_start)
         vel_xy_desired = desired.base_vel_mps[:2]
-        kp, kd = cfg.pd_gains(gait.gait)
-        reference_twist = np.concatenate([desired.vel_mps, desired.omega_radps]) - kp / kd * eta[:6]
         out = JointCommand()
         requested, saturated = joint_targets(
             state.q_rad, state.dq_radps, state.gyro_radps, est.rot, est.jacobians, result.forces_n, contact,

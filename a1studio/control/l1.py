@@ -223,18 +223,17 @@ class L1Adaptation:
         kp, kd = cfg.pd_gains(gains_gait)
         self.p = self._p_by_gait[gains_gait]
         pt_h = self._pt_h_by_gait[gains_gait]
-        projector = actuated_projector(feet_rel_m, contact, mass_matrix)
-        _drop_unactuated(s.eta_hat, eta, projector)
-        theta_hat, u2, u1_hat, acceleration_hat = _predict(eta, s.alpha_hat, s.beta_hat, s.filter_x, s.eta_hat,
-                                                           kp, kd, projector)
-        if cfg.l1.reference_qp:
-            result = self.reference_qp.solve(feet_rel_m, contact, mass_matrix @ acceleration_hat + gravity_wrench,
-                                             cfg.qp)
-            acceleration_hat = _achieved_acceleration(feet_rel_m, result.forces_n, mass_matrix, gravity_wrench)
+        projector, theta_hat, u2, u1_hat, acceleration_hat, wrench_hat = _prediction(
+            eta, feet_rel_m, contact, mass_matrix, gravity_wrench, s.alpha_hat, s.beta_hat, s.filter_x, s.eta_hat,
+            kp, kd)
+        through_qp = cfg.l1.reference_qp
+        if through_qp:
+            result = self.reference_qp.solve(feet_rel_m, contact, wrench_hat, cfg.qp)
             s.forces_hat_n, s.qp_status = result.forces_n, result.status
-        s.eta_tilde = _advance(eta, theta_hat, acceleration_hat, pt_h, cfg.l1.gamma, cfg.l1.alpha_bound,
-                               cfg.l1.beta_bound, ad, bd, dt_s, s.alpha_hat, s.beta_hat, s.eta_hat, s.filter_x,
-                               projector)
+        s.eta_tilde = _adaptation(eta, theta_hat, acceleration_hat, through_qp, feet_rel_m, s.forces_hat_n,
+                                  mass_matrix, gravity_wrench, pt_h, cfg.l1.gamma, cfg.l1.alpha_bound,
+                                  cfg.l1.beta_bound, ad, bd, dt_s, s.alpha_hat, s.beta_hat, s.eta_hat, s.filter_x,
+                                  projector)
         s.theta_hat, s.u2, s.u1_hat = theta_hat, u2, u1_hat
         return u2
 
@@ -265,6 +264,31 @@ def actuated_projector(feet_rel_m, contact, mass_matrix):
     mn = mass_matrix @ null
     projector -= null @ np.linalg.solve(null.T @ mn, mn.T)
     return projector
+
+
+@njit
+def _prediction(eta, feet_rel_m, contact, mass_matrix, gravity_wrench, alpha_hat, beta_hat, filter_x, eta_hat, kp,
+                kd):
+    """The tick up to the reference QP: the actuated projector, the predictor tied to the measurement along
+    unactuated directions (in place), theta_hat, u2, u1_hat, the predictor's acceleration and the wrench
+    M_bar a_hat + G_bar the reference QP is asked for."""
+    projector = actuated_projector(feet_rel_m, contact, mass_matrix)
+    _drop_unactuated(eta_hat, eta, projector)
+    theta_hat, u2, u1_hat, acceleration_hat = _predict(eta, alpha_hat, beta_hat, filter_x, eta_hat, kp, kd,
+                                                       projector)
+    return projector, theta_hat, u2, u1_hat, acceleration_hat, mass_matrix @ acceleration_hat + gravity_wrench
+
+
+@njit
+def _adaptation(eta, theta_hat, acceleration_hat, through_qp, feet_rel_m, forces_hat_n, mass_matrix,
+                gravity_wrench, pt_h, gamma, alpha_bound, beta_bound, ad, bd, dt_s, alpha_hat, beta_hat, eta_hat,
+                filter_x, projector):
+    """The tick after the reference QP: with `through_qp` the predictor accelerates as the QP's forces
+    `forces_hat_n` do; then `_advance` (in place). Returns eta_tilde."""
+    if through_qp:
+        acceleration_hat = _achieved_acceleration(feet_rel_m, forces_hat_n, mass_matrix, gravity_wrench)
+    return _advance(eta, theta_hat, acceleration_hat, pt_h, gamma, alpha_bound, beta_bound, ad, bd, dt_s,
+                    alpha_hat, beta_hat, eta_hat, filter_x, projector)
 
 
 @njit

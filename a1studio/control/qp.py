@@ -96,6 +96,20 @@ def fill_qp_terms(r_feet_m: np.ndarray, s: np.ndarray, gamma1: float, gamma2: fl
             lower[r + 4], upper[r + 4] = fz_min_n, fz_max_n
 
 
+@njit
+def forces_from_solution(x: np.ndarray, contact: np.ndarray, previous_n: np.ndarray,
+                         converged: bool) -> tuple[np.ndarray, bool]:
+    """The QP's forces (12,) [N]: OSQP's x with swing legs exactly 0 when it converged to finite values,
+    else the previous forces; and whether it did."""
+    solved = converged
+    for k in range(NUM_FORCES):
+        solved = solved and np.isfinite(x[k])
+    forces = np.empty(NUM_FORCES)
+    for k in range(NUM_FORCES):
+        forces[k] = x[k] * (1.0 if contact[k // 3] else 0.0) if solved else previous_n[k]
+    return forces, solved
+
+
 def friction_matrix(mu: float) -> sp.csc_matrix:
     """The friction pyramid rows |F_x|, |F_y| <= mu F_z of all four feet (sparse, 16 x 12)."""
     rows = []
@@ -161,11 +175,7 @@ class BalanceQP:
             solver.update_data_mat(P_x=px, P_i=None, A_x=None, A_i=None)
         solver.solve()
         info = solver.info
-        x = solver.solution.x
-        solved = info.status_val in _SOLVED and bool(np.isfinite(x).all())
-        if solved:
-            forces = x * np.repeat(contact, 3)
-        else:
-            forces = self.previous_n.copy()
+        forces, solved = forces_from_solution(solver.solution.x, contact, self.previous_n,
+                                              info.status_val in _SOLVED)
         self.previous_n = forces
-        return QPResult(forces, info.status, bool(solved), int(info.iter))
+        return QPResult(forces, info.status, solved, info.iter)
