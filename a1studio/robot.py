@@ -78,12 +78,14 @@ class JointCommand:
 
 def motor_torque(cmd: JointCommand, q_rad: np.ndarray, dq_radps: np.ndarray) -> np.ndarray:
     """The A1 motor law, clipped to the actuator limit [N m]."""
-    tau = (
-        cmd.tau_ff_nm
-        + cmd.kp_nm_per_rad * (cmd.q_des_rad - q_rad)
-        + cmd.kd_nms_per_rad * (cmd.dq_des_radps - dq_radps)
-    )
-    return np.clip(tau, -TORQUE_LIMIT_NM, TORQUE_LIMIT_NM)
+    tau = cmd.q_des_rad - q_rad
+    tau *= cmd.kp_nm_per_rad
+    tau += cmd.tau_ff_nm  # tau_ff + kp (q_des - q)
+    rate_term = cmd.dq_des_radps - dq_radps
+    rate_term *= cmd.kd_nms_per_rad
+    tau += rate_term
+    np.maximum(tau, -TORQUE_LIMIT_NM, out=tau)
+    return np.minimum(tau, TORQUE_LIMIT_NM, out=tau)
 
 
 class RobotBackend(Protocol):

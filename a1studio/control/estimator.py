@@ -185,6 +185,8 @@ class StateEstimator:
         self._plane_ready = False
         self.ground_plane = np.zeros(3)
         self._ground_m = 0.0
+        self._gains_key: tuple[float, float, float] | None = None
+        self._gains_value = (0.0, np.zeros(2))
 
     def reset(self) -> None:
         """Re-initialise at the next update (from the current leg kinematics, at rest)."""
@@ -208,7 +210,7 @@ class StateEstimator:
             self._initialised = True
         rot, omega, feet_body, feet_rel, jacobians, landed = _estimate(
             state.q_rad, state.dq_radps, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n,
-            np.asarray(contact, bool), dt_s, min(dt_s / self.velocity_tau_s, 1.0), self._height_gains(dt_s),
+            np.asarray(contact, bool), dt_s, *self._gains(dt_s),
             self.contact_force_n, self.facts.leg_geometry, self.foot_radius_m, self.foot_stiffness_n_per_m,
             self.foot_damping_nspm, self.foot_rubber_m, self.pos_m, self.vel_mps, self.anchor_m, self._was_contact,
             self._vertical, self._sink_m, self._sink_rate_mps)
@@ -219,11 +221,17 @@ class StateEstimator:
         return Estimate(self.pos_m.copy(), self.vel_mps.copy(), rot, omega, feet_body, feet_rel, jacobians,
                         self.anchor_m, self.ground_plane, self._sink_rate_mps)
 
-    def _height_gains(self, dt_s: float) -> np.ndarray:
-        """Per-tick gains of the vertical filter: a critically damped second-order loop at
-        `height_bandwidth_radps` (l_z = 2 w T, l_v = w^2 T)."""
-        w = self.height_bandwidth_radps
-        return np.array([min(2.0 * w * dt_s, 1.0), w * w * dt_s])
+    def _gains(self, dt_s: float) -> tuple[float, np.ndarray]:
+        """Per-tick gains for a tick of `dt_s`: the velocity correction's, and the vertical filter's, a
+        critically damped second-order loop at `height_bandwidth_radps` (l_z = 2 w T, l_v = w^2 T).
+        Kept until the tick or a time constant changes."""
+        key = (dt_s, self.velocity_tau_s, self.height_bandwidth_radps)
+        if key != self._gains_key:
+            w = self.height_bandwidth_radps
+            self._gains_value = (min(dt_s / self.velocity_tau_s, 1.0),
+                                 np.array([min(2.0 * w * dt_s, 1.0), w * w * dt_s]))
+            self._gains_key = key
+        return self._gains_value
 
     def ground_height_m(self) -> float:
         """Mean height [m] of the ground under the pinned feet (their contact points)."""

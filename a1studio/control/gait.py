@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from a1studio.control.jit import njit
 from a1studio.control.model_facts import default_facts
 
 GAITS = ("stand", "walk", "trot")
@@ -87,6 +88,19 @@ def walk_transition_points(order: tuple[int, ...], feet_xy_m: np.ndarray) -> np.
     return points
 
 
+@njit
+def leg_schedule(phase: float, offsets: np.ndarray, swing_fraction: float) -> tuple[np.ndarray, np.ndarray]:
+    """Each leg's contact (4,) bool and swing progress (4,) in [0, 1) at cycle `phase`: a leg swings for
+    the first `swing_fraction` of its own phase (phase - offset) mod 1."""
+    contact = np.empty(4, np.bool_)
+    progress = np.empty(4)
+    for leg in range(4):
+        leg_phase = (phase - offsets[leg]) % 1.0
+        contact[leg] = leg_phase >= swing_fraction
+        progress[leg] = 0.0 if contact[leg] else leg_phase / swing_fraction
+    return contact, progress
+
+
 def smoothstep(u: float) -> float:
     """0 -> 1 with zero slope at both ends, for u in [0, 1]."""
     u = min(max(u, 0.0), 1.0)
@@ -126,7 +140,6 @@ class GaitScheduler:
         self._ramp_total_s = 0.0
         self._transitions = walk_transition_points(WALK_ORDER, self.feet_xy_m)
         self._transition_list = self._transitions.tolist()
-        self._offsets = self.current.offsets.tolist()
         self.backward = False
         self._requested_backward = False
         self.com_shift = 0.5
@@ -145,7 +158,6 @@ class GaitScheduler:
     def reset(self) -> None:
         """Back to standing at phase 0."""
         self.current, self.requested, self.phase = pattern("stand"), "stand", 0.0
-        self._offsets = self.current.offsets.tolist()
         self._lead_in_s = self._ramp_s = 0.0
         self._offset = np.zeros(2)
 
@@ -153,7 +165,6 @@ class GaitScheduler:
         previous = self.current.name
         self.backward = self._requested_backward
         self.current = pattern(gait, self.backward)
-        self._offsets = self.current.offsets.tolist()
         self._transitions = walk_transition_points(WALK_ORDER_BACKWARD if self.backward else WALK_ORDER,
                                                    self.feet_xy_m)
         self._transition_list = self._transitions.tolist()
@@ -179,11 +190,8 @@ class GaitScheduler:
             return self._state(_ALL_STANCE, _NO_PROGRESS, lead_in=True)
         swing_fraction = self.current.swing_fraction
         if swing_fraction > 0:
-            # Plain floats: four legs, every tick.
             self.phase = (self.phase + dt_s / self.period_s()) % 1.0
-            leg_phase = [(self.phase - offset) % 1.0 for offset in self._offsets]
-            contact = np.array([phase >= swing_fraction for phase in leg_phase])
-            progress = np.array([0.0 if phase >= swing_fraction else phase / swing_fraction for phase in leg_phase])
+            contact, progress = leg_schedule(self.phase, self.current.offsets, swing_fraction)
         else:
             contact, progress = _ALL_STANCE, _NO_PROGRESS
         if self.current.name == "walk":

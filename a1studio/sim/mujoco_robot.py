@@ -59,8 +59,10 @@ class MujocoRobot:
             for point in PUSH_POINTS
         }
         self._sensor = {name: self._sensor_slice(name) for name in ("imu_quat", "imu_gyro", "imu_acc")}
-        self._touch = [self._sensor_slice(f"{leg}_touch") for leg in LEG_NAMES]
-        self._tau = [self._sensor_slice(f"{joint}_tau") for joint in JOINT_NAMES]
+        # sensordata indices of the foot touch sensors (4,) and joint torque sensors (12,): first element each
+        self._touch = np.array([self._sensor_slice(f"{leg}_touch").start for leg in LEG_NAMES])
+        self._tau = np.array([self._sensor_slice(f"{joint}_tau").start for joint in JOINT_NAMES])
+        self._pushed = True  # whether xfrc_applied may hold a push (cleared once no push is left)
         self.pushes: list[Push] = []
         self.command = JointCommand()
         self.world_slot = WorldSlot(self.model)
@@ -100,11 +102,11 @@ class MujocoRobot:
             tick=self.tick,
             q_rad=q,
             dq_radps=d.qvel[6:18].copy(),
-            tau_est_nm=np.array([sd[s][0] for s in self._tau]),
+            tau_est_nm=sd[self._tau],
             quat_wxyz=sd[self._sensor["imu_quat"]].copy(),
             gyro_radps=gyro,
             acc_mps2=acc,
-            foot_force_n=np.array([sd[s][0] for s in self._touch]),
+            foot_force_n=sd[self._touch],
         )
 
     def exchange(self, cmd: JointCommand) -> RobotState:
@@ -156,6 +158,9 @@ class MujocoRobot:
         self.pushes.append(push)
 
     def _apply_pushes(self, time_s: float) -> None:
+        if not self.pushes and not self._pushed:
+            return  # no push now nor at the tick before: the trunk's applied wrench is already zero
+        self._pushed = bool(self.pushes)
         wrench = np.zeros(6)
         for push in self.pushes:
             if push.active(time_s):
