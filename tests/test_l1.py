@@ -14,7 +14,9 @@ from a1studio.control.l1 import (
     lyapunov_p,
     lyapunov_q,
     projection,
+    projector_by_eigen,
     reference_model_p,
+    stance_spans_plane,
 )
 from a1studio.params import load_preset
 
@@ -164,6 +166,27 @@ def test_the_actuated_projector_against_its_closed_forms():
     achievable = _wrench_accelerations(feet, contact, mass_matrix, rng)
     np.testing.assert_allclose(pi @ achievable, achievable, atol=1e-9)
     assert np.linalg.matrix_rank(pi, tol=1e-6) == 5
+
+
+def test_the_spanning_stance_shortcut_gives_what_the_eigen_path_gives():
+    """Three or four stance feet spanning a triangle skip the eigen-decomposition: the projector is the
+    identity the eigen path finds for them, bit for bit; nearly collinear feet, two feet and flight go the
+    eigen path."""
+    rng = np.random.default_rng(11)
+    mass_matrix = np.diag([12.45, 12.45, 12.45, 0.19, 0.37, 0.45])
+    spanning = 0
+    for _ in range(300):
+        feet = _feet() + rng.normal(0.0, 0.05, (4, 3))
+        contact = rng.random(4) < 0.7
+        if stance_spans_plane(feet, contact):
+            spanning += 1
+            assert np.array_equal(projector_by_eigen(feet, contact, mass_matrix), np.eye(6))
+        assert np.array_equal(actuated_projector(feet, contact, mass_matrix),
+                              projector_by_eigen(feet, contact, mass_matrix))
+    assert 50 < spanning < 300
+    line = np.array([[0.2, 0.0, -0.3], [0.0, 0.0, -0.3], [-0.2, 1e-4, -0.3], [0.4, 0.0, -0.3]])  # one line, nearly
+    assert not stance_spans_plane(line, np.array([True, True, True, False]))
+    assert not stance_spans_plane(_feet(), np.array([True, False, False, True]))
 
 
 def test_adaptation_in_two_leg_support_does_not_wind_up_along_the_support_line():

@@ -238,6 +238,9 @@ class L1Adaptation:
         return u2
 
 
+SPANNING_TWICE_AREA_M2 = 0.01  # stance feet spanning a triangle this large (|cross|, m^2) are far from collinear
+
+
 @njit
 def actuated_projector(feet_rel_m, contact, mass_matrix):
     """M_bar-orthogonal projector (6x6) onto the accelerations the stance feet can produce.
@@ -245,7 +248,30 @@ def actuated_projector(feet_rel_m, contact, mass_matrix):
     Twists n with n^T A_s = 0 (A_s the stance columns of the wrench matrix) are the motions no foot
     force does work on: with two feet down, the rotation about the line through them. Accelerations
     along them cannot be commanded; Pi = I - N (N^T M N)^-1 N^T M removes them (identity for three or
-    more feet not on one line, zero in flight)."""
+    more feet not on one line, zero in flight). Three stance feet spanning a triangle of twice-area at least
+    `SPANNING_TWICE_AREA_M2` give the identity at once; otherwise `projector_by_eigen` finds N."""
+    if stance_spans_plane(feet_rel_m, contact):
+        return np.eye(6)
+    return projector_by_eigen(feet_rel_m, contact, mass_matrix)
+
+
+@njit
+def stance_spans_plane(feet_rel_m, contact):
+    """Whether three of the stance feet span a triangle with |(p2 - p1) x (p3 - p1)| >= SPANNING_TWICE_AREA_M2."""
+    for i in range(4):
+        for j in range(i + 1, 4):
+            for k in range(j + 1, 4):
+                if contact[i] and contact[j] and contact[k]:
+                    if np.linalg.norm(np.cross(feet_rel_m[j] - feet_rel_m[i],
+                                               feet_rel_m[k] - feet_rel_m[i])) >= SPANNING_TWICE_AREA_M2:
+                        return True
+    return False
+
+
+@njit
+def projector_by_eigen(feet_rel_m, contact, mass_matrix):
+    """`actuated_projector` with N from the eigenvectors of A_s A_s^T whose eigenvalues are below 1e-9 of
+    the largest (any stance set, flight included)."""
     a = wrench_matrix(feet_rel_m)
     for leg in range(4):
         if not contact[leg]:
