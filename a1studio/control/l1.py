@@ -223,20 +223,22 @@ class L1Adaptation:
         kp, kd = cfg.pd_gains(gains_gait)
         self.p = self._p_by_gait[gains_gait]
         pt_h = self._pt_h_by_gait[gains_gait]
-        projector = actuated_projector(feet_rel_m, contact, mass_matrix)
-        _drop_unactuated(s.eta_hat, eta, projector)
-        theta_hat, u2, u1_hat, acceleration_hat = _predict(eta, s.alpha_hat, s.beta_hat, s.filter_x, s.eta_hat,
-                                                           kp, kd, projector)
-        if cfg.l1.reference_qp:
-            result = self.reference_qp.solve(feet_rel_m, contact, mass_matrix @ acceleration_hat + gravity_wrench,
-                                             cfg.qp)
-            acceleration_hat = _achieved_acceleration(feet_rel_m, result.forces_n, mass_matrix, gravity_wrench)
+        projector, theta_hat, u2, u1_hat, acceleration_hat, wrench_hat = _prediction(
+            eta, feet_rel_m, contact, mass_matrix, gravity_wrench, s.alpha_hat, s.beta_hat, s.filter_x, s.eta_hat,
+            kp, kd)
+        through_qp = cfg.l1.reference_qp
+        if through_qp:
+            result = self.reference_qp.solve(feet_rel_m, contact, wrench_hat, cfg.qp)
             s.forces_hat_n, s.qp_status = result.forces_n, result.status
-        s.eta_tilde = _advance(eta, theta_hat, acceleration_hat, pt_h, cfg.l1.gamma, cfg.l1.alpha_bound,
-                               cfg.l1.beta_bound, ad, bd, dt_s, s.alpha_hat, s.beta_hat, s.eta_hat, s.filter_x,
-                               projector)
+        s.eta_tilde = _adaptation(eta, theta_hat, acceleration_hat, through_qp, feet_rel_m, s.forces_hat_n,
+                                  mass_matrix, gravity_wrench, pt_h, cfg.l1.gamma, cfg.l1.alpha_bound,
+                                  cfg.l1.beta_bound, ad, bd, dt_s, s.alpha_hat, s.beta_hat, s.eta_hat, s.filter_x,
+                                  projector)
         s.theta_hat, s.u2, s.u1_hat = theta_hat, u2, u1_hat
         return u2
+
+
+SPANNING_TWICE_AREA_M2 = 0.01  # stance feet spanning a triangle this large (|cross|, m^2) are far from collinear
 
 
 @njit
@@ -246,7 +248,30 @@ def actuated_projector(feet_rel_m, contact, mass_matrix):
     Twists n with n^T A_s = 0 (A_s the stance columns of the wrench matrix) are the motions no foot
     force does work on: with two feet down, the rotation about the line through them. Accelerations
     along them cannot be commanded; Pi = I - N (N^T M N)^-1 N^T M removes them (identity for three or
-    more feet not on one line, zero in flight)."""
+    more feet not on one line, zero in flight). Three stance feet spanning a triangle of twice-area at least
+    `SPANNING_TWICE_AREA_M2` give the identity at once; otherwise `projector_by_eigen` finds N."""
+    if stance_spans_plane(feet_rel_m, contact):
+        return np.eye(6)
+    return projector_by_eigen(feet_rel_m, contact, mass_matrix)
+
+
+@njit
+def stance_spans_plane(feet_rel_m, contact):
+    """Whether three of the stance feet span a triangle with |(p2 - p1) x (p3 - p1)| >= SPANNING_TWICE_AREA_M2."""
+    for i in range(4):
+        for j in range(i + 1, 4):
+            for k in range(j + 1, 4):
+                if contact[i] and contact[j] and contact[k]:
+                    if np.linalg.norm(np.cross(feet_rel_m[j] - feet_rel_m[i],
+                                               feet_rel_m[k] - feet_rel_m[i])) >= SPANNING_TWICE_AREA_M2:
+                        return True
+    return False
+
+
+@njit
+def projector_by_eigen(feet_rel_m, contact, mass_matrix):
+    """`actuated_projector` with N from the eigenvectors of A_s A_s^T whose eigenvalues are below 1e-9 of
+    the largest (any stance set, flight included)."""
     a = wrench_matrix(feet_rel_m)
     for leg in range(4):
         if not contact[leg]:
@@ -265,6 +290,31 @@ def actuated_projector(feet_rel_m, contact, mass_matrix):
     mn = mass_matrix @ null
     projector -= null @ np.linalg.solve(null.T @ mn, mn.T)
     return projector
+
+
+@njit
+def _prediction(eta, feet_rel_m, contact, mass_matrix, gravity_wrench, alpha_hat, beta_hat, filter_x, eta_hat, kp,
+                kd):
+    """The tick up to the reference QP: the actuated projector, the predictor tied to the measurement along
+    unactuated directions (in place), theta_hat, u2, u1_hat, the predictor's acceleration and the wrench
+    M_bar a_hat + G_bar the reference QP is asked for."""
+    projector = actuated_projector(feet_rel_m, contact, mass_matrix)
+    _drop_unactuated(eta_hat, eta, projector)
+    theta_hat, u2, u1_hat, acceleration_hat = _predict(eta, alpha_hat, beta_hat, filter_x, eta_hat, kp, kd,
+                                                       projector)
+    return projector, theta_hat, u2, u1_hat, acceleration_hat, mass_matrix @ acceleration_hat + gravity_wrench
+
+
+@njit
+def _adaptation(eta, theta_hat, acceleration_hat, through_qp, feet_rel_m, forces_hat_n, mass_matrix,
+                gravity_wrench, pt_h, gamma, alpha_bound, beta_bound, ad, bd, dt_s, alpha_hat, beta_hat, eta_hat,
+                filter_x, projector):
+    """The tick after the reference QP: with `through_qp` the predictor accelerates as the QP's forces
+    `forces_hat_n` do; then `_advance` (in place). Returns eta_tilde."""
+    if through_qp:
+        acceleration_hat = _achieved_acceleration(feet_rel_m, forces_hat_n, mass_matrix, gravity_wrench)
+    return _advance(eta, theta_hat, acceleration_hat, pt_h, gamma, alpha_bound, beta_bound, ad, bd, dt_s,
+                    alpha_hat, beta_hat, eta_hat, filter_x, projector)
 
 
 @njit
