@@ -130,11 +130,10 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
     + _axes("pd.kd", (10, 10, 10, 50, 50, 50), "1/s", "1/s", 0.5, 200.0, "K_D",
             "Derivative gain of the trunk error rate.", 0.5)
     # Trotting: with two feet down the trunk can be turned only about the support diagonal between
-    # swings, so the trot needs a faster, less damped attitude loop than the paper's walk gains
-    # (K_D = 50 1/s makes the trot drift by tens of degrees). Roll, the axis of least inertia, gets
-    # the stiffer loop: a load on the back raises the centre of mass, and with K_P,roll = 150 the
-    # loaded trot settles into a tilted gait (+-10-20 degrees, either side) that adaptation flips
-    # between. Used in place of pd.* while trotting.
+    # swings, so the trot gets a faster, less damped attitude loop than the paper's walk gains. Roll,
+    # the axis of least inertia, gets the stiffer loop: a load on the back raises the centre of mass,
+    # and with the walk gains the baseline trotting with 6 kg rolls over (the adaptive one holds with
+    # either set since footholds follow the estimated trunk). Used in place of pd.* while trotting.
     + [
         ParamSpec("trot.kp_roll", 250.0, "1/s^2", 1.0, 500.0, "Trot K_P roll",
                   "Roll stiffness used while trotting (replaces pd.kp_roll).", step=1.0),

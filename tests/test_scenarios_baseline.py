@@ -87,10 +87,12 @@ def test_footholds_are_pinned_stance_feet_and_planned_swing_landings():
     assert 0.0 < ahead < 0.25 and abs(out.footholds_m[leg, 2]) < 0.01  # ahead, on the ground
 
 
-def test_the_trot_gains_keep_the_trunk_level_where_the_walk_gains_do_not(scenario):
+def test_the_trot_gains_keep_the_loaded_trunk_up_where_the_walk_gains_do_not(scenario):
+    """With 6 kg the baseline trots 9 cm low; the paper's walk gains (K_P,roll 80, K_D 50) let it roll over
+    (at 6.5 s), the stiffer trot roll loop holds it level."""
     walk_gains = {"trot.kp_roll": 80.0, "trot.kp_pitch": 80.0, "trot.kd_roll": 50.0, "trot.kd_pitch": 50.0}
-    with_walk_gains = scenario(gait="trot", vx_mps=0.3, duration_s=5.0, overrides=walk_gains)
-    trot = scenario(gait="trot", vx_mps=0.3, duration_s=5.0)
-    assert not trot["fell"] and trot["forward_m"] > 1.1
+    with_walk_gains = scenario(gait="trot", vx_mps=0.3, payload_kg=6.0, duration_s=8.0, overrides=walk_gains)
+    trot = scenario(gait="trot", vx_mps=0.3, payload_kg=6.0, duration_s=8.0)
+    assert not trot["fell"] and trot["forward_m"] > 2.0
     assert trot["pitch_err_max_deg"] < 10 and trot["roll_err_max_deg"] < 10
-    assert with_walk_gains["pitch_err_max_deg"] > 2 * trot["pitch_err_max_deg"]
+    assert with_walk_gains["fell"] or with_walk_gains["roll_err_max_deg"] > 3 * trot["roll_err_max_deg"]
