@@ -40,7 +40,7 @@ import logging
 import queue
 import threading
 import time
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Mapping
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
@@ -53,7 +53,7 @@ from a1studio.control.model_facts import RobotFacts
 from a1studio.live_params import LiveParams, command_from
 from a1studio.loop import ClosedLoop, Pacer
 from a1studio.messages import MessageLog
-from a1studio.params import ParamStore, Value
+from a1studio.params import REGISTRY, ParamStore, Value, defaults, validate
 from a1studio.record.session_log import SessionLog
 from a1studio.robot import RobotBackend
 from a1studio.session_views import Frame, SessionStats, make_frame, robot_capabilities, telemetry_values
@@ -88,10 +88,13 @@ class Session:
     """Owns the robot, the parameters and the controller; runs the control loop (see module docstring)."""
 
     def __init__(self, robot: RobotBackend, params: ParamStore, config: SessionConfig = SessionConfig(),
-                 facts: RobotFacts | None = None):
-        """`facts`: the robot's body as the controller sees it (default: models/a1.xml)."""
+                 facts: RobotFacts | None = None, base: Mapping[str, Value] | None = None):
+        """`facts`: the robot's body as the controller sees it (default: models/a1.xml). `base`: the base setting
+        over the registry's defaults (the world the session started in and the robot's calibration, no preset):
+        what `load_setting` gives every saved value a preset leaves out."""
         _check_speed(config.speed)
         self.robot, self.params, self.config = robot, params, config
+        self.base: dict[str, Value] = defaults() | validate(base or {})
         self.facts_given = facts is not None  # the controller's body: the given facts, or models/a1.xml
         self.sim = robot.sim_extras
         self.dt_s = float(robot.dt_s)
@@ -196,6 +199,13 @@ class Session:
     def update_params(self, values: dict[str, Value], source: str = "api") -> None:
         """Change several validated parameters in one step (e.g. a preset)."""
         self.live.update(values, self.tick, source)
+
+    def load_setting(self, values: Mapping[str, Value], source: str = "preset") -> dict[str, Value]:
+        """Set every saved parameter in one step (a preset): from `values` where given, else the base setting, so
+        nothing set before (a fuzzed world or calibration value) outlives the load. Returns what was set."""
+        setting = {s.name: values[s.name] if s.name in values else self.base[s.name] for s in REGISTRY if s.persist}
+        self.update_params(setting, source)
+        return setting
 
     @property
     def param_apply_ticks(self) -> int:

@@ -112,3 +112,22 @@ def test_estop_holds_the_embedded_sim_in_damping_until_armed_and_the_arming_brow
     wait_until(lambda: not session.arming.armed, what="the deadman to disarm")
     assert "deadman" in session.arming.reason and not session.arming.estopped
     wait_until(lambda: damping(robot.command), what="damping after the deadman")
+
+
+def test_load_preset_sets_what_the_file_leaves_out_back_to_the_base_setting(studio, client):
+    """A value the preset file does not hold (the believed joint damping) goes back to the base setting (the
+    registry's defaults, the world's and the robot's calibration) when a preset loads: a page value of 4.5 left
+    in place makes the robot fall whatever the controller."""
+    session = studio.session
+    base = 1.0  # the realistic world's A1 (presets/worlds/realistic.toml, robot_calibration)
+    handle = studio.binder.handles["joints.damping_nms_per_rad"][0]
+    client.send_gui_value_to(handle._impl.uuid, 4.5)  # its label is shared with the simulated world's damping
+    wait_until(lambda: session.live.applied["joints.damping_nms_per_rad"] == 4.5, what="the page's 4.5 applied")
+    client.send_gui_value("Preset", "iros2021")
+    wait_until(lambda: studio.presets.choice.value == "iros2021", what="the preset choice")
+    client.send_gui_value("Load preset", True)
+    wait_until(lambda: any("loaded" in m.text for m in session.messages.latest()), what="the preset to load")
+    wait_until(lambda: session.params.version == session.live._seen_version, what="the loop to take the preset")
+    assert session.params["joints.damping_nms_per_rad"] == base
+    assert session.live.applied["joints.damping_nms_per_rad"] == base
+    assert session.controller.config.joint_damping_nms_per_rad[1] == base

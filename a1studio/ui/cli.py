@@ -153,10 +153,10 @@ def run(args: argparse.Namespace) -> int:
             else:
                 scene = load_scene(args.model, scene_terrain(args, robot))
                 model, facts = scene.model, scene.facts
-            # also the reference for "differs from the preset" in the page
-            start_values = (world_values | robot_calibration(world_values, facts.mass_kg) | facts.nominal_values()
-                            | preset_values)
-            session = Session(robot, ParamStore(start_values), SessionConfig(speed=args.speed), facts)
+            # the base setting: what a preset loaded in the page leaves out goes back to
+            base = world_values | robot_calibration(world_values, facts.mass_kg) | facts.nominal_values()
+            start_values = base | preset_values  # also the reference for "differs from the preset" in the page
+            session = Session(robot, ParamStore(start_values), SessionConfig(speed=args.speed), facts, base)
             recording = studio_recording(args)
             studio = Studio(session, model, StudioConfig(host=args.host, port=args.port, preset=args.preset,
                                                          recording=recording), start_values)

@@ -102,7 +102,11 @@ class HeadlessClient:
 
     def send_gui_value(self, label: str, value: Any) -> None:
         """Set a GUI input's value, as a browser does when a widget changes."""
-        message = {"type": "GuiUpdateMessage", "uuid": self.wait_for_label(label), "updates": {"value": value}}
+        self.send_gui_value_to(self.wait_for_label(label), value)
+
+    def send_gui_value_to(self, uuid: str, value: Any) -> None:
+        """Set the value of the GUI input `uuid` (for inputs whose labels are not unique)."""
+        message = {"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": value}}
         data = msgspec.msgpack.encode(message)
         asyncio.run_coroutine_threadsafe(self._ws.send(data), self._loop).result(5.0)
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import viser
 
-from a1studio.params import ParamError, Value, defaults, load_preset, save_preset, spec
+from a1studio.params import ParamError, Value, load_preset, save_preset, spec
 from a1studio.resources import toml_names
 from a1studio.session import Session
 from a1studio.ui.widgets import Guard, widget_label
@@ -30,7 +30,7 @@ class PresetsBlock:
         self.session = session
         self.directory = directory
         self.loaded = loaded or "defaults"
-        self.reference: dict[str, Value] = defaults() | dict(loaded_values or {})
+        self.reference: dict[str, Value] = session.base | dict(loaded_values or {})
         names = preset_names(directory) or ("(none)",)
         self.choice = gui.add_dropdown("Preset", names, initial_value=loaded if loaded in names else names[0])
         gui.add_button("Load preset", icon=viser.Icon.UPLOAD).on_click(guard("load preset", lambda _e: self.load()))
@@ -48,8 +48,7 @@ class PresetsBlock:
         except ParamError as err:
             self.session.messages.add("error", f"preset not loaded, nothing changed: {err}")
             return
-        self.session.update_params(values, "preset")
-        self.loaded, self.reference = name, defaults() | values
+        self.loaded, self.reference = name, self.session.load_setting(values, "preset")
         self.session.messages.add("info", f"preset {name!r} loaded ({len(values)} values)")
 
     def save(self, name: str | None = None) -> None:
@@ -63,7 +62,7 @@ class PresetsBlock:
             return
         self.choice.options = preset_names(self.directory)
         self.choice.value = name  # type: ignore[misc]  # viser's value setter is not next to its getter: mypy reads it read-only
-        self.loaded, self.reference = name, defaults() | load_preset(str(path))
+        self.loaded, self.reference = name, self.session.base | load_preset(str(path))
         self.session.messages.add("info", f"preset saved as {path.name}")
 
     def _diff_text(self) -> str:
