@@ -7,7 +7,12 @@ import shutil
 import pytest
 from studio_fixture import running_studio, wait_until
 
-from a1studio.params import PRESETS_DIR
+from a1studio.params import PRESETS_DIR, ParamStore, load_preset
+from a1studio.processes import free_port
+from a1studio.session import Session
+from a1studio.sim.model_loader import load_scene
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+from a1studio.ui.app import Studio, StudioConfig
 from a1studio.ui.headless import HeadlessClient
 
 
@@ -131,3 +136,31 @@ def test_load_preset_sets_what_the_file_leaves_out_back_to_the_base_setting(stud
     assert session.params["joints.damping_nms_per_rad"] == base
     assert session.live.applied["joints.damping_nms_per_rad"] == base
     assert session.controller.config.joint_damping_nms_per_rad[1] == base
+
+
+def test_values_typed_in_the_page_are_never_lost_to_the_page_sync():
+    """The page sync writes the store's values back into the widgets (here at 200 Hz instead of 4 Hz, so that it
+    often lands between viser taking a typed value and the callback handing it to the session): every one of 200
+    typed values still reaches the session."""
+    values = load_preset("iros2021")
+    session = Session(MujocoRobot(SimConfig()), ParamStore(values))
+    studio = Studio(session, load_scene().model, StudioConfig(port=free_port(), status_hz=200.0), values)
+    client = None
+    lost = []
+    try:
+        session.start()
+        client = HeadlessClient(studio.url)
+        uuid = client.wait_for_label("K_P z [1/s^2]")
+        for k in range(200):
+            typed = 60.0 + (k % 2) * 10.0 + k * 0.5
+            client.send_gui_value_to(uuid, typed)
+            try:
+                wait_until(lambda t=typed: session.params["pd.kp_z"] == t, timeout_s=1.0, what="the typed value")
+            except AssertionError:
+                lost.append(typed)
+    finally:
+        session.stop()
+        if client is not None:
+            client.close()
+        studio.close()
+    assert lost == []

@@ -56,6 +56,7 @@ class ParamBinder:
         self.session = session
         self.guard = guard
         self.handles: dict[str, list[Any]] = {}
+        self._shown: dict[int, object] = {}  # id(handle) -> the value the session knows the widget to show
 
     def add(self, gui: viser.GuiApi, name: str, widget: str) -> Any:
         """Add the widget for parameter `name` under `gui` and keep it in step with the store."""
@@ -82,22 +83,26 @@ class ParamBinder:
             raise ValueError(f"unknown widget {widget!r}")
         handle.on_update(self.guard(label, lambda event: self._from_browser(name, event)))
         self.handles.setdefault(name, []).append(handle)
+        self._shown[id(handle)] = handle.value
         return handle
 
     def _from_browser(self, name: str, event: viser.GuiEvent) -> None:
         if event.client is None:  # our own sync assigning the value
             return
         value = event.target.value
-        if self.session.params[name] == value:
-            return
-        accepted, clamped = self.session.set_param(name, value, "page")
-        if clamped:
-            event.target.value = accepted
+        if self.session.params[name] != value:
+            accepted, clamped = self.session.set_param(name, value, "page")
+            if clamped:
+                event.target.value = value = accepted
+        self._shown[id(event.target)] = value
 
     def sync(self) -> None:
-        """Show the store's current values in every widget that differs."""
+        """Show the store's current values in every widget that differs. A widget a browser changed whose callback
+        has not yet handed the value to the session (it differs from what the session knows it shows) is left
+        alone: the browser's input wins over the older value in the store."""
         values = self.session.params.snapshot()
         for name, handles in self.handles.items():
             for handle in handles:
-                if handle.value != values[name]:
+                if handle.value != values[name] and handle.value == self._shown[id(handle)]:
+                    self._shown[id(handle)] = values[name]
                     handle.value = values[name]
