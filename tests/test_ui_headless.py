@@ -127,12 +127,13 @@ def test_load_preset_sets_what_the_file_leaves_out_back_to_the_base_setting(stud
     base = 1.0  # the realistic world's A1 (presets/worlds/realistic.toml, robot_calibration)
     handle = studio.binder.handles["joints.damping_nms_per_rad"][0]
     client.send_gui_value_to(handle._impl.uuid, 4.5)  # its label is shared with the simulated world's damping
-    wait_until(lambda: session.live.applied["joints.damping_nms_per_rad"] == 4.5, what="the page's 4.5 applied")
+    client.send_gui_value("K_P z [1/s^2]", 77.0)  # a value the preset holds (50): shows when the loop applied it
+    wait_until(lambda: session.live.applied["joints.damping_nms_per_rad"] == 4.5
+               and session.live.applied["pd.kp_z"] == 77.0, what="the page's values applied")
     client.send_gui_value("Preset", "iros2021")
     wait_until(lambda: studio.presets.choice.value == "iros2021", what="the preset choice")
     client.send_gui_value("Load preset", True)
-    wait_until(lambda: any("loaded" in m.text for m in session.messages.latest()), what="the preset to load")
-    wait_until(lambda: session.params.version == session.live._seen_version, what="the loop to take the preset")
+    wait_until(lambda: session.live.applied["pd.kp_z"] == 50.0, what="the loop to apply the preset")
     assert session.params["joints.damping_nms_per_rad"] == base
     assert session.live.applied["joints.damping_nms_per_rad"] == base
     assert session.controller.config.joint_damping_nms_per_rad[1] == base
