@@ -28,6 +28,7 @@ from a1studio.params import PRESETS_DIR, Value
 from a1studio.session import Session
 from a1studio.ui.actions import ACTIONS
 from a1studio.ui.drive import DriveInput, build_joystick
+from a1studio.ui.page_loop import PageLoop
 from a1studio.ui.panel_spec import (
     PANELS_DIR,
     ActionEntry,
@@ -86,7 +87,8 @@ class Studio:
         self.config = config
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
         self.server.gui.configure_theme(control_width="large", show_share_button=False, dark_mode=False)
-        self.guard = Guard(session)
+        self.page = PageLoop(self.server.get_event_loop())
+        self.guard = Guard(session, self.page)
         self.binder = ParamBinder(session, self.guard)
         self.drive = DriveInput(session)
         self.scene = StudioScene(self.server, model)
@@ -191,11 +193,14 @@ class Studio:
     # -- browsers ---------------------------------------------------------------------------
     def _on_connect(self, client: viser.ClientHandle) -> None:
         self.session.clients = len(self.server.get_clients())
+        self.page.run(lambda: self._add_browser_folder(client))
+        self.scene.follow(client, True)
+
+    def _add_browser_folder(self, client: viser.ClientHandle) -> None:
         with client.gui.add_folder("This browser", order=1000.0):
             follow = client.gui.add_checkbox("Follow robot", initial_value=True,
                                              hint="Move this browser's camera with the robot (off: free camera)")
         follow.on_update(self.guard("follow", lambda e: self.scene.follow(client, e.target.value)))
-        self.scene.follow(client, True)
 
     def _on_disconnect(self, client: viser.ClientHandle) -> None:
         self.guard("deadman", self.session.client_left)(client.client_id)
@@ -203,7 +208,19 @@ class Studio:
         self.session.clients = len(self.server.get_clients())
 
     # -- streaming ----------------------------------------------------------------------------
+    def _update_scene(self) -> int:
+        """Draw the session's latest frame; returns its tick."""
+        frame = self.session.frame
+        self.scene.update(frame)
+        return frame.tick
+
+    def _update_status(self) -> None:
+        self.binder.sync()
+        for block in self._status:
+            block.update()
+
     def _stream(self) -> None:
+        """The streamer thread: every page change it makes runs on viser's event loop (`PageLoop`)."""
         periods = {"scene": 1.0 / self.config.scene_hz, "plot": 1.0 / self.config.plot_hz,
                    "status": 1.0 / self.config.status_hz}
         due = {name: time.monotonic() for name in periods}
@@ -214,19 +231,15 @@ class Studio:
                 if now >= due["scene"]:
                     due["scene"] = max(due["scene"] + periods["scene"], now)
                     self.drive.tick(now)
-                    frame = self.session.frame
-                    if frame.tick != last_tick:
-                        last_tick = frame.tick
-                        self.scene.update(frame)
+                    if self.session.frame.tick != last_tick:
+                        last_tick = self.page.run(self._update_scene)
                 if now >= due["plot"]:
                     due["plot"] = max(due["plot"] + periods["plot"], now)
                     if self.plots is not None:
-                        self.plots.update()
+                        self.page.run(self.plots.update)
                 if now >= due["status"]:
                     due["status"] = max(due["status"] + periods["status"], now)
-                    self.binder.sync()
-                    for block in self._status:
-                        block.update()
+                    self.page.run(self._update_status)
             except Exception as err:  # shown in the page; the stream goes on
                 log.exception("streamer")
                 self.session.messages.add("error", f"display update failed: {err}")

@@ -28,6 +28,7 @@ class PresetsBlock:
     def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard, directory: Path,
                  loaded: str | None, loaded_values: dict[str, Value] | None):
         self.session = session
+        self.guard = guard
         self.directory = directory
         self.loaded = loaded or "defaults"
         self.reference: dict[str, Value] = session.base | dict(loaded_values or {})
@@ -60,10 +61,13 @@ class PresetsBlock:
         except ParamError as err:
             self.session.messages.add("error", f"preset not saved: {err}")
             return
-        self.choice.options = preset_names(self.directory)
-        self.choice.value = name  # type: ignore[misc]  # viser's value setter is not next to its getter: mypy reads it read-only
+        self.guard.on_page(lambda: self._choose(name))
         self.loaded, self.reference = name, self.session.base | load_preset(str(path))
         self.session.messages.add("info", f"preset saved as {path.name}")
+
+    def _choose(self, name: str) -> None:
+        self.choice.options = preset_names(self.directory)
+        self.choice.value = name  # type: ignore[misc]  # viser's value setter is not next to its getter: mypy reads it read-only
 
     def _diff_text(self) -> str:
         differences = self.session.params.differences(self.reference)

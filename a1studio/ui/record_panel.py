@@ -54,7 +54,7 @@ class RecordingBlock:
     """The block in the page (see module docstring)."""
 
     def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard, settings: RecordingSettings):
-        self.session, self.settings = session, settings
+        self.session, self.settings, self.guard = session, settings, guard
         self._busy = threading.Lock()
         self.status = gui.add_markdown(self._status_text())
         self.button = gui.add_button(self._button_label(), icon=viser.Icon.PLAYER_RECORD, color="red",
@@ -73,7 +73,7 @@ class RecordingBlock:
                 start_session_recording(self.session, self.settings)
         finally:
             self._busy.release()
-        self.update()
+        self.guard.on_page(self.update)
 
     def _button_label(self) -> str:
         return "Stop recording" if self.session.recorder is not None else "Record"

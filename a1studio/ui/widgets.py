@@ -17,6 +17,7 @@ import viser
 
 from a1studio.params import ParamSpec, spec
 from a1studio.session import Session
+from a1studio.ui.page_loop import PageLoop
 
 log = logging.getLogger(__name__)
 
@@ -33,10 +34,16 @@ def slider_step(s: ParamSpec) -> float:
 
 
 class Guard:
-    """Wraps UI callbacks: an exception is logged and shown in the page, never raised."""
+    """Wraps UI callbacks: an exception is logged and shown in the page, never raised. Callbacks run in viser's
+    thread pool; what they change in the page goes through `on_page` (see ui/page_loop.py)."""
 
-    def __init__(self, session: Session):
+    def __init__(self, session: Session, page: PageLoop | None = None):
         self.session = session
+        self.page = page
+
+    def on_page(self, func: Callable[[], Any]) -> Any:
+        """Run the page change `func()` on viser's event loop and wait for it (at once without a `page`)."""
+        return func() if self.page is None else self.page.run(func)
 
     def __call__(self, what: str, func: Callable[..., Any]) -> Callable[..., None]:
         """`func` wrapped: an exception is logged and shown in the page as `what: error`."""
@@ -93,7 +100,8 @@ class ParamBinder:
         if self.session.params[name] != value:
             accepted, clamped = self.session.set_param(name, value, "page")
             if clamped:
-                event.target.value = value = accepted
+                value = accepted
+                self.guard.on_page(lambda: setattr(event.target, "value", accepted))
         self._shown[id(event.target)] = value
 
     def sync(self) -> None:
