@@ -26,6 +26,7 @@ COMMAND_MODULES = (
     "a1studio.link.hold",
     "a1studio.link.fake_a1",
     "a1studio.record.cli",
+    "a1studio.soak",
 )
 
 
