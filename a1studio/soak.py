@@ -161,7 +161,7 @@ class Fuzzer:
         else:
             value = self.rng.uniform(s.lo, s.hi)
         self.operator.send_gui_value_to(handle._impl.uuid, value)
-        if s.kind == "float" and not s.lo <= float(value) <= s.hi:  # type: ignore[arg-type]
+        if s.kind == "float" and not s.lo <= float(value) <= s.hi:
             deadline = time.monotonic() + 1.0
             while time.monotonic() < deadline and float(self.session.params[name]) not in (s.lo, s.hi):
                 time.sleep(0.01)
