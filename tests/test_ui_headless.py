@@ -7,7 +7,12 @@ import shutil
 import pytest
 from studio_fixture import running_studio, wait_until
 
-from a1studio.params import PRESETS_DIR
+from a1studio.params import PRESETS_DIR, ParamStore, load_preset
+from a1studio.processes import free_port
+from a1studio.session import Session
+from a1studio.sim.model_loader import load_scene
+from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
+from a1studio.ui.app import Studio, StudioConfig
 from a1studio.ui.headless import HeadlessClient
 
 
@@ -112,3 +117,51 @@ def test_estop_holds_the_embedded_sim_in_damping_until_armed_and_the_arming_brow
     wait_until(lambda: not session.arming.armed, what="the deadman to disarm")
     assert "deadman" in session.arming.reason and not session.arming.estopped
     wait_until(lambda: damping(robot.command), what="damping after the deadman")
+
+
+def test_load_preset_sets_what_the_file_leaves_out_back_to_the_base_setting(studio, client):
+    """A value the preset file does not hold (the believed joint damping) goes back to the base setting (the
+    registry's defaults, the world's and the robot's calibration) when a preset loads: a page value of 4.5 left
+    in place makes the robot fall whatever the controller."""
+    session = studio.session
+    base = 1.0  # the realistic world's A1 (presets/worlds/realistic.toml, robot_calibration)
+    handle = studio.binder.handles["joints.damping_nms_per_rad"][0]
+    client.send_gui_value_to(handle._impl.uuid, 4.5)  # its label is shared with the simulated world's damping
+    client.send_gui_value("K_P z [1/s^2]", 77.0)  # a value the preset holds (50): shows when the loop applied it
+    wait_until(lambda: session.live.applied["joints.damping_nms_per_rad"] == 4.5
+               and session.live.applied["pd.kp_z"] == 77.0, what="the page's values applied")
+    client.send_gui_value("Preset", "iros2021")
+    wait_until(lambda: studio.presets.choice.value == "iros2021", what="the preset choice")
+    client.send_gui_value("Load preset", True)
+    wait_until(lambda: session.live.applied["pd.kp_z"] == 50.0, what="the loop to apply the preset")
+    assert session.params["joints.damping_nms_per_rad"] == base
+    assert session.live.applied["joints.damping_nms_per_rad"] == base
+    assert session.controller.config.joint_damping_nms_per_rad[1] == base
+
+
+def test_values_typed_in_the_page_are_never_lost_to_the_page_sync():
+    """The page sync writes the store's values back into the widgets (here at 200 Hz instead of 4 Hz, so that it
+    often lands between viser taking a typed value and the callback handing it to the session): every one of 200
+    typed values still reaches the session."""
+    values = load_preset("iros2021")
+    session = Session(MujocoRobot(SimConfig()), ParamStore(values))
+    studio = Studio(session, load_scene().model, StudioConfig(port=free_port(), status_hz=200.0), values)
+    client = None
+    lost = []
+    try:
+        session.start()
+        client = HeadlessClient(studio.url)
+        uuid = client.wait_for_label("K_P z [1/s^2]")
+        for k in range(200):
+            typed = 60.0 + (k % 2) * 10.0 + k * 0.5
+            client.send_gui_value_to(uuid, typed)
+            try:
+                wait_until(lambda t=typed: session.params["pd.kp_z"] == t, timeout_s=1.0, what="the typed value")
+            except AssertionError:
+                lost.append(typed)
+    finally:
+        session.stop()
+        if client is not None:
+            client.close()
+        studio.close()
+    assert lost == []
