@@ -57,7 +57,7 @@ from a1studio.params import ParamStore, Value
 from a1studio.record.session_log import SessionLog
 from a1studio.robot import RobotBackend
 from a1studio.session_views import Frame, SessionStats, make_frame, robot_capabilities, telemetry_values
-from a1studio.sim_controls import SimControls, push_settings
+from a1studio.sim_controls import SimControls, heading_to_world, push_settings
 from a1studio.sim_extras import Payload, Push
 from a1studio.telemetry import Telemetry
 
@@ -254,9 +254,11 @@ class Session:
 
     def push(self, direction: str | None = None, force_n: float | None = None, duration_s: float | None = None,
              point: str | None = None) -> None:
-        """Push the trunk now; arguments left out come from the `push.*` parameters (ParamError if bad)."""
+        """Push the trunk now; arguments left out come from the `push.*` parameters (ParamError if bad).
+        The direction is the trunk's own ("front" is where it faces at the tick the push starts)."""
         force, duration, point = push_settings(self.params.snapshot(), direction, force_n, duration_s, point)
-        self.post("push", lambda: self._apply_push(Push(force, self.loop.state.time_s, duration, point)))
+        self.post("push", lambda: self._apply_push(Push(heading_to_world(force, self.loop.state.quat_wxyz),
+                                                        self.loop.state.time_s, duration, point)))
 
     # -- recording (any thread) -------------------------------------------------------------
     @property

@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import collections
 
+import numpy as np
+
+from a1studio.control.rotation import quat_to_rot, rot_z, yaw_of
 from a1studio.params import Value, spec
 from a1studio.robot import RobotState
 from a1studio.sim.world import WorldConfig
@@ -79,10 +82,19 @@ class SimControls:
 def push_settings(values: dict[str, Value], direction: str | None = None, force_n: float | None = None,
                   duration_s: float | None = None, point: str | None = None
                   ) -> tuple[tuple[float, float, float], float, str]:
-    """(force vector [N, world], duration [s], point) of a push; what is left out comes from the
-    `push.*` values. Raises ParamError for a bad direction, point, force or duration."""
+    """(force vector [N, heading frame], duration [s], point) of a push; what is left out comes from the
+    `push.*` values. Raises ParamError for a bad direction, point, force or duration. `heading_to_world`
+    turns the force into the world frame at the tick it is applied."""
     unit = PUSH_DIRECTIONS[str(spec("push.direction").check(direction or values["push.direction"]))]
     point = str(spec("push.point").check(point or values["push.point"]))
     force = float(spec("push.force_n").check(values["push.force_n"] if force_n is None else force_n))
     duration = float(spec("push.duration_s").check(values["push.duration_s"] if duration_s is None else duration_s))
     return (force * unit[0], force * unit[1], force * unit[2]), duration, point
+
+
+def heading_to_world(force_n: tuple[float, float, float], quat_wxyz: np.ndarray) -> tuple[float, float, float]:
+    """A force [N] in the heading frame (x where the trunk faces, z up) in the world frame, for the trunk
+    orientation `quat_wxyz` (body to world): turned by the trunk's yaw only, so "down" stays down."""
+    yaw_rad = yaw_of(quat_to_rot(np.asarray(quat_wxyz, dtype=float)))
+    world = rot_z(yaw_rad) @ np.asarray(force_n, dtype=float)
+    return float(world[0]), float(world[1]), float(world[2])

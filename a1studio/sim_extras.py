@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from a1studio.sim.world import WorldConfig
 
 PUSH_POINTS = ("center", "front", "back", "left", "right", "top")  # named sites on the trunk
-PUSH_DIRECTIONS = {  # unit vectors, world frame
+PUSH_DIRECTIONS = {  # unit vectors, heading frame (world turned by the trunk's yaw: "front" is where it faces)
     "front": (1.0, 0.0, 0.0),
     "back": (-1.0, 0.0, 0.0),
     "left": (0.0, 1.0, 0.0),

@@ -110,6 +110,25 @@ def test_push_acts_for_its_duration_and_is_logged(session):
     assert np.allclose(session.frame.push_force_n, 0.0)
 
 
+def test_push_direction_is_the_trunks_own_after_it_turns():
+    """Turned 90 deg left (facing world +y), a "front" push points along world +y, "left" along world -x."""
+    import mujoco
+
+    robot = MujocoRobot(SimConfig())
+    robot.data.qpos[3:7] = [np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)]
+    mujoco.mj_forward(robot.model, robot.data)
+    turned = Session(robot, ParamStore(load_preset("iros2021")))
+    turned.pause(True)
+    turned.start()
+    try:
+        for direction, world in (("front", (0.0, 50.0, 0.0)), ("left", (-50.0, 0.0, 0.0)), ("down", (0, 0, -50.0))):
+            turned.push(direction, 50.0, 0.02, "center")
+            advance(turned, 1)
+            assert np.allclose(turned.push_log[-1].force_n, world, atol=1.0), (direction, turned.push_log[-1])
+    finally:
+        turned.stop()
+
+
 def test_push_with_an_unknown_direction_is_refused(session):
     with pytest.raises(ValueError):
         session.push("up", 50.0)
