@@ -110,3 +110,61 @@ def test_studio_in_a_real_browser():
             browser.close()
     hosts = {str(urlparse(u).hostname) for u in requests if urlparse(u).scheme in ("http", "https", "ws", "wss")}
     assert hosts == {"127.0.0.1"}, f"requests left the machine: {sorted(hosts)}"
+
+
+CHARTS_JS = """() => Object.values(window.__viserTestpoints?.uplots ?? {}).map(({chart}) => {
+  const xs = chart.data[0];
+  return {title: chart.root.querySelector('.u-title')?.textContent ?? '', n: xs.length, x_first: xs[0],
+          x_last: xs[xs.length - 1], x_min: chart.scales.x.min, x_max: chart.scales.x.max,
+          y_min: chart.scales.y?.min, y_max: chart.scales.y?.max};
+})"""
+
+TITLES_JS = "() => [...document.querySelectorAll('.u-title')].map(e => e.textContent)"
+
+
+def test_a_rebuilt_plot_shows_the_latest_window_and_a_flat_zero_has_soft_limits():
+    """Choosing other axes rebuilds the θ̂ chart: afterwards every live plot still shows its latest data
+    (not a stale time window), and the baseline's θ̂ (zero) is drawn on its soft limits ±0.5, not 0 to 100."""
+    from playwright.sync_api import sync_playwright
+
+    def charts(page) -> dict[str, dict]:
+        return {c["title"]: c for c in page.evaluate(CHARTS_JS) if c["title"][:2] in ("η:", "θ̂", "u₂", "He")}
+
+    def latest_shown(c: dict) -> bool:
+        span = c["x_last"] - c["x_first"]
+        return (c["n"] > 10 and c["x_min"] is not None and c["x_max"] is not None
+                and c["x_min"] <= c["x_first"] + 0.1 * span and c["x_max"] >= c["x_last"] - 0.1 * span)
+
+    def all_latest() -> bool:
+        shown = charts(page)
+        return len(shown) == 4 and all(latest_shown(c) for c in shown.values())
+
+    with running_studio() as studio, sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
+        session = studio.session
+        browser = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=ARGS, headless=True,
+                                                        viewport={"width": 1400, "height": 900})
+        try:
+            page = browser.new_page()
+            page.goto(studio.url, timeout=30_000)
+            try:
+                wait_until(all_latest, timeout_s=60.0, what="four live plots")
+            except AssertionError as err:
+                raise AssertionError(f"{err}: {charts(page)}") from None
+            theta = next(c for t, c in charts(page).items() if t.startswith("θ̂"))
+            assert theta["y_min"] <= -0.5 and theta["y_max"] >= 0.5 and theta["y_max"] < 5.0, theta
+
+            titles = page.evaluate(TITLES_JS)
+            assert studio.plots is not None
+            axes = next(p for p in studio.plots.plots if p.spec.title.startswith("θ̂")).axes_choice
+            assert axes is not None
+            axes.value = "x y z"  # type: ignore[misc]  # as the page's dropdown does: its callback rebuilds the chart
+            rebuilt_at_s = session.stats().sim_time_s
+            wait_until(lambda: session.stats().sim_time_s > rebuilt_at_s + 3.0, timeout_s=60.0,
+                       what="3 simulated seconds after the rebuild")
+            try:
+                wait_until(all_latest, timeout_s=10.0, what="every plot showing its latest data")
+            except AssertionError as err:
+                raise AssertionError(f"{err}: {charts(page)}") from None
+            assert page.evaluate(TITLES_JS) == titles  # the new chart took the old one's place
+        finally:
+            browser.close()

@@ -132,7 +132,7 @@ class Studio:
     # -- building the page ------------------------------------------------------------
     def _build_panel(self, panel: PanelSpec) -> None:
         gui = self.server.gui
-        with gui.add_folder(panel.title, expand_by_default=panel.expanded):
+        with gui.add_folder(panel.title, expand_by_default=panel.expanded) as folder:
             for entry in panel.entries:
                 if isinstance(entry, ParamEntry):
                     self.binder.add(gui, entry.name, entry.widget)
@@ -145,9 +145,9 @@ class Studio:
                     gui.add_button(action.label, hint=action.description or None).on_click(
                         self.guard(action.label, lambda _e, a=action: a.run(self.session)))
                 elif isinstance(entry, BlockEntry):
-                    self._build_block(gui, entry.block, panel)
+                    self._build_block(gui, entry.block, panel, folder)
 
-    def _build_block(self, gui: viser.GuiApi, block: str, panel: PanelSpec) -> None:
+    def _build_block(self, gui: viser.GuiApi, block: str, panel: PanelSpec, folder: viser.GuiFolderHandle) -> None:
         session, guard = self.session, self.guard
         if block == "status":
             self._status.append(StatusBlock(gui, session))
@@ -164,7 +164,7 @@ class Studio:
         elif block == "push_presets":
             self._status.append(PushPresetsBlock(gui, session, guard, list(panel.extra.get("push_presets", []))))
         elif block == "plots":
-            self.plots = Plots(gui, session, guard)
+            self.plots = Plots(gui, session, guard, folder)
         elif block == "presets":
             self.presets = PresetsBlock(gui, session, guard, self.config.presets_dir, self.config.preset,
                                         self._preset_values)

@@ -6,10 +6,19 @@ over `WINDOW_S`, and is re-sent whole (uPlot takes full arrays). Six-axis
 plots have an "axes" selector (all, linear x y z, angular roll pitch yaw)
 that hides series; the η plot can show the error e, its rate ė, or the
 predictor's η̂.
+
+Signals around zero have soft y limits (`PlotSpec.soft_y`): the axis spans at
+least ±soft_y, wider when the data is, so a flat zero (θ̂ under the baseline)
+reads as zero on a sensible scale rather than uPlot's 0 to 100. A chart whose
+series change (the axes selector) is rebuilt as a new element in the same
+place: the page's chart keeps its x range relative to the previous chart's, so a
+chart updated in place after a series change kept a stale time window and drew
+nothing once the clock had moved past it.
 """
 
 from __future__ import annotations
 
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,47 +38,59 @@ ETA_SIGNALS = {"e (pose error)": "eta_{}", "ė (rate error)": "eta_d{}", "η̂ (
 
 @dataclass
 class PlotSpec:
-    """One plot: title, unit and the telemetry columns it draws."""
+    """One plot: title, unit and the telemetry columns it draws; `soft_y` [the plot's unit]: the y axis
+    spans at least ±soft_y (None: fitted to the data)."""
     title: str
     columns: tuple[str, ...]
     labels: tuple[str, ...]
     six_axis: bool = False
+    soft_y: float | None = None
 
 
-def _six(title: str, pattern: str) -> PlotSpec:
-    return PlotSpec(title, tuple(pattern.format(a) for a in AXES6), AXES6, six_axis=True)
+def _six(title: str, pattern: str, soft_y: float) -> PlotSpec:
+    return PlotSpec(title, tuple(pattern.format(a) for a in AXES6), AXES6, six_axis=True, soft_y=soft_y)
 
 
 PLOTS = (
-    _six("η: trunk error [m, rad | m/s, rad/s]", "eta_{}"),
-    _six("θ̂: uncertainty estimate [m/s², rad/s²]", "theta_hat_{}"),
-    _six("u₂: L1 compensation [m/s², rad/s²]", "u2_{}"),
+    _six("η: trunk error [m, rad | m/s, rad/s]", "eta_{}", 0.01),
+    _six("θ̂: uncertainty estimate [m/s², rad/s²]", "theta_hat_{}", 0.5),
+    _six("u₂: L1 compensation [m/s², rad/s²]", "u2_{}", 0.5),
     PlotSpec("Height [m]", ("height_des_m", "height_m"), ("desired", "actual")),
-    PlotSpec("Pitch [rad]", ("pitch_des_rad", "pitch_rad"), ("desired", "actual")),
+    PlotSpec("Pitch [rad]", ("pitch_des_rad", "pitch_rad"), ("desired", "actual"), soft_y=0.02),
     PlotSpec("Vertical GRF [N]", ("fz_FR_n", "fz_FL_n", "fz_RR_n", "fz_RL_n"), ("FR", "FL", "RR", "RL")),
-    PlotSpec("Forward speed [m/s]", ("vx_cmd_mps", "vx_mps"), ("command", "actual")),
+    PlotSpec("Forward speed [m/s]", ("vx_cmd_mps", "vx_mps"), ("command", "actual"), soft_y=0.05),
 )
 
 
+def plot_scales(spec: PlotSpec) -> dict:
+    """uPlot scales of a plot: a numeric x (seconds), and the soft y limits ±`spec.soft_y` (uPlot's range
+    config: mode 1 keeps the soft limit while the data lies within it, 10 % padding)."""
+    scales: dict = {"x": {"time": False}}
+    if spec.soft_y is not None:
+        scales["y"] = {"range": {"min": {"soft": -spec.soft_y, "mode": 1, "pad": 0.1},
+                                 "max": {"soft": spec.soft_y, "mode": 1, "pad": 0.1}}}
+    return scales
+
+
 class Plot:
-    """One uPlot in the page, fed from the telemetry ring."""
-    def __init__(self, gui: viser.GuiApi, spec: PlotSpec, guard: Guard):
-        self.spec = spec
+    """One uPlot in the page, fed from the telemetry ring; `container`: the folder it lives in (a rebuild
+    puts the new chart there)."""
+    def __init__(self, gui: viser.GuiApi, spec: PlotSpec, guard: Guard, container: AbstractContextManager):
+        self.gui, self.spec, self.container = gui, spec, container
         self.columns = spec.columns
         self.shown = set(spec.labels)
         if spec.six_axis and spec.columns[0] == "eta_x":
             gui.add_dropdown("η signal", tuple(ETA_SIGNALS), hint="What the η plot shows").on_update(
                 guard("η signal", lambda e: self._set_columns(ETA_SIGNALS[e.target.value])))
+        self.axes_choice: viser.GuiDropdownHandle | None = None
         if spec.six_axis:
-            gui.add_dropdown(f"Axes ({spec.title.split(':')[0]})", tuple(AXIS_CHOICES)).on_update(
-                guard("plot axes", lambda e: self._set_axes(AXIS_CHOICES[e.target.value])))
-        self.handle = gui.add_uplot(
-            data=tuple(np.zeros(2) for _ in range(len(spec.columns) + 1)),
-            series=self._series(),
-            title=spec.title,
-            scales={"x": {"time": False}},
-            aspect=1.8,
-        )
+            self.axes_choice = gui.add_dropdown(f"Axes ({spec.title.split(':')[0]})", tuple(AXIS_CHOICES))
+            self.axes_choice.on_update(guard("plot axes", lambda e: self._set_axes(AXIS_CHOICES[e.target.value])))
+        self.handle = self._add_chart(tuple(np.zeros(2) for _ in range(len(spec.columns) + 1)))
+
+    def _add_chart(self, data: tuple[np.ndarray, ...], order: float | None = None) -> viser.GuiUplotHandle:
+        return self.gui.add_uplot(data=data, series=self._series(), title=self.spec.title,
+                                  scales=plot_scales(self.spec), aspect=1.8, order=order)
 
     def _series(self) -> tuple[Series, ...]:
         return (Series(label="t [s]"),) + tuple(
@@ -77,8 +98,12 @@ class Plot:
             for i, label in enumerate(self.spec.labels))
 
     def _set_axes(self, axes: tuple[str, ...]) -> None:
+        """Show `axes` only: a new chart in the old one's place (see module docstring)."""
         self.shown = set(axes)
-        self.handle.series = self._series()
+        old = self.handle
+        with self.container:
+            self.handle = self._add_chart(old.data, order=old.order)
+        old.remove()
 
     def _set_columns(self, pattern: str) -> None:
         self.columns = tuple(pattern.format(a) for a in AXES6)
@@ -91,9 +116,10 @@ class Plot:
 class Plots:
     """All plots of the Plots panel; `update` re-sends the window when telemetry moved on."""
 
-    def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard):
+    def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard, container: AbstractContextManager):
+        """`container`: the folder the plots are built in."""
         self.session = session
-        self.plots = [Plot(gui, spec, guard) for spec in PLOTS]
+        self.plots = [Plot(gui, spec, guard, container) for spec in PLOTS]
         rows_in_window = int(WINDOW_S / (session.dt_s * session.config.telemetry_every_ticks))
         self._rows = rows_in_window
         self._every = max(rows_in_window // POINTS, 1)

@@ -37,7 +37,7 @@ from a1studio.session_views import Frame
 from a1studio.sim.model_loader import load_scene
 from a1studio.sim_extras import Payload, Push
 from a1studio.telemetry import AXES6
-from a1studio.ui.plots import COLORS, PLOTS, POINTS, WINDOW_S, PlotSpec
+from a1studio.ui.plots import COLORS, PLOTS, POINTS, WINDOW_S, PlotSpec, plot_scales
 from a1studio.ui.scene import CAMERA_OFFSET_M, StudioScene
 
 DISPLAY_HZ = 100.0
@@ -145,7 +145,7 @@ class ReplayPlot:
                        for i, label in enumerate(labels)]
         self.compare = compare
         self.handle = gui.add_uplot(data=tuple(np.zeros(2) for _ in series), series=tuple(series),
-                                    title=spec.title, scales={"x": {"time": False}}, aspect=1.8)
+                                    title=spec.title, scales=plot_scales(spec), aspect=1.8)
 
     def update(self, a: ReplayData, b: ReplayData | None, t_s: float) -> None:
         """Redraw the window (WINDOW_S) ending at `t_s`."""
