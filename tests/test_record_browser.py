@@ -4,6 +4,7 @@ page sent them, and the replay page scrubs to the recorded pose."""
 from __future__ import annotations
 
 import contextlib
+import math
 import shutil
 import tempfile
 import time
@@ -157,7 +158,8 @@ def test_a_studio_session_records_the_page_inputs_at_their_ticks(tmp_path):
     push = next(e for e in recording.events() if e["channel"] == "/events/push")
     arrived = [t for t, n, _ in sent if n == "push"]
     assert any(0 <= push["tick"] - t <= 1 for t in arrived), (push["tick"], arrived)
-    assert push["force_y_n"] == 60.0  # the panel's default: 60 N to the left
+    # the panel's default: 60 N to the left of the trunk (turned by its yaw, a little off world y)
+    assert math.hypot(push["force_x_n"], push["force_y_n"]) == pytest.approx(60.0) and push["force_y_n"] > 59.0
     # The velocity command moved in the recorded rows too, and says who moved it.
     command = recording.table("/command")
     assert np.max(command["cmd_vx_mps"]) > 0.1 and "keyboard" in set(command["cmd_source"])
