@@ -32,7 +32,8 @@ def hold(kp: float = 60.0, tau: float = 1.0) -> JointCommand:
 
 def armed_gate(**config) -> SafetyGate:
     """A gate armed at t = 0 after one fresh reading; no ramp unless asked (the ramp has its own tests)."""
-    gate = SafetyGate(SafetyConfig(**({"ramp_s": 0.0} | config)))
+    config.setdefault("ramp_s", 0.0)
+    gate = SafetyGate(SafetyConfig(**config))
     gate.update(0.0, at())
     assert gate.arm(0.0) == ""
     return gate

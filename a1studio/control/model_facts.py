@@ -254,7 +254,7 @@ class _ModelReader:
                 if mass <= 0:
                     self.problems.append(f"{m.body(owner).name} has no mass")
                     continue
-                com_world = sum(m.body_mass[b] * d.xipos[b] for b in members) / mass
+                com_world = np.sum([m.body_mass[b] * d.xipos[b] for b in members], axis=0) / mass
                 links[leg, link, MASS] = mass
                 links[leg, link, COM_X:COM_Z + 1] = self._in_body(owner, com_world)
         return links
