@@ -103,9 +103,9 @@ def test_studio_in_a_real_browser():
             (ROOT / "artifacts").mkdir(exist_ok=True)
             page.screenshot(path=str(ROOT / "artifacts" / "studio.png"))
 
-            # W makes the commanded forward speed positive.
+            # I makes the commanded forward speed positive.
             page.evaluate("() => document.activeElement && document.activeElement.blur()")  # no input has focus
-            press_until(page, "W", lambda: session.command.vx_mps > 0.0)
+            press_until(page, "I", lambda: session.command.vx_mps > 0.0)
         finally:
             browser.close()
     hosts = {str(urlparse(u).hostname) for u in requests if urlparse(u).scheme in ("http", "https", "ws", "wss")}
