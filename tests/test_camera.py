@@ -68,15 +68,21 @@ def test_a_browser_that_connects_sees_the_robot_framed_and_a_reset_reframes_a_fo
             assert _share(studio) < 0.8
             offset = camera.position - camera.look_at
 
-            # walking: the following camera keeps its offset and looks at the trunk (x, y)
+            # walking: the following camera keeps its offset and looks at the robot
             session = studio.session
             session.update_params({"command.gait": "walk", "command.vx_mps": 0.2, "command.wz_radps": 0.3}, "test")
             start_xy = studio.scene.trunk_position_m()[:2]
             wait_until(lambda: np.linalg.norm(studio.scene.trunk_position_m()[:2] - start_xy) > 0.15,
                        timeout_s=60.0, what="the robot to walk 15 cm")
             session.update_params({"command.vx_mps": 0.0, "command.wz_radps": 0.0}, "test")
-            wait_until(lambda: np.linalg.norm(_camera_of(studio).look_at[:2] - studio.scene.target_m()[:2]) < 0.01,
+            wait_until(lambda: np.linalg.norm(_camera_of(studio).look_at - studio.scene.target_m()) < 0.01,
                        what="the camera to look at the robot")
+            assert np.allclose(_camera_of(studio).position - _camera_of(studio).look_at, offset, atol=1e-6)
+
+            # moving camera and look-at point together (as viser's W/A/S/D/Q/E do) is undone by the follow
+            camera.position = camera.position + np.array([0.6, 0.3, -0.4])
+            wait_until(lambda: np.linalg.norm(_camera_of(studio).look_at - studio.scene.target_m()) < 0.01,
+                       what="the camera back on the robot")
             assert np.allclose(_camera_of(studio).position - _camera_of(studio).look_at, offset, atol=1e-6)
 
             # a moved-away camera is re-framed by a reset (the follow re-targets at the start spot)
@@ -88,7 +94,7 @@ def test_a_browser_that_connects_sees_the_robot_framed_and_a_reset_reframes_a_fo
             wait_until(lambda: np.linalg.norm(studio.scene.trunk_position_m()[:2]) < 0.05, what="the reset")
             wait_until(lambda: _share(studio) >= 0.25, what="the camera re-framed after the reset")
             camera = _camera_of(studio)
-            assert np.linalg.norm(camera.look_at[:2] - studio.scene.target_m()[:2]) < 0.01
+            assert np.linalg.norm(camera.look_at - studio.scene.target_m()) < 0.01
             heading = yaw_rad(studio.scene.data.qpos[3:7])
             assert abs(heading) < 0.1
         finally:

@@ -1,16 +1,19 @@
 """Where a browser's camera goes: the framed three-quarter view and the follow step.
 
 All in the world frame (z up) [m]. The *target* is the point the camera looks
-at: the robot's trunk x, y at half the robot's height (midway between its
-lowest foot and the top of its trunk). `framed_pose` puts the camera behind
-and to the right of the robot's heading, `FRAME_ELEVATION_RAD` above the
-horizon, at the distance where the robot's `ROBOT_HEIGHT_M` (feet to trunk
-top) spans `VIEW_FRACTION` of the view's height for the camera's vertical
-field of view (`framing_distance_m`). `follow_shift_m` keeps a following
-camera's offset from the target constant: it moves camera and look-at point
-together by how far the target has gone in x, y (the user's orbit and zoom are
-kept; the height of the look-at point stays as it is, so the trunk's bobbing
-does not shake the view).
+at: the robot's trunk x, y at half the robot's standing height above its lowest
+foot (`ROBOT_HEIGHT_M`; on flat ground a constant height, so the trunk's bobbing
+does not shake the view). `framed_pose` puts the camera behind and to the right
+of the robot's heading, `FRAME_ELEVATION_RAD` above the horizon, at the distance
+where the robot's height (feet to trunk top) spans `VIEW_FRACTION` of the view's
+height for the camera's vertical field of view (`framing_distance_m`).
+`follow_shift_m` keeps a following camera's offset from the target constant: it
+moves camera and look-at point together by how far the look-at point is from
+the target. The user's orbit and zoom (the camera's position relative to its
+look-at point) are kept, and anything that moves camera and look-at point
+together is undone: viser's own keyboard camera movement (W/A/S/D/Q/E truck,
+dolly and elevate both) cannot be turned off from the server, so a following
+camera comes back to the robot as soon as such a key is let go.
 """
 
 from __future__ import annotations
@@ -20,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 
 ROBOT_HEIGHT_M = 0.35  # A1 standing: feet to the top of the trunk
-TRUNK_TOP_ABOVE_ORIGIN_M = 0.057  # half the trunk box's height (models/a1.xml)
 VIEW_FRACTION = 0.33  # share of the view's height the robot spans when framed (>= 0.25 asked)
 FRAME_ELEVATION_RAD = np.deg2rad(22.0)  # above the horizon
 FRAME_AZIMUTH_RAD = np.deg2rad(-130.0)  # from the robot's heading, counter-clockwise: behind, to its right
@@ -54,10 +56,8 @@ def framing_distance_m(fov_rad: float, height_m: float = ROBOT_HEIGHT_M, fractio
 
 def robot_target_m(trunk_m: np.ndarray, feet_m: np.ndarray) -> np.ndarray:
     """The look-at point for a robot with its trunk origin at `trunk_m` (3,) and feet at `feet_m` (4, 3): trunk
-    x, y, midway between the lowest foot and the trunk's top."""
-    bottom = float(np.min(feet_m[:, 2]))
-    top = float(trunk_m[2]) + TRUNK_TOP_ABOVE_ORIGIN_M
-    return np.array([trunk_m[0], trunk_m[1], 0.5 * (bottom + top)])
+    x, y, half the robot's height above its lowest foot."""
+    return np.array([trunk_m[0], trunk_m[1], float(np.min(feet_m[:, 2])) + 0.5 * ROBOT_HEIGHT_M])
 
 
 def framed_pose(target_m: np.ndarray, heading_rad: float, fov_rad: float) -> CameraPose:
@@ -72,9 +72,9 @@ def framed_pose(target_m: np.ndarray, heading_rad: float, fov_rad: float) -> Cam
 
 
 def follow_shift_m(look_at_m: np.ndarray, target_m: np.ndarray) -> np.ndarray | None:
-    """How far to move a following camera (and its look-at point) so it looks at `target_m` in x, y again;
-    None when it is within `FOLLOW_DEADBAND_M`."""
-    shift = np.array([target_m[0] - look_at_m[0], target_m[1] - look_at_m[1], 0.0])
+    """How far to move a following camera (and its look-at point) so it looks at `target_m` again; None when it
+    is within `FOLLOW_DEADBAND_M`."""
+    shift = np.asarray(target_m, dtype=float) - np.asarray(look_at_m, dtype=float)
     return shift if np.linalg.norm(shift) >= FOLLOW_DEADBAND_M else None
 
 

@@ -6,8 +6,8 @@ forward kinematics on the display data and sends every pose in one atomic,
 flushed window. Everything is drawn in the world frame (z up). Cameras are
 per browser (`ui/camera.py`): `look_at_robot` frames the robot in a three-quarter
 view; "follow the robot" keeps a browser's camera at a constant offset from the
-robot (moved with it in x, y, orbit and zoom kept); a reset of the robot (the
-sim clock going back) re-frames every following camera.
+robot (orbit and zoom kept, viser's keyboard camera moves undone); a reset of
+the robot (the sim clock going back) re-frames every following camera.
 
 Scene nodes (for tests and overlays): `/trunk` (the trunk frame; the payload
 box `/trunk/payload` hangs from it), `/push` (arrow of the active push, its
