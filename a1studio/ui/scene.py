@@ -107,6 +107,11 @@ class StudioScene:
             else:
                 self._following.discard(client.client_id)
 
+    def following(self) -> set[int]:
+        """The ids of the browsers whose camera follows the robot."""
+        with self._lock:
+            return set(self._following)
+
     def forget(self, client_id: int) -> None:
         """Drop a browser that left."""
         with self._lock:
