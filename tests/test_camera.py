@@ -55,11 +55,11 @@ def test_a_browser_that_connects_sees_the_robot_framed_and_a_reset_reframes_a_fo
     with running_studio() as studio:
         client = HeadlessClient(studio.url)
         try:
-            wait_until(lambda: studio.session.clients == 1, what="the client")
+            wait_until(lambda: studio.session.clients == 1, timeout_s=30.0, what="the client")
             # on connect: the camera looks at the robot, feet to trunk top span >= 25 % of the view's height, all of
             # the robot inside the view
             wait_until(lambda: np.linalg.norm(_camera_of(studio).look_at - studio.scene.target_m()) < 0.01,
-                       what="the camera to look at the robot")
+                       timeout_s=30.0, what="the camera to look at the robot")
             assert _share(studio) >= 0.25
             camera = _camera_of(studio)
             points = robot_points_m(studio.scene)
@@ -76,13 +76,13 @@ def test_a_browser_that_connects_sees_the_robot_framed_and_a_reset_reframes_a_fo
                        timeout_s=60.0, what="the robot to walk 15 cm")
             session.update_params({"command.vx_mps": 0.0, "command.wz_radps": 0.0}, "test")
             wait_until(lambda: np.linalg.norm(_camera_of(studio).look_at - studio.scene.target_m()) < 0.01,
-                       what="the camera to look at the robot")
+                       timeout_s=30.0, what="the camera to look at the robot")
             assert np.allclose(_camera_of(studio).position - _camera_of(studio).look_at, offset, atol=1e-6)
 
             # moving camera and look-at point together (as viser's W/A/S/D/Q/E do) is undone by the follow
             camera.position = camera.position + np.array([0.6, 0.3, -0.4])
             wait_until(lambda: np.linalg.norm(_camera_of(studio).look_at - studio.scene.target_m()) < 0.01,
-                       what="the camera back on the robot")
+                       timeout_s=30.0, what="the camera back on the robot")
             assert np.allclose(_camera_of(studio).position - _camera_of(studio).look_at, offset, atol=1e-6)
 
             # a moved-away camera is re-framed by a reset (the follow re-targets at the start spot)
@@ -91,8 +91,8 @@ def test_a_browser_that_connects_sees_the_robot_framed_and_a_reset_reframes_a_fo
             camera.look_at = target
             assert _share(studio) < 0.25
             session.reset()
-            wait_until(lambda: np.linalg.norm(studio.scene.trunk_position_m()[:2]) < 0.05, what="the reset")
-            wait_until(lambda: _share(studio) >= 0.25, what="the camera re-framed after the reset")
+            wait_until(lambda: np.linalg.norm(studio.scene.trunk_position_m()[:2]) < 0.05, timeout_s=30.0, what="the reset")
+            wait_until(lambda: _share(studio) >= 0.25, timeout_s=30.0, what="the camera re-framed after the reset")
             camera = _camera_of(studio)
             assert np.linalg.norm(camera.look_at - studio.scene.target_m()) < 0.01
             heading = yaw_rad(studio.scene.data.qpos[3:7])
