@@ -91,7 +91,8 @@ def test_a_browser_that_connects_sees_the_robot_framed_and_a_reset_reframes_a_fo
             camera.look_at = target
             assert _share(studio) < 0.25
             session.reset()
-            wait_until(lambda: np.linalg.norm(studio.scene.trunk_position_m()[:2]) < 0.05, timeout_s=30.0, what="the reset")
+            wait_until(lambda: np.linalg.norm(studio.scene.trunk_position_m()[:2]) < 0.05, timeout_s=30.0,
+                       what="the reset")
             wait_until(lambda: _share(studio) >= 0.25, timeout_s=30.0, what="the camera re-framed after the reset")
             camera = _camera_of(studio)
             assert np.linalg.norm(camera.look_at - studio.scene.target_m()) < 0.01
