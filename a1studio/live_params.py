@@ -7,7 +7,7 @@ of the values at once (`taken_sources` says who set each value since the
 previous take). The controller's part of a change is all or nothing:
 when the controller refuses it (ValueError), its parameters are put back in
 the store (so the page shows what runs), the refusal is reported, and the
-live groups (operator command, payload, push, simulated world) of the same
+live groups (operator command, payload, push, simulated world, fall limits) of the same
 change still apply.
 """
 
@@ -20,7 +20,7 @@ from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.params import ParamStore, Value, spec
 
-LIVE_GROUPS = ("command", "payload", "push", "sim")  # read every change; never reconfigure the controller
+LIVE_GROUPS = ("command", "payload", "push", "sim", "fall")  # read every change; never reconfigure the controller
 
 
 def command_from(values: dict[str, Value]) -> Command:

@@ -246,6 +246,14 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
                   step=0.005),
         ParamSpec("command.gait", "stand", kind="choice", choices=("stand", "walk", "trot"), label="Gait",
                   persist=False),
+        # Fall detection (a1studio/fall_watch.py): beyond these the session latches "robot fell" and holds damping.
+        ParamSpec("fall.min_height_m", 0.12, "m", 0.0, 0.3, "Fall height",
+                  "The robot counts as fallen when its trunk is lower than this above the ground below it.",
+                  step=0.005),
+        ParamSpec("fall.max_tilt_deg", 60.0, "deg", 10.0, 90.0, "Fall tilt",
+                  "The robot counts as fallen when its roll or pitch exceeds this.", step=1.0),
+        ParamSpec("fall.damping_kd_nms_per_rad", 1.5, "N m s/rad", 0.1, 10.0, "Fall damping",
+                  "Joint damping held on a fallen robot (kp = 0, no feed-forward torque).", step=0.1),
         # Simulation-only: payload and pushes (the controller is never told).
         ParamSpec("payload.mass_kg", 0.0, "kg", 0.0, 15.0, "Payload", "Mass of the load on the back.", step=0.1),
         ParamSpec("payload.offset_x_m", 0.0, "m", -0.12, 0.12, "Payload offset x",

@@ -48,6 +48,7 @@ from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.model_facts import RobotFacts, default_facts
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
+from a1studio.fall_watch import DEFAULT_LIMITS, FallLimits, is_fallen
 from a1studio.loop import ClosedLoop
 from a1studio.params import DEFAULT_WORLD, Value, defaults, load_preset, spec
 from a1studio.robot import RobotBackend, RobotUnavailable
@@ -62,8 +63,8 @@ if TYPE_CHECKING:
     from a1studio.record.recorder import RecordConfig, Recorder
 
 CONTROLLERS = ("baseline", "adaptive")
-FALL_HEIGHT_M = 0.12
-FALL_TILT_DEG = 60.0
+FALL_HEIGHT_M = DEFAULT_LIMITS.min_height_m  # the fall rule's defaults (a1studio.fall_watch, `fall.*`)
+FALL_TILT_DEG = DEFAULT_LIMITS.max_tilt_deg
 SETTLE_S = 1.0
 FINAL_WINDOW_S = 2.0
 GROUND_RAY_EVERY_TICKS = 20  # the terrain height under the trunk changes slowly: ray-cast this often
@@ -227,11 +228,6 @@ class _Errors:
         }
 
 
-def _fallen(pose: TruePose, rpy: np.ndarray, ground_z_m: float) -> bool:
-    return bool(pose.pos_m[2] - ground_z_m < FALL_HEIGHT_M
-                or math.degrees(max(abs(rpy[0]), abs(rpy[1]))) > FALL_TILT_DEG)
-
-
 def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = None,
                  trace: Trace | None = None, robot: RobotBackend | None = None,
                  record: RecordConfig | None = None) -> dict:
@@ -289,6 +285,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     fz_totals = np.zeros(ticks)
     torque_sq_sum, stance_ticks, edge_ticks = 0.0, 0, 0
     mu = controller.config.qp.mu
+    fall_limits = FallLimits.from_values(values)
     fell, ground_z, ticks_done, stopped = False, 0.0, 0, None
     tilt_after_switch_deg = None if scenario.adaptive_at_s is None else np.zeros(2)  # |roll|, |pitch| max
     wall_start = time.perf_counter()
@@ -326,7 +323,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
             rpy = rpy_from_rot(quat_to_rot(pose.quat_wxyz))
             if k % GROUND_RAY_EVERY_TICKS == 0:
                 ground_z = sim.ground_height_m(pose.pos_m) if scenario.terrain not in FLOOR_TERRAINS else 0.0
-            if _fallen(pose, rpy, ground_z):
+            if is_fallen(float(pose.pos_m[2] - ground_z), rpy, fall_limits):
                 fell = True
                 break
             z_error = pose.pos_m[2] - ground_z - out.desired_height_m

@@ -4,8 +4,8 @@ One process runs a `Session` and its `Studio`; a fuzzer, speaking viser's
 websocket protocol as a browser does (`ui.headless.HeadlessClient`), sends
 random parameter values (a share far out of range), gait, drive, push,
 payload and preset actions, presses E-STOP and re-arms, and lets browsers
-connect and leave. A fall (trunk below `FALL_HEIGHT_M` or tilted past
-`FALL_TILT_DEG`) is counted and followed by the operator's recovery through
+connect and leave. A fall (the one fall rule, `fall_watch.is_fallen`, at its
+default limits) is counted and followed by the operator's recovery through
 the page: load the preset, Stop, Reset robot, Arm; a recovery counts once
 the robot then stands upright for `UPRIGHT_S`.
 
@@ -31,9 +31,10 @@ import time
 from dataclasses import dataclass, field
 
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
+from a1studio.fall_watch import is_fallen
 from a1studio.params import DEFAULT_WORLD, ParamStore, load_preset, spec
 from a1studio.processes import free_port
-from a1studio.scenarios import FALL_HEIGHT_M, FALL_TILT_DEG, warm_up
+from a1studio.scenarios import warm_up
 from a1studio.session import Session, SessionConfig
 from a1studio.sim.model_loader import load_scene
 from a1studio.sim.mujoco_robot import MujocoRobot
@@ -97,10 +98,9 @@ def rss_mb() -> float:
 
 
 def fallen(session: Session) -> bool:
-    """Whether the simulated trunk is down (the scenarios' fall rule, on flat ground)."""
+    """Whether the simulated trunk is down (the one fall rule, `fall_watch.is_fallen`, on flat ground)."""
     qpos = session.frame.qpos
-    roll, pitch, _ = rpy_from_rot(quat_to_rot(qpos[3:7]))
-    return bool(qpos[2] < FALL_HEIGHT_M or math.degrees(max(abs(roll), abs(pitch))) > FALL_TILT_DEG)
+    return is_fallen(float(qpos[2]), rpy_from_rot(quat_to_rot(qpos[3:7])))
 
 
 class Fuzzer:
