@@ -65,9 +65,10 @@ class SimControls:
         self.require("push").add_push(push)
         self.push_log.append(push)
 
-    def reset(self, values: dict[str, Value]) -> RobotState:
-        """Reset the simulation (clock at zero, pushes gone) and put the payload back."""
-        state = self.require("reset").reset()
+    def reset(self, values: dict[str, Value], at: tuple[float, float, float] | None = None) -> RobotState:
+        """Reset the simulation (clock at zero, pushes gone) and put the payload back; `at` = (x [m], y [m],
+        yaw [rad]): standing there (see `SimExtras.reset`)."""
+        state = self.require("reset").reset(at=at)
         self.push_log.clear()
         self.payload_sent = None  # a sim bridge drops the payload on reset: put ours back
         self.sync_payload(values)

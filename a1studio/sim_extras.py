@@ -129,8 +129,9 @@ class SimExtras(Protocol):
         """Height of the terrain [m] below a world point."""
         ...
 
-    def reset(self) -> RobotState:
-        """Back to the standing start, clock at zero, no pushes; returns the new state."""
+    def reset(self, at: tuple[float, float, float] | None = None) -> RobotState:
+        """Back to the standing start, clock at zero, no pushes; returns the new state. `at` = (x [m], y [m],
+        yaw [rad]), world: standing there instead (on the terrain below it)."""
         ...
 
     def set_world(self, world: WorldConfig) -> None:

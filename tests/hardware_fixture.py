@@ -90,7 +90,7 @@ class ChainRobot:
     def close(self) -> None:
         pass  # the link is closed by whoever opened it
 
-    def reset(self) -> RobotState:
+    def reset(self, at: tuple[float, float, float] | None = None) -> RobotState:
         raise NotImplementedError("the chain is not reset between runs: start a new fake-a1")
 
     def set_world(self, world: WorldConfig) -> None:

@@ -271,9 +271,10 @@ class ZenohRobot:
             raise LinkError(f"{name}: the robot behind this bridge is {self.kind!r}; sim extras only exist in a sim")
         return json.loads(self._query(f"{self.keys['sim']}/{name}", json.dumps(request)))
 
-    def reset(self) -> RobotState:
-        """Put the sim back to the stand keyframe without payload; its clock waits for the next command."""
-        self._sim("reset", {})
+    def reset(self, at: tuple[float, float, float] | None = None) -> RobotState:
+        """Put the sim back to the stand keyframe without payload (standing at `at` = (x [m], y [m], yaw [rad])
+        when given); its clock waits for the next command."""
+        self._sim("reset", {} if at is None else {"at": [float(v) for v in at]})
         with self._cond:
             self._state = self._truth = None
             self._returned_state_seq = 0

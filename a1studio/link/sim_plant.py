@@ -89,8 +89,11 @@ class SimPlant:
         return {"start_s": push.start_s}
 
     def _reset(self, r: dict) -> dict:
+        at = r.get("at")
+        if at is not None and (len(at) != 3 or not np.all(np.isfinite([float(v) for v in at]))):
+            raise ValueError(f"reset: expected at = [x, y, yaw], finite, got {r}")
         self.robot.set_payload(Payload())
-        self.robot.reset()
+        self.robot.reset(at=None if at is None else (float(at[0]), float(at[1]), float(at[2])))
         self.paused = True
         return {"tick": self.tick}
 

@@ -26,6 +26,7 @@ from a1studio.sim.world import WorldConfig, WorldSlot, recompute_constants
 from a1studio.sim_extras import PUSH_POINTS, Payload, Push, TruePose
 
 _DOWN = np.array([0.0, 0.0, -1.0])
+_RAY_FROM_M = 10.0  # a reset at a spot looks for the terrain below this height
 _TERRAIN_GROUP = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
 
 
@@ -76,9 +77,20 @@ class MujocoRobot:
         return slice(int(sensor.adr[0]), int(sensor.adr[0] + sensor.dim[0]))
 
     # -- the robot interface -------------------------------------------------
-    def reset(self, keyframe: str = "stand") -> RobotState:
-        """Back to the keyframe (standing), clock at zero, no pushes, the payload kept."""
+    def reset(self, keyframe: str = "stand", at: tuple[float, float, float] | None = None) -> RobotState:
+        """Back to the keyframe (standing), clock at zero, no pushes, the payload kept. `at` = (x [m], y [m],
+        yaw [rad]), world: stand there instead, turned by yaw, the keyframe's height above the terrain there."""
+        ground_z_m = 0.0 if at is None else self.ground_height_m(np.array([at[0], at[1], _RAY_FROM_M]))
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(keyframe).id)
+        if at is not None:
+            x, y, yaw = at
+            qpos = self.data.qpos
+            turn = np.array([np.cos(yaw / 2.0), 0.0, 0.0, np.sin(yaw / 2.0)])
+            quat = np.zeros(4)
+            mujoco.mju_mulQuat(quat, turn, qpos[3:7].copy())
+            qpos[0:3] = (x, y, qpos[2] + ground_z_m)
+            qpos[3:7] = quat
+            mujoco.mj_forward(self.model, self.data)
         self.set_payload(self.payload.current)
         self.rng = np.random.default_rng(self.config.seed)
         self.imu = ImuErrors(self.rng)
