@@ -6,8 +6,8 @@ timed and counted in exactly one place:
 
 - `step(command)`: the controller computes the joint command from the
   latest state, the robot applies it and advances one tick;
-- `hold()`: no controller, the robot holds damping for one tick (an
-  embedded simulation while disarmed);
+- `hold(kd)`: no controller, the robot holds damping for one tick (an
+  embedded simulation while disarmed, or after a fall);
 - `poll()`: read the latest state without advancing (a linked robot while
   disarmed).
 
@@ -122,10 +122,13 @@ class ClosedLoop:
         self.tick_s.add(time.perf_counter() - t0)
         return self.state
 
-    def hold(self) -> RobotState:
-        """One tick of damping without the controller (q_des = q, kp = 0, small kd), as the bridge holds."""
+    def hold(self, kd_nms_per_rad: float | None = None) -> RobotState:
+        """One tick of damping without the controller (q_des = q, kp = 0, no feed-forward), as the bridge holds;
+        `kd_nms_per_rad` [N m s/rad], None: `JointCommand.damping`'s small default."""
         t0 = time.perf_counter()
-        self.joint_command = JointCommand.damping(self.state.q_rad)
+        q_rad = self.state.q_rad
+        self.joint_command = (JointCommand.damping(q_rad) if kd_nms_per_rad is None
+                              else JointCommand.damping(q_rad, kd_nms_per_rad))
         self.state = self.robot.exchange(self.joint_command)
         self.exchange_s.add(time.perf_counter() - t0)
         self.counters.ticks += 1

@@ -16,6 +16,15 @@ talks to it through thread-safe entry points:
 - arming, the e-stop and the deadman are `arming.ArmingControl`'s; while
   disarmed the embedded simulation holds damping and a linked robot is only
   polled;
+- fall detection (`fall_watch.FallWatch`, the `fall.*` limits): every tick
+  the controller drives, a robot found down latches "fallen": the page says
+  `robot fell`, the controller stops and the robot holds damping (kp = 0,
+  no feed-forward, kd = `fall.damping_kd_nms_per_rad`; a linked robot is
+  disarmed, its bridge holds damping). `recover()` clears the latch: a
+  simulated robot is first reset to standing where it lies (x, y, yaw) and
+  an embedded one is driven again at once; a linked robot stays disarmed
+  until the operator, having put it up, arms it again (an arm is refused
+  while the fall is latched);
 - telemetry goes out through a preallocated ring buffer (`Telemetry`), the
   latest pose for the scene through an immutable `Frame`;
 - every input the loop takes at a tick boundary is kept with its tick
@@ -50,6 +59,8 @@ from a1studio.arming import ArmingControl, LinkedRobot
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Controller
 from a1studio.control.model_facts import RobotFacts
+from a1studio.control.rotation import quat_to_rot, yaw_of
+from a1studio.fall_watch import FallLimits, FallWatch
 from a1studio.live_params import LiveParams, command_from
 from a1studio.loop import ClosedLoop, Pacer
 from a1studio.messages import MessageLog
@@ -113,6 +124,8 @@ class Session:
         self.command_source = "start"  # who set the operator command last
         self._was_armed: bool | None = None
         self._link_state: str | None = None
+        self.fall_watch = FallWatch(self.sim)
+        self.fall_limits = FallLimits.from_values(self.live.applied)
         self.loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(self.live.applied), facts))
         self.controller = self.loop.controller
         self.messages.listener = lambda m: self.log.event("/events/message", self.tick,
@@ -174,7 +187,11 @@ class Session:
     # -- arming (any thread; stops act at once) ---------------------------------------
     def arm(self, holder: Hashable | None = None) -> None:
         """Let the loop drive the robot (clears a latched e-stop); `holder` (a browser) holds the deadman.
-        The loop arms the link at its next tick boundary and sends the first command right after."""
+        The loop arms the link at its next tick boundary and sends the first command right after. Refused, with a
+        message, while a fall is latched (`recover()` first)."""
+        if self.fall_watch.fallen:
+            self.messages.add("warning", "robot fell: put it up and click Recover before arming")
+            return
         if self.arming.request_arm(holder):
             self._wake.set()
 
@@ -253,6 +270,16 @@ class Session:
     def reset(self) -> None:
         """Put a simulated robot back to its start (refused, with a message, on a real robot)."""
         self.post("reset", self._reset)
+
+    def recover(self) -> None:
+        """After a fall: a simulated robot stands up where it lies (x, y, yaw), the latch and the counters are
+        cleared; a real robot only has the latch cleared (it stays disarmed until armed again)."""
+        self.post("recover", self._recover)
+
+    @property
+    def fallen(self) -> bool:
+        """Whether a fall is latched (the robot holds damping until `recover()`)."""
+        return self.fall_watch.fallen
 
     def reset_adaptation(self) -> None:
         """Forget the L1 estimates (theta_hat = 0) at the next tick."""
@@ -336,7 +363,7 @@ class Session:
             controller="adaptive (L1)" if self.controller.adaptive else "baseline", clients=self.clients,
             paused=self.paused, speed=self._pacer.speed, robot_kind=self.robot.kind,
             payload_kg=self.frame.payload.mass_kg, payload_on=self.payload_on,
-            param_apply_ticks=self.live.apply_ticks,
+            param_apply_ticks=self.live.apply_ticks, fallen=self.fall_watch.fallen,
         )
 
     # -- the loop -------------------------------------------------------------------
@@ -414,12 +441,16 @@ class Session:
             data = {"armed": armed, "estopped": state.estopped, "reason": state.reason}
             self.log.input(self.tick, "armed", data)
             self.log.event("/events/arming", self.tick, data)
-        if armed:
+        fallen = self.fall_watch.fallen
+        if armed and not fallen:
             self.loop.step(self.command)
+            self._watch_fall()
+        elif fallen:  # the controller never pushes a fallen robot
+            self.loop.hold(self.fall_limits.damping_kd_nms_per_rad)
         else:  # embedded and disarmed (a linked robot is polled instead): hold damping, like the bridge
             self.loop.hold()
         tick = self.tick
-        if self.arming.armed and tick % self.config.telemetry_every_ticks == 0:
+        if self.arming.armed and not fallen and tick % self.config.telemetry_every_ticks == 0:
             self._record()
         if tick % self.config.frame_every_ticks == 0:
             self.frame = self._make_frame()
@@ -427,6 +458,17 @@ class Session:
             self._rtf_samples.append((time.perf_counter(), self.loop.state.time_s))
             if self._link is not None:
                 self._note_link_state()
+
+    def _watch_fall(self) -> None:
+        """Latch a fall seen at this tick: say so, record it, and disarm a linked robot (its bridge damps)."""
+        fall = self.fall_watch.check(self.loop.state, self.controller.estimator, self.tick, self.fall_limits)
+        if fall is None:
+            return
+        self.messages.add("error", fall.text())
+        self.log.event("/events/fall", self.tick, {"time_s": fall.time_s, "height_m": fall.height_m,
+                                                   "roll_deg": fall.roll_deg, "pitch_deg": fall.pitch_deg})
+        if self._link is not None:
+            self.arming.disarm("robot fell")
 
     def _apply_pending(self) -> None:
         while True:
@@ -462,6 +504,8 @@ class Session:
             self.sim_controls.sync_payload(self.live.applied)
         if any(k.startswith("sim.") for k in changed):
             self.sim_controls.sync_world(self.live.applied)
+        if any(k.startswith("fall.") for k in changed):
+            self.fall_limits = FallLimits.from_values(self.live.applied)
         if not changed:
             return
         new = self.live.applied
@@ -515,17 +559,41 @@ class Session:
     def _request_steps(self, ticks: int) -> None:
         self._steps_requested += max(int(ticks), 0)
 
-    def _reset(self) -> None:
+    def _reset(self, at: tuple[float, float, float] | None = None) -> None:
+        """Reset the simulated robot: to its start, or standing at `at` (x, y [m], yaw [rad]: a recovery)."""
         payload = self.sim_controls.payload_sent
-        self.loop.state = self.sim_controls.reset(self.live.applied)
+        self.loop.state = self.sim_controls.reset(self.live.applied, at)
         self.controller.reset()
-        self.log.input(self.tick, "reset", {})
-        self.log.event("/events/reset", self.tick, {"what": "robot"})
+        self.fall_watch.clear()
+        if at is None:
+            self.log.input(self.tick, "reset", {})
+        else:
+            self.log.input(self.tick, "recover", {"at": list(at)})
+        self.log.event("/events/reset", self.tick, {"what": "robot" if at is None else "recover"})
         self._note_changes(self.controller.adaptive, payload)
         self.telemetry.clear()
         self._rtf_samples.clear()
         self._pacer.rebase(self.loop.state.time_s)
         self.frame = self._make_frame()
+
+    def _recover(self, at: tuple[float, float, float] | None = None) -> None:
+        """See `recover`; `at`: where to stand (default: where the simulated trunk is now)."""
+        if self.sim is not None:
+            if at is None:
+                pose = self.sim.true_pose()
+                at = (float(pose.pos_m[0]), float(pose.pos_m[1]), yaw_of(quat_to_rot(pose.quat_wxyz)))
+            self._reset(at)
+            text = "recovered: the robot stands again where it fell"
+        else:
+            self.fall_watch.clear()
+            self.log.input(self.tick, "recover", {"at": None})
+            self.log.event("/events/reset", self.tick, {"what": "recover"})
+            text = "fall cleared: the robot stays disarmed until you arm it"
+        self.loop.counters.qp_failures = self.loop.counters.saturation_ticks = 0
+        self.overruns = 0
+        if self._link is not None and self.sim is not None:
+            text += " (it stays disarmed until you arm it)"
+        self.messages.add("info", text)
 
     # -- re-running recorded inputs (a1studio resim) ------------------------------------------
     def replay(self, inputs: list[dict], ticks: int) -> None:
@@ -553,6 +621,9 @@ class Session:
             self._apply_payload_on(bool(data["on"]))
         elif kind == "reset":
             self._reset()
+        elif kind == "recover":
+            at = data["at"]
+            self._recover(None if at is None else (float(at[0]), float(at[1]), float(at[2])))
         elif kind == "reset_adaptation":
             self._reset_adaptation()
         elif kind == "arm":

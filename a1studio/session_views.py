@@ -78,6 +78,7 @@ class SessionStats:
     payload_kg: float
     payload_on: bool
     param_apply_ticks: int
+    fallen: bool  # a fall is latched: damping until Recover
 
 
 def robot_capabilities(kind: str, embedded: bool) -> frozenset[str]:

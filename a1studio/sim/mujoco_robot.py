@@ -77,7 +77,7 @@ class MujocoRobot:
         return slice(int(sensor.adr[0]), int(sensor.adr[0] + sensor.dim[0]))
 
     # -- the robot interface -------------------------------------------------
-    def reset(self, keyframe: str = "stand", at: tuple[float, float, float] | None = None) -> RobotState:
+    def reset(self, at: tuple[float, float, float] | None = None, keyframe: str = "stand") -> RobotState:
         """Back to the keyframe (standing), clock at zero, no pushes, the payload kept. `at` = (x [m], y [m],
         yaw [rad]), world: stand there instead, turned by yaw, the keyframe's height above the terrain there."""
         ground_z_m = 0.0 if at is None else self.ground_height_m(np.array([at[0], at[1], _RAY_FROM_M]))

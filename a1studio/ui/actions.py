@@ -37,6 +37,9 @@ ACTIONS: dict[str, Action] = {
     "reset_adaptation": Action("Reset adaptation", Session.reset_adaptation,
                                "Forget theta_hat and the filter state of the L1 adaptation."),
     "reset": Action("Reset robot", Session.reset, "Put the simulated robot back at the start, standing."),
+    "recover": Action("Recover", Session.recover,
+                      "After a fall: a simulated robot stands up where it lies; a real one, once you have put it "
+                      "up, has the fall cleared (then Arm)."),
     "stand_up": Action("Stand up", stand_up, "Back to the default body height."),
     "sit_down": Action("Sit down", sit_down, "Stop and lower the body to the lowest height."),
     "push": Action("Push", lambda s: s.push(), "Push the trunk with the settings above."),

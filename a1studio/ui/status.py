@@ -12,10 +12,12 @@ SPEED_LABELS = {f"{s:g}x": s for s in SPEEDS}
 
 
 def status_markdown(session: Session) -> str:
-    """The status readout: controller, time, real-time factor, tick times, QP, payload, command."""
+    """The status readout: a latched fall first, then controller, time, real-time factor, tick times, QP, payload,
+    command."""
     s = session.stats()
     gait = session.command.gait
-    lines = [
+    lines = ["⛔ **robot fell** · holding damping · click **Recover**"] if s.fallen else []
+    lines += [
         f"**{s.controller}** · {s.robot_kind} · gait **{gait}** · {s.clients} client(s)",
         f"sim time **{s.sim_time_s:.2f} s** · RTF **{s.real_time_factor:4.2f}** (speed {s.speed:g}x"
         f"{', paused' if s.paused else ''})",
