@@ -138,6 +138,12 @@ class ArmingControl:
         self._stop(reason, estop=estopped)
 
     # -- the loop thread --------------------------------------------------------------------
+    def drop_request(self) -> bool:
+        """Forget a pending arm request (the session refuses it); True if there was one."""
+        with self._lock:
+            request, self._request = self._request, None
+        return request is not None
+
     def arm_if_requested(self) -> bool:
         """Carry out a pending arm request: arm the link (if any), then the session.
 

@@ -23,8 +23,8 @@ talks to it through thread-safe entry points:
   disarmed, its bridge holds damping). `recover()` clears the latch: a
   simulated robot is first reset to standing where it lies (x, y, yaw) and
   an embedded one is driven again at once; a linked robot stays disarmed
-  until the operator, having put it up, arms it again (an arm is refused
-  while the fall is latched);
+  until the operator, having put it up, arms it again (an arm taken while
+  the fall is latched is refused);
 - telemetry goes out through a preallocated ring buffer (`Telemetry`), the
   latest pose for the scene through an immutable `Frame`;
 - every input the loop takes at a tick boundary is kept with its tick
@@ -187,11 +187,8 @@ class Session:
     # -- arming (any thread; stops act at once) ---------------------------------------
     def arm(self, holder: Hashable | None = None) -> None:
         """Let the loop drive the robot (clears a latched e-stop); `holder` (a browser) holds the deadman.
-        The loop arms the link at its next tick boundary and sends the first command right after. Refused, with a
-        message, while a fall is latched (`recover()` first)."""
-        if self.fall_watch.fallen:
-            self.messages.add("warning", "robot fell: put it up and click Recover before arming")
-            return
+        The loop arms the link at its next tick boundary and sends the first command right after; it refuses
+        the arm, with a message, while a fall is latched then (`recover()` first)."""
         if self.arming.request_arm(holder):
             self._wake.set()
 
@@ -490,6 +487,10 @@ class Session:
             self.messages.add("error", f"{label} failed: {err}")
 
     def _arm_if_requested(self) -> None:
+        if self.fall_watch.fallen:
+            if self.arming.drop_request():
+                self.messages.add("warning", "robot fell: put it up and click Recover before arming")
+            return
         if self.arming.arm_if_requested():  # the link is armed now: the first command follows at once
             self.log.input(self.tick, "arm", {})
             self.controller.reset()

@@ -147,7 +147,8 @@ def test_a_real_robot_that_falls_is_disarmed_on_its_estimate_and_recover_only_cl
         assert session.loop.state.time_s < 2.5  # within 1 s of simulated time (the load went on after 0.5 s+)
         assert any("robot fell" in m.text for m in session.messages.latest())
         session.arm()  # refused while the fall is latched
-        assert "Recover" in session.messages.latest(1)[0].text
+        wait_until(lambda: "Recover before arming" in session.messages.latest(1)[0].text, what="the refusal")
+        assert not robot.armed
         session.recover()
         wait_until(lambda: not session.fallen, what="the latch to clear")
         assert not session.arming.armed and not robot.armed  # no auto-reset, no auto-arm
