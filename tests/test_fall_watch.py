@@ -8,8 +8,11 @@ from studio_fixture import running_studio, wait_until
 
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.params import ParamStore, load_preset, spec
+from a1studio.record.reader import read_recording
+from a1studio.record.recorder import RecordConfig
+from a1studio.record.resim import ResimRequest, resim
 from a1studio.robot import JointCommand, RobotState
-from a1studio.session import Session
+from a1studio.session import Session, SessionConfig
 from a1studio.sim.mujoco_robot import MujocoRobot, SimConfig
 from a1studio.sim_extras import Payload
 from a1studio.ui.headless import HeadlessClient
@@ -181,3 +184,21 @@ def test_the_page_shows_the_fall_and_its_recover_button_clears_it():
                        what="the recovery to show")
         finally:
             client.close()
+
+
+def test_a_recorded_fall_and_recovery_resimulate_exactly(tmp_path):
+    """The fall is the loop's own (no input), the recovery an input with its spot: `resim` replays both."""
+    path = tmp_path / "fall.mcap"
+    session = Session(MujocoRobot(SimConfig()), ParamStore(load_preset("iros2021")), SessionConfig(paced=False))
+    session.start_recording(RecordConfig(path))
+    session.set_param("payload.mass_kg", 15.0)
+    with session:
+        wait_until(lambda: session.fallen, what="the fall")
+        session.set_param("payload.mass_kg", 0.0)
+        session.recover()
+        wait_until(lambda: not session.fallen and session.loop.state.time_s > 1.0, what="1 s after the recovery")
+    session.stop_recording()
+    recording = read_recording(path, ["/inputs", "/events/fall", "/trunk/pose"])
+    assert len(recording.events()) == 1 and "recover" in [e["kind"] for e in recording.inputs()]
+    result = resim(path, ResimRequest(tmp_path / "again.mcap"))
+    assert result["max_deviation_m"] < 1e-9 and result["ticks_compared"] == len(recording.table("/trunk/pose"))
