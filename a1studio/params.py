@@ -247,7 +247,7 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
         ParamSpec("command.gait", "stand", kind="choice", choices=("stand", "walk", "trot"), label="Gait",
                   persist=False),
         # Fall detection (a1studio/fall_watch.py): beyond these the session latches "robot fell" and holds damping.
-        ParamSpec("fall.min_height_m", 0.12, "m", 0.0, 0.3, "Fall height",
+        ParamSpec("fall.min_height_m", 0.12, "m", 0.0, 0.2, "Fall height",
                   "The robot counts as fallen when its trunk is lower than this above the ground below it.",
                   step=0.005),
         ParamSpec("fall.max_tilt_deg", 60.0, "deg", 10.0, 90.0, "Fall tilt",
