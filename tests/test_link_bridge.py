@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 import zenoh
 
+from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.link import protocol as p
 from a1studio.link.client import ClientConfig, LinkError, ZenohRobot, open_zenoh_robot
 from a1studio.link.config import LinkConfig, open_session
@@ -157,6 +158,12 @@ def test_info_status_and_sim_extras():
         assert r.ground_height_m(np.array([0.5, 0.0, 0.3])) == pytest.approx(0.0, abs=1e-6)
         with pytest.raises(LinkError, match="payload"):
             r._sim("payload", {"mass_kg": 99.0})
+        r.reset(at=(0.5, -0.2, 1.0))  # a recovery: standing at a spot, turned
+        pose = r.true_pose()
+        assert np.allclose(pose.pos_m[:2], [0.5, -0.2]) and pose.pos_m[2] > 0.25
+        assert rpy_from_rot(quat_to_rot(pose.quat_wxyz))[2] == pytest.approx(1.0)
+        with pytest.raises(LinkError, match="reset"):
+            r._sim("reset", {"at": [0.0, float("nan"), 0.0]})
         out = subprocess.run(a1studio("status", "--connect", endpoint, "--robot-id", "info", "--json"),
                              capture_output=True, text=True, timeout=30)
         assert out.returncode == 0, out.stderr
