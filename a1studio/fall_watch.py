@@ -3,8 +3,9 @@
 The rule (`is_fallen`): the trunk is lower than `fall.min_height_m` above the
 ground below it, or its roll or pitch (ZYX Euler angles, world frame) exceeds
 `fall.max_tilt_deg`. The scenarios end a run on it; the studio's session
-checks it every tick the controller drives the robot (`FallWatch`) and,
-once it holds, latches "fallen" until the operator recovers the robot.
+checks it while the controller drives the robot (`FallWatch`, every
+`CHECK_EVERY_TICKS`) and, once it holds, latches "fallen" until the
+operator recovers the robot.
 
 What the watch looks at (`trunk_height_and_rpy`): a simulated robot's ground
 truth (trunk pose and the terrain below it, ray-cast every
@@ -28,6 +29,7 @@ from a1studio.params import Value, defaults
 from a1studio.robot import RobotState
 from a1studio.sim_extras import SimExtras
 
+CHECK_EVERY_TICKS = 5  # look this often (5 ms at 1 kHz: a fall takes a few hundred ms; a look costs ~10 us)
 GROUND_EVERY_TICKS = 20  # the terrain height under the trunk changes slowly: ray-cast this often
 
 
@@ -86,8 +88,9 @@ class FallWatch:
         return self.fall is not None
 
     def check(self, state: RobotState, estimator: StateEstimator, tick: int, limits: FallLimits) -> Fall | None:
-        """Latch a fall if the robot is down now; returns the new fall (None when none, or already latched)."""
-        if self.fall is not None:
+        """Latch a fall if the robot is down now (looked at on ticks that are multiples of `CHECK_EVERY_TICKS`);
+        returns the new fall (None when none, not looked at, or already latched)."""
+        if self.fall is not None or tick % CHECK_EVERY_TICKS:
             return None
         height_m, rpy = self.trunk_height_and_rpy(state, estimator, tick)
         if not is_fallen(height_m, rpy, limits):

@@ -16,8 +16,8 @@ talks to it through thread-safe entry points:
 - arming, the e-stop and the deadman are `arming.ArmingControl`'s; while
   disarmed the embedded simulation holds damping and a linked robot is only
   polled;
-- fall detection (`fall_watch.FallWatch`, the `fall.*` limits): every tick
-  the controller drives, a robot found down latches "fallen": the page says
+- fall detection (`fall_watch.FallWatch`, the `fall.*` limits): while the
+  controller drives, a robot found down latches "fallen": the page says
   `robot fell`, the controller stops and the robot holds damping (kp = 0,
   no feed-forward, kd = `fall.damping_kd_nms_per_rad`; a linked robot is
   disarmed, its bridge holds damping). `recover()` clears the latch: a
