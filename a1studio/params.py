@@ -54,6 +54,7 @@ class ParamSpec:
     choices: tuple[str, ...] = ()
     step: float = 0.0
     persist: bool = True  # saved in presets (operator commands are not)
+    whole: bool = False  # a count (e.g. ticks): only whole numbers
 
     @property
     def group(self) -> str:
@@ -88,13 +89,16 @@ class ParamSpec:
         number = float(value)
         if not math.isfinite(number) or not (self.lo <= number <= self.hi):
             raise ParamError(f"{self.name}: {number:g} is outside the allowed range {self.range_text()}")
+        if self.whole and number != round(number):
+            raise ParamError(f"{self.name}: expected a whole number in {self.range_text()}, got {number:g}")
         return number
 
     def clamp(self, value: object) -> Value:
         """Like `check`, but a finite number outside the range is clamped."""
         if self.kind == "float" and isinstance(value, (int, float)) and not isinstance(value, bool):
             if math.isfinite(float(value)):
-                return min(max(float(value), self.lo), self.hi)
+                clamped = min(max(float(value), self.lo), self.hi)
+                return float(round(clamped)) if self.whole else clamped
         return self.check(value)
 
 
@@ -116,9 +120,10 @@ def _default_world_file() -> dict:
 _DEFAULT_WORLD_SIM = _default_world_file()
 
 
-def _sim(key: str, unit: str, lo: float, hi: float, label: str, doc: str, step: float) -> ParamSpec:
+def _sim(key: str, unit: str, lo: float, hi: float, label: str, doc: str, step: float,
+         whole: bool = False) -> ParamSpec:
     """A simulation-realism parameter; its default is the default world's value."""
-    return ParamSpec(f"sim.{key}", _DEFAULT_WORLD_SIM[key], unit, lo, hi, label, doc, step=step)
+    return ParamSpec(f"sim.{key}", _DEFAULT_WORLD_SIM[key], unit, lo, hi, label, doc, step=step, whole=whole)
 
 
 REGISTRY: tuple[ParamSpec, ...] = tuple(
@@ -290,7 +295,7 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
         _sim("foot_friction", "", 0.1, 2.0, "Foot friction",
              "Sliding friction coefficient between the feet and the ground.", 0.05),
         _sim("latency_ticks", "ticks", 0.0, 20.0, "Actuation latency",
-             "Whole simulation ticks (1 ms) from a command to the motors applying it.", 1.0),
+             "Whole simulation ticks (1 ms) from a command to the motors applying it.", 1.0, whole=True),
         _sim("gyro_noise_radps", "rad/s", 0.0, 0.1, "Gyro noise", "Standard deviation of white noise per axis.",
              0.0005),
         _sim("gyro_bias_walk_radps_per_sqrts", "rad/s/sqrt(s)", 0.0, 0.01, "Gyro bias drift",

@@ -28,6 +28,7 @@ import math
 import random
 import threading
 import time
+import tomllib
 from dataclasses import dataclass, field
 
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
@@ -42,6 +43,7 @@ from a1studio.sim.options import sim_config
 from a1studio.sim.world import load_world, robot_calibration
 from a1studio.ui.app import Studio, StudioConfig
 from a1studio.ui.headless import HeadlessClient
+from a1studio.ui.panel_spec import PANELS_DIR
 
 PRESET = "iros2021"
 UPRIGHT_S = 2.0  # standing this long after a recovery counts it [s, wall clock]
@@ -49,8 +51,13 @@ RECOVERY_TIMEOUT_S = 20.0  # a recovery that has not stood by then failed [s]
 FAR_OUT_SHARE = 0.3  # share of fuzzed numbers far outside their range
 ACTION_PERIOD_S = (0.05, 0.4)  # pause between fuzz inputs [s]
 MAX_BROWSERS = 4
-PUSH_LABELS = ("Push", "Kick left 80 N", "Shove front 150 N", "Press down 100 N, 1 s")
 
+
+
+def push_labels() -> tuple[str, ...]:
+    """The page's push buttons: `Push` and one per preset of web_panels/push.toml."""
+    tables = (PANELS_DIR / "push.toml").read_text()
+    return ("Push", *(t["label"] for t in tomllib.loads(tables).get("push_presets", [])))
 
 class ExceptionCount(logging.Handler):
     """Counts logged exceptions (records with exc_info) and errors of asyncio, plus uncaught thread exceptions."""
@@ -127,7 +134,7 @@ class Fuzzer:
         elif kind == "gait":
             op.send_gui_value("Gait", self.rng.choice(spec("command.gait").choices))
         elif kind == "push":
-            op.send_gui_value(self.rng.choice(PUSH_LABELS), True)
+            op.send_gui_value(self.rng.choice(push_labels()), True)
         elif kind == "payload":
             op.send_gui_value("Load on the back", self.rng.random() < 0.5)
         elif kind == "preset":

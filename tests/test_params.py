@@ -72,3 +72,14 @@ def test_every_parameter_has_a_consistent_definition():
         assert s.check(s.default) == s.default, s.name
         if s.kind == "float":
             assert s.lo < s.hi and s.label, s.name
+
+
+def test_a_count_takes_only_whole_numbers_and_clamps_to_the_nearest():
+    """sim.latency_ticks counts ticks: 19.6 is refused where it is checked (not later, inside the world), and
+    a page clamp rounds it."""
+    latency = spec("sim.latency_ticks")
+    assert latency.check(3) == 3.0
+    with pytest.raises(ParamError, match="sim.latency_ticks: expected a whole number"):
+        latency.check(19.6049)
+    assert latency.clamp(19.6049) == 20.0 and latency.clamp(25.0) == 20.0
+    assert spec("pd.kp_z").clamp(60.4) == 60.4

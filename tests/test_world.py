@@ -53,7 +53,7 @@ def test_bad_world_files_are_refused_with_one_line_naming_the_problem(tmp_path):
         "unknown.toml": ("[sim]\nfoot_stiffnes_n_per_m = 3.0\n", "unknown parameter 'sim.foot_stiffnes_n_per_m'"),
         "stray.toml": ("[pd]\nkp_z = 50.0\n", "holds only \\[meta\\] and \\[sim\\]"),
         "range.toml": ("[sim]\nfoot_friction = 7.0\n", "sim.foot_friction: 7 is outside"),
-        "whole.toml": ("[sim]\nlatency_ticks = 1.5\n", "whole number of ticks"),
+        "whole.toml": ("[sim]\nlatency_ticks = 1.5\n", "sim.latency_ticks: expected a whole number"),
         "broken.toml": ("[sim\n", "not valid TOML"),
     }
     for name, (text, message) in cases.items():

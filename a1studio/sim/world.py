@@ -76,10 +76,7 @@ class WorldConfig:
         """From registry values (`sim.KEY`); missing keys take the registry's default."""
         sim = validate(world_defaults() | {k: v for k, v in values.items() if k.startswith(SIM_GROUP + ".")})
         by_field: dict[str, Any] = {f.name: sim[f"{SIM_GROUP}.{f.name}"] for f in fields(cls)}  # types: validated
-        world = cls(**by_field)
-        if world.latency_ticks != int(world.latency_ticks):
-            raise ParamError(f"sim.latency_ticks: expected a whole number of ticks, got {world.latency_ticks:g}")
-        return world
+        return cls(**by_field)
 
     @classmethod
     def default(cls) -> WorldConfig:
