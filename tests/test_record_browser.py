@@ -3,17 +3,14 @@ page sent them, and the replay page scrubs to the recorded pose."""
 
 from __future__ import annotations
 
-import contextlib
 import math
 import shutil
-import tempfile
 import time
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
 from studio_fixture import wait_until
-from test_ui_browser import ARGS, CHROMIUM, TRUNK_POSITION_JS, click, press_until, row_of
+from test_ui_browser import CHROMIUM, TRUNK_POSITION_JS, click, press_until, row_of, studio_page
 
 from a1studio.params import ParamStore, load_preset
 from a1studio.processes import free_port
@@ -65,24 +62,6 @@ def set_slider(page, label: str, lo: float, hi: float, target: float, current, s
         thumb.press("ArrowRight" if value < target else "ArrowLeft")
         time.sleep(0.15)
     raise AssertionError(f"{label} did not reach {target}")
-
-
-@contextlib.contextmanager
-def studio_page(url: str) -> Iterator:
-    """A headless Chromium page on `url`, once the robot is drawn."""
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
-        browser = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=ARGS, headless=True,
-                                                        viewport={"width": 1400, "height": 900})
-        try:
-            page = browser.new_page()
-            page.set_default_timeout(90_000)
-            page.goto(url, timeout=30_000)
-            page.wait_for_function(f"() => ({TRUNK_POSITION_JS})() !== null", timeout=30_000)
-            yield page
-        finally:
-            browser.close()
 
 
 def test_a_studio_session_records_the_page_inputs_at_their_ticks(tmp_path):

@@ -6,6 +6,7 @@ import contextlib
 import shutil
 import tempfile
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from urllib.parse import urlparse
 
@@ -42,6 +43,27 @@ def click(locator) -> None:
     locator.evaluate("e => e.click()")
 
 
+
+@contextlib.contextmanager
+def studio_page(url: str, on_request: Callable[[str], None] | None = None) -> Iterator:
+    """A headless Chromium page at 1400 x 900 on `url`, once the robot is drawn; `on_request` sees every URL the
+    page asks for."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
+        browser = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=ARGS, headless=True,
+                                                        viewport={"width": 1400, "height": 900})
+        try:
+            page = browser.new_page()
+            page.set_default_timeout(90_000)  # a loaded machine draws at a few frames per second
+            if on_request is not None:
+                page.on("request", lambda r: on_request(r.url))
+            page.goto(url, timeout=30_000)
+            page.wait_for_function(f"() => ({TRUNK_POSITION_JS})() !== null", timeout=30_000)
+            yield page
+        finally:
+            browser.close()
+
 def press_until(page, key: str, predicate, timeout_s: float = 20.0) -> None:
     """Press `key` every half second until `predicate()` (the first presses may come before the
     page has registered its hotkeys)."""
@@ -57,59 +79,47 @@ def press_until(page, key: str, predicate, timeout_s: float = 20.0) -> None:
 
 
 def test_studio_in_a_real_browser():
-    from playwright.sync_api import sync_playwright
-
     requests: list[str] = []
-    with running_studio() as studio, sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
+    with running_studio() as studio, studio_page(studio.url, on_request=requests.append) as page:
         session = studio.session
-        browser = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=ARGS, headless=True,
-                                                        viewport={"width": 1400, "height": 900})
-        try:
-            page = browser.new_page()
-            page.on("request", lambda r: requests.append(r.url))
-            page.goto(studio.url, timeout=30_000)
+        # The trunk's scene node exists (studio_page waited for it) and moves: sitting down lowers it.
+        z_standing = page.evaluate(TRUNK_POSITION_JS)[2]
+        click(page.get_by_role("button", name="Sit down"))
+        page.wait_for_function(f"() => ({TRUNK_POSITION_JS})()[2] < {z_standing - 0.01}", timeout=20_000)
+        click(page.get_by_role("button", name="Stand up"))
 
-            # The trunk's scene node exists and moves: sitting down lowers it.
-            page.wait_for_function(f"() => ({TRUNK_POSITION_JS})() !== null", timeout=30_000)
-            z_standing = page.evaluate(TRUNK_POSITION_JS)[2]
-            click(page.get_by_role("button", name="Sit down"))
-            page.wait_for_function(f"() => ({TRUNK_POSITION_JS})()[2] < {z_standing - 0.01}", timeout=20_000)
-            click(page.get_by_role("button", name="Stand up"))
+        # The Adaptive (L1) toggle switches the controller of the running session.
+        assert not session.controller.adaptive
+        click(page.get_by_label("Adaptive (L1)"))
+        wait_until(lambda: session.controller.adaptive, what="the adaptive controller to switch on")
 
-            # The Adaptive (L1) toggle switches the controller of the running session.
-            assert not session.controller.adaptive
-            click(page.get_by_label("Adaptive (L1)"))
-            wait_until(lambda: session.controller.adaptive, what="the adaptive controller to switch on")
+        # Moving the Payload [kg] slider puts a load on the simulated robot.
+        slider = row_of(page, "Payload [kg]").locator(".mantine-Slider-root")
+        sim = session.robot
+        assert isinstance(sim, MujocoRobot)
+        for attempt in range(3):  # on a loaded machine the panel can still be settling: click where it is now
+            slider.scroll_into_view_if_needed()
+            box = slider.bounding_box()
+            page.mouse.click(box["x"] + 0.4 * box["width"], box["y"] + box["height"] / 2)  # about 6 kg
+            try:
+                wait_until(lambda: sim.payload.current.mass_kg > 1.0, what="a payload on the robot")
+                break
+            except AssertionError:
+                if attempt == 2:
+                    raise
+        assert sim.model.body_mass[sim.payload.body_id] > 1.0
 
-            # Moving the Payload [kg] slider puts a load on the simulated robot.
-            slider = row_of(page, "Payload [kg]").locator(".mantine-Slider-root")
-            sim = session.robot
-            assert isinstance(sim, MujocoRobot)
-            for attempt in range(3):  # on a loaded machine the panel can still be settling: click where it is now
-                slider.scroll_into_view_if_needed()
-                box = slider.bounding_box()
-                page.mouse.click(box["x"] + 0.4 * box["width"], box["y"] + box["height"] / 2)  # about 6 kg
-                try:
-                    wait_until(lambda: sim.payload.current.mass_kg > 1.0, what="a payload on the robot")
-                    break
-                except AssertionError:
-                    if attempt == 2:
-                        raise
-            assert sim.model.body_mass[sim.payload.body_id] > 1.0
+        page.wait_for_function("() => window.__viserMutable.nodeRefFromName['/trunk/payload']?.visible === true",
+                               timeout=20_000)
+        page.mouse.move(500, 300)  # no tooltip in the screenshot
+        page.get_by_text("Robot", exact=True).first.evaluate("e => e.scrollIntoView()")  # the top: E-STOP
+        time.sleep(1.0)  # let the status and plots render
+        (ROOT / "artifacts").mkdir(exist_ok=True)
+        page.screenshot(path=str(ROOT / "artifacts" / "studio.png"))
 
-            page.wait_for_function("() => window.__viserMutable.nodeRefFromName['/trunk/payload']?.visible === true",
-                                   timeout=20_000)
-            page.mouse.move(500, 300)  # no tooltip in the screenshot
-            page.get_by_text("Robot", exact=True).first.evaluate("e => e.scrollIntoView()")  # the top: E-STOP
-            time.sleep(1.0)  # let the status and plots render
-            (ROOT / "artifacts").mkdir(exist_ok=True)
-            page.screenshot(path=str(ROOT / "artifacts" / "studio.png"))
-
-            # I makes the commanded forward speed positive.
-            page.evaluate("() => document.activeElement && document.activeElement.blur()")  # no input has focus
-            press_until(page, "I", lambda: session.command.vx_mps > 0.0)
-        finally:
-            browser.close()
+        # I makes the commanded forward speed positive.
+        page.evaluate("() => document.activeElement && document.activeElement.blur()")  # no input has focus
+        press_until(page, "I", lambda: session.command.vx_mps > 0.0)
     hosts = {str(urlparse(u).hostname) for u in requests if urlparse(u).scheme in ("http", "https", "ws", "wss")}
     assert hosts == {"127.0.0.1"}, f"requests left the machine: {sorted(hosts)}"
 
@@ -127,7 +137,6 @@ TITLES_JS = "() => [...document.querySelectorAll('.u-title')].map(e => e.textCon
 def test_a_rebuilt_plot_shows_the_latest_window_and_a_flat_zero_has_soft_limits():
     """Choosing other axes rebuilds the θ̂ chart: afterwards every live plot still shows its latest data
     (not a stale time window), and the baseline's θ̂ (zero) is drawn on its soft limits ±0.5, not 0 to 100."""
-    from playwright.sync_api import sync_playwright
 
     def charts(page) -> dict[str, dict]:
         return {c["title"]: c for c in page.evaluate(CHARTS_JS) if c["title"][:2] in ("η:", "θ̂", "u₂", "He")}
@@ -141,35 +150,28 @@ def test_a_rebuilt_plot_shows_the_latest_window_and_a_flat_zero_has_soft_limits(
         shown = charts(page)
         return len(shown) == 4 and all(latest_shown(c) for c in shown.values())
 
-    with running_studio() as studio, sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
+    with running_studio() as studio, studio_page(studio.url) as page:
         session = studio.session
-        browser = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=ARGS, headless=True,
-                                                        viewport={"width": 1400, "height": 900})
         try:
-            page = browser.new_page()
-            page.goto(studio.url, timeout=30_000)
-            try:
-                wait_until(all_latest, timeout_s=60.0, what="four live plots")
-            except AssertionError as err:
-                raise AssertionError(f"{err}: {charts(page)}") from None
-            theta = next(c for t, c in charts(page).items() if t.startswith("θ̂"))
-            assert theta["y_min"] <= -0.5 and theta["y_max"] >= 0.5 and theta["y_max"] < 5.0, theta
+            wait_until(all_latest, timeout_s=60.0, what="four live plots")
+        except AssertionError as err:
+            raise AssertionError(f"{err}: {charts(page)}") from None
+        theta = next(c for t, c in charts(page).items() if t.startswith("θ̂"))
+        assert theta["y_min"] <= -0.5 and theta["y_max"] >= 0.5 and theta["y_max"] < 5.0, theta
 
-            titles = page.evaluate(TITLES_JS)
-            assert studio.plots is not None
-            axes = next(p for p in studio.plots.plots if p.spec.title.startswith("θ̂")).axes_choice
-            assert axes is not None
-            axes.value = "x y z"  # type: ignore[misc]  # as the page's dropdown does: its callback rebuilds the chart
-            rebuilt_at_s = session.stats().sim_time_s
-            wait_until(lambda: session.stats().sim_time_s > rebuilt_at_s + 3.0, timeout_s=60.0,
-                       what="3 simulated seconds after the rebuild")
-            try:
-                wait_until(all_latest, timeout_s=10.0, what="every plot showing its latest data")
-            except AssertionError as err:
-                raise AssertionError(f"{err}: {charts(page)}") from None
-            assert page.evaluate(TITLES_JS) == titles  # the new chart took the old one's place
-        finally:
-            browser.close()
+        titles = page.evaluate(TITLES_JS)
+        assert studio.plots is not None
+        axes = next(p for p in studio.plots.plots if p.spec.title.startswith("θ̂")).axes_choice
+        assert axes is not None
+        axes.value = "x y z"  # type: ignore[misc]  # as the page's dropdown does: its callback rebuilds the chart
+        rebuilt_at_s = session.stats().sim_time_s
+        wait_until(lambda: session.stats().sim_time_s > rebuilt_at_s + 3.0, timeout_s=60.0,
+                   what="3 simulated seconds after the rebuild")
+        try:
+            wait_until(all_latest, timeout_s=10.0, what="every plot showing its latest data")
+        except AssertionError as err:
+            raise AssertionError(f"{err}: {charts(page)}") from None
+        assert page.evaluate(TITLES_JS) == titles  # the new chart took the old one's place
 
 
 def test_camera_keys_never_lose_the_robot_and_look_at_robot_reframes_it():
@@ -178,9 +180,8 @@ def test_camera_keys_never_lose_the_robot_and_look_at_robot_reframes_it():
     distance to the robot and the robot inside the view. With the camera free and flown away (S held),
     `Look at robot` frames the robot again. Camera poses are read server-side (`client.camera`)."""
     from camera_view import inside_view, robot_points_m, view_height_fraction
-    from playwright.sync_api import sync_playwright
 
-    with running_studio() as studio, sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
+    with running_studio() as studio, studio_page(studio.url) as page:
         session, scene = studio.session, studio.scene
 
         def camera():
@@ -203,51 +204,43 @@ def test_camera_keys_never_lose_the_robot_and_look_at_robot_reframes_it():
         def on_robot() -> bool:
             return float(np.linalg.norm(camera().look_at - scene.target_m())) < 0.02
 
-        browser = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=ARGS, headless=True,
-                                                        viewport={"width": 1400, "height": 900})
+        wait_until(lambda: len(studio.server.get_clients()) == 1, timeout_s=30.0, what="the browser")
+        wait_until(on_robot, timeout_s=30.0, what="the camera framing the robot")
+        assert share() >= 0.25 and robot_in_view(), (share(), camera().position, camera().look_at)
+        start_m = distance_m()
+
+        page.mouse.click(300, 450)  # the page has the focus (the 3D view)
+        page.evaluate("() => document.activeElement && document.activeElement.blur()")
+        start_xy = scene.trunk_position_m()[:2]
+        # the robot walks (the I key's own test is above) while viser's camera keys are held and tapped
+        session.update_params({"command.gait": "walk", "command.vx_mps": 0.15}, "test")
+        page.keyboard.down("w")
+        time.sleep(3.0)
+        page.keyboard.up("w")
+        for key in "adqe":
+            page.keyboard.press(key)
+            time.sleep(0.3)
+        session.update_params({"command.vx_mps": 0.0}, "test")
+        with contextlib.suppress(AssertionError):  # let the camera settle; the asserts below say what is wrong
+            wait_until(on_robot, timeout_s=20.0, what="the camera back on the robot")
+        walked_m = float(np.linalg.norm(scene.trunk_position_m()[:2] - start_xy))
+        assert walked_m > 0.05, "the robot did not walk"
+        change = abs(distance_m() - start_m) / start_m
+        assert change < 0.3, (start_m, distance_m())
+        assert robot_in_view()
+        print(f"walked {walked_m:.2f} m; camera-to-robot {start_m:.2f} m -> {distance_m():.2f} m")
+
+        # a free camera flown away (S: viser's dolly back) comes back with `Look at robot`
+        page.get_by_label("Follow robot").evaluate("e => e.click()", timeout=120_000)  # a loaded machine
+        wait_until(lambda: not scene.following(), what="the camera to be free")
+        page.mouse.click(300, 450)
+        page.evaluate("() => document.activeElement && document.activeElement.blur()")
+        page.keyboard.down("s")
         try:
-            page = browser.new_page()
-            page.goto(studio.url, timeout=30_000)
-            page.wait_for_function(f"() => ({TRUNK_POSITION_JS})() !== null", timeout=30_000)
-            wait_until(lambda: len(studio.server.get_clients()) == 1, timeout_s=30.0, what="the browser")
-            wait_until(on_robot, timeout_s=30.0, what="the camera framing the robot")
-            assert share() >= 0.25 and robot_in_view(), (share(), camera().position, camera().look_at)
-            start_m = distance_m()
-
-            page.mouse.click(300, 450)  # the page has the focus (the 3D view)
-            page.evaluate("() => document.activeElement && document.activeElement.blur()")
-            start_xy = scene.trunk_position_m()[:2]
-            # the robot walks (the I key's own test is above) while viser's camera keys are held and tapped
-            session.update_params({"command.gait": "walk", "command.vx_mps": 0.15}, "test")
-            page.keyboard.down("w")
-            time.sleep(3.0)
-            page.keyboard.up("w")
-            for key in "adqe":
-                page.keyboard.press(key)
-                time.sleep(0.3)
-            session.update_params({"command.vx_mps": 0.0}, "test")
-            with contextlib.suppress(AssertionError):  # let the camera settle; the asserts below say what is wrong
-                wait_until(on_robot, timeout_s=20.0, what="the camera back on the robot")
-            walked_m = float(np.linalg.norm(scene.trunk_position_m()[:2] - start_xy))
-            assert walked_m > 0.05, "the robot did not walk"
-            change = abs(distance_m() - start_m) / start_m
-            assert change < 0.3, (start_m, distance_m())
-            assert robot_in_view()
-            print(f"walked {walked_m:.2f} m; camera-to-robot {start_m:.2f} m -> {distance_m():.2f} m")
-
-            # a free camera flown away (S: viser's dolly back) comes back with `Look at robot`
-            page.get_by_label("Follow robot").evaluate("e => e.click()", timeout=120_000)  # a loaded machine
-            wait_until(lambda: not scene.following(), what="the camera to be free")
-            page.mouse.click(300, 450)
-            page.evaluate("() => document.activeElement && document.activeElement.blur()")
-            page.keyboard.down("s")
-            try:
-                wait_until(lambda: distance_m() > 3.0 * start_m, timeout_s=20.0, what="the camera to fly away")
-            finally:
-                page.keyboard.up("s")
-            assert share() < 0.25
-            page.get_by_role("button", name="Look at robot").evaluate("e => e.click()", timeout=120_000)
-            wait_until(lambda: on_robot() and share() >= 0.25, timeout_s=20.0, what="the robot framed again")
-            assert robot_in_view()
+            wait_until(lambda: distance_m() > 3.0 * start_m, timeout_s=20.0, what="the camera to fly away")
         finally:
-            browser.close()
+            page.keyboard.up("s")
+        assert share() < 0.25
+        page.get_by_role("button", name="Look at robot").evaluate("e => e.click()", timeout=120_000)
+        wait_until(lambda: on_robot() and share() >= 0.25, timeout_s=20.0, what="the robot framed again")
+        assert robot_in_view()
