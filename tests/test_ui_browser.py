@@ -64,11 +64,13 @@ def studio_page(url: str, on_request: Callable[[str], None] | None = None) -> It
         finally:
             browser.close()
 
-def press_until(page, key: str, predicate, timeout_s: float = 20.0) -> None:
-    """Press `key` every half second until `predicate()` (the first presses may come before the
-    page has registered its hotkeys)."""
+def press_until(page, key: str, predicate, timeout_s: float = 90.0) -> None:
+    """Press `key` every half second until `predicate()`. The first presses may come before the page has
+    registered its hotkeys, and on a loaded machine that takes up to a minute; a widget that took the focus
+    would swallow the key, so each press goes to the page itself."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
+        page.evaluate("() => document.activeElement && document.activeElement.blur()")
         page.keyboard.press(key)
         try:
             wait_until(predicate, timeout_s=0.5, what=f"the effect of {key}")
