@@ -76,14 +76,14 @@ def test_a_studio_session_records_the_page_inputs_at_their_ticks(tmp_path):
         with studio_page(studio.url) as page:
             page.mouse.click(500, 300)  # the page has the focus (the 3D view)
             page.evaluate("() => document.activeElement && document.activeElement.blur()")
-            # Drive with I for 3 s (a key-down every 0.25 s; the command decays once I stops), once the page
+            # Drive with W for 3 s (a key-down every 0.25 s; the command decays once W stops), once the page
             # has registered its hotkeys.
-            press_until(page, "I", lambda: session.command.vx_mps > 0.0)
+            press_until(page, "W", lambda: session.command.vx_mps > 0.0)
             end = time.monotonic() + 3.0
             while time.monotonic() < end:
-                page.keyboard.press("I")
+                page.keyboard.press("W")
                 time.sleep(0.25)
-            wait_until(lambda: any(n == "command.vx_mps" for _, n, _ in session.sent), what="I to arrive")
+            wait_until(lambda: any(n == "command.vx_mps" for _, n, _ in session.sent), what="W to arrive")
             click(page.get_by_label("Adaptive (L1)"))
             wait_until(lambda: session.controller.adaptive, timeout_s=30, what="the adaptive controller")
             set_slider(page, "Payload [kg]", 0.0, 15.0, 6.0, lambda: float(session.params["payload.mass_kg"]), 0.1)

@@ -119,9 +119,9 @@ def test_studio_in_a_real_browser():
         (ROOT / "artifacts").mkdir(exist_ok=True)
         page.screenshot(path=str(ROOT / "artifacts" / "studio.png"))
 
-        # I makes the commanded forward speed positive.
+        # W makes the commanded forward speed positive.
         page.evaluate("() => document.activeElement && document.activeElement.blur()")  # no input has focus
-        press_until(page, "I", lambda: session.command.vx_mps > 0.0)
+        press_until(page, "W", lambda: session.command.vx_mps > 0.0)
     hosts = {str(urlparse(u).hostname) for u in requests if urlparse(u).scheme in ("http", "https", "ws", "wss")}
     assert hosts == {"127.0.0.1"}, f"requests left the machine: {sorted(hosts)}"
 
@@ -174,75 +174,3 @@ def test_a_rebuilt_plot_shows_the_latest_window_and_a_flat_zero_has_soft_limits(
         except AssertionError as err:
             raise AssertionError(f"{err}: {charts(page)}") from None
         assert page.evaluate(TITLES_JS) == titles  # the new chart took the old one's place
-
-
-def test_camera_keys_never_lose_the_robot_and_look_at_robot_reframes_it():
-    """At load the robot (feet to trunk top) spans >= 25 % of the view's height. While the robot walks, holding W
-    for 3 s and tapping A, D, Q, E (viser's own camera keys): the following camera ends within 30 % of its
-    distance to the robot and the robot inside the view. With the camera free and flown away (S held),
-    `Look at robot` frames the robot again. Camera poses are read server-side (`client.camera`)."""
-    from camera_view import inside_view, robot_points_m, view_height_fraction
-
-    with running_studio() as studio, studio_page(studio.url) as page:
-        session, scene = studio.session, studio.scene
-
-        def camera():
-            clients = list(studio.server.get_clients().values())
-            assert len(clients) == 1
-            return clients[0].camera
-
-        def distance_m() -> float:
-            return float(np.linalg.norm(camera().position - scene.trunk_position_m()))
-
-        def share() -> float:
-            c = camera()
-            return view_height_fraction(c.position, c.look_at, c.up_direction, c.fov, robot_points_m(scene))
-
-        def robot_in_view() -> bool:
-            c = camera()
-            return inside_view(c.position, c.look_at, c.up_direction, c.fov, c.image_width / c.image_height,
-                               robot_points_m(scene))
-
-        def on_robot() -> bool:
-            return float(np.linalg.norm(camera().look_at - scene.target_m())) < 0.02
-
-        wait_until(lambda: len(studio.server.get_clients()) == 1, timeout_s=30.0, what="the browser")
-        wait_until(on_robot, timeout_s=30.0, what="the camera framing the robot")
-        assert share() >= 0.25 and robot_in_view(), (share(), camera().position, camera().look_at)
-        start_m = distance_m()
-
-        page.mouse.click(300, 450)  # the page has the focus (the 3D view)
-        page.evaluate("() => document.activeElement && document.activeElement.blur()")
-        start_xy = scene.trunk_position_m()[:2]
-        # the robot walks (the I key's own test is above) while viser's camera keys are held and tapped
-        session.update_params({"command.gait": "walk", "command.vx_mps": 0.15}, "test")
-        page.keyboard.down("w")
-        time.sleep(3.0)
-        page.keyboard.up("w")
-        for key in "adqe":
-            page.keyboard.press(key)
-            time.sleep(0.3)
-        session.update_params({"command.vx_mps": 0.0}, "test")
-        with contextlib.suppress(AssertionError):  # let the camera settle; the asserts below say what is wrong
-            wait_until(on_robot, timeout_s=20.0, what="the camera back on the robot")
-        walked_m = float(np.linalg.norm(scene.trunk_position_m()[:2] - start_xy))
-        assert walked_m > 0.05, "the robot did not walk"
-        change = abs(distance_m() - start_m) / start_m
-        assert change < 0.3, (start_m, distance_m())
-        assert robot_in_view()
-        print(f"walked {walked_m:.2f} m; camera-to-robot {start_m:.2f} m -> {distance_m():.2f} m")
-
-        # a free camera flown away (S: viser's dolly back) comes back with `Look at robot`
-        page.get_by_label("Follow robot").evaluate("e => e.click()", timeout=120_000)  # a loaded machine
-        wait_until(lambda: not scene.following(), what="the camera to be free")
-        page.mouse.click(300, 450)
-        page.evaluate("() => document.activeElement && document.activeElement.blur()")
-        page.keyboard.down("s")
-        try:
-            wait_until(lambda: distance_m() > 3.0 * start_m, timeout_s=20.0, what="the camera to fly away")
-        finally:
-            page.keyboard.up("s")
-        assert share() < 0.25
-        page.get_by_role("button", name="Look at robot").evaluate("e => e.click()", timeout=120_000)
-        wait_until(lambda: on_robot() and share() >= 0.25, timeout_s=20.0, what="the robot framed again")
-        assert robot_in_view()

@@ -5,7 +5,7 @@ the scene at `scene_hz`, the plots at `plot_hz` and the status, messages,
 preset differences and widget values at `status_hz`; it only reads the
 session (its latest `Frame`, the telemetry ring, the stats) and never
 touches the robot or the controller. Every browser sees the same GUI and
-robot; each has its own camera, "Look at robot" button and "Follow robot" switch. The
+robot; each has its own camera and its own "Follow robot" switch. The
 session keeps running when browsers leave, except that the browser which
 armed the robot holds a deadman (see `ui/robot_link.py`). Panels and entries
 the robot cannot use (payload and pushes on a real robot, speed and pause
@@ -44,7 +44,7 @@ from a1studio.ui.presets import PresetsBlock
 from a1studio.ui.push import PushPresetsBlock
 from a1studio.ui.record_panel import RecordingBlock, RecordingSettings
 from a1studio.ui.robot_link import RobotLinkBlock
-from a1studio.ui.scene import StudioScene
+from a1studio.ui.scene import CAMERA_OFFSET_M, StudioScene
 from a1studio.ui.status import MessagesBlock, StatusBlock, build_simulation
 from a1studio.ui.tune import TuneBlock
 from a1studio.ui.widgets import Guard, ParamBinder
@@ -93,7 +93,9 @@ class Studio:
         self.drive = DriveInput(session)
         self.scene = StudioScene(self.server, model)
         self.scene.update(session.frame)
-        self.scene.frame_initial_camera()
+        trunk = self.scene.trunk_position_m()
+        self.server.initial_camera.position = trunk + CAMERA_OFFSET_M
+        self.server.initial_camera.look_at = trunk
         self._preset_values = preset_values
         self._status: list[Updatable] = []
         self.plots: Plots | None = None
@@ -192,17 +194,12 @@ class Studio:
     def _on_connect(self, client: viser.ClientHandle) -> None:
         self.session.clients = len(self.server.get_clients())
         self.page.run(lambda: self._add_browser_folder(client))
-        self.page.run(lambda: self.scene.look_at_robot(client))  # where the robot is now, not where it started
         self.scene.follow(client, True)
 
     def _add_browser_folder(self, client: viser.ClientHandle) -> None:
         with client.gui.add_folder("This browser", order=1000.0):
-            look = client.gui.add_button("Look at robot", icon=viser.Icon.FOCUS_CENTERED,
-                                         hint="Frame the robot in this browser's view (three-quarter view)")
             follow = client.gui.add_checkbox("Follow robot", initial_value=True,
-                                             hint="Keep this browser's camera at its offset from the robot as it "
-                                                  "walks; a reset re-frames it (off: free camera)")
-        look.on_click(self.guard("look at robot", lambda _e: self.page.run(lambda: self.scene.look_at_robot(client))))
+                                             hint="Move this browser's camera with the robot (off: free camera)")
         follow.on_update(self.guard("follow", lambda e: self.scene.follow(client, e.target.value)))
 
     def _on_disconnect(self, client: viser.ClientHandle) -> None:

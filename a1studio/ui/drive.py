@@ -8,12 +8,9 @@ drive input and stays where it is put. Axes: vx (forward, heading frame)
 limits come from the registry. The controller holds still in `stand`
 whatever the speed command, so a drive input given while standing also
 switches the gait to `walk` (a person pressing W expects the robot to go).
-The keys are I/K, J/L and U/O: viser moves its own camera with W/A/S/D/Q/E and
-the arrow keys whatever the page binds to them (viser 1.1 has no option to turn
-that off), so driving with those would also fly the camera away. A robot
-with its own wireless remote adds a "Drive source" choice (Page / Remote,
-`ui/remote_drive.py`); while it is Remote the sticks drive and the page's keys
-and pad are ignored.
+A robot with its own wireless remote adds a "Drive source" choice (Page /
+Remote, `ui/remote_drive.py`); while it is Remote the sticks drive and the
+page's keys and pad are ignored.
 """
 
 from __future__ import annotations
@@ -32,13 +29,11 @@ from a1studio.ui.widgets import Guard
 
 AXIS_PARAMS = {"vx": "command.vx_mps", "vy": "command.vy_mps", "wz": "command.wz_radps"}
 # (label, hotkey, axis, sign)
-KEYS: tuple[tuple[str, Literal["I", "K", "J", "L", "U", "O"], str, int], ...] = (
-    ("Forward", "I", "vx", +1), ("Back", "K", "vx", -1),
-    ("Left", "J", "vy", +1), ("Right", "L", "vy", -1),
-    ("Turn left", "U", "wz", +1), ("Turn right", "O", "wz", -1),
+KEYS: tuple[tuple[str, Literal["W", "S", "A", "D", "Q", "E"], str, int], ...] = (
+    ("Forward", "W", "vx", +1), ("Back", "S", "vx", -1),
+    ("Left", "A", "vy", +1), ("Right", "D", "vy", -1),
+    ("Turn left", "Q", "wz", +1), ("Turn right", "E", "wz", -1),
 )
-# viser's own keyboard camera movement (its client's CameraControls): a drive key must not be one of these.
-VISER_CAMERA_KEYS = frozenset({"W", "A", "S", "D", "Q", "E", "arrowup", "arrowdown", "arrowleft", "arrowright"})
 PAD_ICONS = {"Forward": viser.Icon.ARROW_UP, "Back": viser.Icon.ARROW_DOWN, "Left": viser.Icon.ARROW_LEFT,
              "Right": viser.Icon.ARROW_RIGHT, "Turn left": viser.Icon.ROTATE_2,
              "Turn right": viser.Icon.ROTATE_CLOCKWISE_2}
@@ -128,9 +123,9 @@ class DriveInput:
 
 
 def build_joystick(gui: viser.GuiApi, drive: DriveInput, guard: Guard) -> None:
-    """Hotkeys I/K, J/L, U/O and Space (stop), plus hold-able pad buttons."""
-    gui.add_markdown("Hold a pad button, or press **I/K** (forward/back), **J/L** (sideways), "
-                     "**U/O** (turn), **Space** (stop). W/A/S/D/Q/E and the arrow keys move only the camera.")
+    """Hotkeys W/S, A/D, Q/E and Space (stop), plus hold-able pad buttons."""
+    gui.add_markdown("Hold a pad button, or press **W/S** (forward/back), **A/D** (sideways), "
+                     "**Q/E** (turn), **Space** (stop).")
     for label, hotkey, axis, sign in KEYS:
         command = gui.add_command(f"Drive: {label.lower()}", hotkey=hotkey,
                                   description=f"{axis} {'+' if sign > 0 else '-'} one step")

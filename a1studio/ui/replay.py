@@ -38,7 +38,7 @@ from a1studio.sim.model_loader import load_scene
 from a1studio.sim_extras import Payload, Push
 from a1studio.telemetry import AXES6
 from a1studio.ui.plots import COLORS, PLOTS, POINTS, WINDOW_S, PlotSpec, plot_scales
-from a1studio.ui.scene import StudioScene
+from a1studio.ui.scene import CAMERA_OFFSET_M, StudioScene
 
 DISPLAY_HZ = 100.0
 SPEEDS = {"¼×": 0.25, "½×": 0.5, "1×": 1.0, "2×": 2.0, "4×": 4.0}
@@ -199,7 +199,9 @@ class Replay:
         with gui.add_folder("Plots", expand_by_default=True):
             self.plots = [ReplayPlot(gui, spec, b is not None) for spec in PLOTS]
         self.show(force=True)
-        self.scene.frame_initial_camera()
+        trunk = self.scene.trunk_position_m()
+        self.server.initial_camera.position = trunk + CAMERA_OFFSET_M
+        self.server.initial_camera.look_at = trunk
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._play_loop, name="a1studio-replay", daemon=True)
         self._thread.start()

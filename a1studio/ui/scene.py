@@ -3,11 +3,9 @@
 The scene has its own MjModel/MjData for display: it never reads the control
 loop's MjData. Each update takes a `Frame` (qpos copied by the loop), runs
 forward kinematics on the display data and sends every pose in one atomic,
-flushed window. Everything is drawn in the world frame (z up). Cameras are
-per browser (`ui/camera.py`): `look_at_robot` frames the robot in a three-quarter
-view; "follow the robot" keeps a browser's camera at a constant offset from the
-robot (orbit and zoom kept, viser's keyboard camera moves undone); a reset of
-the robot (the sim clock going back) re-frames every following camera.
+flushed window. Everything is drawn in the world frame (z up); "follow the
+robot" moves each browser's own camera with the trunk in x, y, so the camera
+stays per browser.
 
 Scene nodes (for tests and overlays): `/trunk` (the trunk frame; the payload
 box `/trunk/payload` hangs from it), `/push` (arrow of the active push, its
@@ -29,12 +27,13 @@ from mjviser import ViserMujocoScene
 from a1studio.robot import LEG_NAMES
 from a1studio.session import Frame
 from a1studio.sim.payload import PayloadSlot
-from a1studio.ui.camera import CameraPose, follow_shift_m, framed_pose, robot_target_m, yaw_rad
 
 PUSH_M_PER_N = 0.003
 GRF_M_PER_N = 0.002
 PAYLOAD_RGB = (230, 150, 30)
 FOOTHOLD_RGB = (60, 200, 90)
+FOLLOW_DEADBAND_M = 0.002
+CAMERA_OFFSET_M = np.array([-0.9, -1.1, 0.55])
 
 
 @dataclass
@@ -74,8 +73,7 @@ class StudioScene:
         self.footholds = server.scene.add_point_cloud("/footholds", np.zeros((4, 3), np.float32),
                                                       np.tile(np.array(FOOTHOLD_RGB, np.uint8), (4, 1)),
                                                       point_size=0.03, point_shape="circle", visible=False)
-        self._following: set[int] = set()  # client ids whose camera follows the robot
-        self._last_time_s: float | None = None  # sim time of the last drawn frame (a drop: the robot was reset)
+        self._follow: dict[int, np.ndarray] = {}  # client id -> trunk xy the camera last followed
         self._lock = threading.Lock()
         self.updates = 0
 
@@ -83,74 +81,42 @@ class StudioScene:
         """The trunk origin as last drawn, world frame [m]."""
         return self.data.xpos[self._trunk_id].copy()
 
-    def target_m(self) -> np.ndarray:
-        """The point a camera looks at, as last drawn (`camera.robot_target_m`), world frame [m]."""
-        return robot_target_m(self.data.xpos[self._trunk_id], self.data.site_xpos[self._foot_sites])
-
-    def framed_pose(self, fov_rad: float) -> CameraPose:
-        """The three-quarter view of the robot as last drawn, for a camera of vertical field of view `fov_rad`."""
-        return framed_pose(self.target_m(), yaw_rad(self.data.xquat[self._trunk_id]), fov_rad)
-
-    def frame_initial_camera(self) -> None:
-        """Make the robot as last drawn the framed view of browsers that connect (and of viser's "Reset View")."""
-        pose = self.framed_pose(self.server.initial_camera.fov)
-        self.server.initial_camera.up = pose.up
-        self.server.initial_camera.position = pose.position_m
-        self.server.initial_camera.look_at = pose.look_at_m
-
     # -- per-browser camera ----------------------------------------------------------
     def follow(self, client: viser.ClientHandle, on: bool) -> None:
         """Move this browser's camera with the robot (`on`) or leave it free."""
         with self._lock:
             if on:
-                self._following.add(client.client_id)
+                self._follow[client.client_id] = self.data.xpos[self._trunk_id, :2].copy()
             else:
-                self._following.discard(client.client_id)
-
-    def following(self) -> set[int]:
-        """The ids of the browsers whose camera follows the robot."""
-        with self._lock:
-            return set(self._following)
+                self._follow.pop(client.client_id, None)
 
     def forget(self, client_id: int) -> None:
         """Drop a browser that left."""
         with self._lock:
-            self._following.discard(client_id)
+            self._follow.pop(client_id, None)
 
-    def look_at_robot(self, client: viser.ClientHandle) -> None:
-        """Frame the robot in this browser's view (`framed_pose` for its field of view); on viser's event loop."""
-        camera = client.camera
-        try:
-            pose = self.framed_pose(camera.fov)
-        except AssertionError:  # camera not reported by the browser yet
-            return
-        with client.atomic():
-            camera.up_direction = pose.up
-            camera.position = pose.position_m  # moves the look-at point along
-            camera.look_at = pose.look_at_m
-
-    def _move_cameras(self, clients: dict[int, viser.ClientHandle], reset: bool) -> None:
-        target = self.target_m()
+    def _move_cameras(self, clients: dict[int, viser.ClientHandle]) -> None:
+        trunk_xy = self.data.xpos[self._trunk_id, :2]
         with self._lock:
-            following = [clients[i] for i in self._following if i in clients]
-        for client in following:
-            if reset:
-                self.look_at_robot(client)
+            follow = dict(self._follow)
+        for client_id, last_xy in follow.items():
+            client = clients.get(client_id)
+            shift = trunk_xy - last_xy
+            if client is None or np.linalg.norm(shift) < FOLLOW_DEADBAND_M:
                 continue
             try:
-                shift = follow_shift_m(client.camera.look_at, target)
-                if shift is not None:
-                    client.camera.position = client.camera.position + shift  # moves the look-at point along
+                client.camera.position = client.camera.position + np.array([shift[0], shift[1], 0.0])
             except (AssertionError, ValueError):  # camera not reported by the browser yet
                 continue
+            with self._lock:
+                if client_id in self._follow:
+                    self._follow[client_id] = trunk_xy.copy()
 
     # -- one frame -----------------------------------------------------------------------
     def update(self, frame: Frame) -> None:
         """Pose everything from `frame`, send it as one window, then move following cameras."""
-        reset = self._last_time_s is not None and frame.time_s < self._last_time_s
-        self._last_time_s = frame.time_s
         self.pose(frame)
-        self._move_cameras(self.server.get_clients(), reset)
+        self._move_cameras(self.server.get_clients())
 
     def pose(self, frame: Frame) -> None:
         """Pose the robot and the overlays from `frame` and send them as one flushed window."""
