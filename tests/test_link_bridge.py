@@ -291,6 +291,8 @@ def test_adaptive_walks_6kg_over_zenoh_like_in_process(pace):
     # scheduling jitter (the controller is a Python process next to the bridge) adds error; hold it to 4x.
     allowed = 1.5 if pace == "lockstep" else 4.0
     for metric in ("z_err_rms_m", "z_err_max_m", "pitch_err_max_deg", "roll_err_max_deg"):
+        if pace == "realtime" and remote[metric] > allowed * local[metric]:  # a clean run the machine starved
+            skip_if_starved(after, f"real-time walk, {metric} {remote[metric]:.4g} against {local[metric]:.4g}")
         assert remote[metric] <= allowed * local[metric], (metric, remote[metric], local[metric])
 
 

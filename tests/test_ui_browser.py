@@ -10,7 +10,6 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from urllib.parse import urlparse
 
-import numpy as np
 import pytest
 from studio_fixture import running_studio, wait_until
 
