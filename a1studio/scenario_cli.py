@@ -8,6 +8,7 @@ import math
 import sys
 
 from a1studio.control.gait import GAITS
+from a1studio.goal import Goal
 from a1studio.params import ParamError, spec
 from a1studio.progress import show_progress
 from a1studio.record.cli import add_record_flags
@@ -41,6 +42,14 @@ def push_spec(text: str) -> Push:
     """argparse type: a push `FX,FY,FZ@T:DUR[~HZ]`."""
     try:
         return Push.parse(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def goal_spec(text: str) -> Goal:
+    """argparse type: a goal `X,Y[,YAW]` (world frame; metres, degrees)."""
+    try:
+        return Goal.parse(text)
     except ValueError as err:
         raise argparse.ArgumentTypeError(str(err)) from None
 
@@ -95,6 +104,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="force on the trunk, world frame [N], from T for DUR seconds; ~HZ modulates it (repeatable)")
     p.add_argument("--adaptive-at", type=finite_float, default=None, metavar="T",
                    help="start with the baseline and switch the adaptive controller on at T [s]")
+    p.add_argument("--goal", type=goal_spec, default=None, metavar="X,Y[,YAW]",
+                   help="walk to this point (world frame [m]) and optionally face YAW [deg] there, with the "
+                        "goal-seeking law in place of --vx/--vy/--wz; the JSON gains goal_err_m")
     p.add_argument("--terrain", choices=tuple(TERRAINS), default="flat")
     add_sim_flags(p, "; with --robot zenoh, what the controller drives", randomize=True)
     p.add_argument("--preset", default="iros2021", help="preset name in presets/ or a path to a .toml file")
@@ -115,6 +127,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         payload_offset_m=args.payload_offset, payload_at_s=args.payload_at, pushes=list(args.push),
         terrain=args.terrain, preset=args.preset, seed=args.seed, adaptive_at_s=args.adaptive_at,
         overrides=dict(args.set), model_path=args.model, world=chosen_world(args), randomize=args.randomize,
+        goal=args.goal,
     )
 
 

@@ -15,6 +15,14 @@ absolute values:
   trunk between support triangles within a cycle by design), against the
   command (zero while standing, which ignores the speed command); RMS.
 
+With a goal (`Scenario.goal`, world frame, `--goal X,Y[,YAW]`) the command
+comes from the goal-seeking law (a1studio.goal, the studio's `Go to`),
+steered every `GOAL_EVERY_TICKS` from the estimated pose; the JSON adds
+`goal_err_m` (the true trunk's distance from the goal at the end [m]),
+`goal_yaw_err_deg` (None without a goal yaw), `goal_reached` and
+`goal_reached_s` (when the law stopped), and has no velocity errors (None:
+there is no one command to track).
+
 Effort, over the whole run (also a run that fell): `torque_sq_mean_nm2`, the
 mean over ticks and joints of the squared applied torque [N^2 m^2];
 `torque_saturation_frac`, the fraction of ticks with a joint at the limit;
@@ -48,6 +56,7 @@ from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.model_facts import RobotFacts, default_facts
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
+from a1studio.goal import Goal, GoalDrive, GoalLaw, Pose2, steered_pose
 from a1studio.fall_watch import DEFAULT_LIMITS, FallLimits, is_fallen
 from a1studio.loop import ClosedLoop
 from a1studio.params import DEFAULT_WORLD, Value, defaults, load_preset, spec
@@ -71,6 +80,7 @@ GROUND_RAY_EVERY_TICKS = 20  # the terrain height under the trunk changes slowly
 ERROR_METRICS = ("z_err_rms_m", "z_err_max_m", "z_err_final_m", "pitch_err_max_deg", "roll_err_max_deg",
                  "pitch_err_rms_deg", "roll_err_rms_deg", "yaw_err_max_deg", "vx_err_rms_mps", "vy_err_rms_mps",
                  "wz_err_rms_radps")
+GOAL_EVERY_TICKS = 33  # the goal-seeking law steers at ~30 Hz, as the studio's drive sources do
 FRICTION_EDGE = 0.95  # a stance foot's QP force at the friction pyramid's edge: |f_x| or |f_y| >= this * mu f_z
 
 
@@ -100,6 +110,7 @@ class Scenario:
     model_path: str | None = None  # the A1 description simulated and driven (None: models/a1.xml)
     world: str = DEFAULT_WORLD  # world name (presets/worlds/) or file: the sim.* values under the preset
     randomize: int | None = None  # seed of a random world around `world` (a1studio.sim.randomize)
+    goal: Goal | None = None  # walk there with the goal-seeking law (a1studio.goal), world frame
 
     def validate(self) -> None:
         """Raise ValueError naming the flag of the first bad field."""
@@ -112,11 +123,14 @@ class Scenario:
             raise ValueError(f"--payload: expected {payload.lo:g} to {payload.hi:g} kg, got {self.payload_kg}")
         if self.payload_at_s < 0:
             raise ValueError(f"--payload-at: expected seconds >= 0, got {self.payload_at_s}")
+        if self.goal is not None and (self.vx_mps or self.vy_mps or self.wz_radps):
+            raise ValueError("--goal: the goal-seeking law sets the speed command; leave out --vx, --vy and --wz")
 
     def to_dict(self) -> dict:
         """The scenario as JSON-ready values (a recording's header keeps it)."""
         fields = dataclasses.asdict(self)
         fields["payload_offset_m"] = list(self.payload_offset_m)
+        fields["goal"] = None if self.goal is None else self.goal.to_list()
         return fields
 
     @classmethod
@@ -129,6 +143,7 @@ class Scenario:
         values["pushes"] = [Push(tuple(p["force_n"]), p["start_s"], p["duration_s"], p.get("point", "center"),
                                  p.get("wave_hz", 0.0)) for p in fields.get("pushes", [])]
         values["payload_offset_m"] = tuple(fields.get("payload_offset_m", (0.0, 0.0, 0.0)))
+        values["goal"] = None if fields.get("goal") is None else Goal.from_list(fields["goal"])
         return cls(**values)
 
 
@@ -288,6 +303,8 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     fall_limits = FallLimits.from_values(values)
     fell, ground_z, ticks_done, stopped = False, 0.0, 0, None
     tilt_after_switch_deg = None if scenario.adaptive_at_s is None else np.zeros(2)  # |roll|, |pitch| max
+    goal_drive = GoalDrive(GoalLaw.from_values(values)) if scenario.goal is not None else None
+    goal_reached_s = None
     wall_start = time.perf_counter()
     try:
         for k in range(ticks):
@@ -305,12 +322,19 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
                 if recorder is not None:
                     recorder.input(k, "adaptive", {"on": True})
                     recorder.event("/events/adaptive", k, {"adaptive": True})
+            if goal_drive is not None and goal_drive.active and k % GOAL_EVERY_TICKS == 0:
+                command = _steer(goal_drive, loop, command)
+                goal_reached_s = t if not goal_drive.active else None
             try:
                 loop.step(command)
             except RobotUnavailable as err:  # e.g. a bridge's watchdog stopped a starved controller
                 stopped = str(err)
                 break
             ticks_done = k + 1
+            if goal_drive is not None and k == 0 and scenario.goal is not None:  # the estimate starts at tick 0
+                shown = sim.true_pose()
+                estimate = Pose2.of(controller.estimator.pos_m, loop.state.quat_wxyz)
+                goal_drive.set(scenario.goal, Pose2.of(shown.pos_m, shown.quat_wxyz), estimate)
             out = controller.output
             fz_totals[k] = out.forces_n[2::3].sum()
             torque_sq_sum += float(np.mean(np.square(loop.state.tau_est_nm)))
@@ -379,10 +403,34 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "theta_hat_final": [float(x) for x in l1_state.theta_hat],
         "u1_final": [float(x) for x in controller.output.u1],
         "u2_final": [float(x) for x in controller.output.u2],
+        **_goal_metrics(scenario.goal, goal_drive, end_pose, goal_reached_s),
     }
+    if scenario.goal is not None:  # the command followed the law: there is no one command to track
+        result |= dict.fromkeys(("vx_err_rms_mps", "vy_err_rms_mps", "wz_err_rms_radps"))
     if recorder is not None:
         result["record"] = recorder.close(dict(result))
     return result
+
+
+def _steer(drive: GoalDrive, loop: ClosedLoop, command: Command) -> Command:
+    """The command of the goal-seeking law's next step (the height stays the scenario's)."""
+    step = drive.step(steered_pose(loop.controller, loop.state.quat_wxyz), command.gait)
+    assert step is not None  # the drive is active
+    return Command(step.vx_mps, step.vy_mps, step.wz_radps, command.height_m, step.gait)
+
+
+def _goal_metrics(goal: Goal | None, drive: GoalDrive | None, pose: TruePose, reached_s: float | None) -> dict:
+    """How far from the goal the true trunk ended [m] (and from its yaw [deg]), whether the law reached it."""
+    if goal is None or drive is None:
+        return {}
+    yaw = float(rpy_from_rot(quat_to_rot(pose.quat_wxyz))[2])
+    return {
+        "goal": goal.to_list(),
+        "goal_err_m": float(math.hypot(goal.x_m - pose.pos_m[0], goal.y_m - pose.pos_m[1])),
+        "goal_yaw_err_deg": None if goal.yaw_rad is None else abs(math.degrees(_wrap_rad(goal.yaw_rad - yaw))),
+        "goal_reached": reached_s is not None,
+        "goal_reached_s": reached_s,
+    }
 
 
 def _start_recording(record: RecordConfig, scenario_fields: dict, values: dict[str, Value],
