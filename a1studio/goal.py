@@ -121,7 +121,7 @@ class GoalLaw:
     walk_speed_mps: float = 0.2
     trot_speed_mps: float = 0.4
     lateral_speed_mps: float = 0.08
-    yaw_rate_radps: float = 0.4
+    yaw_rate_radps: float = 0.25
 
     @classmethod
     def from_values(cls, values: dict[str, Value]) -> GoalLaw:

@@ -34,12 +34,24 @@ def test_scenario_prints_one_json_object_with_every_key():
     (["--set", "qp.mu=7"], "qp.mu"),
     (["--payload", "40"], "--payload"),
     (["--preset", "no_such_preset"], "no_such_preset"),
+    (["--goal", "1"], "--goal"),
+    (["--goal", "1,0.5,x"], "--goal"),
+    (["--goal", "1,0.5", "--vx", "0.1"], "--goal"),
 ])
 def test_bad_flag_values_exit_nonzero_with_one_line_naming_the_flag(args, flag):
     p = run("scenario", "--duration", "0.5", *args)
     assert p.returncode == 2
     lines = [line for line in p.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and flag in lines[0], p.stderr
+
+
+def test_scenario_with_a_goal_reports_how_far_from_it_the_robot_ended():
+    p = run("scenario", "--goal=0.1,-0.05,-5", "--duration", "1.0", "--json")
+    assert p.returncode == 0, p.stderr
+    result = json.loads(p.stdout)
+    assert result["goal"] == [0.1, -0.05, -5.0]
+    assert 0.0 < result["goal_err_m"] <= 0.12 and 0.0 <= result["goal_yaw_err_deg"] <= 6.0
+    assert result["goal_reached"] in (True, False) and result["vx_err_rms_mps"] is None
 
 
 def test_bench_prints_every_controller_figure_as_json():
