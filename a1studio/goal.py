@@ -216,6 +216,7 @@ class GoalDrive:
         self.law = law
         self.goal: Goal | None = None  # as given (the shown frame)
         self._target: Goal | None = None  # in the estimate's frame
+        self.anchor: tuple[Pose2, Pose2] | None = None  # the shown pose and the estimate the goal was moved by
         self.last: GoalCommand | None = None
 
     @property
@@ -227,6 +228,7 @@ class GoalDrive:
         """Drive to `goal` (in the shown frame), the robot being at `shown` there and at `estimate` in the
         estimate's frame."""
         self.goal, self._target, self.last = goal, to_odometry(goal, shown, estimate), None
+        self.anchor = (shown, estimate)
 
     def cancel(self) -> None:
         """Forget the goal (the command is left as it is: whoever cancels sets it)."""

@@ -14,7 +14,7 @@ change still apply.
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable, Set
+from collections.abc import Callable, Mapping, Set
 
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
@@ -61,6 +61,17 @@ class LiveParams:
             self.store.update(values)
             self._set_tick = tick
             self._sources |= dict.fromkeys(values, source)
+
+    def update_if(self, values: dict[str, Value], expected: Mapping[str, Value], tick: int, source: str) -> bool:
+        """Like `update`, but only while every parameter in `expected` still holds its value there (a drive
+        source that must never overwrite another input's); returns whether it changed them."""
+        with self._lock:
+            if any(self.store[name] != value for name, value in expected.items()):
+                return False
+            self.store.update(values)
+            self._set_tick = tick
+            self._sources |= dict.fromkeys(values, source)
+        return True
 
     def take_change(self, tick: int) -> dict[str, Value] | None:
         """The values of a new version since the last call, or None (loop thread)."""

@@ -279,7 +279,8 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
         ParamSpec("goal.lateral_speed_mps", 0.08, "m/s", 0.01, 0.15, "Go-to lateral speed",
                   "Largest sideways speed on the final approach.", step=0.01),
         ParamSpec("goal.yaw_rate_radps", 0.25, "rad/s", 0.05, 0.6, "Go-to yaw rate",
-                  "Largest yaw rate while turning toward a goal or to its yaw (at 0.4 rad/s the walk turning in place rolled by 18-32 deg, at 0.25 by 3-5 deg).", step=0.05),
+                  "Largest yaw rate while turning toward a goal or to its yaw (turning in place, the walk rolled "
+                  "by 18-32 deg at 0.4 rad/s, by 3-5 deg at 0.25).", step=0.05),
         # Simulation-only: payload and pushes (the controller is never told).
         ParamSpec("payload.mass_kg", 0.0, "kg", 0.0, 15.0, "Payload", "Mass of the load on the back.", step=0.1),
         ParamSpec("payload.offset_x_m", 0.0, "m", -0.12, 0.12, "Payload offset x",

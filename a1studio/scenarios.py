@@ -56,8 +56,8 @@ from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.model_facts import RobotFacts, default_facts
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
-from a1studio.goal import Goal, GoalDrive, GoalLaw, Pose2, steered_pose
 from a1studio.fall_watch import DEFAULT_LIMITS, FallLimits, is_fallen
+from a1studio.goal import Goal, GoalDrive, GoalLaw, Pose2, steered_pose
 from a1studio.loop import ClosedLoop
 from a1studio.params import DEFAULT_WORLD, Value, defaults, load_preset, spec
 from a1studio.robot import RobotBackend, RobotUnavailable

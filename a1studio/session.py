@@ -214,6 +214,11 @@ class Session:
         """Change several validated parameters in one step (e.g. a preset)."""
         self.live.update(values, self.tick, source)
 
+    def update_params_if(self, values: dict[str, Value], expected: Mapping[str, Value], source: str) -> bool:
+        """`update_params`, only while the parameters in `expected` still hold those values (checked and set in one
+        step: a drive source never overwrites another input); returns whether it did."""
+        return self.live.update_if(values, expected, self.tick, source)
+
     def load_setting(self, values: Mapping[str, Value], source: str = "preset") -> dict[str, Value]:
         """Set every saved parameter in one step (a preset): from `values` where given, else the base setting, so
         nothing set before (a fuzzed world or calibration value) outlives the load. Returns what was set."""

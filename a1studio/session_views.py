@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike
 
 from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
+from a1studio.goal import Pose2, steered_pose
 from a1studio.robot import RobotState
 from a1studio.sim_extras import Payload, Push, SimExtras
 
@@ -24,8 +25,11 @@ class Frame:
     qpos layout: trunk position [m], quaternion wxyz, 12 joint angles [rad]),
     foot forces (12, world, ground on foot) [N] with contact flags, the
     desired trunk position [m] and yaw [rad], the active push force [N] and
-    its point name, the payload on the robot, and the footholds (4, 3) [m]: where
-    each stance foot is pinned or each swing foot will land."""
+    its point name, the payload on the robot, the footholds (4, 3) [m]: where
+    each stance foot is pinned or each swing foot will land, and the trunk's
+    planar pose as the controller estimates it (odometry frame), as is and
+    less the walk's planned shift (`goal.steered_pose`: what click to go
+    steers)."""
 
     time_s: float
     tick: int
@@ -38,6 +42,13 @@ class Frame:
     push_point: str
     payload: Payload
     footholds_m: np.ndarray
+    estimate: Pose2 = Pose2(0.0, 0.0, 0.0)
+    steered: Pose2 = Pose2(0.0, 0.0, 0.0)
+
+    @property
+    def shown(self) -> Pose2:
+        """The trunk's planar pose as the scene draws it (the simulation's world, or the estimate)."""
+        return Pose2.of(self.qpos[:3], self.qpos[3:7])
 
 
 def make_frame(state: RobotState, tick: int, controller: Controller, sim: SimExtras | None, pushes: list[Push],
@@ -54,7 +65,8 @@ def make_frame(state: RobotState, tick: int, controller: Controller, sim: SimExt
     push_point = pushes[-1].point if pushes else "center"
     return Frame(state.time_s, tick, qpos, np.array(out.forces_n), np.array(out.contact),
                  np.array(out.desired_pos_m), float(out.desired_yaw_rad), push_force, push_point, payload,
-                 np.array(out.footholds_m))
+                 np.array(out.footholds_m), Pose2.of(controller.estimator.pos_m, state.quat_wxyz),
+                 steered_pose(controller, state.quat_wxyz))
 
 
 @dataclass(frozen=True)

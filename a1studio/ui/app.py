@@ -28,6 +28,7 @@ from a1studio.params import PRESETS_DIR, Value
 from a1studio.session import Session
 from a1studio.ui.actions import ACTIONS
 from a1studio.ui.drive import DriveInput, build_joystick
+from a1studio.ui.goal_panel import GoalBlock
 from a1studio.ui.page_loop import PageLoop
 from a1studio.ui.panel_spec import (
     PANELS_DIR,
@@ -52,7 +53,7 @@ from a1studio.ui.widgets import Guard, ParamBinder
 log = logging.getLogger(__name__)
 
 BLOCKS = {"status", "messages", "simulation", "joystick", "payload_toggle", "push_presets", "plots", "presets",
-          "overlays", "robot_link", "recording", "tune"}
+          "overlays", "robot_link", "recording", "tune", "goal"}
 
 
 class Updatable(Protocol):
@@ -101,6 +102,7 @@ class Studio:
         self.plots: Plots | None = None
         self.presets: PresetsBlock | None = None
         self.robot_link: RobotLinkBlock | None = None
+        self.goal: GoalBlock | None = None
         for panel in visible_panels(load_panels(set(ACTIONS), BLOCKS, config.panels_dir), session.capabilities):
             self._build_panel(panel)
         self.server.on_client_connect(self._on_connect)
@@ -171,6 +173,9 @@ class Studio:
             self.presets = PresetsBlock(gui, session, guard, self.config.presets_dir, self.config.preset,
                                         self._preset_values)
             self._status.append(self.presets)
+        elif block == "goal":
+            self.goal = GoalBlock(self.server, session, guard)
+            self._status.append(self.goal)
         elif block == "tune":
             self._status.append(TuneBlock(gui, session, guard))
         elif block == "robot_link":
@@ -231,6 +236,8 @@ class Studio:
                 if now >= due["scene"]:
                     due["scene"] = max(due["scene"] + periods["scene"], now)
                     self.drive.tick(now)
+                    if self.goal is not None:
+                        self.goal.source.tick()
                     if self.session.frame.tick != last_tick:
                         last_tick = self.page.run(self._update_scene)
                 if now >= due["plot"]:

@@ -110,6 +110,13 @@ class HeadlessClient:
         data = msgspec.msgpack.encode(message)
         asyncio.run_coroutine_threadsafe(self._ws.send(data), self._loop).result(5.0)
 
+    def send_scene_click(self, ray_origin: tuple[float, float, float], ray_direction: tuple[float, float, float],
+                         modifier: str | None = None) -> None:
+        """Click the scene along a ray from the camera (world frame), as a browser does when scene clicks are on."""
+        message = {"type": "ScenePointerMessage", "event_type": "click", "ray_origin": [float(v) for v in ray_origin],
+                   "ray_direction": [float(v) for v in ray_direction], "screen_pos": [[0.5, 0.5]], "modifier": modifier}
+        asyncio.run_coroutine_threadsafe(self._ws.send(msgspec.msgpack.encode(message)), self._loop).result(5.0)
+
     def close(self) -> None:
         """Close the connection and wait for the receiving thread to end."""
         if self._ws is not None and self._loop.is_running():
