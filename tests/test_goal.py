@@ -127,7 +127,7 @@ def test_a_goal_is_moved_into_the_estimates_frame_once_by_the_offset_between_the
     drive.set(goal, Pose2(2.0, 1.0, math.radians(90)), Pose2(0.0, 0.0, 0.0))
     assert drive.goal == goal and drive.active
     step = drive.step(Pose2(0.0, 0.0, 0.0), "walk")
-    assert step is not None and step.phase == "walk" and step.wz_radps == 0.0  # straight ahead: no turn
+    assert step is not None and step.phase == "walk" and step.wz_radps == pytest.approx(0.0, abs=1e-9)  # no turn
     drive.cancel()
     assert not drive.active and drive.step(Pose2(0.0, 0.0, 0.0), "walk") is None
 
