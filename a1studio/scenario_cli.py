@@ -106,7 +106,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="start with the baseline and switch the adaptive controller on at T [s]")
     p.add_argument("--goal", type=goal_spec, default=None, metavar="X,Y[,YAW]",
                    help="walk to this point (world frame [m]) and optionally face YAW [deg] there, with the "
-                        "goal-seeking law in place of --vx/--vy/--wz; the JSON gains goal_err_m")
+                        "goal-seeking law in place of --vx/--vy/--wz (--goal=-1,0 for a negative X); the JSON gains "
+                        "goal_err_m")
     p.add_argument("--terrain", choices=tuple(TERRAINS), default="flat")
     add_sim_flags(p, "; with --robot zenoh, what the controller drives", randomize=True)
     p.add_argument("--preset", default="iros2021", help="preset name in presets/ or a path to a .toml file")
