@@ -281,6 +281,12 @@ REGISTRY: tuple[ParamSpec, ...] = tuple(
         ParamSpec("goal.yaw_rate_radps", 0.25, "rad/s", 0.05, 0.6, "Go-to yaw rate",
                   "Largest yaw rate while turning toward a goal or to its yaw (turning in place, the walk rolled "
                   "by 18-32 deg at 0.4 rad/s, by 3-5 deg at 0.25).", step=0.05),
+        # Drag to push (simulation only): Ctrl-drag on the trunk pulls it with a spring toward the cursor.
+        ParamSpec("drag.stiffness_n_per_m", 100.0, "N/m", 10.0, 5000.0, "Drag stiffness",
+                  "Spring force per metre between the grabbed point of the trunk and the cursor (500 N/m "
+                  "held 0.3 m to the side rolled the standing robot over in 0.25 s).", step=10.0),
+        ParamSpec("drag.max_force_n", 400.0, "N", 10.0, 1000.0, "Drag force cap",
+                  "The drag spring never pulls harder than this.", step=10.0),
         # Simulation-only: payload and pushes (the controller is never told).
         ParamSpec("payload.mass_kg", 0.0, "kg", 0.0, 15.0, "Payload", "Mass of the load on the back.", step=0.1),
         ParamSpec("payload.offset_x_m", 0.0, "m", -0.12, 0.12, "Payload offset x",

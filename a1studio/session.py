@@ -69,7 +69,7 @@ from a1studio.record.session_log import SessionLog
 from a1studio.robot import RobotBackend
 from a1studio.session_views import Frame, SessionStats, make_frame, robot_capabilities, telemetry_values
 from a1studio.sim_controls import SimControls, heading_to_world, push_settings
-from a1studio.sim_extras import Payload, Push
+from a1studio.sim_extras import Drag, Draggable, Payload, Push
 from a1studio.telemetry import Telemetry
 
 if TYPE_CHECKING:
@@ -298,6 +298,20 @@ class Session:
         force, duration, point = push_settings(self.params.snapshot(), direction, force_n, duration_s, point)
         self.post("push", lambda: self._apply_push(Push(heading_to_world(force, self.loop.state.quat_wxyz),
                                                         self.loop.state.time_s, duration, point)))
+
+    def drag(self, point_trunk_m: tuple[float, float, float], target_m: tuple[float, float, float]) -> None:
+        """Drag to push (an embedded simulation only): from the next tick a spring pulls the trunk's point
+        `point_trunk_m` (trunk frame [m]) toward `target_m` (world [m]), stiffness and force cap from the `drag.*`
+        parameters; it replaces the spring held before. Refused with a message on any other robot."""
+        values = self.params.snapshot()
+        drag = Drag((float(point_trunk_m[0]), float(point_trunk_m[1]), float(point_trunk_m[2])),
+                    (float(target_m[0]), float(target_m[1]), float(target_m[2])),
+                    float(values["drag.stiffness_n_per_m"]), float(values["drag.max_force_n"]))
+        self.post("drag", lambda: self._apply_drag(drag))
+
+    def release_drag(self) -> None:
+        """Let go of the drag-to-push spring (at the next tick)."""
+        self.post("drag", lambda: self._apply_drag(None))
 
     # -- recording (any thread) -------------------------------------------------------------
     @property
@@ -550,6 +564,14 @@ class Session:
         self.log.input(self.tick, "push", push_fields(push))
         self.log.event("/events/push", self.tick, push_event(push))
 
+    def _apply_drag(self, drag: Drag | None) -> None:
+        if not isinstance(self.sim, Draggable):
+            raise ValueError("drag to push needs the simulation embedded in the studio")
+        self.sim.set_drag(drag)
+        self.log.input(self.tick, "drag", {} if drag is None else {  # {}: let go
+            "point_trunk_m": list(drag.point_trunk_m), "target_m": list(drag.target_m),
+            "stiffness_n_per_m": drag.stiffness_n_per_m, "max_force_n": drag.max_force_n})
+
     def _reset_adaptation(self) -> None:
         self.controller.reset_adaptation()
         self.log.input(self.tick, "reset_adaptation", {})
@@ -630,6 +652,10 @@ class Session:
         elif kind == "recover":
             at = data["at"]
             self._recover(None if at is None else (float(at[0]), float(at[1]), float(at[2])))
+        elif kind == "drag":
+            self._apply_drag(None if not data else Drag(
+                tuple(data["point_trunk_m"]), tuple(data["target_m"]), data["stiffness_n_per_m"],
+                data["max_force_n"]))
         elif kind == "reset_adaptation":
             self._reset_adaptation()
         elif kind == "arm":

@@ -16,7 +16,7 @@ from a1studio.control.controller import Command, Controller
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.goal import Pose2, steered_pose
 from a1studio.robot import RobotState
-from a1studio.sim_extras import Payload, Push, SimExtras
+from a1studio.sim_extras import Draggable, Payload, Push, SimExtras
 
 
 @dataclass(frozen=True)
@@ -29,7 +29,7 @@ class Frame:
     each stance foot is pinned or each swing foot will land, and the trunk's
     planar pose as the controller estimates it (odometry frame), as is and
     less the walk's planned shift (`goal.steered_pose`: what click to go
-    steers)."""
+    steers), and the drag-to-push spring's grabbed point and force while one is held."""
 
     time_s: float
     tick: int
@@ -44,6 +44,7 @@ class Frame:
     footholds_m: np.ndarray
     estimate: Pose2 = Pose2(0.0, 0.0, 0.0)
     steered: Pose2 = Pose2(0.0, 0.0, 0.0)
+    drag: tuple[np.ndarray, np.ndarray] | None = None  # drag to push: grabbed point [m], force [N], world
 
     @property
     def shown(self) -> Pose2:
@@ -66,7 +67,7 @@ def make_frame(state: RobotState, tick: int, controller: Controller, sim: SimExt
     return Frame(state.time_s, tick, qpos, np.array(out.forces_n), np.array(out.contact),
                  np.array(out.desired_pos_m), float(out.desired_yaw_rad), push_force, push_point, payload,
                  np.array(out.footholds_m), Pose2.of(controller.estimator.pos_m, state.quat_wxyz),
-                 steered_pose(controller, state.quat_wxyz))
+                 steered_pose(controller, state.quat_wxyz), sim.drag_arrow() if isinstance(sim, Draggable) else None)
 
 
 @dataclass(frozen=True)

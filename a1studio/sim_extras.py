@@ -99,6 +99,36 @@ class Push:
 
 
 @dataclass(frozen=True)
+class Drag:
+    """Drag to push: a spring from a grabbed point of the trunk (`point_trunk_m`, trunk frame [m]) to a target
+    (`target_m`, world [m]) of stiffness `stiffness_n_per_m` [N/m], its force capped at `max_force_n` [N]."""
+
+    point_trunk_m: tuple[float, float, float]
+    target_m: tuple[float, float, float]
+    stiffness_n_per_m: float
+    max_force_n: float
+
+    def force_n(self, point_world_m: np.ndarray) -> np.ndarray:
+        """The spring force [N, world] on the grabbed point, now at `point_world_m`."""
+        force = self.stiffness_n_per_m * (np.asarray(self.target_m, float) - point_world_m)
+        size = float(np.linalg.norm(force))
+        return force * (self.max_force_n / size) if size > self.max_force_n else force
+
+
+@runtime_checkable
+class Draggable(Protocol):
+    """A simulation that takes drag-to-push springs (the embedded MuJoCo one)."""
+
+    def set_drag(self, drag: Drag | None) -> None:
+        """Hold the spring `drag` on the trunk from the next tick (None: let go)."""
+        ...
+
+    def drag_arrow(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The spring's grabbed point [m] and force [N] (world) of the last tick, None while nothing is held."""
+        ...
+
+
+@dataclass(frozen=True)
 class TruePose:
     """Ground truth of the trunk frame, world: position [m], quaternion wxyz,
     linear velocity [m/s], angular velocity [rad/s]."""

@@ -23,7 +23,7 @@ from a1studio.sim.model_loader import load_scene
 from a1studio.sim.payload import PayloadSlot
 from a1studio.sim.push import wrench_at_com
 from a1studio.sim.world import WorldConfig, WorldSlot, recompute_constants
-from a1studio.sim_extras import PUSH_POINTS, Payload, Push, TruePose
+from a1studio.sim_extras import PUSH_POINTS, Drag, Payload, Push, TruePose
 
 _DOWN = np.array([0.0, 0.0, -1.0])
 _RAY_FROM_M = 10.0  # a reset at a spot looks for the terrain below this height
@@ -65,6 +65,8 @@ class MujocoRobot:
         self._tau = np.array([self._sensor_slice(f"{joint}_tau").start for joint in JOINT_NAMES])
         self._pushed = True  # whether xfrc_applied may hold a push (cleared once no push is left)
         self.pushes: list[Push] = []
+        self.drag: Drag | None = None
+        self._drag_arrow: tuple[np.ndarray, np.ndarray] | None = None
         self.command = JointCommand()
         self.world_slot = WorldSlot(self.model)
         self.world_slot.lay_out_bumps(config.seed)
@@ -95,6 +97,7 @@ class MujocoRobot:
         self.rng = np.random.default_rng(self.config.seed)
         self.imu = ImuErrors(self.rng)
         self.pushes = []
+        self.set_drag(None)
         self.command = JointCommand.damping(self.data.qpos[7:19])
         self.delay = CommandDelay(self.world.latency, self.command)
         self.tick = 0
@@ -169,14 +172,30 @@ class MujocoRobot:
             raise ValueError(f"unknown push point {push.point!r} (choose from {', '.join(PUSH_POINTS)})")
         self.pushes.append(push)
 
+    def set_drag(self, drag: Drag | None) -> None:
+        """Hold the drag-to-push spring `drag` on the trunk from the next tick (None: let go)."""
+        self.drag = drag
+        if drag is None:
+            self._drag_arrow = None
+
+    def drag_arrow(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The spring's grabbed point [m] and force [N] (world) at the last tick, None while nothing is held."""
+        return self._drag_arrow
+
     def _apply_pushes(self, time_s: float) -> None:
-        if not self.pushes and not self._pushed:
+        if not self.pushes and not self._pushed and self.drag is None:
             return  # no push now nor at the tick before: the trunk's applied wrench is already zero
-        self._pushed = bool(self.pushes)
+        self._pushed = bool(self.pushes) or self.drag is not None
         wrench = np.zeros(6)
         for push in self.pushes:
             if push.active(time_s):
                 wrench += wrench_at_com(self.data, self.trunk_id, self._push_sites[push.point], push.force_at(time_s))
+        if self.drag is not None:
+            point = self.data.xpos[self.trunk_id] + self.data.xmat[self.trunk_id].reshape(3, 3) @ np.asarray(
+                self.drag.point_trunk_m, float)
+            force = self.drag.force_n(point)
+            wrench += np.concatenate([force, np.cross(point - self.data.xipos[self.trunk_id], force)])
+            self._drag_arrow = (point, force)
         self.data.xfrc_applied[self.trunk_id] = wrench
         self.pushes = [p for p in self.pushes if time_s < p.start_s + p.duration_s]
 

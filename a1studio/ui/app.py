@@ -27,6 +27,7 @@ import viser
 from a1studio.params import PRESETS_DIR, Value
 from a1studio.session import Session
 from a1studio.ui.actions import ACTIONS
+from a1studio.ui.drag_panel import DragBlock
 from a1studio.ui.drive import DriveInput, build_joystick
 from a1studio.ui.goal_panel import GoalBlock
 from a1studio.ui.page_loop import PageLoop
@@ -53,7 +54,7 @@ from a1studio.ui.widgets import Guard, ParamBinder
 log = logging.getLogger(__name__)
 
 BLOCKS = {"status", "messages", "simulation", "joystick", "payload_toggle", "push_presets", "plots", "presets",
-          "overlays", "robot_link", "recording", "tune", "goal"}
+          "overlays", "robot_link", "recording", "tune", "goal", "drag"}
 
 
 class Updatable(Protocol):
@@ -103,6 +104,7 @@ class Studio:
         self.presets: PresetsBlock | None = None
         self.robot_link: RobotLinkBlock | None = None
         self.goal: GoalBlock | None = None
+        self.drag: DragBlock | None = None
         for panel in visible_panels(load_panels(set(ACTIONS), BLOCKS, config.panels_dir), session.capabilities):
             self._build_panel(panel)
         self.server.on_client_connect(self._on_connect)
@@ -176,6 +178,8 @@ class Studio:
         elif block == "goal":
             self.goal = GoalBlock(self.server, session, guard)
             self._status.append(self.goal)
+        elif block == "drag":
+            self.drag = DragBlock(self.server, session, guard)
         elif block == "tune":
             self._status.append(TuneBlock(gui, session, guard))
         elif block == "robot_link":
@@ -217,6 +221,8 @@ class Studio:
         """Draw the session's latest frame; returns its tick."""
         frame = self.session.frame
         self.scene.update(frame)
+        if self.drag is not None:
+            self.drag.draw(frame)
         return frame.tick
 
     def _update_status(self) -> None:

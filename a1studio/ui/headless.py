@@ -117,6 +117,16 @@ class HeadlessClient:
                    "ray_direction": [float(v) for v in ray_direction], "screen_pos": [[0.5, 0.5]], "modifier": modifier}
         asyncio.run_coroutine_threadsafe(self._ws.send(msgspec.msgpack.encode(message)), self._loop).result(5.0)
 
+    def send_drag(self, name: str, phase: str, grabbed_m: tuple[float, float, float],
+                  cursor_m: tuple[float, float, float], modifier: str | None = "cmd/ctrl") -> None:
+        """A drag of scene node `name` ("start", "update", "end"), as a browser sends it: the grabbed point and the
+        cursor on the drag plane, world frame [m]."""
+        message = {"type": "SceneNodeDragMessage", "phase": phase, "name": name, "instance_index": None,
+                   "start_position": [float(v) for v in grabbed_m], "start_screen_pos": [0.5, 0.5],
+                   "end_position": [float(v) for v in cursor_m], "end_screen_pos": [0.6, 0.5], "button": "left",
+                   "modifier": modifier, "owner": ""}
+        asyncio.run_coroutine_threadsafe(self._ws.send(msgspec.msgpack.encode(message)), self._loop).result(5.0)
+
     def close(self) -> None:
         """Close the connection and wait for the receiving thread to end."""
         if self._ws is not None and self._loop.is_running():
