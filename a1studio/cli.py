@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "a1studio.tune.cli",
     "a1studio.ui.cli",
     "a1studio.link.cli",
+    "a1studio.link.certs_cli",
     "a1studio.link.calibrate",
     "a1studio.link.hold",
     "a1studio.link.fake_a1",

@@ -8,6 +8,7 @@ import math
 import sys
 
 from a1studio.control.gait import GAITS
+from a1studio.link.certs_cli import add_secure_flags, secure_tls
 from a1studio.params import ParamError, spec
 from a1studio.progress import show_progress
 from a1studio.record.cli import add_record_flags
@@ -75,6 +76,7 @@ def add_robot_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot-id", default="a1", help="robot id in the zenoh key expressions")
     parser.add_argument("--zenoh-mode", choices=("peer", "client"), default="peer",
                         help="peer to peer with the bridge, or client of a router (`a1studio router`)")
+    add_secure_flags(parser)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -134,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
                                  "(a1studio bridge --sim --world ...)")
 
             with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=True,
-                                  mode=args.zenoh_mode) as robot:
+                                  mode=args.zenoh_mode, tls=secure_tls(args)) as robot:
                 result = run_scenario(scenario, progress=None if args.json else _progress, robot=robot,
                                       record=record)
         else:

@@ -158,7 +158,8 @@ class Bridge:
                 "power_hold_ms": lim.power_hold_ms, "dq_limit_radps": lim.dq_limit_radps,
                 "torque_trip_nm": lim.torque_limit_nm, "tilt_limit_deg": lim.tilt_limit_deg,
                 "temperature_limit_c": lim.temperature_limit_c,
-                "remote_estop": "+".join(self.config.remote_estop) or "none"} | self.plant.describe()
+                "remote_estop": "+".join(self.config.remote_estop) or "none",
+                "link_security": self.config.link.security} | self.plant.describe()
 
     def _on_info(self, query: zenoh.Query) -> None:
         query.reply(query.key_expr, json.dumps(self._info()))
@@ -168,7 +169,7 @@ class Bridge:
         status = self.gate.status(self._status_seq, self.plant.tick, now_s, self.overruns)
         c = self.plant.counters()
         return dataclasses.replace(status, robot_tick=self._robot_tick, rx_valid=c.rx_valid, rx_bad=c.rx_bad,
-                                   tx_frames=c.tx_frames)
+                                   tx_frames=c.tx_frames, link_security=self.config.link.security)
 
     # -- sim-only extras ------------------------------------------------------------------
     def _sim_query(self, action: Callable[[dict], dict]) -> Callable[[zenoh.Query], None]:

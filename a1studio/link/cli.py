@@ -9,8 +9,14 @@
     a1studio arm    --connect tcp/127.0.0.1:7447 [--robot-id a1] [--disarm]
     a1studio router --listen tcp/127.0.0.1:7447   (for three or more processes: all connect as clients)
 
-The bridge prints one line ``bridge ready <robot_id> <kind>`` (kind: ``sim``,
-``real dry-run`` or ``real live``) on stdout once it serves, the router ``router
+Every one of them takes `--secure DIR --as NAME` (mutual TLS, tls/ endpoints
+only; see `certs_cli`); the bridge and the router then enforce the access
+control of `acl` on whoever connects to them. `bridge --hardware` refuses
+plain endpoints beyond loopback unless `--insecure` is given.
+
+The bridge prints one line ``bridge ready <robot_id> <kind> link <security>``
+(kind: ``sim``, ``real dry-run`` or ``real live``; security: ``plain``,
+``mtls`` or ``insecure``) on stdout once it serves, the router ``router
 ready <endpoints>``; both stop cleanly on SIGINT / SIGTERM. `fake-a1` and
 `calibrate-feet` have their own modules (`fake_a1`, `calibrate`). Importing this
 module imports no simulator; the parser's `--model` / `--world` flags and `--sim`
@@ -31,7 +37,9 @@ from pathlib import Path
 import zenoh
 
 from a1studio.link import protocol as p
+from a1studio.link.acl import AccessControl
 from a1studio.link.bridge import LOCKSTEP_WAIT_S, PACES, Bridge, BridgeConfig
+from a1studio.link.certs_cli import add_secure_flags, secure_tls
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.hardware import HardwarePlant, UdpConfig
 from a1studio.link.limits import LimitConfig, roll_pitch_yaw_rad
@@ -43,9 +51,11 @@ from a1studio.record.recorder import Recorder, RecordError
 from a1studio.robot import JOINT_NAMES
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+DEFAULT_TLS_ENDPOINT = "tls/127.0.0.1:7447"
 
 
-def _link_flags(parser: argparse.ArgumentParser, listen_default: list[str] | None = None) -> None:
+def _link_flags(parser: argparse.ArgumentParser, listen_default: list[str] | None = None,
+                default_as: str | None = None) -> None:
     parser.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
                         help="zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
     parser.add_argument("--listen", action="append", default=None, metavar="ENDPOINT",
@@ -53,12 +63,18 @@ def _link_flags(parser: argparse.ArgumentParser, listen_default: list[str] | Non
     parser.add_argument("--robot-id", default="a1", help="robot id in the key expressions a1studio/<id>/...")
     parser.add_argument("--zenoh-mode", choices=("peer", "client"), default="peer",
                         help="peer to peer (two processes) or client of a zenohd router (more)")
+    add_secure_flags(parser, default_as)
     parser.set_defaults(listen_default=listen_default or [])
 
 
-def _link_config(args: argparse.Namespace) -> LinkConfig:
+def _link_config(args: argparse.Namespace, accepting: bool = False) -> LinkConfig:
+    """The session of the command line's flags; `accepting` (bridge, router): with --secure, enforce the ACL."""
+    tls = secure_tls(args)
     listen = args.listen if args.listen is not None else args.listen_default
-    return LinkConfig(connect=list(args.connect), listen=list(listen), mode=args.zenoh_mode)
+    if tls is not None and args.listen is None:
+        listen = [e.replace("tcp/", "tls/", 1) for e in listen]  # the default endpoint, over TLS
+    return LinkConfig(connect=list(args.connect), listen=list(listen), mode=args.zenoh_mode, tls=tls,
+                      access_control=AccessControl() if tls is not None and accepting else None)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -108,7 +124,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     b.add_argument("--tilt-limit", type=float, default=lim.tilt_limit_deg, help="roll or pitch beyond -> damping [deg]")
     b.add_argument("--temperature-limit", type=float, default=lim.temperature_limit_c,
                    help="any motor hotter -> damping [degC]")
-    _link_flags(b, [DEFAULT_ENDPOINT])
+    b.add_argument("--insecure", action="store_true",
+                   help="with --hardware: allow plain (unauthenticated, unencrypted) endpoints beyond loopback")
+    _link_flags(b, [DEFAULT_ENDPOINT], default_as="bridge")
     add_record_flags(b)
     b.set_defaults(func=run_bridge)
 
@@ -134,6 +152,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     r = subparsers.add_parser("router", help="a zenoh router for three or more processes (they connect as clients)")
     r.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
                    help="endpoint to serve, e.g. tcp/127.0.0.1:7447 (repeatable)")
+    add_secure_flags(r, "router")
     r.set_defaults(func=run_router)
 
 
@@ -143,7 +162,9 @@ def run_router(args: argparse.Namespace) -> int:
     if not args.listen:
         return _fail("router", "--listen: give the endpoint to serve, e.g. --listen tcp/127.0.0.1:7447")
     try:
-        session = open_session(LinkConfig(listen=list(args.listen), mode="router"))
+        tls = secure_tls(args)
+        session = open_session(LinkConfig(listen=list(args.listen), mode="router", tls=tls,
+                                          access_control=AccessControl() if tls is not None else None))
     except ValueError as err:
         return _fail("router", str(err))
     stop = threading.Event()
@@ -203,7 +224,9 @@ def run_bridge(args: argparse.Namespace) -> int:
     """`a1studio bridge`: serve a simulated or real A1 until SIGINT / SIGTERM."""
     try:
         safety = _safety_config(args)
-        config = BridgeConfig(robot_id=args.robot_id, link=_link_config(args), state_hz=args.state_hz, pace=args.pace,
+        link = _link_config(args, accepting=True)
+        exposed(args, link)
+        config = BridgeConfig(robot_id=args.robot_id, link=link, state_hz=args.state_hz, pace=args.pace,
                               safety=safety, remote_estop=parse_combo(args.remote_estop))
         safety.validate()
         plant = _plant(args, safety)
@@ -229,7 +252,10 @@ def run_bridge(args: argparse.Namespace) -> int:
     mode = plant.kind + ("" if plant.kind == "sim" else " live" if args.live else " dry-run")
 
     def ready() -> None:
-        print(f"bridge ready {args.robot_id} {mode}", flush=True)
+        if link.security == "insecure":
+            sys.stderr.write("a1studio bridge: WARNING: plain zenoh beyond loopback: anyone on the network can "
+                             "arm and drive this robot (--secure DIR to authenticate)\n")
+        print(f"bridge ready {args.robot_id} {mode} link {link.security}", flush=True)
 
     try:
         bridge.run(stop, on_ready=ready)
@@ -240,6 +266,17 @@ def run_bridge(args: argparse.Namespace) -> int:
         if recorder is not None:
             recorder.close()
     return 0
+
+
+def exposed(args: argparse.Namespace, link: LinkConfig) -> None:
+    """A real robot on plain endpoints beyond loopback needs --insecure (ValueError otherwise)."""
+    if args.insecure and not args.hardware:
+        raise ValueError("--insecure: only with --hardware (a sim bridge may listen anywhere)")
+    if args.insecure and link.tls is not None:
+        raise ValueError("--insecure: not with --secure")
+    if args.hardware and link.security == "insecure" and not args.insecure:
+        raise ValueError("--hardware: plain endpoints beyond loopback let anyone on the network drive the robot; "
+                         "use --secure DIR (a1studio certs init), or --insecure to accept that")
 
 
 def bridge_recorder(args: argparse.Namespace, plant: Plant, config: BridgeConfig) -> Recorder | None:
@@ -337,7 +374,7 @@ def run_status(args: argparse.Namespace) -> int:
                 f" on {view['last_trip_joint']})" if view["last_trip_joint"] else ")")
         print(f"mode {view['mode']}  armed {view['armed']}  e-stopped {view['estopped']}  "
               f"robot_lost {view['robot_lost']}  cmd_age_ms {view['cmd_age_ms']}  last trip {trip}  "
-              f"rejected: {rejected}")
+              f"rejected: {rejected}  link {view['link_security']}")
         if args.state:
             print(f"state: {json.dumps(view['state'])}")
     return 0
@@ -375,6 +412,7 @@ def run_arm(args: argparse.Namespace) -> int:
     ok: list = []
     refused: list[str] = []
     try:
+        tls = secure_tls(args)
         deadline = time.monotonic() + args.timeout
         while not ok and not refused and time.monotonic() < deadline:  # the link may still be coming up
             for reply in session.get(key, payload=p.pack_arm(1, not args.disarm), timeout=0.5):
@@ -382,6 +420,9 @@ def run_arm(args: argparse.Namespace) -> int:
                     ok.append(reply.ok)
                 elif reply.err is not None:
                     refused.append(reply.err.payload.to_string())
+            if not ok and not refused and tls is not None and _wait_status(session, args.robot_id, 0.3):
+                # the bridge is up and talks to us, yet the query went unanswered: its access control dropped it
+                refused.append(f"the link's access control (this certificate's role {tls.role!r} may not arm)")
     finally:
         session.close()
     if refused:

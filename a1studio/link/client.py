@@ -13,6 +13,13 @@ wireless remote: `remote()` is its latest state (None if none came within
 `STALE_AFTER_S`). `rtt_ms` is the time from publishing a command to
 receiving the state that acknowledges it (so it includes up to one bridge
 tick), or the round trip of the last query when no command flows.
+
+Over a secure link (`LinkConfig.tls`) the bridge's access control drops what
+this certificate's role may not do, without a word: a query it denies ends
+at once with no reply while the bridge is alive, and a command is never
+acknowledged. The client reports both as refused (LinkError) and counts them
+by cause (the query's last key segment, e.g. ``arm``, or ``cmd``) in
+`link_status()["refused"]`; the bridge sees none of them.
 """
 
 from __future__ import annotations
@@ -29,7 +36,8 @@ import numpy as np
 import zenoh
 
 from a1studio.link import protocol as p
-from a1studio.link.config import LinkConfig, open_session
+from a1studio.link.acl import FULL_ROLES
+from a1studio.link.config import LinkConfig, TlsConfig, open_session
 from a1studio.link.remote import RemoteState
 from a1studio.robot import JointCommand, RobotState, RobotUnavailable
 from a1studio.sim_extras import Payload, Push, TruePose
@@ -84,6 +92,7 @@ class ZenohRobot:
         self._rtt_ms: float | None = None
         self._returned_state_seq = 0
         self._stops = 0  # counts this client's disarms and e-stops: an exchange in flight ends at once
+        self._refused: dict[str, int] = {}  # secure link: what the access control dropped, by cause
         self._session = open_session(config.link)
         try:
             self._declare()
@@ -164,7 +173,18 @@ class ZenohRobot:
                 raise LinkError(f"{key}: {error}")
             self._rtt_ms = 1000.0 * (time.monotonic() - t0)
             return reply.ok.payload.to_bytes()
+        tls = self.config.link.tls
+        with self._cond:
+            alive = self._bridge_alive
+        if tls is not None and alive:
+            raise self._refusal(key.rsplit("/", 1)[-1], f"{key}: refused by the link's access control (this "
+                                f"certificate's role {tls.role!r} may not)")
         raise LinkError(f"no reply from {key} within {timeout_s:g} s (is the bridge running and reachable?)")
+
+    def _refusal(self, cause: str, message: str) -> LinkError:
+        with self._cond:
+            self._refused[cause] = self._refused.get(cause, 0) + 1
+        return LinkError(message)
 
     def _wait_for_info(self) -> dict:
         deadline = time.monotonic() + self.config.connect_timeout_s
@@ -256,6 +276,11 @@ class ZenohRobot:
             return
         if self._state is None or self._state_rx_s < t0:
             raise LinkError(f"no state from the bridge within {self.config.state_timeout_s:g} s")
+        tls = self.config.link.tls
+        if tls is not None and tls.role not in FULL_ROLES:
+            self._refused["cmd"] = self._refused.get("cmd", 0) + 1
+            raise LinkError(f"cmd: refused by the link's access control (this certificate's role {tls.role!r} "
+                            f"may not command)")
         st = self._status.as_dict() if self._status else {}
         raise LinkError(f"the bridge is not accepting commands (mode {st.get('mode')}, armed {st.get('armed')}, "
                         f"e-stopped {st.get('estopped')})")
@@ -339,7 +364,8 @@ class ZenohRobot:
             st = self._status.as_dict() if self._status else {}
             return {"state": link, "rtt_ms": self._rtt_ms, "cmd_age_ms": st.get("cmd_age_ms"),
                     "mode": st.get("mode"), "armed": st.get("armed"), "estopped": st.get("estopped"),
-                    "robot_lost": st.get("robot_lost"), "last_trip": st.get("last_trip"), "kind": self.kind}
+                    "robot_lost": st.get("robot_lost"), "last_trip": st.get("last_trip"), "kind": self.kind,
+                    "link_security": st.get("link_security"), "refused": dict(self._refused)}
 
     def close(self) -> None:
         """Undeclare everything and close the zenoh session."""
@@ -352,22 +378,25 @@ class ZenohRobot:
 
 @contextlib.contextmanager
 def open_zenoh_robot(connect: list[str], listen: list[str], robot_id: str, *, reset_sim: bool = True,
-                     auto_arm: bool = False, mode: str = "peer") -> Iterator[ZenohRobot]:
+                     auto_arm: bool = False, mode: str = "peer", tls: TlsConfig | None = None) -> Iterator[ZenohRobot]:
     """Connect, reset a sim bridge, and disarm on exit. `auto_arm` arms on the first command:
-    for scripted runs that are an explicit request (scenarios, benchmarks), never for the studio."""
+    for scripted runs that are an explicit request (scenarios, benchmarks), never for the studio. `tls`: a secure
+    link (a viewer's certificate neither resets the sim nor disarms: it may not)."""
     if not connect and not listen:
         raise ValueError("--robot zenoh: give the bridge's endpoint with --connect (e.g. tcp/127.0.0.1:7447)")
-    link = LinkConfig(connect=list(connect), listen=list(listen), mode=mode)
+    link = LinkConfig(connect=list(connect), listen=list(listen), mode=mode, tls=tls)
+    drives = tls is None or tls.role in FULL_ROLES
     robot = ZenohRobot(ClientConfig(robot_id=robot_id, link=link, auto_arm=auto_arm))
     try:
-        if reset_sim and robot.kind == "sim":
+        if reset_sim and drives and robot.kind == "sim":
             robot.reset()
         else:
             robot.read_state()
         yield robot
     finally:
         try:
-            robot.disarm()
+            if drives:
+                robot.disarm()
         except LinkError:
             pass  # the bridge is gone: its watchdog has already stopped the robot
         finally:

@@ -32,8 +32,10 @@ per sender). Bodies (after the header, no padding):
   (0 = the bridge's own limit), then float32 arrays x12 each: q_des [rad],
   dq_des [rad/s], kp [N m/rad], kd [N m s/rad], tau_ff [N m].
 * status ``<BBQQff`` mode, flags (bit0 armed, bit1 e-stopped, bit2 controller
-  alive, bit3 robot lost), tick, last accepted command seq, command age [ms]
-  (inf before the first), robot age [ms] (since the last fresh robot datagram;
+  alive, bit3 robot lost, bits 4-5 the link's security, index in
+  `LINK_SECURITY`: plain on loopback, mutual TLS, plain beyond loopback),
+  tick, last accepted command seq, command age [ms] (inf before the first),
+  robot age [ms] (since the last fresh robot datagram;
   inf before the first); uint32 counters: accepted, clipped, overruns, then
   one per trip cause (`TRIP_CAUSES` without "none"), then one per
   `REJECT_CAUSES`; then ``<Bffb`` last trip cause (index in `TRIP_CAUSES`),
@@ -85,6 +87,7 @@ MSG_STATE, MSG_CMD, MSG_STATUS, MSG_ESTOP, MSG_ARM, MSG_TRUTH, MSG_REMOTE = 1, 2
 MODES = ("passive", "damping", "active")
 MODE_PASSIVE, MODE_DAMPING, MODE_ACTIVE = 0, 1, 2
 ESTOP_SOURCES = ("unknown", "cli", "ui", "client")
+LINK_SECURITY = ("plain", "mtls", "insecure")  # as `config.LinkConfig.security`
 
 
 class ProtocolError(ValueError):
@@ -224,6 +227,7 @@ class StatusMsg:
     rx_valid: int = 0
     rx_bad: int = 0
     tx_frames: int = 0
+    link_security: str = "plain"
 
     def as_dict(self) -> dict:
         """JSON-ready view (what `a1studio status --json` prints)."""
@@ -242,14 +246,14 @@ class StatusMsg:
             "last_trip_unit": TRIP_UNITS.get(self.last_trip), "last_trip_joint":
                 JOINT_NAMES[self.last_trip_joint] if 0 <= self.last_trip_joint < len(JOINT_NAMES) else None,
             "robot_tick": self.robot_tick, "rx_valid": self.rx_valid, "rx_bad": self.rx_bad,
-            "tx_frames": self.tx_frames,
+            "tx_frames": self.tx_frames, "link_security": self.link_security,
         }
 
 
 def pack_status(status: StatusMsg) -> bytes:
     """Bytes of a status message."""
     flags = (int(status.armed) | int(status.estopped) << 1 | int(status.controller_alive) << 2
-             | int(status.robot_lost) << 3)
+             | int(status.robot_lost) << 3 | LINK_SECURITY.index(status.link_security) << 4)
     body = STATUS_BODY.pack(status.mode, flags, status.tick, status.last_cmd_seq, status.cmd_age_ms,
                             status.robot_age_ms, status.accepted, status.clipped, status.overruns,
                             *(status.trips[c] for c in TRIP_CAUSES[1:]), *(status.rejected[c] for c in REJECT_CAUSES),
@@ -269,13 +273,15 @@ def unpack_status(data: bytes) -> StatusMsg:
     at = 9 + n_trips
     rejected = dict(zip(REJECT_CAUSES, f[at:at + n_rejects], strict=True))
     trip, trip_age, trip_value, trip_joint, robot_tick, rx_valid, rx_bad, tx = f[at + n_rejects:]
-    if mode >= len(MODES) or trip >= len(TRIP_CAUSES) or not -1 <= trip_joint < len(JOINT_NAMES):
+    security = flags >> 4 & 3
+    if mode >= len(MODES) or trip >= len(TRIP_CAUSES) or not -1 <= trip_joint < len(JOINT_NAMES) \
+            or security >= len(LINK_SECURITY):
         raise ProtocolError("malformed", f"status mode {mode} / trip cause {trip} / joint {trip_joint} out of range")
     if math.isnan(age) or math.isnan(robot_age) or not math.isfinite(trip_age):
         raise ProtocolError("non_finite", "status holds NaN")
     return StatusMsg(seq, mode, bool(flags & 1), bool(flags & 2), bool(flags & 4), bool(flags & 8), tick,
                      last_cmd_seq, age, robot_age, accepted, clipped, overruns, trips, rejected, TRIP_CAUSES[trip],
-                     trip_age, trip_value, trip_joint, robot_tick, rx_valid, rx_bad, tx)
+                     trip_age, trip_value, trip_joint, robot_tick, rx_valid, rx_bad, tx, LINK_SECURITY[security])
 
 
 # -- remote (the robot's own wireless remote) --------------------------------------------

@@ -83,11 +83,12 @@ def open_robot(args: argparse.Namespace, values: dict[str, Value]) -> Iterator[R
     """The robot the flags name: the embedded simulation (in the world of the `sim.*` entries of `values`) or a
     bridge over zenoh (never armed here)."""
     if args.robot == "zenoh":
+        from a1studio.link.certs_cli import secure_tls
         from a1studio.link.client import open_zenoh_robot
 
         # The studio arms on an explicit click in the page, never on its own.
         with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=False,
-                              mode=args.zenoh_mode) as robot:
+                              mode=args.zenoh_mode, tls=secure_tls(args)) as robot:
             yield robot
     else:
         sim_robot = MujocoRobot(sim_config(args.terrain, args.seed, values, args.model))
