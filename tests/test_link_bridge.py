@@ -25,7 +25,7 @@ import zenoh
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.link import protocol as p
 from a1studio.link.client import ClientConfig, LinkError, ZenohRobot, open_zenoh_robot
-from a1studio.link.config import LinkConfig, open_session
+from a1studio.link.config import LinkConfig, TlsConfig, open_session
 from a1studio.processes import free_endpoint, free_port, ready_child
 from a1studio.robot import STAND_Q_RAD, JointCommand
 from a1studio.scenarios import Scenario, run_scenario
@@ -59,9 +59,9 @@ def bridge(robot_id: str, *extra: str) -> Iterator[tuple[str, subprocess.Popen]]
 class Observer:
     """A passive zenoh session that watches a bridge's status and ground truth."""
 
-    def __init__(self, endpoint: str, robot_id: str):
+    def __init__(self, endpoint: str, robot_id: str, tls: TlsConfig | None = None):
         self.keys = p.keys(robot_id)
-        self.session = open_session(LinkConfig(connect=[endpoint]))
+        self.session = open_session(LinkConfig(connect=[endpoint], tls=tls))
         self.cond = threading.Condition()
         self.status: p.StatusMsg | None = None
         self.truth: p.TruthMsg | None = None
