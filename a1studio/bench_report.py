@@ -65,6 +65,9 @@ FIGURES: dict[str, Figure] = {
                          "stream to one client", "×", goal="≥ 2"),
     "zenoh_rtt_us_p50": Figure("zenoh", "200-byte ping-pong between two processes, p50", "µs", 0),
     "zenoh_rtt_us_p99": Figure("zenoh", "the same, p99", "µs", 0),
+    "zenoh_rtt_tls_us_p50": Figure("zenoh", "the same ping-pong over the secure link (mutual TLS, the bridge's "
+                                   "access control), p50", "µs", 0),
+    "zenoh_rtt_tls_us_p99": Figure("zenoh", "the same over the secure link, p99", "µs", 0),
     "zenoh_loop_cmd_age_ms_p99": Figure("zenoh", "500 Hz closed loop against `a1studio bridge --sim`: publish a "
                                         "command → receive the state acknowledging it, p99", "ms", 2),
     "tune_trial_s": Figure("tune", "one full trial of the trot-loaded battery (10 runs of 3.5 s, adaptive, random "
