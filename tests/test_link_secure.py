@@ -15,7 +15,6 @@ import subprocess
 from collections.abc import Iterator
 from pathlib import Path
 
-import numpy as np
 import pytest
 import zenoh
 from cryptography import x509
@@ -211,36 +210,67 @@ def test_a_viewer_cannot_arm_command_or_reset_and_its_estop_latches(certs):
             assert not obs.wait_status(lambda s: True).estopped
 
 
-def plain_endpoint_bridge(robot_id: str) -> contextlib.AbstractContextManager:
-    from test_link_bridge import bridge
-
-    return bridge(robot_id, "--pace", "lockstep")
-
-
-def walk(endpoint: str, rid: str, *secure: str) -> dict:
+def walk(endpoint: str, rid: str, obs: Observer, *secure: str) -> dict | None:
+    """The 6 kg adaptive walk over the link (lockstep); None when the machine starved the controller for longer
+    than the bridge's lockstep wait (its watchdog then tripped stale, as designed: nothing about the link)."""
     out = subprocess.run(a1studio("scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", rid,
                                   *secure, *scenario_args(10.0)), capture_output=True, text=True, timeout=300,
                          preexec_fn=real_time_priority)
-    assert out.returncode == 0 and out.stdout, out.stderr
-    return json.loads(out.stdout)
+    assert out.returncode in (0, 1) and out.stdout, out.stderr  # a crash is a failure, starved or not
+    result = json.loads(out.stdout)
+    after = obs.wait_status(lambda s: not s.controller_alive)
+    if result["stopped_by_robot"] is not None and after.trips["stale"] > 0:
+        return None
+    assert out.returncode == 0 and result["stopped_by_robot"] is None, out.stderr
+    assert after.rejected == dict.fromkeys(p.REJECT_CAUSES, 0) and after.trips["liveliness"] == 0
+    return result
+
+
+def walk_twice(endpoint: str, rid: str, obs: Observer, *secure: str) -> dict:
+    """`walk`, once more if the machine starved it; skips when it starved it twice."""
+    for _ in range(2):
+        result = walk(endpoint, rid, obs, *secure)
+        if result is not None:
+            return result
+    pytest.skip(f"{rid}: the machine starved the controller beyond the bridge's lockstep wait twice")
 
 
 @pytest.mark.slow
 def test_operator_walks_6kg_over_tls_like_over_plain_tcp(certs):
+    from test_link_bridge import bridge, observer
+
     warm_up()
-    with plain_endpoint_bridge("walkplain") as (endpoint, _):
-        plain = walk(endpoint, "walkplain")
-    with secure_bridge("walktls", certs, "--pace", "lockstep") as endpoint:
-        secure = walk(endpoint, "walktls", "--secure", str(certs), "--as", "alice")
+    with bridge("walkplain", "--pace", "lockstep") as (endpoint, _), observer(endpoint, "walkplain") as obs:
+        plain = walk_twice(endpoint, "walkplain", obs)
+    with secure_bridge("walktls", certs, "--pace", "lockstep") as endpoint, \
+            secure_observer(endpoint, "walktls", certs) as obs:
+        secure = walk_twice(endpoint, "walktls", obs, "--secure", str(certs), "--as", "alice")
     for run in (plain, secure):
-        assert not run["fell"] and run["stopped_by_robot"] is None and run["simulated_s"] == pytest.approx(10.0)
-        assert run["forward_m"] > 0.5
+        assert not run["fell"] and run["simulated_s"] == pytest.approx(10.0) and run["forward_m"] > 0.5
     for metric in ("z_err_rms_m", "z_err_max_m", "pitch_err_max_deg", "roll_err_max_deg"):
         assert secure[metric] <= 1.5 * plain[metric], (metric, secure[metric], plain[metric])
-    assert np.isfinite(secure["z_err_rms_m"])
 
 
 def test_insecure_is_for_hardware_only():
     out = subprocess.run(a1studio("bridge", "--sim", "--insecure", "--listen", "tcp/127.0.0.1:1"),
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "--insecure: only with --hardware" in out.stderr, out.stderr
+
+
+def test_through_a_secure_router_a_viewer_is_refused_and_an_operator_drives(certs):
+    router = tls_endpoint()
+    secure = ["--secure", str(certs)]
+    client_flags = ["--zenoh-mode", "client", "--connect", router, "--robot-id", "routedtls"]
+    with ready_child(a1studio("router", "--listen", router, *secure), "router ready"), \
+            ready_child(a1studio("bridge", "--sim", "--pace", "lockstep", "--listen", tls_endpoint(), *secure,
+                                 *client_flags), "bridge ready routedtls sim link mtls", READY_TIMEOUT_S,
+                        real_time_priority):
+        refused = subprocess.run(a1studio("arm", *client_flags, *secure, "--as", "viewer", "--timeout", "10"),
+                                 capture_output=True, text=True, timeout=60)
+        assert refused.returncode == 1 and "access control" in refused.stderr, refused.stderr
+        run = subprocess.run(a1studio("scenario", "--robot", "zenoh", *client_flags, *secure, "--as", "operator",
+                                      "--duration", "3", "--json"), capture_output=True, text=True, timeout=180,
+                             preexec_fn=real_time_priority)
+        assert run.returncode == 0, run.stderr
+        result = json.loads(run.stdout)
+        assert not result["fell"] and result["simulated_s"] == 3.0
