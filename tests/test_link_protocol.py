@@ -80,7 +80,7 @@ def test_status_round_trip_with_counters():
                          robot_lost=True, tick=10, last_cmd_seq=9, cmd_age_ms=1.5, robot_age_ms=12.0, accepted=100,
                          clipped=2, overruns=5, trips=trips, rejected=rejected, last_trip="velocity",
                          last_trip_cmd_age_ms=3.25, last_trip_value=31.5, last_trip_joint=7, robot_tick=2**32 - 1,
-                         rx_valid=70, rx_bad=3, tx_frames=81)
+                         rx_valid=70, rx_bad=3, tx_frames=81, link_security="insecure")
     assert p.unpack_status(p.pack_status(status)) == status
     never = p.unpack_status(p.pack_status(p.StatusMsg()))
     assert never.cmd_age_ms == math.inf and never.as_dict()["cmd_age_ms"] is None
@@ -88,6 +88,7 @@ def test_status_round_trip_with_counters():
     view = status.as_dict()
     assert view["mode"] == "active" and view["watchdog_trips"] == 10 + 11 and view["rejected"]["replay"] == 6
     assert view["robot_lost"] is True and view["trips"]["velocity"] == trips["velocity"]
+    assert view["link_security"] == "insecure" and never.link_security == "plain"
     assert (view["last_trip"], view["last_trip_value"], view["last_trip_unit"], view["last_trip_joint"]) == (
         "velocity", 31.5, "rad/s", "RR_thigh")
     with pytest.raises(p.ProtocolError, match="joint"):

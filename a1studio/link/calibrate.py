@@ -35,6 +35,7 @@ from a1studio.control.kinematics import leg_kinematics
 from a1studio.control.model_facts import default_facts
 from a1studio.control.rotation import quat_to_rot
 from a1studio.link import protocol as p
+from a1studio.link.certs_cli import add_secure_flags, secure_tls
 from a1studio.link.config import LinkConfig, open_session
 from a1studio.link.feet import (
     CalibrationError,
@@ -155,6 +156,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     c.add_argument("--robot-id", default="a1", help="with --connect")
     c.add_argument("--zenoh-mode", choices=("peer", "client"), default="peer", help="with --connect")
     c.add_argument("--json", action="store_true", help="print one JSON object")
+    add_secure_flags(c)
     c.set_defaults(func=run)
 
 
@@ -164,8 +166,8 @@ def _measure(args: argparse.Namespace) -> Samples:
     if args.robot_ip:
         config = UdpConfig(robot_ip=args.robot_ip, robot_port=args.robot_port, local_port=args.local_port)
         return read_udp(config, args.samples, args.timeout)
-    return read_zenoh(LinkConfig(connect=list(args.connect), mode=args.zenoh_mode), args.robot_id, args.samples,
-                      args.timeout)
+    return read_zenoh(LinkConfig(connect=list(args.connect), mode=args.zenoh_mode, tls=secure_tls(args)),
+                      args.robot_id, args.samples, args.timeout)
 
 
 def calibrate(args: argparse.Namespace) -> dict:

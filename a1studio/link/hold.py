@@ -21,6 +21,7 @@ import sys
 
 import numpy as np
 
+from a1studio.link.certs_cli import add_secure_flags, secure_tls
 from a1studio.link.client import LinkError, open_zenoh_robot
 from a1studio.robot import JOINT_NAMES, STAND_Q_RAD, JointCommand
 
@@ -79,6 +80,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     h.add_argument("--offset", action="append", default=[], metavar="JOINT=RAD",
                    help="move one joint from the pose, e.g. FR_calf=0.2 (repeatable)")
     h.add_argument("--json", action="store_true", help="print one JSON object")
+    add_secure_flags(h)
     h.set_defaults(func=run)
 
 
@@ -90,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
             if not 0.0 <= value <= hi or (flag == "--seconds" and value < 0.1):
                 raise ValueError(f"{flag}: expected 0 to {hi:g} (--seconds at least 0.1), got {value:g}")
         with open_zenoh_robot(args.connect, [], args.robot_id, reset_sim=False, auto_arm=True,
-                              mode=args.zenoh_mode) as robot:
+                              mode=args.zenoh_mode, tls=secure_tls(args)) as robot:
             report = hold(robot, args.pose, args.kp, args.kd, args.seconds, offsets)
     except LinkError as err:
         sys.stderr.write(f"a1studio hold: {err}\n")
