@@ -183,6 +183,7 @@ def test_a_viewer_cannot_arm_command_or_reset_and_its_estop_latches(certs):
             client(endpoint, rid, tls_config(certs, "viewer")) as viewer:
         before = obs.wait_status(lambda s: True)
         assert viewer.link_status()["link_security"] == "mtls" and viewer.kind == "sim"  # it may read
+        assert viewer.sim_extras is None and not viewer.may_drive  # a studio as viewer offers no sim controls
         with pytest.raises(LinkError, match="refused by the link's access control"):
             viewer.arm()
         with pytest.raises(LinkError, match="refused"):

@@ -276,20 +276,25 @@ class ZenohRobot:
             return
         if self._state is None or self._state_rx_s < t0:
             raise LinkError(f"no state from the bridge within {self.config.state_timeout_s:g} s")
-        tls = self.config.link.tls
-        if tls is not None and tls.role not in FULL_ROLES:
+        if not self.may_drive:
             self._refused["cmd"] = self._refused.get("cmd", 0) + 1
-            raise LinkError(f"cmd: refused by the link's access control (this certificate's role {tls.role!r} "
-                            f"may not command)")
+            raise LinkError("cmd: refused by the link's access control (this certificate's role may not command)")
         st = self._status.as_dict() if self._status else {}
         raise LinkError(f"the bridge is not accepting commands (mode {st.get('mode')}, armed {st.get('armed')}, "
                         f"e-stopped {st.get('estopped')})")
 
     # -- sim-only extras ------------------------------------------------------------------
     @property
+    def may_drive(self) -> bool:
+        """Whether this client's certificate role may arm, command and change a sim (always on a plain link)."""
+        tls = self.config.link.tls
+        return tls is None or tls.role in FULL_ROLES
+
+    @property
     def sim_extras(self) -> ZenohRobot | None:
-        """This robot's `SimExtras` when the bridge serves a simulation, None for a real robot."""
-        return self if self.kind == "sim" else None
+        """This robot's `SimExtras` when the bridge serves a simulation (and this client may change it, not a
+        viewer), None for a real robot."""
+        return self if self.kind == "sim" and self.may_drive else None
 
     def _sim(self, name: str, request: dict) -> dict:
         if self.kind != "sim":
@@ -385,17 +390,16 @@ def open_zenoh_robot(connect: list[str], listen: list[str], robot_id: str, *, re
     if not connect and not listen:
         raise ValueError("--robot zenoh: give the bridge's endpoint with --connect (e.g. tcp/127.0.0.1:7447)")
     link = LinkConfig(connect=list(connect), listen=list(listen), mode=mode, tls=tls)
-    drives = tls is None or tls.role in FULL_ROLES
     robot = ZenohRobot(ClientConfig(robot_id=robot_id, link=link, auto_arm=auto_arm))
     try:
-        if reset_sim and drives and robot.kind == "sim":
+        if reset_sim and robot.may_drive and robot.kind == "sim":
             robot.reset()
         else:
             robot.read_state()
         yield robot
     finally:
         try:
-            if drives:
+            if robot.may_drive:
                 robot.disarm()
         except LinkError:
             pass  # the bridge is gone: its watchdog has already stopped the robot
