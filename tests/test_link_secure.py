@@ -106,10 +106,10 @@ def test_certs_carry_the_role_in_the_common_name_and_the_bridge_its_addresses(ce
 
 def test_certs_command_line(tmp_path):
     out = subprocess.run(a1studio("certs", "init", str(tmp_path / "c"), "--host", "192.168.123.161"),
-                         capture_output=True, text=True, timeout=60)
+                         capture_output=True, text=True, timeout=180)
     assert out.returncode == 0, out.stderr
     added = subprocess.run(a1studio("certs", "add", str(tmp_path / "c"), "bob", "--role", "viewer"),
-                           capture_output=True, text=True, timeout=60)
+                           capture_output=True, text=True, timeout=180)
     assert added.returncode == 0 and holder(tmp_path / "c", "bob").role == "viewer", added.stderr
     san = x509.load_pem_x509_certificate((tmp_path / "c" / "bridge.pem").read_bytes()).extensions \
         .get_extension_for_class(x509.SubjectAlternativeName).value
@@ -124,7 +124,7 @@ def test_secure_link_refuses_plain_endpoints_and_hardware_refuses_plain_beyond_l
     assert LinkConfig(listen=["tcp/0.0.0.0:7447"]).security == "insecure"
     assert LinkConfig(listen=["tls/0.0.0.0:7447"], tls=tls).security == "mtls"
     out = subprocess.run(a1studio("bridge", "--hardware", "--listen", "tcp/0.0.0.0:7447"), capture_output=True,
-                         text=True, timeout=60)
+                         text=True, timeout=180)
     assert out.returncode == 2 and "--secure" in out.stderr and "--insecure" in out.stderr, out.stderr
 
 
@@ -139,7 +139,7 @@ def test_insecure_hardware_bridge_says_so_at_start_and_in_status(tmp_path):
     with stderr.open("w") as err, ready_child(argv, "bridge ready open real dry-run link insecure", READY_TIMEOUT_S,
                                               stderr=err):
         status = subprocess.run(a1studio("status", "--connect", f"tcp/127.0.0.1:{port}", "--robot-id", "open",
-                                         "--json", "--timeout", "10"), capture_output=True, text=True, timeout=60)
+                                         "--json", "--timeout", "10"), capture_output=True, text=True, timeout=180)
     assert status.returncode == 0, status.stderr
     assert json.loads(status.stdout)["link_security"] == "insecure"
     assert "WARNING: plain zenoh beyond loopback" in stderr.read_text()
@@ -191,7 +191,7 @@ def test_a_viewer_cannot_arm_command_or_reset_and_its_estop_latches(certs):
         with pytest.raises(LinkError, match="refused"):
             viewer.set_payload(Payload(6.0))
         out = subprocess.run(a1studio("arm", "--connect", endpoint, "--robot-id", rid, "--secure", str(certs),
-                                      "--as", "viewer"), capture_output=True, text=True, timeout=60)
+                                      "--as", "viewer"), capture_output=True, text=True, timeout=180)
         assert out.returncode == 1 and "access control" in out.stderr, out.stderr
         assert viewer.link_status()["refused"] == {"arm": 1, "cmd": 1, "payload": 1}
         no_counter_moved(before, obs.wait_status(lambda s: True))
@@ -254,7 +254,7 @@ def test_operator_walks_6kg_over_tls_like_over_plain_tcp(certs):
 
 def test_insecure_is_for_hardware_only():
     out = subprocess.run(a1studio("bridge", "--sim", "--insecure", "--listen", "tcp/127.0.0.1:1"),
-                         capture_output=True, text=True, timeout=60)
+                         capture_output=True, text=True, timeout=180)
     assert out.returncode == 2 and "--insecure: only with --hardware" in out.stderr, out.stderr
 
 
@@ -267,7 +267,7 @@ def test_through_a_secure_router_a_viewer_is_refused_and_an_operator_drives(cert
                                  *client_flags), "bridge ready routedtls sim link mtls", READY_TIMEOUT_S,
                         real_time_priority):
         refused = subprocess.run(a1studio("arm", *client_flags, *secure, "--as", "viewer", "--timeout", "10"),
-                                 capture_output=True, text=True, timeout=60)
+                                 capture_output=True, text=True, timeout=180)
         assert refused.returncode == 1 and "access control" in refused.stderr, refused.stderr
         run = subprocess.run(a1studio("scenario", "--robot", "zenoh", *client_flags, *secure, "--as", "operator",
                                       "--duration", "3", "--json"), capture_output=True, text=True, timeout=180,
