@@ -44,6 +44,9 @@ def link_markdown(session: Session) -> str:
         f"robot **{status.get('kind')}** · bridge mode **{status.get('mode')}** · armed {status.get('armed')} · "
         f"e-stopped {status.get('estopped')}{'' if state == 'connected' else ' (last known)'}",
     ]
+    refused = ", ".join(f"{cause} {n}" for cause, n in (status.get("refused") or {}).items())
+    lines.append(f"link security **{status.get('link_security')}**"
+                 + (f" · refused by the access control: {refused}" if refused else ""))
     if status.get("robot_lost") or status.get("last_trip") not in (None, "none"):
         lines.append(f"robot lost {status.get('robot_lost')} · last trip **{status.get('last_trip')}**")
     if session.link_error:
