@@ -100,6 +100,8 @@ class ClosedLoop:
         self.controller_s = TimingRing(timing_ticks)
         self.exchange_s = TimingRing(timing_ticks)
         self.tick_s = TimingRing(timing_ticks)
+        self.last_controller_s = 0.0  # the latest tick's controller step [s] (0 while holding), for the recorder
+        self.last_exchange_s = 0.0  # the latest tick's exchange [s]
 
     def step(self, command: Command) -> RobotState:
         """One controller tick: step the controller on the latest state, exchange, return the new state."""
@@ -109,8 +111,9 @@ class ClosedLoop:
         t1 = time.perf_counter()
         self.state = self.robot.exchange(self.joint_command)
         t2 = time.perf_counter()
-        self.controller_s.add(t1 - t0)
-        self.exchange_s.add(t2 - t1)
+        self.last_controller_s, self.last_exchange_s = t1 - t0, t2 - t1
+        self.controller_s.add(self.last_controller_s)
+        self.exchange_s.add(self.last_exchange_s)
         out = self.controller.output
         c = self.counters
         c.ticks += 1
@@ -130,7 +133,8 @@ class ClosedLoop:
         self.joint_command = (JointCommand.damping(q_rad) if kd_nms_per_rad is None
                               else JointCommand.damping(q_rad, kd_nms_per_rad))
         self.state = self.robot.exchange(self.joint_command)
-        self.exchange_s.add(time.perf_counter() - t0)
+        self.last_controller_s, self.last_exchange_s = 0.0, time.perf_counter() - t0
+        self.exchange_s.add(self.last_exchange_s)
         self.counters.ticks += 1
         if self.recorder is not None:
             self.recorder.tick(self, False)

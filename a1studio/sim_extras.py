@@ -125,6 +125,13 @@ class SimExtras(Protocol):
         """The trunk's true pose and velocity now."""
         ...
 
+    def true_pose_views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The same truth for a reader every tick (the recorder), without copies: the pose (7: position [m],
+        quaternion wxyz), the velocity (6: linear [m/s], world; angular [rad/s]) and the rotation (3x3) that
+        takes that angular velocity to the world frame. They may be views of the simulation's state: read them
+        before the next tick and never write them."""
+        ...
+
     def ground_height_m(self, point_m: np.ndarray) -> float:
         """Height of the terrain [m] below a world point."""
         ...

@@ -37,6 +37,8 @@ from a1studio.sim_extras import Payload, Push, TruePose
 if TYPE_CHECKING:
     from a1studio.sim.world import WorldConfig
 
+_IDENTITY_3 = np.eye(3)  # the truth's angular velocity is already in the world frame
+
 STALE_AFTER_S = 0.1
 LOST_AFTER_S = 1.0
 
@@ -308,6 +310,13 @@ class ZenohRobot:
                 raise LinkError("true_pose: no ground truth (only a sim bridge publishes it)")
             t = self._truth
             return TruePose(t.pos_m.copy(), t.quat_wxyz.copy(), t.linvel_mps.copy(), t.angvel_radps.copy())
+
+    def true_pose_views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The latest ground truth as the recorder reads it (see `SimExtras.true_pose_views`): the angular
+        velocity is already in the world frame."""
+        t = self.true_pose()
+        return (np.concatenate((t.pos_m, t.quat_wxyz)), np.concatenate((t.linvel_mps, t.angvel_radps)),
+                _IDENTITY_3)
 
     def ground_height_m(self, point_m: np.ndarray) -> float:
         """Terrain height [m] below a world point: the bridge's own ray cast under the trunk, or a query."""

@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from a1studio.record import sink
-from a1studio.record.capture import StringTable, fill_row, tick_parts
+from a1studio.record.capture import StringTable, fill_row
 from a1studio.record.channels import ROW_WIDTH
 from a1studio.record.ring import TickRing
 
@@ -93,6 +93,8 @@ class Recorder:
         self._outbox: queue.SimpleQueue = queue.SimpleQueue()  # to the writer, sent by `_send_thread`
         self._replies: queue.SimpleQueue = queue.SimpleQueue()
         self.strings = StringTable(lambda code, text: self._outbox.put(("string", code, text)))
+        self._capture: Any = None  # `loop_capture.capture_tick`, imported by the first `tick` (a bridge never
+        # ticks: it records without numba)
         sink_config = sink.SinkConfig(
             path=str(config.path) if config.path is not None else None, dt_ns=self.dt_ns, header=header,
             ring_name=self.ring.name, ring_capacity=self.ring.capacity, ring_width=ROW_WIDTH,
@@ -125,11 +127,18 @@ class Recorder:
     # -- the loop thread -------------------------------------------------------------------
     def tick(self, loop: ClosedLoop, armed: bool) -> None:
         """Capture the tick `loop` just advanced (every `every_ticks`-th)."""
-        if loop.counters.ticks % self.every:
+        tick = loop.counters.ticks
+        if tick % self.every:
             return
-        row = self._slot(loop.counters.ticks)
+        row = self.ring.slot()
+        if row is None or self._dropping:
+            row = self._slot(tick)
         if row is not None:
-            fill_row(row, tick_parts(loop, armed, self.command_source, self.strings))
+            if self._capture is None:
+                from a1studio.record.loop_capture import capture_tick
+
+                self._capture = capture_tick
+            self._capture(row, loop, armed, self.command_source, self.strings)
             self.ring.publish()
 
     def write_parts(self, tick: int, parts: list) -> None:

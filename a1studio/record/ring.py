@@ -30,6 +30,11 @@ class TickRing:
         self.shm = shared_memory.SharedMemory(name=name, create=self.owner, size=size if self.owner else 0)
         self.header = np.ndarray((_HEADER,), np.int64, self.shm.buf, 0)
         self.rows = np.ndarray((self.capacity, self.width), np.float64, self.shm.buf, 8 * _HEADER)
+        # the producer's side, touched every tick: the header as a plain int64 memoryview (an item costs a tenth
+        # of a numpy scalar) and the rows' views made once
+        self._counts = self.shm.buf[: 8 * _HEADER].cast("q")
+        self._slots = list(self.rows) if self.owner else []
+        self._written = 0
         if self.owner:
             self.header[:] = 0
 
@@ -41,18 +46,19 @@ class TickRing:
     # -- producer ---------------------------------------------------------------------
     def slot(self) -> np.ndarray | None:
         """The next row to fill, or None when the ring is full."""
-        written = int(self.header[WRITTEN])
-        if written - int(self.header[READ]) >= self.capacity:
+        written = self._written
+        if written - self._counts[READ] >= self.capacity:
             return None
-        return self.rows[written % self.capacity]
+        return self._slots[written % self.capacity]
 
     def drop(self) -> None:
         """Count a row the producer could not hand over (the ring was full)."""
-        self.header[DROPPED] += 1
+        self._counts[DROPPED] += 1
 
     def publish(self) -> None:
         """The row from `slot` is filled: hand it to the consumer."""
-        self.header[WRITTEN] += 1
+        self._written += 1
+        self._counts[WRITTEN] = self._written
 
     def close_for_writing(self) -> None:
         """No more rows will come."""
@@ -83,7 +89,8 @@ class TickRing:
 
     def release(self) -> None:
         """Detach (and, for the owner, free the block)."""
-        del self.header, self.rows
+        self._counts.release()
+        del self.header, self.rows, self._slots
         self.shm.close()
         if self.owner:
             self.shm.unlink()

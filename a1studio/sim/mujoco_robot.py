@@ -54,6 +54,9 @@ class MujocoRobot:
         self.dt_s = float(self.model.opt.timestep)
         self.payload = PayloadSlot(self.model)
         self.trunk_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
+        # views into `data` (made once: each attribute access of MjData builds a new array), for the truth
+        self._trunk_qpos, self._trunk_qvel = self.data.qpos[0:7], self.data.qvel[0:6]
+        self._trunk_xmat = self.data.xmat[self.trunk_id].reshape(3, 3)
         self._push_sites = {
             point: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE,
                                      "imu" if point == "center" else f"push_{point}")
@@ -189,6 +192,10 @@ class MujocoRobot:
 
     def true_pose(self) -> TruePose:
         """The trunk's true pose and velocity now (angular velocity in the world frame)."""
-        d = self.data
-        return TruePose(d.qpos[0:3].copy(), d.qpos[3:7].copy(), d.qvel[0:3].copy(),
-                        d.xmat[self.trunk_id].reshape(3, 3) @ d.qvel[3:6])
+        qpos, qvel = self._trunk_qpos, self._trunk_qvel
+        return TruePose(qpos[0:3].copy(), qpos[3:7].copy(), qvel[0:3].copy(), self._trunk_xmat @ qvel[3:6])
+
+    def true_pose_views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The free joint's qpos (7) and qvel (6: angular in the trunk frame) and the trunk's rotation matrix, as
+        views of the simulation's state (see `SimExtras.true_pose_views`)."""
+        return self._trunk_qpos, self._trunk_qvel, self._trunk_xmat
