@@ -45,19 +45,26 @@ def _transform(stamp: dict, child: str, v: Sequence[float], at: int) -> dict:
 
 
 class TickEncoder:
-    """Encodes whole rows; `strings` is the recording's string table (code -> text), grown by the producer."""
+    """Encodes whole rows; `strings` is the recording's string table (code -> text), grown by the producer.
+
+    A flat channel's message is one `msgspec.Struct` made positionally from the row's values (a struct type per
+    channel, its fields the channel's columns): the same JSON object as {column: value}, without building a
+    dict per message. msgspec writes a number that is not finite as null."""
 
     def __init__(self, channels: tuple[TickChannel, ...] = TICK_CHANNELS):
         self.channels = channels
         self.strings: dict[int, str] = {}
         self._index = [[COLUMN_INDEX[c] for c in ch.columns] for ch in channels]
         self._strings_at = [[i for i, c in enumerate(ch.columns) if c in STRING_COLUMNS] for ch in channels]
+        self._structs = [msgspec.defstruct("a1studio" + ch.topic.replace("/", "_"), list(ch.columns))
+                         for ch in channels]
 
     def encode(self, row: Sequence[float], log_time_ns: int) -> list[bytes]:
         """One message per channel, in `channels` order."""
         out = []
         stamp = _stamp(log_time_ns)
-        for channel, index, strings_at in zip(self.channels, self._index, self._strings_at, strict=True):
+        for channel, index, strings_at, struct in zip(self.channels, self._index, self._strings_at, self._structs,
+                                                      strict=True):
             values: list = [row[i] for i in index]
             if channel.schema == POSE_IN_FRAME:
                 out.append(_ENCODER.encode({"timestamp": stamp, "frame_id": "world", "pose": _pose(values, 0)}))
@@ -71,9 +78,7 @@ class TickEncoder:
                 continue
             for i in strings_at:
                 values[i] = self.strings.get(int(values[i]), "")
-            if any(isinstance(v, float) and not math.isfinite(v) for v in values):
-                values = [_finite(v) if isinstance(v, float) else v for v in values]
-            out.append(_ENCODER.encode(dict(zip(channel.columns, values, strict=True))))
+            out.append(_ENCODER.encode(struct(*values)))
         return out
 
 
