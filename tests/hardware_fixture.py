@@ -106,5 +106,9 @@ class ChainRobot:
         t = self.control.query("truth")
         return TruePose(*(np.array(t[k]) for k in ("pos_m", "quat_wxyz", "linvel_mps", "angvel_radps")))
 
+    def true_pose_views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = self.true_pose()  # the angular velocity is already in the world frame
+        return np.concatenate((t.pos_m, t.quat_wxyz)), np.concatenate((t.linvel_mps, t.angvel_radps)), np.eye(3)
+
     def ground_height_m(self, point_m: np.ndarray) -> float:
         return 0.0  # fake-a1's default world is the flat scene

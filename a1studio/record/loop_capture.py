@@ -68,7 +68,7 @@ def capture_tick(row: np.ndarray, loop: ClosedLoop, armed: bool, source: str, st
         rotation = quat_to_rot(state.quat_wxyz)
     _SCALARS.pack_into(
         row.data, 0, loop.counters.ticks, state.time_s, float(armed),
-        loop.last_controller_s * 1e6 if armed else 0.0, loop.last_exchange_s * 1e6,
+        loop.last_controller_s * 1e6, loop.last_exchange_s * 1e6,
         command.vx_mps, command.vy_mps, command.wz_radps, command.height_m, code(command.gait), code(source),
         float(controller.adaptive), code(out.qp_status), float(out.qp_solved), code(l1.qp_status),
         out.saturated_joints, out.desired_yaw_rad, out.desired_height_m, est.pos_m[2] - est.ground_height_m())

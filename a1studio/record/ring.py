@@ -32,6 +32,7 @@ class TickRing:
         self.rows = np.ndarray((self.capacity, self.width), np.float64, self.shm.buf, 8 * _HEADER)
         # the producer's side, touched every tick: the header as a plain int64 memoryview (an item costs a tenth
         # of a numpy scalar) and the rows' views made once
+        assert self.shm.buf is not None
         self._counts = self.shm.buf[: 8 * _HEADER].cast("q")
         self._slots = list(self.rows) if self.owner else []
         self._written = 0
