@@ -20,8 +20,8 @@ def test_a_study_from_the_page_and_its_best_trial_loaded_live(tmp_path):
         block.battery_choice.options = (*block.battery_choice.options, battery)
         block.battery_choice.value = battery  # type: ignore[misc]  # viser's value setter
         block.params.value = "kp_z"  # type: ignore[misc]
-        block.trials.value = 3  # type: ignore[misc]
-        block.workers.value = 1  # type: ignore[misc]
+        block.trials.show(3)
+        block.workers.show(1)
         tick_before = studio.session.tick
         block.start()
         assert block.running and studio.session.tick >= tick_before  # the page returned at once

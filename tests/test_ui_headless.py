@@ -165,3 +165,42 @@ def test_values_typed_in_the_page_are_never_lost_to_the_page_sync():
             client.close()
         studio.close()
     assert lost == []
+
+
+UNREADABLE = {"5,5": "cannot read", "1e9": "outside", "12.5.3": "cannot read", "abc": "cannot read",
+              "2.5": "not a whole number", "": "cannot read"}
+
+
+def test_typed_numbers_that_cannot_be_read_are_refused_with_a_message(studio, client):
+    """The Tune panel's Trials box (a whole number, 1 to 1000): every text viser's number box would misread is
+    refused with a message naming it, and the value is kept; a readable one is taken."""
+    from a1studio.ui.tune import TuneBlock
+
+    tune = next(b for b in studio._status if isinstance(b, TuneBlock))
+    messages = studio.session.messages
+    for text, why in UNREADABLE.items():
+        count = messages.count
+        client.send_gui_value("Trials", text)
+        wait_until(lambda c=count: messages.count > c, timeout_s=30.0, what=f"the message for {text!r}")
+        said = messages.latest(1)[0]
+        assert said.level == "error" and repr(text) in said.text and why in said.text and "kept 20" in said.text
+        assert tune.trials.value == 20
+        wait_until(lambda: tune.trials.box.value == "20", what="the box showing the kept value")
+    client.send_gui_value("Trials", " 1e2 ")
+    wait_until(lambda: tune.trials.value == 100, timeout_s=30.0, what="a readable number taken")
+
+
+def test_a_parameter_number_box_refuses_what_it_cannot_read_and_sets_what_it_can(studio, client):
+    field = studio.guard.on_page(lambda: studio.binder.add(studio.server.gui, "pd.kp_z", "number"))
+    uuid = field.box._impl.uuid
+    session = studio.session
+    for text in ("5,5", "1e9", "12.5.3", "abc"):
+        count = session.messages.count
+        client.send_gui_value_to(uuid, text)
+        wait_until(lambda c=count: session.messages.count > c, timeout_s=30.0, what=f"the message for {text!r}")
+        assert repr(text) in session.messages.latest(1)[0].text
+        assert session.params["pd.kp_z"] == 50.0
+    client.send_gui_value_to(uuid, "62.5")
+    wait_until(lambda: session.params["pd.kp_z"] == 62.5, timeout_s=30.0, what="the typed gain")
+    session.set_param("pd.kp_z", 70.0, "test")
+    wait_until(lambda: field.box.value == "70", timeout_s=30.0, what="the box showing a value set elsewhere")

@@ -33,6 +33,7 @@ from a1studio.tune.study import (
     prepare_study,
     run_workers,
 )
+from a1studio.ui.number_field import NumberField, NumberRange
 from a1studio.ui.widgets import Guard
 
 DEFAULT_PARAMS = "trot.kp_roll,trot.kp_pitch,trot.kd_roll,trot.kd_pitch,kp_z,kd_z,gamma_z"
@@ -49,9 +50,10 @@ class TuneBlock:
                                                names else names[0], hint="presets/batteries/")
         self.params = gui.add_text("Parameters", initial_value=DEFAULT_PARAMS,
                                    hint="comma-separated registry names or keys; NAME=LO:HI for a range")
-        self.trials = gui.add_number("Trials", initial_value=20, min=1, max=1000, step=1)
-        self.workers = gui.add_number("Workers", initial_value=2, min=1, max=64, step=1,
-                                      hint="worker processes on this machine")
+        refuse = lambda text: session.messages.add("error", text)  # noqa: E731
+        self.trials = NumberField(gui, "Trials", 20, NumberRange(1, 1000, integer=True), refuse)
+        self.workers = NumberField(gui, "Workers", 2, NumberRange(1, 64, integer=True), refuse,
+                                   hint="worker processes on this machine.")
         self.start_button = gui.add_button("Start study", icon=viser.Icon.PLAYER_PLAY)
         self.start_button.on_click(guard("start study", lambda _e: self.start()))
         self.stop_button = gui.add_button("Stop study", icon=viser.Icon.PLAYER_STOP, disabled=True)
@@ -133,7 +135,9 @@ class TuneBlock:
                                           f"(cost {best.value:.4g})")
 
     def update(self) -> None:
-        """Refresh the buttons, the status line and the history plot."""
+        """Read typed numbers; refresh the buttons, the status line and the history plot."""
+        self.trials.settle()
+        self.workers.settle()
         running = self.running
         self.start_button.disabled = running
         self.stop_button.disabled = not running

@@ -17,6 +17,7 @@ import viser
 
 from a1studio.params import ParamSpec, spec
 from a1studio.session import Session
+from a1studio.ui.number_field import NumberField, NumberRange
 from a1studio.ui.page_loop import PageLoop
 
 log = logging.getLogger(__name__)
@@ -64,6 +65,7 @@ class ParamBinder:
         self.guard = guard
         self.handles: dict[str, list[Any]] = {}
         self._shown: dict[int, object] = {}  # id(handle) -> the value the session knows the widget to show
+        self.fields: dict[str, list[NumberField]] = {}  # parameter name -> its number boxes
 
     def add(self, gui: viser.GuiApi, name: str, widget: str) -> Any:
         """Add the widget for parameter `name` under `gui` and keep it in step with the store."""
@@ -76,8 +78,10 @@ class ParamBinder:
             handle = gui.add_slider(label, min=s.lo, max=s.hi, step=slider_step(s), initial_value=float(value),
                                     hint=hint)
         elif widget == "number":
-            handle = gui.add_number(label, initial_value=float(value), min=s.lo, max=s.hi, step=slider_step(s),
-                                    hint=hint)
+            field = NumberField(gui, label, float(value), NumberRange(s.lo, s.hi), self._refuse,
+                                lambda v: self.session.set_param(name, v, "page"), hint=hint)
+            self.fields.setdefault(name, []).append(field)
+            return field
         elif widget == "checkbox":
             handle = gui.add_checkbox(label, initial_value=bool(value), hint=hint or None)
         elif widget == "dropdown":
@@ -104,11 +108,19 @@ class ParamBinder:
                 self.guard.on_page(lambda: setattr(event.target, "value", accepted))
         self._shown[id(event.target)] = value
 
+    def _refuse(self, text: str) -> None:
+        self.session.messages.add("error", text)
+
     def sync(self) -> None:
         """Show the store's current values in every widget that differs. A widget a browser changed whose callback
         has not yet handed the value to the session (it differs from what the session knows it shows) is left
         alone: the browser's input wins over the older value in the store."""
         values = self.session.params.snapshot()
+        for name, fields in self.fields.items():
+            for field in fields:
+                field.settle()
+                if not field.pending and field.value != values[name]:
+                    field.show(float(values[name]))  # type: ignore[arg-type]  # a float parameter's value
         for name, handles in self.handles.items():
             for handle in handles:
                 if handle.value != values[name] and handle.value == self._shown[id(handle)]:
