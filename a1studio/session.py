@@ -270,7 +270,8 @@ class Session:
         self.post("step", lambda: self._request_steps(ticks))
 
     def reset(self) -> None:
-        """Put a simulated robot back to its start (refused, with a message, on a real robot)."""
+        """Put a simulated robot back to its start and zero the QP, saturation and overrun counters (refused, with
+        a message, on a real robot)."""
         self.post("reset", self._reset)
 
     def recover(self) -> None:
@@ -601,8 +602,14 @@ class Session:
         self._note_changes(self.controller.adaptive, payload)
         self.telemetry.clear()
         self._rtf_samples.clear()
+        self._clear_counters()
         self._pacer.rebase(self.loop.state.time_s)
         self.frame = self._make_frame()
+
+    def _clear_counters(self) -> None:
+        """Zero the QP failure, torque saturation and overrun counters (a reset or a recovery starts them over)."""
+        self.loop.counters.qp_failures = self.loop.counters.saturation_ticks = 0
+        self.overruns = 0
 
     def _recover(self, at: tuple[float, float, float] | None = None) -> None:
         """See `recover`; `at`: where to stand (default: where the simulated trunk is now)."""
@@ -617,8 +624,7 @@ class Session:
             self.log.input(self.tick, "recover", {"at": None})
             self.log.event("/events/reset", self.tick, {"what": "recover"})
             text = "fall cleared: the robot stays disarmed until you arm it"
-        self.loop.counters.qp_failures = self.loop.counters.saturation_ticks = 0
-        self.overruns = 0
+            self._clear_counters()
         if self._link is not None and self.sim is not None:
             text += " (it stays disarmed until you arm it)"
         self.messages.add("info", text)

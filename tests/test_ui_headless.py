@@ -204,3 +204,62 @@ def test_a_parameter_number_box_refuses_what_it_cannot_read_and_sets_what_it_can
     wait_until(lambda: session.params["pd.kp_z"] == 62.5, timeout_s=30.0, what="the typed gain")
     session.set_param("pd.kp_z", 70.0, "test")
     wait_until(lambda: field.box.value == "70", timeout_s=30.0, what="the box showing a value set elsewhere")
+
+
+def test_the_page_shows_the_active_gait_the_armed_state_and_a_pause_as_states(studio, client):
+    from a1studio.ui.robot_link import RobotLinkBlock
+    from a1studio.ui.status import status_markdown
+
+    session = studio.session
+    gait = studio.binder.groups["command.gait"][0]
+    assert tuple(gait.options) == ("● stand", "walk", "trot")
+    client.send_gui_value("Gait", "trot")  # a click on a button of the group
+    wait_until(lambda: session.params["command.gait"] == "trot", what="the gait chosen in the page")
+    wait_until(lambda: tuple(gait.options) == ("stand", "walk", "● trot"), what="the active gait marked")
+    session.set_param("command.gait", "stand", "test")
+    wait_until(lambda: tuple(gait.options) == ("● stand", "walk", "trot"), what="a gait set elsewhere marked")
+    client.send_gui_value("Gait", "● stand")  # a marked button still means its gait
+    client.send_gui_value("Gait", "● walk")
+    wait_until(lambda: session.params["command.gait"] == "walk", what="a marked label read as its gait")
+
+    link = next(b for b in studio._status if isinstance(b, RobotLinkBlock))
+    session.disarm("test")
+    wait_until(lambda: not session.arming.armed, what="disarmed")
+    wait_until(lambda: (link.arm_button.color, link.disarm_button.color) == ("green", None), what="Arm coloured")
+    session.arm()
+    wait_until(lambda: session.arming.armed, what="armed")
+    wait_until(lambda: (link.arm_button.color, link.disarm_button.color) == (None, "yellow"),
+               what="Disarm coloured while armed")
+
+    assert "RTF" in status_markdown(session)
+    session.pause(True)
+    wait_until(lambda: session.paused, what="the pause")
+    text = status_markdown(session)
+    assert "paused" in text and "RTF" not in text
+    stats = session.stats()
+    assert f"sim time **{stats.sim_time_s * 1000:.0f} ms** · tick {stats.tick}" in text
+    session.step(1)
+    wait_until(lambda: session.stats().tick > stats.tick, what="one tick")
+    after = session.stats()
+    assert after.sim_time_s - stats.sim_time_s == pytest.approx(0.001 * (after.tick - stats.tick))
+    assert f"sim time **{after.sim_time_s * 1000:.0f} ms** · tick {after.tick}" in status_markdown(session)
+    session.pause(False)
+
+
+def test_reset_robot_zeroes_the_saturation_qp_and_overrun_counters(studio):
+    session = studio.session
+    session.loop.counters.saturation_ticks, session.loop.counters.qp_failures, session.overruns = 70, 3, 5
+    session.reset()
+    wait_until(lambda: session.stats().saturation_ticks == 0 and session.stats().overruns == 0
+               and session.stats().qp_failures == 0, what="the counters zeroed by the reset")
+
+
+def test_messages_show_their_text_as_it_is_and_their_time(studio):
+    import re
+
+    from a1studio.ui.status import messages_markdown
+
+    studio.session.messages.add("warning", "pd.kp_z *stays* [see](x) __init__ # 1.5")
+    line = messages_markdown(studio.session).split("  \n")[0]
+    assert re.search(r"`\d\d:\d\d:\d\d`", line)
+    assert r"pd\.kp\_z \*stays\* \[see\]\(x\) \_\_init\_\_ \# 1\.5" in line

@@ -64,7 +64,7 @@ class NumberField:
     Call `settle` a few times a second (the page's status loop); it reads a text that has stood still."""
 
     def __init__(self, gui: viser.GuiApi, label: str, initial: float, accepts: NumberRange,
-                 refuse: Callable[[str], None], apply: Callable[[float], None] | None = None,
+                 refuse: Callable[[str], None], apply: Callable[[float], object] | None = None,
                  hint: str | None = None):
         self.label = label
         self.accepts = accepts
@@ -121,4 +121,4 @@ class NumberField:
         self.value = float(value)
         text = format_number(value, self.accepts.integer)
         if self.box.value != text:
-            self.box.value = text
+            self.box.value = text  # type: ignore[misc]  # viser's value setter is not next to its getter

@@ -11,6 +11,8 @@ immediately. Over a link the readout shows its state
 
 from __future__ import annotations
 
+from typing import Literal
+
 import viser
 
 from a1studio.session import Session
@@ -54,6 +56,11 @@ def link_markdown(session: Session) -> str:
     return "  \n".join(lines)
 
 
+def arm_colors(armed: bool) -> tuple[Literal["green"] | None, Literal["yellow"] | None]:
+    """The colours of Arm and Disarm: only the button that changes the state is coloured."""
+    return (None, "yellow") if armed else ("green", None)
+
+
 class RobotLinkBlock:
     """The buttons and readout of the Robot panel (the deadman itself is the session's `ArmingControl`)."""
 
@@ -62,13 +69,13 @@ class RobotLinkBlock:
         gui.add_button("E-STOP", color="red", icon=viser.Icon.ALERT_OCTAGON,
                        hint="Emergency stop: damping at once, latched until Arm").on_click(
             guard("E-STOP", lambda _e: session.estop("E-STOP pressed in the page")))
-        gui.add_button("Arm", color="green", icon=viser.Icon.PLAYER_PLAY,
-                       hint="Let the controller drive the robot (clears an E-STOP). "
-                            "This browser then holds the deadman: closing it disarms the robot.").on_click(
-            guard("Arm", self._arm))
-        gui.add_button("Disarm", icon=viser.Icon.PLAYER_PAUSE,
-                       hint="Stop driving the robot: it holds damping").on_click(
-            guard("Disarm", lambda _e: session.disarm("Disarm pressed in the page")))
+        self.arm_button = gui.add_button("Arm", color="green", icon=viser.Icon.PLAYER_PLAY,
+                                         hint="Let the controller drive the robot (clears an E-STOP). "
+                                              "This browser then holds the deadman: closing it disarms the robot.")
+        self.arm_button.on_click(guard("Arm", self._arm))
+        self.disarm_button = gui.add_button("Disarm", icon=viser.Icon.PLAYER_PAUSE,
+                                            hint="Stop driving the robot: it holds damping")
+        self.disarm_button.on_click(guard("Disarm", lambda _e: session.disarm("Disarm pressed in the page")))
         self.arming = gui.add_markdown(arming_markdown(session))
         self.link = gui.add_markdown(link_markdown(session))
 
@@ -77,6 +84,13 @@ class RobotLinkBlock:
         self.session.arm(holder=event.client.client_id if event.client is not None else None)
 
     def update(self) -> None:
-        """Refresh the arming and link readouts."""
+        """Refresh the arming and link readouts; the button that would change the state is the coloured one
+        (Arm green while disarmed, Disarm yellow while armed)."""
+        armed = self.session.arming.armed
+        arm_color, disarm_color = arm_colors(armed)
+        if self.arm_button.color != arm_color:
+            self.arm_button.color = arm_color
+        if self.disarm_button.color != disarm_color:
+            self.disarm_button.color = disarm_color
         self.arming.content = arming_markdown(self.session)
         self.link.content = link_markdown(self.session)

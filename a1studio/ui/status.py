@@ -3,12 +3,28 @@ readout is in the Robot panel, `ui/robot_link.py`)."""
 
 from __future__ import annotations
 
+import re
+import time
+
 import viser
 
 from a1studio.session import SPEEDS, Session
 from a1studio.ui.widgets import Guard
 
 SPEED_LABELS = {f"{s:g}x": s for s in SPEEDS}
+MARKDOWN_SPECIAL = re.compile(r"([\\`*_{}\[\]()<>#+\-.!|~])")
+
+
+def escape_markdown(text: str) -> str:
+    """`text` shown as it is in a markdown element (every markdown character backslash-escaped)."""
+    return MARKDOWN_SPECIAL.sub(r"\\\1", text)
+
+
+def rate_text(real_time_factor: float, speed: float, paused: bool) -> str:
+    """The loop's rate for the status line: `paused` while paused (no real-time factor then)."""
+    if paused:
+        return f"**paused** (speed {speed:g}x)"
+    return f"RTF **{real_time_factor:4.2f}** (speed {speed:g}x)"
 
 
 def status_markdown(session: Session) -> str:
@@ -19,8 +35,8 @@ def status_markdown(session: Session) -> str:
     lines = ["⛔ **robot fell** · holding damping · click **Recover**"] if s.fallen else []
     lines += [
         f"**{s.controller}** · {s.robot_kind} · gait **{gait}** · {s.clients} client(s)",
-        f"sim time **{s.sim_time_s:.2f} s** · RTF **{s.real_time_factor:4.2f}** (speed {s.speed:g}x"
-        f"{', paused' if s.paused else ''})",
+        f"sim time **{s.sim_time_s * 1000.0:.0f} ms** · tick {s.tick} · "
+        f"{rate_text(s.real_time_factor, s.speed, s.paused)}",
         f"tick p50 {s.tick_ms_p50:.3f} ms · p99 {s.tick_ms_p99:.3f} ms · overruns {s.overruns} · "
         f"last change applied after {s.param_apply_ticks} tick(s)",
         f"QP **{s.qp_status or '-'}** (failures {s.qp_failures}) · torque saturation ticks {s.saturation_ticks}",
@@ -32,12 +48,14 @@ def status_markdown(session: Session) -> str:
 
 
 def messages_markdown(session: Session) -> str:
-    """The latest messages, newest first."""
+    """The latest messages, newest first, each with its wall-clock time (local, HH:MM:SS) and its text shown as
+    it is (markdown escaped)."""
     latest = session.messages.latest(4)
     if not latest:
         return "_No messages._"
     marks = {"error": "⛔", "warning": "⚠️", "info": "ℹ️"}
-    return "  \n".join(f"{marks.get(m.level, '')} {m.text}" for m in reversed(latest))
+    return "  \n".join(f"{marks.get(m.level, '')} `{time.strftime('%H:%M:%S', time.localtime(m.wall_time_s))}` "
+                       f"{escape_markdown(m.text)}" for m in reversed(latest))
 
 
 class StatusBlock:

@@ -34,6 +34,19 @@ def slider_step(s: ParamSpec) -> float:
     return s.step if s.step > 0 else (s.hi - s.lo) / 100.0
 
 
+ACTIVE_MARK = "● "  # before the active choice of a button group
+
+
+def marked_choices(choices: tuple[str, ...], active: str) -> tuple[str, ...]:
+    """A button group's labels: the choices, the active one marked (`● walk`)."""
+    return tuple(f"{ACTIVE_MARK}{c}" if c == active else c for c in choices)
+
+
+def unmarked_choice(label: str) -> str:
+    """The choice a button group's label stands for."""
+    return label.removeprefix(ACTIVE_MARK)
+
+
 class Guard:
     """Wraps UI callbacks: an exception is logged and shown in the page, never raised. Callbacks run in viser's
     thread pool; what they change in the page goes through `on_page` (see ui/page_loop.py)."""
@@ -66,6 +79,7 @@ class ParamBinder:
         self.handles: dict[str, list[Any]] = {}
         self._shown: dict[int, object] = {}  # id(handle) -> the value the session knows the widget to show
         self.fields: dict[str, list[NumberField]] = {}  # parameter name -> its number boxes
+        self.groups: dict[str, list[Any]] = {}  # parameter name -> its button groups (the active choice marked)
 
     def add(self, gui: viser.GuiApi, name: str, widget: str) -> Any:
         """Add the widget for parameter `name` under `gui` and keep it in step with the store."""
@@ -87,8 +101,10 @@ class ParamBinder:
         elif widget == "dropdown":
             handle = gui.add_dropdown(label, s.choices, initial_value=str(value), hint=hint or None)
         elif widget == "buttons":
-            handle = gui.add_button_group(label, s.choices, hint=hint or None)
-            handle.on_click(self.guard(label, lambda event: self.session.set_param(name, event.target.value, "page")))
+            handle = gui.add_button_group(label, marked_choices(s.choices, str(value)), hint=hint or None)
+            handle.on_click(self.guard(label, lambda event: self.session.set_param(
+                name, unmarked_choice(event.target.value), "page")))
+            self.groups.setdefault(name, []).append(handle)
             return handle
         else:
             raise ValueError(f"unknown widget {widget!r}")
@@ -116,11 +132,16 @@ class ParamBinder:
         has not yet handed the value to the session (it differs from what the session knows it shows) is left
         alone: the browser's input wins over the older value in the store."""
         values = self.session.params.snapshot()
+        for name, groups in self.groups.items():
+            options = marked_choices(spec(name).choices, str(values[name]))
+            for group in groups:
+                if tuple(group.options) != options:
+                    group.options = options
         for name, fields in self.fields.items():
             for field in fields:
                 field.settle()
                 if not field.pending and field.value != values[name]:
-                    field.show(float(values[name]))  # type: ignore[arg-type]  # a float parameter's value
+                    field.show(float(values[name]))
         for name, handles in self.handles.items():
             for handle in handles:
                 if handle.value != values[name] and handle.value == self._shown[id(handle)]:
