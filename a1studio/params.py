@@ -23,11 +23,12 @@ from pathlib import Path
 
 import tomli_w
 
-from a1studio.resources import data_dir, named_toml, toml_names
+from a1studio.resources import data_dir, named_toml, toml_names, user_data_dir
 
 Value = float | bool | str
 
-PRESETS_DIR = data_dir("a1studio.presets")
+PRESETS_DIR = data_dir("a1studio.presets")  # the package's presets: read only
+USER_PRESETS_ENV = "A1STUDIO_PRESETS_DIR"  # overrides where the user's saved presets go
 WORLDS_DIR = PRESETS_DIR / "worlds"
 # The simulated world when none is named: the `sim.*` defaults below are read from
 # presets/worlds/<DEFAULT_WORLD>.toml: the realistic A1 (see presets/worlds/; "ideal" is the
@@ -384,17 +385,31 @@ def flatten_preset(document: Mapping[str, object], source: str = "preset") -> di
     return flat
 
 
-def resolve_preset(name_or_path: str) -> Path:
-    """A preset name (file in presets/) or a path to a TOML file."""
-    candidate = named_toml(name_or_path, PRESETS_DIR)
+def user_presets_dir() -> Path:
+    """Where the presets a user saves go (the platform's user-data folder, `$A1STUDIO_PRESETS_DIR` when set; see
+    `resources.user_data_dir`); never inside the package."""
+    return user_data_dir("presets", USER_PRESETS_ENV)
+
+
+def preset_names(package_dir: Path = PRESETS_DIR, user_dir: Path | None = None) -> tuple[str, ...]:
+    """The presets one can load by name: the package's and the user's (`user_presets_dir()` by default), sorted."""
+    return tuple(sorted(set(toml_names(package_dir)) | set(toml_names(user_dir or user_presets_dir()))))
+
+
+def resolve_preset(name_or_path: str, package_dir: Path = PRESETS_DIR, user_dir: Path | None = None) -> Path:
+    """A preset name (a file in the package's presets or in the user's presets folder, the user's first) or a path
+    to a TOML file."""
+    user_dir = user_dir or user_presets_dir()
+    candidate = named_toml(name_or_path, user_dir) or named_toml(name_or_path, package_dir)
     if candidate is None:
-        raise ParamError(f"preset {name_or_path!r} not found (known presets: {', '.join(toml_names(PRESETS_DIR))})")
+        raise ParamError(f"preset {name_or_path!r} not found (known presets: "
+                         f"{', '.join(preset_names(package_dir, user_dir))})")
     return candidate
 
 
-def load_preset(name_or_path: str) -> dict[str, Value]:
-    """Read and validate a preset; return the flat values it sets."""
-    path = resolve_preset(name_or_path)
+def load_preset(name_or_path: str, package_dir: Path = PRESETS_DIR, user_dir: Path | None = None) -> dict[str, Value]:
+    """Read and validate a preset (see `resolve_preset`); return the flat values it sets."""
+    path = resolve_preset(name_or_path, package_dir, user_dir)
     try:
         document = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as err:
@@ -417,15 +432,17 @@ def preset_document(values: Mapping[str, Value], description: str = "") -> dict[
     return document
 
 
-def save_preset(name: str, values: Mapping[str, Value], directory: Path = PRESETS_DIR,
+def save_preset(name: str, values: Mapping[str, Value], directory: Path | None = None,
                 description: str = "", overwrite: bool = False) -> Path:
-    """Write the persisted values as `directory/name.toml`."""
+    """Write the persisted values as `directory/name.toml` (the user's presets folder by default, made if
+    missing)."""
     if not PRESET_NAME.match(name):
         raise ParamError(f"preset name {name!r}: use 1-64 letters, digits, '_' or '-', starting with a letter or digit")
-    path = Path(directory) / f"{name}.toml"
+    path = Path(directory or user_presets_dir()) / f"{name}.toml"
     if path.exists() and not overwrite:
         raise ParamError(f"preset {name!r} already exists")
     validate(values)
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(tomli_w.dumps(preset_document(values, description)))
     return path
 

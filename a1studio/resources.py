@@ -1,9 +1,12 @@
 """The data folders that ship inside the package (the model, presets, panel specs), found through
-`importlib.resources`, so an installed a1studio finds them wherever it runs from."""
+`importlib.resources`, so an installed a1studio finds them wherever it runs from; and the user's own data
+folder (`user_data_dir`), where what a user makes (recorded sessions, saved presets) goes."""
 
 from __future__ import annotations
 
 import importlib.resources
+import os
+import sys
 from pathlib import Path
 
 
@@ -30,3 +33,20 @@ def named_toml(name_or_path: str, directory: Path) -> Path | None:
     path = Path(name_or_path)
     candidate = path if path.suffix == ".toml" or path.exists() else directory / f"{name_or_path}.toml"
     return candidate if candidate.is_file() else None
+
+
+def user_data_dir(name: str, override_env: str) -> Path:
+    """The user's folder `name` of a1studio's data on this platform, `$override_env` when set:
+    `%LOCALAPPDATA%\\a1studio\\<name>` on Windows, `~/Library/Application Support/a1studio/<name>` on macOS,
+    `$XDG_DATA_HOME/a1studio/<name>` (default `~/.local/share/...`) elsewhere. Not created here."""
+    override = os.environ.get(override_env)
+    if override:
+        return Path(override)
+    home = Path.home()
+    if sys.platform.startswith("win"):
+        base = Path(os.environ.get("LOCALAPPDATA", home / "AppData" / "Local"))
+    elif sys.platform == "darwin":
+        base = home / "Library" / "Application Support"
+    else:
+        base = Path(os.environ.get("XDG_DATA_HOME") or home / ".local" / "share")
+    return base / "a1studio" / name

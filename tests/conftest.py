@@ -13,6 +13,14 @@ def compiled_control_path():
     warm_up()
 
 
+@pytest.fixture(autouse=True)
+def user_presets(tmp_path_factory, monkeypatch):
+    """Every test saves its presets into a fresh folder of its own, never the user's (A1STUDIO_PRESETS_DIR)."""
+    folder = tmp_path_factory.mktemp("user-presets")
+    monkeypatch.setenv("A1STUDIO_PRESETS_DIR", str(folder))
+    return folder
+
+
 @pytest.fixture
 def scenario():
     """Run a headless scenario (the same path as `a1studio scenario`) and return its JSON dict."""

@@ -76,7 +76,7 @@ def test_bad_preset_shows_a_message_and_changes_nothing(studio, client):
     assert studio.session.params.snapshot() == before
 
 
-def test_save_preset_validates_the_name_and_shows_differences(studio, client, tmp_path):
+def test_save_preset_validates_the_name_and_shows_differences(studio, client, user_presets):
     client.send_gui_value("K_D z [1/s]", 12.0)
     wait_until(lambda: studio.session.params["pd.kd_z"] == 12.0, what="K_D z")
     wait_until(lambda: "K_D z" in studio.presets.diff.content, what="the difference to show")
@@ -85,8 +85,8 @@ def test_save_preset_validates_the_name_and_shows_differences(studio, client, tm
     wait_until(lambda: any("not saved" in m.text for m in studio.session.messages.latest()), what="name refused")
     client.send_gui_value("New preset name", "stiffer_z")
     client.send_gui_value("Save as new preset", True)
-    wait_until(lambda: (tmp_path / "stiffer_z.toml").exists(), what="the saved preset")
-    assert "kd_z = 12.0" in (tmp_path / "stiffer_z.toml").read_text()
+    wait_until(lambda: (user_presets / "stiffer_z.toml").exists(), what="the saved preset")
+    assert "kd_z = 12.0" in (user_presets / "stiffer_z.toml").read_text()
     wait_until(lambda: "Same as **stiffer_z**" in studio.presets.diff.content, what="no differences after save")
 
 
@@ -263,3 +263,26 @@ def test_messages_show_their_text_as_it_is_and_their_time(studio):
     line = messages_markdown(studio.session).split("  \n")[0]
     assert re.search(r"`\d\d:\d\d:\d\d`", line)
     assert r"pd\.kp\_z \*stays\* \[see\]\(x\) \_\_init\_\_ \# 1\.5" in line
+
+
+def test_saved_presets_go_to_the_users_folder_shown_in_the_page_and_are_listed_with_the_packages(
+        studio, client, tmp_path, user_presets):
+    """The package's folder (the fixture's tmp_path) is never written; the user's folder is named in the page; the
+    list merges both; a user preset loads; a name either folder has is refused."""
+    presets = studio.presets
+    package_before = sorted(p.name for p in tmp_path.iterdir())
+    assert str(user_presets) in presets.folder.content
+    client.send_gui_value("K_D z [1/s]", 13.0)
+    wait_until(lambda: studio.session.params["pd.kd_z"] == 13.0, what="K_D z")
+    presets.save("softer")
+    assert (user_presets / "softer.toml").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == package_before
+    wait_until(lambda: tuple(presets.choice.options) == ("broken", "iros2021", "softer"), what="the merged list")
+    count = studio.session.messages.count
+    presets.save("iros2021")  # the package's name
+    wait_until(lambda: studio.session.messages.count > count, what="the refusal")
+    assert "already exists" in studio.session.messages.latest(1)[0].text
+    presets.load("iros2021")
+    wait_until(lambda: studio.session.params["pd.kd_z"] == 10.0, what="the package preset")
+    presets.load("softer")
+    wait_until(lambda: studio.session.params["pd.kd_z"] == 13.0, what="the user's preset loaded")

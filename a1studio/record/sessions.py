@@ -14,27 +14,17 @@ each part re-simulable: it holds the session's inputs from the start).
 from __future__ import annotations
 
 import datetime
-import os
-import sys
 from dataclasses import dataclass
 from pathlib import Path
+
+from a1studio.resources import user_data_dir
 
 MIB = 1024 * 1024
 
 
 def default_sessions_dir() -> Path:
     """The sessions folder of this platform (see module docstring)."""
-    override = os.environ.get("A1STUDIO_SESSIONS_DIR")
-    if override:
-        return Path(override)
-    home = Path.home()
-    if sys.platform.startswith("win"):
-        base = Path(os.environ.get("LOCALAPPDATA", home / "AppData" / "Local"))
-    elif sys.platform == "darwin":
-        base = home / "Library" / "Application Support"
-    else:
-        base = Path(os.environ.get("XDG_DATA_HOME") or home / ".local" / "share")
-    return base / "a1studio" / "sessions"
+    return user_data_dir("sessions", "A1STUDIO_SESSIONS_DIR")
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from typing import Protocol
 import mujoco
 import viser
 
-from a1studio.params import PRESETS_DIR, Value
+from a1studio.params import PRESETS_DIR, Value, user_presets_dir
 from a1studio.session import Session
 from a1studio.ui.actions import ACTIONS
 from a1studio.ui.drag_panel import DragBlock
@@ -76,6 +76,7 @@ class StudioConfig:
     status_hz: float = 4.0
     panels_dir: Path = PANELS_DIR
     presets_dir: Path = PRESETS_DIR
+    user_presets_dir: Path | None = None  # where saved presets go; None: `params.user_presets_dir()`
     preset: str | None = None  # the loaded preset, the reference for "differences"
     recording: RecordingSettings | None = None  # the sessions folder of the Recording block; None: not offered
 
@@ -172,7 +173,8 @@ class Studio:
         elif block == "plots":
             self.plots = Plots(gui, session, guard, folder)
         elif block == "presets":
-            self.presets = PresetsBlock(gui, session, guard, self.config.presets_dir, self.config.preset,
+            self.presets = PresetsBlock(gui, session, guard, self.config.presets_dir,
+                                        self.config.user_presets_dir or user_presets_dir(), self.config.preset,
                                         self._preset_values)
             self._status.append(self.presets)
         elif block == "goal":

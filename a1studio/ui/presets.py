@@ -1,5 +1,8 @@
 """The Presets panel: list, load, save as a new name, and show what differs from the loaded one.
 
+The list holds the package's presets and the user's (`params.user_presets_dir`,
+the platform's user-data folder, shown in the panel); a preset is saved into the
+user's folder, never into the package, under a name neither folder has yet.
 A preset that fails to load (bad TOML, unknown key, value out of range)
 shows the registry's message in the page and changes nothing.
 """
@@ -10,34 +13,30 @@ from pathlib import Path
 
 import viser
 
-from a1studio.params import ParamError, Value, load_preset, save_preset, spec
-from a1studio.resources import toml_names
+from a1studio.params import ParamError, Value, load_preset, preset_names, save_preset, spec
 from a1studio.session import Session
 from a1studio.ui.widgets import Guard, widget_label
 
 MAX_DIFF_LINES = 12
 
 
-def preset_names(directory: Path) -> tuple[str, ...]:
-    """Names of the presets in `directory`."""
-    return toml_names(directory)
-
-
 class PresetsBlock:
     """The Presets panel: load, save under a new name, and what differs from the loaded preset."""
-    def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard, directory: Path,
+    def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard, directory: Path, user_dir: Path,
                  loaded: str | None, loaded_values: dict[str, Value] | None):
         self.session = session
         self.guard = guard
-        self.directory = directory
+        self.directory = directory  # the package's presets (read only)
+        self.user_dir = user_dir  # where saved presets go
         self.loaded = loaded or "defaults"
         self.reference: dict[str, Value] = session.base | dict(loaded_values or {})
-        names = preset_names(directory) or ("(none)",)
+        names = self.names() or ("(none)",)
         self.choice = gui.add_dropdown("Preset", names, initial_value=loaded if loaded in names else names[0])
         gui.add_button("Load preset", icon=viser.Icon.UPLOAD).on_click(guard("load preset", lambda _e: self.load()))
         self.new_name = gui.add_text("New preset name", initial_value="", hint="letters, digits, _ or -")
         gui.add_button("Save as new preset", icon=viser.Icon.DEVICE_FLOPPY).on_click(
             guard("save preset", lambda _e: self.save()))
+        self.folder = gui.add_markdown(f"Saved presets go to `{user_dir}`")
         self.diff = gui.add_markdown(self._diff_text())
         self._seen_version: tuple[int, str] | None = None
 
@@ -45,7 +44,7 @@ class PresetsBlock:
         """Load preset `name` (the dropdown's by default) into the session; a bad file changes nothing."""
         name = name or self.choice.value
         try:
-            values = load_preset(str(self.directory / f"{name}.toml"))
+            values = load_preset(name, self.directory, self.user_dir)
         except ParamError as err:
             self.session.messages.add("error", f"preset not loaded, nothing changed: {err}")
             return
@@ -56,17 +55,23 @@ class PresetsBlock:
         """Save the current setting as preset `name` (the text field's by default)."""
         name = (name if name is not None else self.new_name.value).strip()
         try:
-            path = save_preset(name, self.session.params.snapshot(), self.directory,
+            if name in self.names():
+                raise ParamError(f"preset {name!r} already exists")
+            path = save_preset(name, self.session.params.snapshot(), self.user_dir,
                                description=f"saved from the studio, based on {self.loaded}")
         except ParamError as err:
             self.session.messages.add("error", f"preset not saved: {err}")
             return
         self.guard.on_page(lambda: self._choose(name))
         self.loaded, self.reference = name, self.session.base | load_preset(str(path))
-        self.session.messages.add("info", f"preset saved as {path.name}")
+        self.session.messages.add("info", f"preset saved as {path}")
+
+    def names(self) -> tuple[str, ...]:
+        """The presets to choose from: the package's and the user's."""
+        return preset_names(self.directory, self.user_dir)
 
     def _choose(self, name: str) -> None:
-        self.choice.options = preset_names(self.directory)
+        self.choice.options = self.names()
         self.choice.value = name  # type: ignore[misc]  # viser's value setter is not next to its getter: mypy reads it read-only
 
     def _diff_text(self) -> str:
