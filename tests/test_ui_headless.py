@@ -286,3 +286,32 @@ def test_saved_presets_go_to_the_users_folder_shown_in_the_page_and_are_listed_w
     wait_until(lambda: studio.session.params["pd.kd_z"] == 10.0, what="the package preset")
     presets.load("softer")
     wait_until(lambda: studio.session.params["pd.kd_z"] == 13.0, what="the user's preset loaded")
+
+
+def test_the_pad_keys_and_sliders_never_command_more_than_the_gait_holds(studio, client):
+    """Held pad buttons, repeated keys and the sliders stay inside the current gait's measured limits
+    (`drive_limits`); a command beyond them (a gait change, the API) is brought back with a message; the
+    sliders span the limits."""
+    from a1studio.drive_limits import gait_limits
+
+    session, drive = studio.session, studio.drive
+    walk = gait_limits("walk")
+    for axis, sign in (("vx", 1), ("vx", -1), ("vy", 1), ("vy", -1), ("wz", 1), ("wz", -1)):
+        lo, hi = walk.range(axis)
+        drive.pad(axis, sign)
+        name = {"vx": "command.vx_mps", "vy": "command.vy_mps", "wz": "command.wz_radps"}[axis]
+        assert lo <= session.params[name] <= hi and session.params[name] * sign > 0
+        for _ in range(10):
+            drive.key(axis, sign)
+        assert session.params[name] == (hi if sign > 0 else lo)
+        drive.stop()
+    assert session.params["command.gait"] == "walk"  # the first input started the walk
+
+    client.send_gui_value("Forward speed [m/s]", 0.6)  # the slider's end
+    wait_until(lambda: session.params["command.vx_mps"] == walk.vx_forward_mps, what="the slider held to the limit")
+    assert any("more than walk holds" in m.text for m in session.messages.latest())
+    slider = studio.binder.handles["command.vx_mps"][0]
+    wait_until(lambda: (slider.min, slider.max) == walk.range("vx"), what="the slider spanning the limits")
+
+    session.set_param("command.wz_radps", -1.0, "api")
+    wait_until(lambda: session.params["command.wz_radps"] == -walk.wz_radps, what="an API command brought back")

@@ -94,6 +94,7 @@ class Studio:
         self.guard = Guard(session, self.page)
         self.binder = ParamBinder(session, self.guard)
         self.drive = DriveInput(session)
+        self.binder.bounds = self.drive.bounds
         self.scene = StudioScene(self.server, model)
         self.scene.update(session.frame)
         trunk = self.scene.trunk_position_m()

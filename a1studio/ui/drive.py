@@ -5,7 +5,11 @@ step and, once no key or pad input has come for `hold_s`, the command decays
 linearly back to zero over `decay_s`. A value typed into a slider is not a
 drive input and stays where it is put. Axes: vx (forward, heading frame)
 [m/s], vy (left) [m/s], wz (yaw rate, counter-clockwise) [rad/s]; their
-limits come from the registry. The controller holds still in `stand`
+limits are what the current gait is measured to hold (`a1studio.drive_limits`):
+a key step and the pad are fractions of them, no drive input goes beyond them,
+and a command beyond them after a gait change (or from any other source) is
+brought back inside them with a message (`enforce_limits`, every `tick`).
+The controller holds still in `stand`
 whatever the speed command, so a drive input given while standing also
 switches the gait to `walk` (a person pressing W expects the robot to go).
 A robot with its own wireless remote adds a "Drive source" choice (Page /
@@ -22,6 +26,7 @@ from typing import Literal
 
 import viser
 
+from a1studio.drive_limits import GaitLimits, gait_limits
 from a1studio.params import spec
 from a1studio.session import Session
 from a1studio.ui.remote_drive import SOURCES, RemoteDrive, remote_of
@@ -42,8 +47,8 @@ PAD_ICONS = {"Forward": viser.Icon.ARROW_UP, "Back": viser.Icon.ARROW_DOWN, "Lef
 @dataclass(frozen=True)
 class DriveConfig:
     """How the drive input behaves (see module docstring)."""
-    key_step_fraction: float = 0.25  # of the axis limit, per key-down
-    pad_fraction: float = 0.6  # of the axis limit, while a pad button is held
+    key_step_fraction: float = 0.25  # of the gait's limit, per key-down
+    pad_fraction: float = 0.8  # of the gait's limit, while a pad button is held
     hold_s: float = 0.4
     decay_s: float = 0.4  # from the axis limit to zero
 
@@ -69,18 +74,29 @@ class DriveInput:
         """One key-down: move the axis one step toward `sign`."""
         if not self.page_drives:
             return
-        name = AXIS_PARAMS[axis]
-        current = float(self.session.params[name])
+        current = float(self.session.params[AXIS_PARAMS[axis]])
         if current * sign < 0:
             current = 0.0
-        step = self.config.key_step_fraction * spec(name).hi
-        self._set(axis, current + sign * step, now_s, "keyboard")
+        step = self._limits().scaled(axis, sign * self.config.key_step_fraction)
+        self._set(axis, current + step, now_s, "keyboard")
 
     def pad(self, axis: str, sign: int, now_s: float | None = None) -> None:
-        """A pad button is held: command a fixed fraction of the limit."""
+        """A pad button is held: command a fixed fraction of the gait's limit."""
         if not self.page_drives:
             return
-        self._set(axis, sign * self.config.pad_fraction * spec(AXIS_PARAMS[axis]).hi, now_s, "pad")
+        self._set(axis, self._limits().scaled(axis, sign * self.config.pad_fraction), now_s, "pad")
+
+    def _limits(self) -> GaitLimits:
+        return gait_limits(str(self.session.params["command.gait"]))
+
+    def range(self, axis: str) -> tuple[float, float]:
+        """(lowest, highest) command of `axis` the current gait holds."""
+        return self._limits().range(axis)
+
+    def bounds(self, name: str) -> tuple[float, float] | None:
+        """The range the current gait holds of parameter `name` if it is a drive axis (`command.vx_mps`, ...)."""
+        axis = next((a for a, n in AXIS_PARAMS.items() if n == name), None)
+        return None if axis is None else self.range(axis)
 
     def stop(self) -> None:
         """Zero the speed command and drop any held key or button."""
@@ -93,12 +109,26 @@ class DriveInput:
             self._last_input_s[axis] = time.monotonic() if now_s is None else now_s
         if value != 0.0 and self.session.params["command.gait"] == "stand":
             self.session.set_param("command.gait", "walk", source)
-        self.session.set_param(AXIS_PARAMS[axis], max(min(value, spec(AXIS_PARAMS[axis]).hi),
-                                                      spec(AXIS_PARAMS[axis]).lo), source)
+        lo, hi = self.range(axis)
+        self.session.set_param(AXIS_PARAMS[axis], min(max(value, lo), hi), source)
+
+    def enforce_limits(self) -> None:
+        """Bring a command beyond what the current gait holds back to its limit, with a message (a gait change, a
+        value set by a preset or the API)."""
+        gait = str(self.session.params["command.gait"])
+        for axis, name in AXIS_PARAMS.items():
+            current = float(self.session.params[name])
+            lo, hi = self.range(axis)
+            if not lo <= current <= hi:
+                limited = min(max(current, lo), hi)
+                self.session.set_param(name, limited, "limit")
+                self.session.messages.add("warning", f"{spec(name).label}: {current:+.2f} {spec(name).unit} is "
+                                                     f"more than {gait} holds; set {limited:+.2f}")
 
     def tick(self, now_s: float | None = None) -> None:
-        """Decay axes whose last input is older than `hold_s` (or follow the remote's sticks);
-        call it 20-60 times a second."""
+        """Keep the command inside the gait's limits, decay axes whose last input is older than `hold_s` (or follow
+        the remote's sticks); call it 20-60 times a second."""
+        self.enforce_limits()
         if self.remote is not None:
             self.remote.tick()
             if not self.page_drives:

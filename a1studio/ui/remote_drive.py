@@ -3,9 +3,9 @@
 A real robot's backend that has a remote offers `remote() -> RemoteState |
 None` (the zenoh link to a hardware bridge does). While the drive source is
 "remote", every `tick()` maps the sticks (`link.remote.drive_axes`: left
-stick forward / sideways, right stick turn, with a dead zone) onto the
-registry's limits of `command.vx_mps`, `command.vy_mps` and
-`command.wz_radps`; a stick pushed while standing switches the gait to
+stick forward / sideways, right stick turn, with a dead zone) onto what the
+current gait holds (`a1studio.drive_limits`) of `command.vx_mps`,
+`command.vy_mps` and `command.wz_radps`; a stick pushed while standing switches the gait to
 walk, as the page's pad does. When the remote goes silent the command goes
 to zero. The remote's e-stop is not handled here: the bridge latches it.
 """
@@ -15,8 +15,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
+from a1studio.drive_limits import gait_limits
 from a1studio.link.remote import RemoteState, drive_axes
-from a1studio.params import spec
 from a1studio.session import Session
 
 SOURCES = {"Page": "page", "Remote": "remote"}  # label in the Drive panel -> source
@@ -53,7 +53,8 @@ class RemoteDrive:
             return
         remote = self.read()
         axes = drive_axes(remote) if remote is not None else (0.0, 0.0, 0.0)
-        values = tuple(axis * spec(name).hi for axis, name in zip(axes, AXIS_PARAMS, strict=True))
+        limits = gait_limits(str(self.session.params["command.gait"]))
+        values = tuple(limits.scaled(axis, stick) for stick, axis in zip(axes, ("vx", "vy", "wz"), strict=True))
         if values == self._sent:
             return
         self._sent = values

@@ -80,6 +80,8 @@ class ParamBinder:
         self._shown: dict[int, object] = {}  # id(handle) -> the value the session knows the widget to show
         self.fields: dict[str, list[NumberField]] = {}  # parameter name -> its number boxes
         self.groups: dict[str, list[Any]] = {}  # parameter name -> its button groups (the active choice marked)
+        # the range a parameter may be given now, narrower than the registry's (the drive axes: what the gait holds)
+        self.bounds: Callable[[str], tuple[float, float] | None] = lambda _name: None
 
     def add(self, gui: viser.GuiApi, name: str, widget: str) -> Any:
         """Add the widget for parameter `name` under `gui` and keep it in step with the store."""
@@ -117,6 +119,13 @@ class ParamBinder:
         if event.client is None:  # our own sync assigning the value
             return
         value = event.target.value
+        bounds = self.bounds(name)
+        if bounds is not None and not bounds[0] <= value <= bounds[1]:
+            limited = min(max(float(value), bounds[0]), bounds[1])
+            self.session.messages.add("warning", f"{widget_label(spec(name))}: {value:+g} is more than "
+                                                 f"{self.session.params['command.gait']} holds; set {limited:+g}")
+            value = limited
+            self.guard.on_page(lambda: setattr(event.target, "value", limited))
         if self.session.params[name] != value:
             accepted, clamped = self.session.set_param(name, value, "page")
             if clamped:
@@ -143,7 +152,11 @@ class ParamBinder:
                 if not field.pending and field.value != values[name]:
                     field.show(float(values[name]))
         for name, handles in self.handles.items():
+            bounds = self.bounds(name)
             for handle in handles:
+                if bounds is not None and isinstance(handle, viser.GuiSliderHandle) \
+                        and (handle.min, handle.max) != bounds:
+                    handle.min, handle.max = bounds  # the slider spans what can be commanded now
                 if handle.value != values[name] and handle.value == self._shown[id(handle)]:
                     self._shown[id(handle)] = values[name]
                     handle.value = values[name]

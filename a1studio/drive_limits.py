@@ -1,0 +1,66 @@
+"""What each gait is measured to hold: the largest speed and yaw-rate commands the page may give it.
+
+Heading frame: vx forward, vy left [m/s], wz counter-clockwise [rad/s]. A
+value is in the table when every run of
+
+    a1studio scenario --gait G --vx V | --vy V | --wz V --payload 0|6 --controller baseline|adaptive --duration 6
+
+in the realistic world with the default preset (iros2021) stays up with its
+roll and pitch errors within `MAX_TILT_DEG` (a quarter of the fall tilt): the
+largest such value of those tried (0.1, 0.15, 0.2, 0.25, 0.3, 0.36 m/s forward;
+0.1 to 0.3 m/s back; 0.05 to 0.3 m/s sideways; 0.25 to 1 rad/s, both ways). One
+axis at a time: the pad and the keys each drive one axis. `stand` ignores speed
+commands and a drive input while standing starts the walk, so it has the walk's
+limits. Trot has its own attitude gains in the registry (`trot.*`, used in
+place of `pd.*` while trotting), so choosing trot needs no preset: it holds in
+place and at these speeds with the default one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+MAX_TILT_DEG = 15.0
+AXES = ("vx", "vy", "wz")
+
+
+@dataclass(frozen=True)
+class GaitLimits:
+    """The command ranges one gait holds: forward and backward speed, sideways speed (either way) [m/s] and yaw
+    rate (either way) [rad/s], all >= 0."""
+
+    vx_forward_mps: float
+    vx_back_mps: float
+    vy_mps: float
+    wz_radps: float
+
+    def range(self, axis: str) -> tuple[float, float]:
+        """(lowest, highest) command of `axis` (`vx`, `vy` or `wz`)."""
+        if axis == "vx":
+            return -self.vx_back_mps, self.vx_forward_mps
+        if axis == "vy":
+            return -self.vy_mps, self.vy_mps
+        if axis == "wz":
+            return -self.wz_radps, self.wz_radps
+        raise ValueError(f"unknown axis {axis!r} (expected one of {', '.join(AXES)})")
+
+    def scaled(self, axis: str, fraction: float) -> float:
+        """The command `fraction` (-1 to 1) of the way to the limit of `axis` on its side."""
+        lo, hi = self.range(axis)
+        return fraction * hi if fraction >= 0 else -fraction * lo
+
+    def clamp(self, axis: str, value: float) -> float:
+        """`value` brought inside the range of `axis`."""
+        lo, hi = self.range(axis)
+        return min(max(float(value), lo), hi)
+
+
+GAIT_LIMITS: dict[str, GaitLimits] = {
+    "walk": GaitLimits(vx_forward_mps=0.25, vx_back_mps=0.15, vy_mps=0.1, wz_radps=0.5),
+    "trot": GaitLimits(vx_forward_mps=0.25, vx_back_mps=0.15, vy_mps=0.1, wz_radps=0.5),
+}
+
+
+def gait_limits(gait: str) -> GaitLimits:
+    """The limits of `gait` (`stand` has the walk's: a drive input while standing starts the walk)."""
+    return GAIT_LIMITS["walk" if gait == "stand" else gait]
