@@ -57,7 +57,7 @@ class GaitLimits:
 
 GAIT_LIMITS: dict[str, GaitLimits] = {
     "walk": GaitLimits(vx_forward_mps=0.25, vx_back_mps=0.15, vy_mps=0.1, wz_radps=0.5),
-    "trot": GaitLimits(vx_forward_mps=0.25, vx_back_mps=0.15, vy_mps=0.1, wz_radps=0.5),
+    "trot": GaitLimits(vx_forward_mps=0.36, vx_back_mps=0.15, vy_mps=0.1, wz_radps=0.5),
 }
 
 
