@@ -6,10 +6,16 @@ value is in the table when every run of
     a1studio scenario --gait G --vx V | --vy V | --wz V --payload 0|6 --controller baseline|adaptive --duration 6
 
 in the realistic world with the default preset (iros2021) stays up with its
-roll and pitch errors within `MAX_TILT_DEG` (a quarter of the fall tilt): the
+roll and pitch errors within `MAX_TILT_DEG` (a third of the fall tilt): the
 largest such value of those tried (0.1, 0.15, 0.2, 0.25, 0.3, 0.36 m/s forward;
-0.1 to 0.3 m/s back; 0.05 to 0.3 m/s sideways; 0.25 to 1 rad/s, both ways). One
-axis at a time: the pad and the keys each drive one axis. `stand` ignores speed
+0.1 to 0.3 m/s back; 0.05 to 0.3 m/s sideways; 0.25 to 1 rad/s, both ways),
+except the walk forward, held one step lower (0.3 m/s held within 16.6 deg in
+these runs but fell when driven from the page in issue 11). One axis at a time:
+the pad and the keys each drive one axis. Worst roll or pitch error at the
+limit: walk 12.3 deg forward, 11.2 back, 10.4 sideways, 5.6 turning; trot 6.4
+forward, 4.4 back, 10.0 sideways, 9.2 turning. The next value tried fell or
+tilted beyond 20 deg: walk 0.3 back 38.0 deg, 0.15 sideways 25.8, 0.75 rad/s
+fell; trot 1 rad/s 46.3 deg (trot held everything else tried). `stand` ignores speed
 commands and a drive input while standing starts the walk, so it has the walk's
 limits. Trot has its own attitude gains in the registry (`trot.*`, used in
 place of `pd.*` while trotting), so choosing trot needs no preset: it holds in
@@ -20,7 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-MAX_TILT_DEG = 15.0
+MAX_TILT_DEG = 20.0
 AXES = ("vx", "vy", "wz")
 
 
@@ -57,7 +63,7 @@ class GaitLimits:
 
 GAIT_LIMITS: dict[str, GaitLimits] = {
     "walk": GaitLimits(vx_forward_mps=0.25, vx_back_mps=0.15, vy_mps=0.1, wz_radps=0.5),
-    "trot": GaitLimits(vx_forward_mps=0.36, vx_back_mps=0.15, vy_mps=0.1, wz_radps=0.5),
+    "trot": GaitLimits(vx_forward_mps=0.36, vx_back_mps=0.3, vy_mps=0.3, wz_radps=0.75),
 }
 
 

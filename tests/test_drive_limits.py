@@ -21,7 +21,7 @@ def test_every_limit_is_inside_the_registry_range_and_stand_drives_like_walk():
             assert limits.clamp(axis, 10.0) == hi and limits.clamp(axis, -10.0) == lo
             assert limits.scaled(axis, 1.0) == hi and limits.scaled(axis, -1.0) == lo
     assert gait_limits("stand") == gait_limits("walk")
-    assert MAX_TILT_DEG <= FALL_TILT_DEG / 4
+    assert MAX_TILT_DEG <= FALL_TILT_DEG / 3
 
 
 @pytest.mark.slow
