@@ -12,10 +12,12 @@ largest such value of those tried (0.1, 0.15, 0.2, 0.25, 0.3, 0.36 m/s forward;
 except the walk forward, held one step lower (0.3 m/s held within 16.6 deg in
 these runs but fell when driven from the page in issue 11). One axis at a time:
 the pad and the keys each drive one axis. Worst roll or pitch error at the
-limit: walk 12.3 deg forward, 11.2 back, 10.4 sideways, 5.6 turning; trot 6.4
-forward, 4.4 back, 10.0 sideways, 9.2 turning. The next value tried fell or
-tilted beyond 20 deg: walk 0.3 back 38.0 deg, 0.15 sideways 25.8, 0.75 rad/s
-fell; trot 1 rad/s 46.3 deg (trot held everything else tried). `stand` ignores speed
+limit: walk 12.3 deg forward, 11.2 back, 10.4 sideways, 5.6 turning left, 9.7
+turning right; trot 6.4 forward, 4.4 back, 10.0 sideways, 9.2 turning. The
+next value tried fell or tilted beyond 20 deg: walk 0.2 m/s back 21.1 deg, 0.15
+m/s sideways 25.8, 0.75 rad/s left 35.1, 0.5 rad/s right fell (the walk turns
+right worse than left); trot 1 rad/s 46.3 deg (trot held everything else
+tried). `stand` ignores speed
 commands and a drive input while standing starts the walk, so it has the walk's
 limits. Trot has its own attitude gains in the registry (`trot.*`, used in
 place of `pd.*` while trotting), so choosing trot needs no preset: it holds in
@@ -32,22 +34,21 @@ AXES = ("vx", "vy", "wz")
 
 @dataclass(frozen=True)
 class GaitLimits:
-    """The command ranges one gait holds: forward and backward speed, sideways speed (either way) [m/s] and yaw
-    rate (either way) [rad/s], all >= 0."""
+    """The command ranges one gait holds, (lowest, highest) each: forward speed vx and sideways speed vy (left
+    positive) [m/s], yaw rate wz (counter-clockwise positive) [rad/s]; each range holds zero."""
 
-    vx_forward_mps: float
-    vx_back_mps: float
-    vy_mps: float
-    wz_radps: float
+    vx_mps: tuple[float, float]
+    vy_mps: tuple[float, float]
+    wz_radps: tuple[float, float]
 
     def range(self, axis: str) -> tuple[float, float]:
         """(lowest, highest) command of `axis` (`vx`, `vy` or `wz`)."""
         if axis == "vx":
-            return -self.vx_back_mps, self.vx_forward_mps
+            return self.vx_mps
         if axis == "vy":
-            return -self.vy_mps, self.vy_mps
+            return self.vy_mps
         if axis == "wz":
-            return -self.wz_radps, self.wz_radps
+            return self.wz_radps
         raise ValueError(f"unknown axis {axis!r} (expected one of {', '.join(AXES)})")
 
     def scaled(self, axis: str, fraction: float) -> float:
@@ -62,8 +63,8 @@ class GaitLimits:
 
 
 GAIT_LIMITS: dict[str, GaitLimits] = {
-    "walk": GaitLimits(vx_forward_mps=0.25, vx_back_mps=0.15, vy_mps=0.1, wz_radps=0.5),
-    "trot": GaitLimits(vx_forward_mps=0.36, vx_back_mps=0.3, vy_mps=0.3, wz_radps=0.75),
+    "walk": GaitLimits(vx_mps=(-0.15, 0.25), vy_mps=(-0.1, 0.1), wz_radps=(-0.25, 0.5)),
+    "trot": GaitLimits(vx_mps=(-0.3, 0.36), vy_mps=(-0.3, 0.3), wz_radps=(-0.75, 0.75)),
 }
 
 

@@ -308,10 +308,10 @@ def test_the_pad_keys_and_sliders_never_command_more_than_the_gait_holds(studio,
     assert session.params["command.gait"] == "walk"  # the first input started the walk
 
     client.send_gui_value("Forward speed [m/s]", 0.6)  # the slider's end
-    wait_until(lambda: session.params["command.vx_mps"] == walk.vx_forward_mps, what="the slider held to the limit")
+    wait_until(lambda: session.params["command.vx_mps"] == walk.vx_mps[1], what="the slider held to the limit")
     assert any("more than walk holds" in m.text for m in session.messages.latest())
     slider = studio.binder.handles["command.vx_mps"][0]
     wait_until(lambda: (slider.min, slider.max) == walk.range("vx"), what="the slider spanning the limits")
 
     session.set_param("command.wz_radps", -1.0, "api")
-    wait_until(lambda: session.params["command.wz_radps"] == -walk.wz_radps, what="an API command brought back")
+    wait_until(lambda: session.params["command.wz_radps"] == walk.wz_radps[0], what="an API command brought back")
