@@ -13,11 +13,14 @@ except the walk forward, held one step lower (0.3 m/s held within 16.6 deg in
 these runs but fell when driven from the page in issue 11). One axis at a time:
 the pad and the keys each drive one axis. Worst roll or pitch error at the
 limit: walk 12.3 deg forward, 11.2 back, 10.4 sideways, 5.6 turning left, 9.7
-turning right; trot 6.4 forward, 4.4 back, 10.0 sideways, 9.2 turning. The
-next value tried fell or tilted beyond 20 deg: walk 0.2 m/s back 21.1 deg, 0.15
-m/s sideways 25.8, 0.75 rad/s left 35.1, 0.5 rad/s right fell (the walk turns
-right worse than left); trot 1 rad/s 46.3 deg (trot held everything else
-tried). `stand` ignores speed
+turning right; trot 6.4 forward, 4.4 back, 10.0 sideways, 15.8 turning left,
+1.7 turning right (0.1 rad/s, the baseline with 6 kg; the others held 0.5 rad/s
+right within 2.4 deg). The next value tried fell or tilted beyond 20 deg: walk
+0.2 m/s back 21.1 deg, 0.15 m/s sideways 25.8, 0.75 rad/s left 35.1, 0.5 rad/s
+right fell; trot 1 rad/s left 26.6 deg, 0.25 rad/s right 28.3 deg (the
+baseline trotting with 6 kg leans in right turns: 46.9 deg at 0.5 rad/s,
+without falling). Both gaits turn right worse than left. Trot held every
+speed tried. `stand` ignores speed
 commands and a drive input while standing starts the walk, so it has the walk's
 limits. Trot has its own attitude gains in the registry (`trot.*`, used in
 place of `pd.*` while trotting), so choosing trot needs no preset: it holds in
@@ -64,7 +67,7 @@ class GaitLimits:
 
 GAIT_LIMITS: dict[str, GaitLimits] = {
     "walk": GaitLimits(vx_mps=(-0.15, 0.25), vy_mps=(-0.1, 0.1), wz_radps=(-0.25, 0.5)),
-    "trot": GaitLimits(vx_mps=(-0.3, 0.36), vy_mps=(-0.3, 0.3), wz_radps=(-0.75, 0.75)),
+    "trot": GaitLimits(vx_mps=(-0.3, 0.36), vy_mps=(-0.3, 0.3), wz_radps=(-0.1, 0.75)),
 }
 
 
