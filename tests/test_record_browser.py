@@ -139,9 +139,10 @@ def test_a_studio_session_records_the_page_inputs_at_their_ticks(tmp_path):
     assert any(0 <= push["tick"] - t <= 1 for t in arrived), (push["tick"], arrived)
     # the panel's default: 60 N to the left of the trunk (turned by its yaw, a little off world y)
     assert math.hypot(push["force_x_n"], push["force_y_n"]) == pytest.approx(60.0) and push["force_y_n"] > 59.0
-    # The velocity command moved in the recorded rows too, and says who moved it.
+    # The velocity command moved in the recorded rows too (a key press is a quarter of the walk's forward
+    # limit, a1studio/drive_limits.py), and says who moved it.
     command = recording.table("/command")
-    assert np.max(command["cmd_vx_mps"]) > 0.1 and "keyboard" in set(command["cmd_source"])
+    assert np.max(command["cmd_vx_mps"]) > 0.05 and "keyboard" in set(command["cmd_source"])
 
 
 def test_replay_scrubs_to_the_recorded_pose(tmp_path):
