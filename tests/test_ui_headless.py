@@ -76,7 +76,7 @@ def test_bad_preset_shows_a_message_and_changes_nothing(studio, client):
     assert studio.session.params.snapshot() == before
 
 
-def test_save_preset_validates_the_name_and_shows_differences(studio, client, tmp_path):
+def test_save_preset_validates_the_name_and_shows_differences(studio, client, user_presets):
     client.send_gui_value("K_D z [1/s]", 12.0)
     wait_until(lambda: studio.session.params["pd.kd_z"] == 12.0, what="K_D z")
     wait_until(lambda: "K_D z" in studio.presets.diff.content, what="the difference to show")
@@ -85,8 +85,8 @@ def test_save_preset_validates_the_name_and_shows_differences(studio, client, tm
     wait_until(lambda: any("not saved" in m.text for m in studio.session.messages.latest()), what="name refused")
     client.send_gui_value("New preset name", "stiffer_z")
     client.send_gui_value("Save as new preset", True)
-    wait_until(lambda: (tmp_path / "stiffer_z.toml").exists(), what="the saved preset")
-    assert "kd_z = 12.0" in (tmp_path / "stiffer_z.toml").read_text()
+    wait_until(lambda: (user_presets / "stiffer_z.toml").exists(), what="the saved preset")
+    assert "kd_z = 12.0" in (user_presets / "stiffer_z.toml").read_text()
     wait_until(lambda: "Same as **stiffer_z**" in studio.presets.diff.content, what="no differences after save")
 
 
@@ -165,3 +165,153 @@ def test_values_typed_in_the_page_are_never_lost_to_the_page_sync():
             client.close()
         studio.close()
     assert lost == []
+
+
+UNREADABLE = {"5,5": "cannot read", "1e9": "outside", "12.5.3": "cannot read", "abc": "cannot read",
+              "2.5": "not a whole number", "": "cannot read"}
+
+
+def test_typed_numbers_that_cannot_be_read_are_refused_with_a_message(studio, client):
+    """The Tune panel's Trials box (a whole number, 1 to 1000): every text viser's number box would misread is
+    refused with a message naming it, and the value is kept; a readable one is taken."""
+    from a1studio.ui.tune import TuneBlock
+
+    tune = next(b for b in studio._status if isinstance(b, TuneBlock))
+    messages = studio.session.messages
+    for text, why in UNREADABLE.items():
+        count = messages.count
+        client.send_gui_value("Trials", text)
+        wait_until(lambda c=count: messages.count > c, timeout_s=30.0, what=f"the message for {text!r}")
+        said = messages.latest(1)[0]
+        assert said.level == "error" and repr(text) in said.text and why in said.text and "kept 20" in said.text
+        assert tune.trials.value == 20
+        wait_until(lambda: tune.trials.box.value == "20", what="the box showing the kept value")
+    client.send_gui_value("Trials", " 1e2 ")
+    wait_until(lambda: tune.trials.value == 100, timeout_s=30.0, what="a readable number taken")
+
+
+def test_a_parameter_number_box_refuses_what_it_cannot_read_and_sets_what_it_can(studio, client):
+    field = studio.guard.on_page(lambda: studio.binder.add(studio.server.gui, "pd.kp_z", "number"))
+    uuid = field.box._impl.uuid
+    session = studio.session
+    for text in ("5,5", "1e9", "12.5.3", "abc"):
+        count = session.messages.count
+        client.send_gui_value_to(uuid, text)
+        wait_until(lambda c=count: session.messages.count > c, timeout_s=30.0, what=f"the message for {text!r}")
+        assert repr(text) in session.messages.latest(1)[0].text
+        assert session.params["pd.kp_z"] == 50.0
+    client.send_gui_value_to(uuid, "62.5")
+    wait_until(lambda: session.params["pd.kp_z"] == 62.5, timeout_s=30.0, what="the typed gain")
+    session.set_param("pd.kp_z", 70.0, "test")
+    wait_until(lambda: field.box.value == "70", timeout_s=30.0, what="the box showing a value set elsewhere")
+
+
+def test_the_page_shows_the_active_gait_the_armed_state_and_a_pause_as_states(studio, client):
+    from a1studio.ui.robot_link import RobotLinkBlock
+    from a1studio.ui.status import status_markdown
+
+    session = studio.session
+    gait = studio.binder.groups["command.gait"][0]
+    assert tuple(gait.options) == ("● stand", "walk", "trot")
+    client.send_gui_value("Gait", "trot")  # a click on a button of the group
+    wait_until(lambda: session.params["command.gait"] == "trot", what="the gait chosen in the page")
+    wait_until(lambda: tuple(gait.options) == ("stand", "walk", "● trot"), what="the active gait marked")
+    session.set_param("command.gait", "stand", "test")
+    wait_until(lambda: tuple(gait.options) == ("● stand", "walk", "trot"), what="a gait set elsewhere marked")
+    client.send_gui_value("Gait", "● stand")  # a marked button still means its gait
+    client.send_gui_value("Gait", "● walk")
+    wait_until(lambda: session.params["command.gait"] == "walk", what="a marked label read as its gait")
+
+    link = next(b for b in studio._status if isinstance(b, RobotLinkBlock))
+    session.disarm("test")
+    wait_until(lambda: not session.arming.armed, what="disarmed")
+    wait_until(lambda: (link.arm_button.color, link.disarm_button.color) == ("green", None), what="Arm coloured")
+    session.arm()
+    wait_until(lambda: session.arming.armed, what="armed")
+    wait_until(lambda: (link.arm_button.color, link.disarm_button.color) == (None, "yellow"),
+               what="Disarm coloured while armed")
+
+    assert "RTF" in status_markdown(session)
+    session.pause(True)
+    wait_until(lambda: session.paused, what="the pause")
+    text = status_markdown(session)
+    assert "paused" in text and "RTF" not in text
+    stats = session.stats()
+    assert f"sim time **{stats.sim_time_s * 1000:.0f} ms** · tick {stats.tick}" in text
+    session.step(1)
+    wait_until(lambda: session.stats().tick > stats.tick, what="one tick")
+    after = session.stats()
+    assert after.sim_time_s - stats.sim_time_s == pytest.approx(0.001 * (after.tick - stats.tick))
+    assert f"sim time **{after.sim_time_s * 1000:.0f} ms** · tick {after.tick}" in status_markdown(session)
+    session.pause(False)
+
+
+def test_reset_robot_zeroes_the_saturation_qp_and_overrun_counters(studio):
+    session = studio.session
+    session.loop.counters.saturation_ticks, session.loop.counters.qp_failures, session.overruns = 70, 3, 5
+    session.reset()
+    wait_until(lambda: session.stats().saturation_ticks == 0 and session.stats().overruns == 0
+               and session.stats().qp_failures == 0, what="the counters zeroed by the reset")
+
+
+def test_messages_show_their_text_as_it_is_and_their_time(studio):
+    import re
+
+    from a1studio.ui.status import messages_markdown
+
+    studio.session.messages.add("warning", "pd.kp_z *stays* [see](x) __init__ # 1.5")
+    line = messages_markdown(studio.session).split("  \n")[0]
+    assert re.search(r"`\d\d:\d\d:\d\d`", line)
+    assert r"pd\.kp\_z \*stays\* \[see\]\(x\) \_\_init\_\_ \# 1\.5" in line
+
+
+def test_saved_presets_go_to_the_users_folder_shown_in_the_page_and_are_listed_with_the_packages(
+        studio, client, tmp_path, user_presets):
+    """The package's folder (the fixture's tmp_path) is never written; the user's folder is named in the page; the
+    list merges both; a user preset loads; a name either folder has is refused."""
+    presets = studio.presets
+    package_before = sorted(p.name for p in tmp_path.iterdir())
+    assert str(user_presets) in presets.folder.content
+    client.send_gui_value("K_D z [1/s]", 13.0)
+    wait_until(lambda: studio.session.params["pd.kd_z"] == 13.0, what="K_D z")
+    presets.save("softer")
+    assert (user_presets / "softer.toml").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == package_before
+    wait_until(lambda: tuple(presets.choice.options) == ("broken", "iros2021", "softer"), what="the merged list")
+    count = studio.session.messages.count
+    presets.save("iros2021")  # the package's name
+    wait_until(lambda: studio.session.messages.count > count, what="the refusal")
+    assert "already exists" in studio.session.messages.latest(1)[0].text
+    presets.load("iros2021")
+    wait_until(lambda: studio.session.params["pd.kd_z"] == 10.0, what="the package preset")
+    presets.load("softer")
+    wait_until(lambda: studio.session.params["pd.kd_z"] == 13.0, what="the user's preset loaded")
+
+
+def test_the_pad_keys_and_sliders_never_command_more_than_the_gait_holds(studio, client):
+    """Held pad buttons, repeated keys and the sliders stay inside the current gait's measured limits
+    (`drive_limits`); a command beyond them (a gait change, the API) is brought back with a message; the
+    sliders span the limits."""
+    from a1studio.drive_limits import gait_limits
+
+    session, drive = studio.session, studio.drive
+    walk = gait_limits("walk")
+    for axis, sign in (("vx", 1), ("vx", -1), ("vy", 1), ("vy", -1), ("wz", 1), ("wz", -1)):
+        lo, hi = walk.range(axis)
+        drive.pad(axis, sign)
+        name = {"vx": "command.vx_mps", "vy": "command.vy_mps", "wz": "command.wz_radps"}[axis]
+        assert lo <= session.params[name] <= hi and session.params[name] * sign > 0
+        for _ in range(10):
+            drive.key(axis, sign)
+        assert session.params[name] == (hi if sign > 0 else lo)
+        drive.stop()
+    assert session.params["command.gait"] == "walk"  # the first input started the walk
+
+    client.send_gui_value("Forward speed [m/s]", 0.6)  # the slider's end
+    wait_until(lambda: session.params["command.vx_mps"] == walk.vx_mps[1], what="the slider held to the limit")
+    assert any("more than walk holds" in m.text for m in session.messages.latest())
+    slider = studio.binder.handles["command.vx_mps"][0]
+    wait_until(lambda: (slider.min, slider.max) == walk.range("vx"), what="the slider spanning the limits")
+
+    session.set_param("command.wz_radps", -1.0, "api")
+    wait_until(lambda: session.params["command.wz_radps"] == walk.wz_radps[0], what="an API command brought back")

@@ -17,6 +17,7 @@ import viser
 
 from a1studio.params import ParamSpec, spec
 from a1studio.session import Session
+from a1studio.ui.number_field import NumberField, NumberRange
 from a1studio.ui.page_loop import PageLoop
 
 log = logging.getLogger(__name__)
@@ -31,6 +32,19 @@ def widget_label(s: ParamSpec) -> str:
 def slider_step(s: ParamSpec) -> float:
     """A widget's step: the registry's, or a hundredth of the range."""
     return s.step if s.step > 0 else (s.hi - s.lo) / 100.0
+
+
+ACTIVE_MARK = "● "  # before the active choice of a button group
+
+
+def marked_choices(choices: tuple[str, ...], active: str) -> tuple[str, ...]:
+    """A button group's labels: the choices, the active one marked (`● walk`)."""
+    return tuple(f"{ACTIVE_MARK}{c}" if c == active else c for c in choices)
+
+
+def unmarked_choice(label: str) -> str:
+    """The choice a button group's label stands for."""
+    return label.removeprefix(ACTIVE_MARK)
 
 
 class Guard:
@@ -64,6 +78,10 @@ class ParamBinder:
         self.guard = guard
         self.handles: dict[str, list[Any]] = {}
         self._shown: dict[int, object] = {}  # id(handle) -> the value the session knows the widget to show
+        self.fields: dict[str, list[NumberField]] = {}  # parameter name -> its number boxes
+        self.groups: dict[str, list[Any]] = {}  # parameter name -> its button groups (the active choice marked)
+        # the range a parameter may be given now, narrower than the registry's (the drive axes: what the gait holds)
+        self.bounds: Callable[[str], tuple[float, float] | None] = lambda _name: None
 
     def add(self, gui: viser.GuiApi, name: str, widget: str) -> Any:
         """Add the widget for parameter `name` under `gui` and keep it in step with the store."""
@@ -76,15 +94,19 @@ class ParamBinder:
             handle = gui.add_slider(label, min=s.lo, max=s.hi, step=slider_step(s), initial_value=float(value),
                                     hint=hint)
         elif widget == "number":
-            handle = gui.add_number(label, initial_value=float(value), min=s.lo, max=s.hi, step=slider_step(s),
-                                    hint=hint)
+            field = NumberField(gui, label, float(value), NumberRange(s.lo, s.hi), self._refuse,
+                                lambda v: self.session.set_param(name, v, "page"), hint=hint)
+            self.fields.setdefault(name, []).append(field)
+            return field
         elif widget == "checkbox":
             handle = gui.add_checkbox(label, initial_value=bool(value), hint=hint or None)
         elif widget == "dropdown":
             handle = gui.add_dropdown(label, s.choices, initial_value=str(value), hint=hint or None)
         elif widget == "buttons":
-            handle = gui.add_button_group(label, s.choices, hint=hint or None)
-            handle.on_click(self.guard(label, lambda event: self.session.set_param(name, event.target.value, "page")))
+            handle = gui.add_button_group(label, marked_choices(s.choices, str(value)), hint=hint or None)
+            handle.on_click(self.guard(label, lambda event: self.session.set_param(
+                name, unmarked_choice(event.target.value), "page")))
+            self.groups.setdefault(name, []).append(handle)
             return handle
         else:
             raise ValueError(f"unknown widget {widget!r}")
@@ -97,6 +119,13 @@ class ParamBinder:
         if event.client is None:  # our own sync assigning the value
             return
         value = event.target.value
+        bounds = self.bounds(name)
+        if bounds is not None and not bounds[0] <= value <= bounds[1]:
+            limited = min(max(float(value), bounds[0]), bounds[1])
+            self.session.messages.add("warning", f"{widget_label(spec(name))}: {value:+g} is more than "
+                                                 f"{self.session.params['command.gait']} holds; set {limited:+g}")
+            value = limited
+            self.guard.on_page(lambda: setattr(event.target, "value", limited))
         if self.session.params[name] != value:
             accepted, clamped = self.session.set_param(name, value, "page")
             if clamped:
@@ -104,13 +133,30 @@ class ParamBinder:
                 self.guard.on_page(lambda: setattr(event.target, "value", accepted))
         self._shown[id(event.target)] = value
 
+    def _refuse(self, text: str) -> None:
+        self.session.messages.add("error", text)
+
     def sync(self) -> None:
         """Show the store's current values in every widget that differs. A widget a browser changed whose callback
         has not yet handed the value to the session (it differs from what the session knows it shows) is left
         alone: the browser's input wins over the older value in the store."""
         values = self.session.params.snapshot()
+        for name, groups in self.groups.items():
+            options = marked_choices(spec(name).choices, str(values[name]))
+            for group in groups:
+                if tuple(group.options) != options:
+                    group.options = options
+        for name, fields in self.fields.items():
+            for field in fields:
+                field.settle()
+                if not field.pending and field.value != values[name]:
+                    field.show(float(values[name]))
         for name, handles in self.handles.items():
+            bounds = self.bounds(name)
             for handle in handles:
+                if bounds is not None and isinstance(handle, viser.GuiSliderHandle) \
+                        and (handle.min, handle.max) != bounds:
+                    handle.min, handle.max = bounds  # the slider spans what can be commanded now
                 if handle.value != values[name] and handle.value == self._shown[id(handle)]:
                     self._shown[id(handle)] = values[name]
                     handle.value = values[name]
