@@ -21,7 +21,7 @@ chromium:
 postgresql:
 	@ls /usr/lib/postgresql/*/bin/initdb >/dev/null 2>&1 || (apt-get update -qq && apt-get install -y -qq postgresql)
 
-test: lint typecheck $(STAMP) chromium postgresql
+test: lint format-check typecheck $(STAMP) chromium postgresql
 	$(VENV)/bin/python -m pytest -q -p no:cacheprovider
 
 lint: $(STAMP)
@@ -30,7 +30,7 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(VENV)/bin/mypy
 
-# Not part of `make test` yet: turned on after one whole-tree `ruff format` pass.
+# The whole tree is formatted by `ruff format`; `make test` checks it.
 format-check: $(STAMP)
 	$(VENV)/bin/ruff format --check .
 

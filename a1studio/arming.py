@@ -74,8 +74,9 @@ class ArmingControl:
         self.link = link
         self._report = report
         self._lock = threading.Lock()
-        self._state = Arming(armed=link is None, estopped=False,
-                             reason="" if link is None else "not armed yet: click Arm")
+        self._state = Arming(
+            armed=link is None, estopped=False, reason="" if link is None else "not armed yet: click Arm"
+        )
         self._epoch = 0  # counts stops, so an arm that raced a stop is undone
         self._request: _ArmRequest | None = None
         self.holder: Hashable | None = None  # who holds the deadman (a browser's client id), None: nobody
@@ -127,8 +128,9 @@ class ArmingControl:
     def holder_left(self, holder: Hashable) -> bool:
         """Deadman: `holder` went away; if it holds the arm (or asked for it), disarm. True if it did."""
         with self._lock:
-            holds = holder is not None and (self.holder == holder
-                                            or (self._request is not None and self._request.holder == holder))
+            holds = holder is not None and (
+                self.holder == holder or (self._request is not None and self._request.holder == holder)
+            )
         if holds:
             self.disarm("deadman: the browser that armed the robot disconnected")
         return holds
@@ -181,5 +183,6 @@ class ArmingControl:
             self.holder = None
             estopped = estop or self._state.estopped
             self._state = Arming(armed=False, estopped=estopped, reason=reason)
-        self._report("warning", f"{'E-STOP latched' if estop else 'disarmed'}: {reason} "
-                                f"(the robot holds damping until armed)")
+        self._report(
+            "warning", f"{'E-STOP latched' if estop else 'disarmed'}: {reason} (the robot holds damping until armed)"
+        )

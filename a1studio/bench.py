@@ -92,8 +92,9 @@ def _section(module_name: str, log: Callable[[str], None], quick: bool) -> dict:
         return module.bench_figures(quick=quick, log=log)
 
 
-def run_bench(sections: tuple[str, ...] = SECTIONS, quick: bool = False,
-              log: Callable[[str], None] = lambda _: None) -> dict:
+def run_bench(
+    sections: tuple[str, ...] = SECTIONS, quick: bool = False, log: Callable[[str], None] = lambda _: None
+) -> dict:
     """Warm up, then measure `sections` (controller, record, studio, zenoh, tune); returns {figure: value}."""
     log("warming up (numba compiles the control path on a first run)")
     warm_up()
@@ -115,20 +116,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add `a1studio bench` to the command line."""
     p = subparsers.add_parser("bench", help="measure controller, closed-loop, studio, zenoh and tuning speed")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--markdown", action="store_true",
-                   help="write BENCHMARKS.md and the raw BENCHMARKS.json (into --out)")
+    p.add_argument(
+        "--markdown", action="store_true", help="write BENCHMARKS.md and the raw BENCHMARKS.json (into --out)"
+    )
     p.add_argument("--out", default=".", help="with --markdown: the folder to write into (default: here)")
     p.add_argument("--quick", action="store_true", help="short runs (for a smoke test)")
-    p.add_argument("--only", action="append", choices=SECTIONS, default=None,
-                   help="measure only this section (repeatable)")
+    p.add_argument(
+        "--only", action="append", choices=SECTIONS, default=None, help="measure only this section (repeatable)"
+    )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run `a1studio bench`: figures as JSON, a table, or BENCHMARKS.md (`--markdown`)."""
     sections = tuple(args.only) if args.only else SECTIONS
+
     def log(text: str) -> None:
         sys.stderr.write(f"bench: {text}\n")
+
     figures = run_bench(sections, args.quick, log=log)
     if args.markdown:
         from a1studio.bench_report import write

@@ -45,8 +45,9 @@ class FallLimits:
     def from_values(cls, values: Mapping[str, Value]) -> FallLimits:
         """The limits of a set of parameter values (registry defaults for what is missing)."""
         v = defaults() | dict(values)
-        return cls(float(v["fall.min_height_m"]), float(v["fall.max_tilt_deg"]),
-                   float(v["fall.damping_kd_nms_per_rad"]))
+        return cls(
+            float(v["fall.min_height_m"]), float(v["fall.max_tilt_deg"]), float(v["fall.damping_kd_nms_per_rad"])
+        )
 
 
 DEFAULT_LIMITS = FallLimits.from_values({})
@@ -54,8 +55,9 @@ DEFAULT_LIMITS = FallLimits.from_values({})
 
 def is_fallen(height_m: float, rpy_rad: np.ndarray, limits: FallLimits = DEFAULT_LIMITS) -> bool:
     """Whether a trunk `height_m` above the ground with attitude `rpy_rad` (roll, pitch, yaw) is down."""
-    return bool(height_m < limits.min_height_m
-                or math.degrees(max(abs(rpy_rad[0]), abs(rpy_rad[1]))) > limits.max_tilt_deg)
+    return bool(
+        height_m < limits.min_height_m or math.degrees(max(abs(rpy_rad[0]), abs(rpy_rad[1]))) > limits.max_tilt_deg
+    )
 
 
 @dataclass(frozen=True)
@@ -70,8 +72,10 @@ class Fall:
 
     def text(self) -> str:
         """The page's message."""
-        return (f"robot fell at {self.time_s:.3f} s: trunk {self.height_m:.3f} m above the ground, roll "
-                f"{self.roll_deg:+.0f} deg, pitch {self.pitch_deg:+.0f} deg; holding damping, click Recover")
+        return (
+            f"robot fell at {self.time_s:.3f} s: trunk {self.height_m:.3f} m above the ground, roll "
+            f"{self.roll_deg:+.0f} deg, pitch {self.pitch_deg:+.0f} deg; holding damping, click Recover"
+        )
 
 
 class FallWatch:
@@ -103,13 +107,11 @@ class FallWatch:
         self.fall = None
         self._ground_z_m = None
 
-    def trunk_height_and_rpy(self, state: RobotState, estimator: StateEstimator,
-                             tick: int) -> tuple[float, np.ndarray]:
+    def trunk_height_and_rpy(self, state: RobotState, estimator: StateEstimator, tick: int) -> tuple[float, np.ndarray]:
         """Trunk height above the ground [m] and (roll, pitch, yaw) [rad]: ground truth in a simulation, the
         estimate otherwise (see module docstring)."""
         if self.sim is None:
-            return (float(estimator.pos_m[2] - estimator.ground_height_m()),
-                    rpy_from_rot(quat_to_rot(state.quat_wxyz)))
+            return (float(estimator.pos_m[2] - estimator.ground_height_m()), rpy_from_rot(quat_to_rot(state.quat_wxyz)))
         pose = self.sim.true_pose()
         if self._ground_z_m is None or tick % GROUND_EVERY_TICKS == 0:
             self._ground_z_m = self.sim.ground_height_m(pose.pos_m)

@@ -82,8 +82,9 @@ class Goal:
             try:
                 number = float(part)
             except ValueError:
-                raise ValueError(f"expected X,Y or X,Y,YAW (metres, degrees), {part!r} of {text!r} is no "
-                                 "number") from None
+                raise ValueError(
+                    f"expected X,Y or X,Y,YAW (metres, degrees), {part!r} of {text!r} is no number"
+                ) from None
             if not math.isfinite(number):
                 raise ValueError(f"expected finite numbers in X,Y[,YAW], got {text!r}")
             numbers.append(number)

@@ -101,8 +101,12 @@ class GoalSource:
             step = self.drive.step(self.session.frame.steered, str(self.session.params["command.gait"]))
             if step is None:
                 return
-            values: dict[str, Value] = {"command.vx_mps": step.vx_mps, "command.vy_mps": step.vy_mps,
-                                        "command.wz_radps": step.wz_radps, "command.gait": step.gait}
+            values: dict[str, Value] = {
+                "command.vx_mps": step.vx_mps,
+                "command.vy_mps": step.vy_mps,
+                "command.wz_radps": step.wz_radps,
+                "command.gait": step.gait,
+            }
             expected, reached = self._sent or {}, step.phase == "reached"
             manual = values != self._sent and not self.session.update_params_if(values, expected, "goal")
             if manual or reached:  # manual: another input wrote between the check and this write
@@ -113,5 +117,4 @@ class GoalSource:
         if manual:
             self.session.messages.add("info", "go to: manual drive input")
         elif reached:
-            self.session.messages.add("info", f"go to: goal reached ({step.distance_m * 100:.1f} cm by the "
-                                              "estimate)")
+            self.session.messages.add("info", f"go to: goal reached ({step.distance_m * 100:.1f} cm by the estimate)")

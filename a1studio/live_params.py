@@ -25,8 +25,13 @@ LIVE_GROUPS = ("command", "payload", "push", "sim", "fall")  # read every change
 
 def command_from(values: dict[str, Value]) -> Command:
     """The operator command in a set of parameter values."""
-    return Command(float(values["command.vx_mps"]), float(values["command.vy_mps"]),
-                   float(values["command.wz_radps"]), float(values["command.height_m"]), str(values["command.gait"]))
+    return Command(
+        float(values["command.vx_mps"]),
+        float(values["command.vy_mps"]),
+        float(values["command.wz_radps"]),
+        float(values["command.height_m"]),
+        str(values["command.gait"]),
+    )
 
 
 class LiveParams:
@@ -51,8 +56,7 @@ class LiveParams:
             self._sources[spec(name).name] = source
         if clamped:
             s = spec(name)
-            self._report("warning", f"{s.label or s.name}: {value} is outside {s.range_text()}; "
-                                    f"set to {accepted:g}")
+            self._report("warning", f"{s.label or s.name}: {value} is outside {s.range_text()}; set to {accepted:g}")
         return accepted, clamped
 
     def update(self, values: dict[str, Value], tick: int, source: str = "api") -> None:
@@ -98,7 +102,6 @@ class LiveParams:
                 values = values | kept
                 changed -= controller_keys
                 self.store.update(kept)
-                self._report("error", f"change of {', '.join(sorted(controller_keys))} refused, "
-                                      f"nothing changed: {err}")
+                self._report("error", f"change of {', '.join(sorted(controller_keys))} refused, nothing changed: {err}")
         self.applied = values
         return changed

@@ -130,8 +130,9 @@ class ClosedLoop:
         `kd_nms_per_rad` [N m s/rad], None: `JointCommand.damping`'s small default."""
         t0 = time.perf_counter()
         q_rad = self.state.q_rad
-        self.joint_command = (JointCommand.damping(q_rad) if kd_nms_per_rad is None
-                              else JointCommand.damping(q_rad, kd_nms_per_rad))
+        self.joint_command = (
+            JointCommand.damping(q_rad) if kd_nms_per_rad is None else JointCommand.damping(q_rad, kd_nms_per_rad)
+        )
         self.state = self.robot.exchange(self.joint_command)
         self.last_controller_s, self.last_exchange_s = 0.0, time.perf_counter() - t0
         self.exchange_s.add(self.last_exchange_s)

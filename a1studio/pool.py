@@ -10,8 +10,9 @@ from typing import Any
 from a1studio.progress import show_progress
 
 
-def run_jobs(function: Callable[..., Any], jobs: Sequence[tuple], workers: int,
-             describe: Callable[[tuple], str]) -> list[Any]:
+def run_jobs(
+    function: Callable[..., Any], jobs: Sequence[tuple], workers: int, describe: Callable[[tuple], str]
+) -> list[Any]:
     """`function(*job)` for every job in `workers` processes; the results in job order. The bar names each job
     as it finishes (`describe(job)`)."""
     results: list[Any] = [None] * len(jobs)

@@ -41,9 +41,13 @@ def stop_process(proc: subprocess.Popen, timeout_s: float = 5.0) -> None:
 
 
 @contextlib.contextmanager
-def ready_child(argv: list[str], ready_prefix: str, timeout_s: float = READY_TIMEOUT_S,
-                preexec_fn: Callable[[], None] | None = None,
-                stderr=subprocess.DEVNULL) -> Iterator[subprocess.Popen]:
+def ready_child(
+    argv: list[str],
+    ready_prefix: str,
+    timeout_s: float = READY_TIMEOUT_S,
+    preexec_fn: Callable[[], None] | None = None,
+    stderr=subprocess.DEVNULL,
+) -> Iterator[subprocess.Popen]:
     """Start `argv`, wait for a stdout line starting with `ready_prefix`, stop it on exit."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=stderr, text=True, preexec_fn=preexec_fn)
     lines: queue.Queue[str] = queue.Queue()
@@ -53,6 +57,7 @@ def ready_child(argv: list[str], ready_prefix: str, timeout_s: float = READY_TIM
     def forward() -> None:
         for line in stdout:
             lines.put(line)
+
     threading.Thread(target=forward, daemon=True).start()
     try:
         try:

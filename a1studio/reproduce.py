@@ -38,6 +38,7 @@ DIRECTIONS = {  # name: (vx, vy, wz)
 @dataclass(frozen=True)
 class Case:
     """One comparison: its name, group (stand, walk, slope, directions), what the paper reports, and the scenario."""
+
     name: str
     group: str
     paper: str  # what the paper reports for this case
@@ -49,48 +50,94 @@ def cases(quick: bool) -> list[Case]:
     stand_s, walk_s, slope_s, direction_s = (3.0, 6.0, 8.0, 4.0) if quick else (6.0, 20.0, 16.0, 10.0)
     out: list[Case] = []
     for load in STAND_LOADS_KG:
-        paper = {6.0: "hardware: baseline ~20 cm z error; adaptive ~2 cm",
-                 11.0: "hardware: adaptive < 5 cm z error"}.get(load, "")
+        paper = {
+            6.0: "hardware: baseline ~20 cm z error; adaptive ~2 cm",
+            11.0: "hardware: adaptive < 5 cm z error",
+        }.get(load, "")
         out.append(Case(f"stand {load:g} kg", "stand", paper, Scenario(payload_kg=load, duration_s=stand_s)))
     for load in WALK_LOADS_KG:
-        paper = {6.0: "sim: baseline ~30 deg pitch, ~9 cm z; adaptive < 8 deg, < 3 cm",
-                 3.0: "hardware: baseline falls within 2 s"}.get(load, "")
-        out.append(Case(f"walk forward {load:g} kg", "walk", paper,
-                        Scenario(gait="walk", vx_mps=0.1, payload_kg=load, duration_s=walk_s)))
-    out.append(Case("slope 6 kg + varying vertical force", "slope",
-                    "sim: adaptive climbs the uneven slope with 6 kg, pushed by a time-varying vertical force",
-                    Scenario(gait="walk", vx_mps=0.15, payload_kg=6.0, terrain="slope", duration_s=slope_s,
-                             pushes=[Push((0.0, 0.0, -30.0), 2.0, slope_s, wave_hz=0.5)])))
+        paper = {
+            6.0: "sim: baseline ~30 deg pitch, ~9 cm z; adaptive < 8 deg, < 3 cm",
+            3.0: "hardware: baseline falls within 2 s",
+        }.get(load, "")
+        out.append(
+            Case(
+                f"walk forward {load:g} kg",
+                "walk",
+                paper,
+                Scenario(gait="walk", vx_mps=0.1, payload_kg=load, duration_s=walk_s),
+            )
+        )
+    out.append(
+        Case(
+            "slope 6 kg + varying vertical force",
+            "slope",
+            "sim: adaptive climbs the uneven slope with 6 kg, pushed by a time-varying vertical force",
+            Scenario(
+                gait="walk",
+                vx_mps=0.15,
+                payload_kg=6.0,
+                terrain="slope",
+                duration_s=slope_s,
+                pushes=[Push((0.0, 0.0, -30.0), 2.0, slope_s, wave_hz=0.5)],
+            ),
+        )
+    )
     for name, (vx, vy, wz) in DIRECTIONS.items():
-        out.append(Case(f"all directions: {name} 6 kg", "directions",
-                        "hardware: adaptive walks in all directions with 6 kg",
-                        Scenario(gait="walk", vx_mps=vx, vy_mps=vy, wz_radps=wz, payload_kg=6.0,
-                                 duration_s=direction_s)))
+        out.append(
+            Case(
+                f"all directions: {name} 6 kg",
+                "directions",
+                "hardware: adaptive walks in all directions with 6 kg",
+                Scenario(gait="walk", vx_mps=vx, vy_mps=vy, wz_radps=wz, payload_kg=6.0, duration_s=direction_s),
+            )
+        )
     return out
 
 
 def _run(case: Case, controller: str, model_path: str | None, world: str) -> tuple[str, str, dict, np.ndarray]:
-    scenario = Scenario(**{**case.scenario.__dict__, "controller": controller, "model_path": model_path,
-                           "world": world})
+    scenario = Scenario(
+        **{**case.scenario.__dict__, "controller": controller, "model_path": model_path, "world": world}
+    )
     trace = Trace(every=10)
     result = run_scenario(scenario, trace=trace)
     return case.name, controller, result, trace.array()
 
 
-CSV_COLUMNS = ("case", "controller", "fell", "simulated_s", "z_err_max_m", "z_err_final_m", "z_err_rms_m",
-               "pitch_err_max_deg", "roll_err_max_deg", "yaw_err_max_deg", "vx_err_rms_mps", "vy_err_rms_mps",
-               "wz_err_rms_radps", "forward_m", "lateral_m", "yaw_change_deg", "torque_saturation_frac")
+CSV_COLUMNS = (
+    "case",
+    "controller",
+    "fell",
+    "simulated_s",
+    "z_err_max_m",
+    "z_err_final_m",
+    "z_err_rms_m",
+    "pitch_err_max_deg",
+    "roll_err_max_deg",
+    "yaw_err_max_deg",
+    "vx_err_rms_mps",
+    "vy_err_rms_mps",
+    "wz_err_rms_radps",
+    "forward_m",
+    "lateral_m",
+    "yaw_change_deg",
+    "torque_saturation_frac",
+)
 
 
 def _fmt(result: dict, group: str) -> str:
     if result["fell"] and result["z_err_max_m"] is None:
         return f"fell at {result['simulated_s']:.1f} s"
-    text = (f"z max {100 * result['z_err_max_m']:.1f} cm, final {100 * result['z_err_final_m']:.1f} cm; "
-            f"pitch max {result['pitch_err_max_deg']:.1f} deg, roll max {result['roll_err_max_deg']:.1f} deg")
+    text = (
+        f"z max {100 * result['z_err_max_m']:.1f} cm, final {100 * result['z_err_final_m']:.1f} cm; "
+        f"pitch max {result['pitch_err_max_deg']:.1f} deg, roll max {result['roll_err_max_deg']:.1f} deg"
+    )
     if group != "stand":
-        text += (f"; moved {result['forward_m']:+.2f} m fwd, {result['lateral_m']:+.2f} m left, "
-                 f"{result['yaw_change_deg']:+.0f} deg; speed error {100 * result['vx_err_rms_mps']:.1f}, "
-                 f"{100 * result['vy_err_rms_mps']:.1f} cm/s")
+        text += (
+            f"; moved {result['forward_m']:+.2f} m fwd, {result['lateral_m']:+.2f} m left, "
+            f"{result['yaw_change_deg']:+.0f} deg; speed error {100 * result['vx_err_rms_mps']:.1f}, "
+            f"{100 * result['vy_err_rms_mps']:.1f} cm/s"
+        )
     if result["fell"]:
         text = f"fell at {result['simulated_s']:.1f} s (before: {text})"
     return text
@@ -100,8 +147,15 @@ def _csv_value(value: object) -> object:
     return "nan" if value is None else value  # not measured (a fall before the settle time)
 
 
-def write_report(out_dir: Path, all_cases: list[Case], results: dict, command: str,
-                 provenance: str | None = None, model_path: str | None = None, world: str = DEFAULT_WORLD) -> None:
+def write_report(
+    out_dir: Path,
+    all_cases: list[Case],
+    results: dict,
+    command: str,
+    provenance: str | None = None,
+    model_path: str | None = None,
+    world: str = DEFAULT_WORLD,
+) -> None:
     """Write `results.csv` (NaN where a fallen run measured nothing) and `report.md`, which names
     the commit and the command it came from (`provenance`, taken now unless given), the robot model
     and the simulated world."""
@@ -126,8 +180,10 @@ def write_report(out_dir: Path, all_cases: list[Case], results: dict, command: s
         "|---|---|---|---|",
     ]
     for case in all_cases:
-        lines.append(f"| {case.name} | {case.paper} | {_fmt(results[(case.name, 'baseline')], case.group)} | "
-                     f"{_fmt(results[(case.name, 'adaptive')], case.group)} |")
+        lines.append(
+            f"| {case.name} | {case.paper} | {_fmt(results[(case.name, 'baseline')], case.group)} | "
+            f"{_fmt(results[(case.name, 'adaptive')], case.group)} |"
+        )
     lines += ["", "Plots:", ""]
     for png in sorted(p.name for p in out_dir.glob("*.png")):
         lines.append(f"![{png}]({png})")
@@ -141,8 +197,11 @@ def write_plots(out_dir: Path, traces: dict) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    for case_name, stem in (("walk forward 6 kg", "walk_6kg"), ("stand 11 kg", "stand_11kg"),
-                            ("slope 6 kg + varying vertical force", "slope_6kg")):
+    for case_name, stem in (
+        ("walk forward 6 kg", "walk_6kg"),
+        ("stand 11 kg", "stand_11kg"),
+        ("slope 6 kg + varying vertical force", "slope_6kg"),
+    ):
         if (case_name, "baseline") not in traces:
             continue
         fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)

@@ -39,11 +39,31 @@ MAX_TILT_DEG = 10.0  # pass: not fallen, roll and pitch below this
 WALKS = {"forward": (0.1, 0.0), "backward": (-0.1, 0.0), "left": (0.0, 0.08), "right": (0.0, -0.08)}
 TROTS = ((0.3, 0.0), (0.3, 6.0), (0.5, 0.0), (0.5, 6.0))  # (speed m/s, load kg)
 PUSH_N = 60.0
-METRICS = ("fell", "simulated_s", "roll_err_max_deg", "pitch_err_max_deg", "z_err_rms_m", "z_err_max_m",
-           "forward_m", "lateral_m", "yaw_change_deg", "torque_saturation_frac")
-WORLD_COLUMNS = ("terrain", "payload_offset_x_m", "payload_offset_y_m", "payload_offset_z_m", "trunk_mass_scale",
-                 "foot_friction", "joint_damping_nms_per_rad", "abduction_damping_nms_per_rad", "joint_friction_nm",
-                 "latency_ticks", "bump_height_m")
+METRICS = (
+    "fell",
+    "simulated_s",
+    "roll_err_max_deg",
+    "pitch_err_max_deg",
+    "z_err_rms_m",
+    "z_err_max_m",
+    "forward_m",
+    "lateral_m",
+    "yaw_change_deg",
+    "torque_saturation_frac",
+)
+WORLD_COLUMNS = (
+    "terrain",
+    "payload_offset_x_m",
+    "payload_offset_y_m",
+    "payload_offset_z_m",
+    "trunk_mass_scale",
+    "foot_friction",
+    "joint_damping_nms_per_rad",
+    "abduction_damping_nms_per_rad",
+    "joint_friction_nm",
+    "latency_ticks",
+    "bump_height_m",
+)
 COLUMNS = ("world_seed", "scenario", "controller", "passed") + METRICS + WORLD_COLUMNS
 
 
@@ -61,21 +81,37 @@ def battery(quick: bool) -> list[BatteryCase]:
     stand_s, walk_s, trot_s = (3.0, 5.0, 4.0) if quick else (6.0, 10.0, 8.0)
     cases = [BatteryCase("stand 6 kg", Scenario(payload_kg=6.0, duration_s=stand_s), True)]
     for name, (vx, vy) in WALKS.items():
-        cases.append(BatteryCase(f"walk {name} 6 kg", Scenario(gait="walk", vx_mps=vx, vy_mps=vy, payload_kg=6.0,
-                                                                 duration_s=walk_s), True))
+        cases.append(
+            BatteryCase(
+                f"walk {name} 6 kg",
+                Scenario(gait="walk", vx_mps=vx, vy_mps=vy, payload_kg=6.0, duration_s=walk_s),
+                True,
+            )
+        )
     for speed, load in TROTS:
-        cases.append(BatteryCase(f"trot {speed:g} m/s {load:g} kg",
-                                 Scenario(gait="trot", vx_mps=speed, payload_kg=load, duration_s=trot_s), load > 0))
+        cases.append(
+            BatteryCase(
+                f"trot {speed:g} m/s {load:g} kg",
+                Scenario(gait="trot", vx_mps=speed, payload_kg=load, duration_s=trot_s),
+                load > 0,
+            )
+        )
     push = Push((0.0, PUSH_N, 0.0), trot_s / 2.0, 0.1)
-    cases.append(BatteryCase(f"trot 0.3 m/s, {PUSH_N:g} N push", Scenario(gait="trot", vx_mps=0.3, duration_s=trot_s,
-                                                                        pushes=[push]), False))
+    cases.append(
+        BatteryCase(
+            f"trot 0.3 m/s, {PUSH_N:g} N push",
+            Scenario(gait="trot", vx_mps=0.3, duration_s=trot_s, pushes=[push]),
+            False,
+        )
+    )
     return cases
 
 
 def passed(result: dict) -> bool:
     """A run passes: not fallen, roll and pitch max below MAX_TILT_DEG."""
-    return (not result["fell"] and result["roll_err_max_deg"] < MAX_TILT_DEG
-            and result["pitch_err_max_deg"] < MAX_TILT_DEG)
+    return (
+        not result["fell"] and result["roll_err_max_deg"] < MAX_TILT_DEG and result["pitch_err_max_deg"] < MAX_TILT_DEG
+    )
 
 
 def tilt_deg(row: dict) -> float:
@@ -85,12 +121,14 @@ def tilt_deg(row: dict) -> float:
 
 def run_case(case: BatteryCase, controller: str, world: str, world_seed: int, model_path: str | None = None) -> dict:
     """One run: the CSV row (deterministic: the same arguments give the same row)."""
-    result = run_scenario(replace(case.scenario, controller=controller, world=world, randomize=world_seed,
-                                  model_path=model_path))
+    result = run_scenario(
+        replace(case.scenario, controller=controller, world=world, randomize=world_seed, model_path=model_path)
+    )
     drawn = result["random_world"]
     sim = {k.split(".", 1)[1]: v for k, v in drawn["sim"].items()}
-    offset = dict(zip(("payload_offset_x_m", "payload_offset_y_m", "payload_offset_z_m"), drawn["payload_offset_m"],
-                      strict=True))
+    offset = dict(
+        zip(("payload_offset_x_m", "payload_offset_y_m", "payload_offset_z_m"), drawn["payload_offset_m"], strict=True)
+    )
     row = {"world_seed": world_seed, "scenario": case.name, "controller": controller, "passed": passed(result)}
     row |= {k: result[k] for k in METRICS}
     row |= {"terrain": result["terrain"]} | offset
@@ -98,17 +136,21 @@ def run_case(case: BatteryCase, controller: str, world: str, world_seed: int, mo
     return row
 
 
-def run_all(cases: list[BatteryCase], world: str, seeds: list[int], workers: int,
-            model_path: str | None = None) -> list[dict]:
+def run_all(
+    cases: list[BatteryCase], world: str, seeds: list[int], workers: int, model_path: str | None = None
+) -> list[dict]:
     """Every (world, case, controller) run in `workers` processes, with a progress bar; rows in job order."""
-    jobs = [(case, controller, world, seed, model_path) for seed in seeds for case in cases
-            for controller in CONTROLLERS]
+    jobs = [
+        (case, controller, world, seed, model_path) for seed in seeds for case in cases for controller in CONTROLLERS
+    ]
     return run_jobs(run_case, jobs, workers, lambda job: f"world {job[3]}: {job[0].name} ({job[1]})")
 
 
-def summarize(rows: list[dict], cases: list[BatteryCase], world: str, seeds: list[int], commit: str,
-              model_path: str | None = None) -> dict:
+def summarize(
+    rows: list[dict], cases: list[BatteryCase], world: str, seeds: list[int], commit: str, model_path: str | None = None
+) -> dict:
     """The JSON object: overall and per-scenario pass rates, worst tilts and falls."""
+
     def rate(selected: list[dict]) -> float:
         return float(np.mean([r["passed"] for r in selected])) if selected else 0.0
 
@@ -119,17 +161,26 @@ def summarize(rows: list[dict], cases: list[BatteryCase], world: str, seeds: lis
             mine = [r for r in rows if r["scenario"] == case.name and r["controller"] == controller]
             worst = max(mine, key=tilt_deg)
             standing = [r["z_err_rms_m"] for r in mine if not r["fell"]]
-            entry |= {f"{controller}_pass_rate": rate(mine), f"{controller}_falls": sum(r["fell"] for r in mine),
-                      f"{controller}_worst_tilt_deg": tilt_deg(worst), f"{controller}_worst_world": worst["world_seed"],
-                      f"{controller}_z_err_rms_median_m": float(np.median(standing)) if standing else None}
+            entry |= {
+                f"{controller}_pass_rate": rate(mine),
+                f"{controller}_falls": sum(r["fell"] for r in mine),
+                f"{controller}_worst_tilt_deg": tilt_deg(worst),
+                f"{controller}_worst_world": worst["world_seed"],
+                f"{controller}_z_err_rms_median_m": float(np.median(standing)) if standing else None,
+            }
         table.append(entry)
     return {
-        "worlds": len(seeds), "seeds": seeds, "world": world, "model": model_path or "models/a1.xml",
-        "commit": commit, "runs": len(rows),
+        "worlds": len(seeds),
+        "seeds": seeds,
+        "world": world,
+        "model": model_path or "models/a1.xml",
+        "commit": commit,
+        "runs": len(rows),
         "adaptive_pass_rate": rate([r for r in rows if r["controller"] == "adaptive"]),
         "baseline_pass_rate": rate([r for r in rows if r["controller"] == "baseline"]),
-        "adaptive_above_baseline_on_loaded": all(e["adaptive_pass_rate"] > e["baseline_pass_rate"]
-                                                 for e in table if e["loaded"]),
+        "adaptive_above_baseline_on_loaded": all(
+            e["adaptive_pass_rate"] > e["baseline_pass_rate"] for e in table if e["loaded"]
+        ),
         "scenarios": table,
     }
 
@@ -168,7 +219,8 @@ def write_report(out_dir: Path, summary: dict, quick: bool) -> None:
             f"{e['baseline_falls']} | {e['adaptive_falls']} | {e['baseline_worst_tilt_deg']:.1f} deg (world "
             f"{e['baseline_worst_world']}) | {e['adaptive_worst_tilt_deg']:.1f} deg (world "
             f"{e['adaptive_worst_world']}) | {_cm(e['baseline_z_err_rms_median_m'])} / "
-            f"{_cm(e['adaptive_z_err_rms_median_m'])} cm |")
+            f"{_cm(e['adaptive_z_err_rms_median_m'])} cm |"
+        )
     lines += ["", "Every run, with the drawn world: [results.csv](results.csv).", ""]
     lines += [f"![{png.stem}]({png.name})" for png in sorted(out_dir.glob("*.png"))]
     (out_dir / "report.md").write_text("\n".join(lines) + "\n")
@@ -191,10 +243,20 @@ def write_plots(out_dir: Path, rows: list[dict], summary: dict) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(12, 5), sharey=True)
     for i, controller in enumerate(CONTROLLERS):
         offset = (i - 0.5) * 0.4
-        axes[0].barh(y + offset, [100 * e[f"{controller}_pass_rate"] for e in summary["scenarios"]], 0.4,
-                     color=colours[controller], label=controller)
-        axes[1].barh(y + offset, [e[f"{controller}_worst_tilt_deg"] for e in summary["scenarios"]], 0.4,
-                     color=colours[controller], label=controller)
+        axes[0].barh(
+            y + offset,
+            [100 * e[f"{controller}_pass_rate"] for e in summary["scenarios"]],
+            0.4,
+            color=colours[controller],
+            label=controller,
+        )
+        axes[1].barh(
+            y + offset,
+            [e[f"{controller}_worst_tilt_deg"] for e in summary["scenarios"]],
+            0.4,
+            color=colours[controller],
+            label=controller,
+        )
     axes[0].set_xlabel("pass rate [%]")
     axes[0].set_xlim(0, 100)
     axes[1].set_xlabel("worst roll / pitch [deg] (60: fell)")
@@ -210,15 +272,18 @@ def write_plots(out_dir: Path, rows: list[dict], summary: dict) -> None:
     plt.close(fig)
 
     fig, axes = plt.subplots(1, 2, figsize=(12, 5), sharey=True)
-    for ax, measure, label in ((axes[0], tilt_deg, "max roll / pitch [deg] (60: fell)"),
-                               (axes[1], lambda r: 100 * r["z_err_rms_m"], "height error RMS [cm] (runs not fallen)")):
+    for ax, measure, label in (
+        (axes[0], tilt_deg, "max roll / pitch [deg] (60: fell)"),
+        (axes[1], lambda r: 100 * r["z_err_rms_m"], "height error RMS [cm] (runs not fallen)"),
+    ):
         for i, controller in enumerate(CONTROLLERS):
             data = []
             for name in names:
                 mine = [r for r in rows if r["scenario"] == name and r["controller"] == controller]
                 data.append([measure(r) for r in mine if measure is tilt_deg or not r["fell"]] or [np.nan])
-            parts = ax.boxplot(data, positions=y + (i - 0.5) * 0.4, widths=0.35, vert=False, patch_artist=True,
-                               manage_ticks=False)
+            parts = ax.boxplot(
+                data, positions=y + (i - 0.5) * 0.4, widths=0.35, vert=False, patch_artist=True, manage_ticks=False
+            )
             for box in parts["boxes"]:
                 box.set_facecolor(colours[controller])
                 box.set_alpha(0.6)
@@ -241,8 +306,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="out/robustness", help="output directory")
     p.add_argument("--quick", action="store_true", help="shorter runs")
     p.add_argument("--json", action="store_true", help="print one JSON object with the pass rates")
-    p.add_argument("--workers", type=whole_number_from(1), default=os.cpu_count() or 1,
-                   help="worker processes (default: the cores)")
+    p.add_argument(
+        "--workers",
+        type=whole_number_from(1),
+        default=os.cpu_count() or 1,
+        help="worker processes (default: the cores)",
+    )
     add_sim_flags(p)
     p.set_defaults(func=run)
 
@@ -268,6 +337,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary | {"out": str(out_dir)}))
     else:
-        print(f"{out_dir / 'report.md'}: adaptive pass rate {100 * summary['adaptive_pass_rate']:.0f} %, "
-              f"baseline {100 * summary['baseline_pass_rate']:.0f} %")
+        print(
+            f"{out_dir / 'report.md'}: adaptive pass rate {100 * summary['adaptive_pass_rate']:.0f} %, "
+            f"baseline {100 * summary['baseline_pass_rate']:.0f} %"
+        )
     return 0

@@ -76,15 +76,26 @@ def override(text: str) -> tuple[str, object]:
 
 def add_robot_flags(parser: argparse.ArgumentParser) -> None:
     """--robot sim|zenoh and the zenoh endpoint flags, shared by scenario and serve."""
-    parser.add_argument("--robot", choices=("sim", "zenoh"), default="sim",
-                        help="embedded MuJoCo simulation, or a bridge over zenoh")
-    parser.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
-                        help="zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
-    parser.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
-                        help="zenoh endpoint to listen on (repeatable)")
+    parser.add_argument(
+        "--robot", choices=("sim", "zenoh"), default="sim", help="embedded MuJoCo simulation, or a bridge over zenoh"
+    )
+    parser.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)",
+    )
+    parser.add_argument(
+        "--listen", action="append", default=[], metavar="ENDPOINT", help="zenoh endpoint to listen on (repeatable)"
+    )
     parser.add_argument("--robot-id", default="a1", help="robot id in the zenoh key expressions")
-    parser.add_argument("--zenoh-mode", choices=("peer", "client"), default="peer",
-                        help="peer to peer with the bridge, or client of a router (`a1studio router`)")
+    parser.add_argument(
+        "--zenoh-mode",
+        choices=("peer", "client"),
+        default="peer",
+        help="peer to peer with the bridge, or client of a router (`a1studio router`)",
+    )
     add_secure_flags(parser)
 
 
@@ -99,22 +110,49 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--height", type=finite_float, default=STAND_HEIGHT_M, help="body height above the feet [m]")
     p.add_argument("--duration", type=finite_float, default=5.0, help="simulated time [s]")
     p.add_argument("--payload", type=finite_float, default=0.0, help="load on the back [kg], 0-15")
-    p.add_argument("--payload-offset", type=vector3, default=(0.0, 0.0, 0.0), metavar="X,Y,Z",
-                   help="load offset from the default spot, trunk frame [m]")
+    p.add_argument(
+        "--payload-offset",
+        type=vector3,
+        default=(0.0, 0.0, 0.0),
+        metavar="X,Y,Z",
+        help="load offset from the default spot, trunk frame [m]",
+    )
     p.add_argument("--payload-at", type=finite_float, default=0.0, help="when the load is put on [s]")
-    p.add_argument("--push", type=push_spec, action="append", default=[], metavar="FX,FY,FZ@T:DUR[~HZ]",
-                   help="force on the trunk, world frame [N], from T for DUR seconds; ~HZ modulates it (repeatable)")
-    p.add_argument("--adaptive-at", type=finite_float, default=None, metavar="T",
-                   help="start with the baseline and switch the adaptive controller on at T [s]")
-    p.add_argument("--goal", type=goal_spec, default=None, metavar="X,Y[,YAW]",
-                   help="walk to this point (world frame [m]) and optionally face YAW [deg] there, with the "
-                        "goal-seeking law in place of --vx/--vy/--wz (--goal=-1,0 for a negative X); the JSON gains "
-                        "goal_err_m")
+    p.add_argument(
+        "--push",
+        type=push_spec,
+        action="append",
+        default=[],
+        metavar="FX,FY,FZ@T:DUR[~HZ]",
+        help="force on the trunk, world frame [N], from T for DUR seconds; ~HZ modulates it (repeatable)",
+    )
+    p.add_argument(
+        "--adaptive-at",
+        type=finite_float,
+        default=None,
+        metavar="T",
+        help="start with the baseline and switch the adaptive controller on at T [s]",
+    )
+    p.add_argument(
+        "--goal",
+        type=goal_spec,
+        default=None,
+        metavar="X,Y[,YAW]",
+        help="walk to this point (world frame [m]) and optionally face YAW [deg] there, with the "
+        "goal-seeking law in place of --vx/--vy/--wz (--goal=-1,0 for a negative X); the JSON gains "
+        "goal_err_m",
+    )
     p.add_argument("--terrain", choices=tuple(TERRAINS), default="flat")
     add_sim_flags(p, "; with --robot zenoh, what the controller drives", randomize=True)
     p.add_argument("--preset", default="iros2021", help="preset name in presets/ or a path to a .toml file")
-    p.add_argument("--set", type=override, action="append", default=[], metavar="KEY=VALUE",
-                   help="override one parameter, e.g. pd.kp_z=60 (repeatable)")
+    p.add_argument(
+        "--set",
+        type=override,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override one parameter, e.g. pd.kp_z=60 (repeatable)",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print only the JSON object (default prints it too)")
     add_record_flags(p)
@@ -125,11 +163,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
     """The scenario the flags describe."""
     return Scenario(
-        controller=args.controller, gait=args.gait, vx_mps=args.vx, vy_mps=args.vy, wz_radps=args.wz,
-        height_m=args.height, duration_s=args.duration, payload_kg=args.payload,
-        payload_offset_m=args.payload_offset, payload_at_s=args.payload_at, pushes=list(args.push),
-        terrain=args.terrain, preset=args.preset, seed=args.seed, adaptive_at_s=args.adaptive_at,
-        overrides=dict(args.set), model_path=args.model, world=chosen_world(args), randomize=args.randomize,
+        controller=args.controller,
+        gait=args.gait,
+        vx_mps=args.vx,
+        vy_mps=args.vy,
+        wz_radps=args.wz,
+        height_m=args.height,
+        duration_s=args.duration,
+        payload_kg=args.payload,
+        payload_offset_m=args.payload_offset,
+        payload_at_s=args.payload_at,
+        pushes=list(args.push),
+        terrain=args.terrain,
+        preset=args.preset,
+        seed=args.seed,
+        adaptive_at_s=args.adaptive_at,
+        overrides=dict(args.set),
+        model_path=args.model,
+        world=chosen_world(args),
+        randomize=args.randomize,
         goal=args.goal,
     )
 
@@ -146,13 +198,15 @@ def run(args: argparse.Namespace) -> int:
             from a1studio.link.client import open_zenoh_robot
 
             if args.world is not None or args.randomize is not None:
-                raise ValueError("--world/--randomize: a robot over zenoh lives in the bridge's world "
-                                 "(a1studio bridge --sim --world ...)")
+                raise ValueError(
+                    "--world/--randomize: a robot over zenoh lives in the bridge's world "
+                    "(a1studio bridge --sim --world ...)"
+                )
 
-            with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=True,
-                                  mode=args.zenoh_mode, tls=secure_tls(args)) as robot:
-                result = run_scenario(scenario, progress=None if args.json else _progress, robot=robot,
-                                      record=record)
+            with open_zenoh_robot(
+                args.connect, args.listen, args.robot_id, auto_arm=True, mode=args.zenoh_mode, tls=secure_tls(args)
+            ) as robot:
+                result = run_scenario(scenario, progress=None if args.json else _progress, robot=robot, record=record)
         else:
             result = run_scenario(scenario, progress=None if args.json else _progress, record=record)
     except (ValueError, ParamError, RecordError) as err:
@@ -162,8 +216,9 @@ def run(args: argparse.Namespace) -> int:
         sys.stderr.write("\n")
     print(json.dumps(result))
     if result["stopped_by_robot"]:
-        sys.stderr.write(f"a1studio scenario: the robot ended the run at {result['simulated_s']:g} s: "
-                         f"{result['stopped_by_robot']}\n")
+        sys.stderr.write(
+            f"a1studio scenario: the robot ended the run at {result['simulated_s']:g} s: {result['stopped_by_robot']}\n"
+        )
         return 1
     return 0
 

@@ -77,9 +77,19 @@ FALL_TILT_DEG = DEFAULT_LIMITS.max_tilt_deg
 SETTLE_S = 1.0
 FINAL_WINDOW_S = 2.0
 GROUND_RAY_EVERY_TICKS = 20  # the terrain height under the trunk changes slowly: ray-cast this often
-ERROR_METRICS = ("z_err_rms_m", "z_err_max_m", "z_err_final_m", "pitch_err_max_deg", "roll_err_max_deg",
-                 "pitch_err_rms_deg", "roll_err_rms_deg", "yaw_err_max_deg", "vx_err_rms_mps", "vy_err_rms_mps",
-                 "wz_err_rms_radps")
+ERROR_METRICS = (
+    "z_err_rms_m",
+    "z_err_max_m",
+    "z_err_final_m",
+    "pitch_err_max_deg",
+    "roll_err_max_deg",
+    "pitch_err_rms_deg",
+    "roll_err_rms_deg",
+    "yaw_err_max_deg",
+    "vx_err_rms_mps",
+    "vy_err_rms_mps",
+    "wz_err_rms_radps",
+)
 GOAL_EVERY_TICKS = 33  # the goal-seeking law steers at ~30 Hz, as the studio's drive sources do
 FRICTION_EDGE = 0.95  # a stance foot's QP force at the friction pyramid's edge: |f_x| or |f_y| >= this * mu f_z
 
@@ -140,8 +150,10 @@ class Scenario:
         if unknown:
             raise ValueError(f"scenario: unknown field {unknown[0]!r}")
         values = dict(fields)
-        values["pushes"] = [Push(tuple(p["force_n"]), p["start_s"], p["duration_s"], p.get("point", "center"),
-                                 p.get("wave_hz", 0.0)) for p in fields.get("pushes", [])]
+        values["pushes"] = [
+            Push(tuple(p["force_n"]), p["start_s"], p["duration_s"], p.get("point", "center"), p.get("wave_hz", 0.0))
+            for p in fields.get("pushes", [])
+        ]
         values["payload_offset_m"] = tuple(fields.get("payload_offset_m", (0.0, 0.0, 0.0)))
         values["goal"] = None if fields.get("goal") is None else Goal.from_list(fields["goal"])
         return cls(**values)
@@ -153,8 +165,19 @@ class Trace:
 
     every: int = 10
     rows: list[list[float]] = field(default_factory=list)
-    columns: tuple[str, ...] = ("t", "z_err", "pitch_err_deg", "roll_err_deg", "fz_total",
-                                "theta_z", "theta_roll", "theta_pitch", "u2_z", "u2_roll", "u2_pitch")
+    columns: tuple[str, ...] = (
+        "t",
+        "z_err",
+        "pitch_err_deg",
+        "roll_err_deg",
+        "fz_total",
+        "theta_z",
+        "theta_roll",
+        "theta_pitch",
+        "u2_z",
+        "u2_roll",
+        "u2_pitch",
+    )
 
     def array(self) -> np.ndarray:
         """The rows as an (n, columns) array."""
@@ -166,8 +189,14 @@ def parameter_values(scenario: Scenario, facts: RobotFacts | None = None) -> dic
     nominal model (`facts`, default models/a1.xml), the preset, the overrides."""
     facts = facts or default_facts()
     world = load_world(scenario.world)
-    values = (defaults() | world | robot_calibration(world, facts.mass_kg) | facts.nominal_values()
-              | load_preset(scenario.preset) | dict(scenario.overrides))
+    values = (
+        defaults()
+        | world
+        | robot_calibration(world, facts.mass_kg)
+        | facts.nominal_values()
+        | load_preset(scenario.preset)
+        | dict(scenario.overrides)
+    )
     values["l1.adaptive"] = scenario.controller == "adaptive" and scenario.adaptive_at_s is None
     return values
 
@@ -243,9 +272,13 @@ class _Errors:
         }
 
 
-def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = None,
-                 trace: Trace | None = None, robot: RobotBackend | None = None,
-                 record: RecordConfig | None = None) -> dict:
+def run_scenario(
+    scenario: Scenario,
+    progress: Callable[[float], None] | None = None,
+    trace: Trace | None = None,
+    robot: RobotBackend | None = None,
+    record: RecordConfig | None = None,
+) -> dict:
     """Run one scenario and return the JSON metrics (see the module docstring).
 
     `robot` defaults to the embedded MuJoCo simulation of `scenario.model_path`;
@@ -262,8 +295,9 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
     if scenario.randomize is not None:  # the drawn values go under the scenario's own overrides
         scenario, random_world = randomize_scenario(scenario, parameter_values(scenario))
     if robot is None:
-        simulated = MujocoRobot(sim_config(scenario.terrain, scenario.seed, parameter_values(scenario),
-                                           scenario.model_path))
+        simulated = MujocoRobot(
+            sim_config(scenario.terrain, scenario.seed, parameter_values(scenario), scenario.model_path)
+        )
         robot, facts = simulated, simulated.facts
     else:
         facts = robot_facts(scenario.model_path)
@@ -340,8 +374,11 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
             torque_sq_sum += float(np.mean(np.square(loop.state.tau_est_nm)))
             forces = out.forces_n.reshape(4, 3)[out.contact]
             stance_ticks += len(forces)
-            edge_ticks += int(np.count_nonzero(np.maximum(np.abs(forces[:, 0]), np.abs(forces[:, 1]))
-                                               >= FRICTION_EDGE * mu * forces[:, 2]))
+            edge_ticks += int(
+                np.count_nonzero(
+                    np.maximum(np.abs(forces[:, 0]), np.abs(forces[:, 1])) >= FRICTION_EDGE * mu * forces[:, 2]
+                )
+            )
 
             pose = sim.true_pose()
             rpy = rpy_from_rot(quat_to_rot(pose.quat_wxyz))
@@ -357,8 +394,21 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
                 np.maximum(tilt_after_switch_deg, np.degrees(np.abs(rpy[:2])), out=tilt_after_switch_deg)
             if trace is not None and k % trace.every == 0:
                 l1 = controller.l1.state
-                trace.rows.append([t, z_error, np.degrees(rpy[1]), np.degrees(rpy[0]), float(out.forces_n[2::3].sum()),
-                                   l1.theta_hat[2], l1.theta_hat[3], l1.theta_hat[4], out.u2[2], out.u2[3], out.u2[4]])
+                trace.rows.append(
+                    [
+                        t,
+                        z_error,
+                        np.degrees(rpy[1]),
+                        np.degrees(rpy[0]),
+                        float(out.forces_n[2::3].sum()),
+                        l1.theta_hat[2],
+                        l1.theta_hat[3],
+                        l1.theta_hat[4],
+                        out.u2[2],
+                        out.u2[3],
+                        out.u2[4],
+                    ]
+                )
             if progress is not None and k % 500 == 0:
                 progress(t / scenario.duration_s)
     except BaseException:
@@ -399,7 +449,7 @@ def run_scenario(scenario: Scenario, progress: Callable[[float], None] | None = 
         "tick_us_p50": loop.controller_s.percentile_us(50),
         "tick_us_p99": loop.controller_s.percentile_us(99),
         "real_time_factor": ticks_done * dt / wall_s if wall_s > 0 else 0.0,
-        "fz_total_final_n": float(np.mean(fz_totals[max(ticks_done - final_n, 0):ticks_done])),
+        "fz_total_final_n": float(np.mean(fz_totals[max(ticks_done - final_n, 0) : ticks_done])),
         "theta_hat_final": [float(x) for x in l1_state.theta_hat],
         "u1_final": [float(x) for x in controller.output.u1],
         "u2_final": [float(x) for x in controller.output.u2],
@@ -433,16 +483,25 @@ def _goal_metrics(goal: Goal | None, drive: GoalDrive | None, pose: TruePose, re
     }
 
 
-def _start_recording(record: RecordConfig, scenario_fields: dict, values: dict[str, Value],
-                     robot: RobotBackend) -> Recorder:
+def _start_recording(
+    record: RecordConfig, scenario_fields: dict, values: dict[str, Value], robot: RobotBackend
+) -> Recorder:
     """The recorder of a scenario run (its header holds the scenario as asked, before any randomisation)."""
     from a1studio.record.header import model_attachments, run_header
     from a1studio.record.recorder import Recorder
 
     sim_config = robot.config if isinstance(robot, MujocoRobot) else None
-    header = run_header("scenario", robot.dt_s, robot.kind, values, sim=sim_config,
-                        embedded=isinstance(robot, MujocoRobot), record_every=record.every_ticks,
-                        preset=scenario_fields["preset"], scenario=scenario_fields)
+    header = run_header(
+        "scenario",
+        robot.dt_s,
+        robot.kind,
+        values,
+        sim=sim_config,
+        embedded=isinstance(robot, MujocoRobot),
+        record_every=record.every_ticks,
+        preset=scenario_fields["preset"],
+        scenario=scenario_fields,
+    )
     recorder = Recorder(record, header, robot.dt_s, model_attachments(sim_config))
     recorder.command_source = "scenario"
     return recorder
@@ -450,15 +509,27 @@ def _start_recording(record: RecordConfig, scenario_fields: dict, values: dict[s
 
 def push_fields(push: Push) -> dict:
     """A push as the `push` input holds it (`sim_extras.Push` fields)."""
-    return {"force_n": list(push.force_n), "start_s": push.start_s, "duration_s": push.duration_s,
-            "point": push.point, "wave_hz": push.wave_hz}
+    return {
+        "force_n": list(push.force_n),
+        "start_s": push.start_s,
+        "duration_s": push.duration_s,
+        "point": push.point,
+        "wave_hz": push.wave_hz,
+    }
 
 
 def push_event(push: Push) -> dict:
     """A push as `/events/push` shows it."""
     fx, fy, fz = push.force_n
-    return {"force_x_n": fx, "force_y_n": fy, "force_z_n": fz, "start_s": push.start_s,
-            "duration_s": push.duration_s, "point": push.point, "wave_hz": push.wave_hz}
+    return {
+        "force_x_n": fx,
+        "force_y_n": fy,
+        "force_z_n": fz,
+        "start_s": push.start_s,
+        "duration_s": push.duration_s,
+        "point": push.point,
+        "wave_hz": push.wave_hz,
+    }
 
 
 def payload_fields(payload: Payload) -> dict:

@@ -98,8 +98,14 @@ class SessionConfig:
 class Session:
     """Owns the robot, the parameters and the controller; runs the control loop (see module docstring)."""
 
-    def __init__(self, robot: RobotBackend, params: ParamStore, config: SessionConfig = SessionConfig(),
-                 facts: RobotFacts | None = None, base: Mapping[str, Value] | None = None):
+    def __init__(
+        self,
+        robot: RobotBackend,
+        params: ParamStore,
+        config: SessionConfig = SessionConfig(),
+        facts: RobotFacts | None = None,
+        base: Mapping[str, Value] | None = None,
+    ):
         """`facts`: the robot's body as the controller sees it (default: models/a1.xml). `base`: the base setting
         over the registry's defaults (the world the session started in and the robot's calibration, no preset):
         what `load_setting` gives every saved value a preset leaves out."""
@@ -128,8 +134,9 @@ class Session:
         self.fall_limits = FallLimits.from_values(self.live.applied)
         self.loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(self.live.applied), facts))
         self.controller = self.loop.controller
-        self.messages.listener = lambda m: self.log.event("/events/message", self.tick,
-                                                          {"level": m.level, "text": m.text})
+        self.messages.listener = lambda m: self.log.event(
+            "/events/message", self.tick, {"level": m.level, "text": m.text}
+        )
         self.command = command_from(self.live.applied)
         self._actions: queue.SimpleQueue[tuple[str, Callable[[], None]]] = queue.SimpleQueue()
         self._pacer = Pacer(config.speed)
@@ -253,6 +260,7 @@ class Session:
         def apply() -> None:
             self._pacer.speed = float(speed)
             self._pacer.rebase(self.loop.state.time_s)
+
         self.post("speed", apply)
 
     def pause(self, paused: bool) -> None:
@@ -292,22 +300,34 @@ class Session:
         """Put the payload (the `payload.*` parameters) on the robot or take it off."""
         self.post("payload on/off", lambda: self._apply_payload_on(bool(on)))
 
-    def push(self, direction: str | None = None, force_n: float | None = None, duration_s: float | None = None,
-             point: str | None = None) -> None:
+    def push(
+        self,
+        direction: str | None = None,
+        force_n: float | None = None,
+        duration_s: float | None = None,
+        point: str | None = None,
+    ) -> None:
         """Push the trunk now; arguments left out come from the `push.*` parameters (ParamError if bad).
         The direction is the trunk's own ("front" is where it faces at the tick the push starts)."""
         force, duration, point = push_settings(self.params.snapshot(), direction, force_n, duration_s, point)
-        self.post("push", lambda: self._apply_push(Push(heading_to_world(force, self.loop.state.quat_wxyz),
-                                                        self.loop.state.time_s, duration, point)))
+        self.post(
+            "push",
+            lambda: self._apply_push(
+                Push(heading_to_world(force, self.loop.state.quat_wxyz), self.loop.state.time_s, duration, point)
+            ),
+        )
 
     def drag(self, point_trunk_m: tuple[float, float, float], target_m: tuple[float, float, float]) -> None:
         """Drag to push (an embedded simulation only): from the next tick a spring pulls the trunk's point
         `point_trunk_m` (trunk frame [m]) toward `target_m` (world [m]), stiffness and force cap from the `drag.*`
         parameters; it replaces the spring held before. Refused with a message on any other robot."""
         values = self.params.snapshot()
-        drag = Drag((float(point_trunk_m[0]), float(point_trunk_m[1]), float(point_trunk_m[2])),
-                    (float(target_m[0]), float(target_m[1]), float(target_m[2])),
-                    float(values["drag.stiffness_n_per_m"]), float(values["drag.max_force_n"]))
+        drag = Drag(
+            (float(point_trunk_m[0]), float(point_trunk_m[1]), float(point_trunk_m[2])),
+            (float(target_m[0]), float(target_m[1]), float(target_m[2])),
+            float(values["drag.stiffness_n_per_m"]),
+            float(values["drag.max_force_n"]),
+        )
         self.post("drag", lambda: self._apply_drag(drag))
 
     def release_drag(self) -> None:
@@ -335,13 +355,19 @@ class Session:
         inputs_before = list(self.log.inputs)
         tick = self.tick
         sim_config = session_sim_config(self.robot, self._link is None)
-        recorder = Recorder(config, session_header(self, config.every_ticks, inputs_before, tick, sim_config, header),
-                            self.dt_s, model_attachments(sim_config), start_tick=tick)
+        recorder = Recorder(
+            config,
+            session_header(self, config.every_ticks, inputs_before, tick, sim_config, header),
+            self.dt_s,
+            model_attachments(sim_config),
+            start_tick=tick,
+        )
         recorder.command_source = self.command_source
 
         def attach() -> None:
             self.log.attach(name, recorder, len(inputs_before))
             self.loop.recorder = self.log
+
         self.post(f"record {name} on", attach)
         return recorder
 
@@ -356,6 +382,7 @@ class Session:
             if not self.log.recorders:
                 self.loop.recorder = None
             detached.set()
+
         if self.running:
             self.post(f"record {name} off", detach)
             if not detached.wait(timeout_s):
@@ -373,14 +400,24 @@ class Session:
         if len(samples) >= 2 and samples[-1][0] > samples[0][0]:
             rtf = (samples[-1][1] - samples[0][1]) / (samples[-1][0] - samples[0][0])
         return SessionStats(
-            sim_time_s=loop.state.time_s, tick=self.tick, real_time_factor=max(rtf, 0.0),
-            tick_ms_p50=loop.tick_s.percentile_us(50) / 1e3, tick_ms_p99=loop.tick_s.percentile_us(99) / 1e3,
-            overruns=self.overruns, qp_status=self.controller.output.qp_status,
-            qp_failures=loop.counters.qp_failures, saturation_ticks=loop.counters.saturation_ticks,
-            controller="adaptive (L1)" if self.controller.adaptive else "baseline", clients=self.clients,
-            paused=self.paused, speed=self._pacer.speed, robot_kind=self.robot.kind,
-            payload_kg=self.frame.payload.mass_kg, payload_on=self.payload_on,
-            param_apply_ticks=self.live.apply_ticks, fallen=self.fall_watch.fallen,
+            sim_time_s=loop.state.time_s,
+            tick=self.tick,
+            real_time_factor=max(rtf, 0.0),
+            tick_ms_p50=loop.tick_s.percentile_us(50) / 1e3,
+            tick_ms_p99=loop.tick_s.percentile_us(99) / 1e3,
+            overruns=self.overruns,
+            qp_status=self.controller.output.qp_status,
+            qp_failures=loop.counters.qp_failures,
+            saturation_ticks=loop.counters.saturation_ticks,
+            controller="adaptive (L1)" if self.controller.adaptive else "baseline",
+            clients=self.clients,
+            paused=self.paused,
+            speed=self._pacer.speed,
+            robot_kind=self.robot.kind,
+            payload_kg=self.frame.payload.mass_kg,
+            payload_on=self.payload_on,
+            param_apply_ticks=self.live.apply_ticks,
+            fallen=self.fall_watch.fallen,
         )
 
     # -- the loop -------------------------------------------------------------------
@@ -447,8 +484,10 @@ class Session:
         self.link_error = text
         status = self.link_status()
         if status is not None and (status.get("estopped") or status.get("armed") is False):
-            self.arming.robot_stopped(f"the robot stopped accepting commands (mode {status.get('mode')}, "
-                                      f"e-stopped {status.get('estopped')})", bool(status.get("estopped")))
+            self.arming.robot_stopped(
+                f"the robot stopped accepting commands (mode {status.get('mode')}, e-stopped {status.get('estopped')})",
+                bool(status.get("estopped")),
+            )
 
     def _tick(self) -> None:
         armed = self.arming.armed
@@ -482,8 +521,11 @@ class Session:
         if fall is None:
             return
         self.messages.add("error", fall.text())
-        self.log.event("/events/fall", self.tick, {"time_s": fall.time_s, "height_m": fall.height_m,
-                                                   "roll_deg": fall.roll_deg, "pitch_deg": fall.pitch_deg})
+        self.log.event(
+            "/events/fall",
+            self.tick,
+            {"time_s": fall.time_s, "height_m": fall.height_m, "roll_deg": fall.roll_deg, "pitch_deg": fall.pitch_deg},
+        )
         if self._link is not None:
             self.arming.disarm("robot fell")
 
@@ -533,8 +575,9 @@ class Session:
         who = {k: sources.get(k, "api") for k in sorted(changed)}
         self.log.input(self.tick, "params", {"values": {k: new[k] for k in who}, "sources": who})
         for k, source in who.items():
-            self.log.event("/events/param_change", self.tick, {"name": k, "old": old.get(k), "new": new[k],
-                                                               "source": source})
+            self.log.event(
+                "/events/param_change", self.tick, {"name": k, "old": old.get(k), "new": new[k], "source": source}
+            )
         commands = [k for k in who if k.startswith("command.")]
         if commands:
             self.command_source = who[commands[-1]]
@@ -548,8 +591,11 @@ class Session:
         sent = self.sim_controls.payload_sent
         if sent is not None and sent != payload:
             x, y, z = sent.offset_m
-            self.log.event("/events/payload", self.tick, {"mass_kg": sent.mass_kg, "offset_x_m": x,
-                                                          "offset_y_m": y, "offset_z_m": z})
+            self.log.event(
+                "/events/payload",
+                self.tick,
+                {"mass_kg": sent.mass_kg, "offset_x_m": x, "offset_y_m": y, "offset_z_m": z},
+            )
 
     def _apply_payload_on(self, on: bool) -> None:
         payload = self.sim_controls.payload_sent
@@ -569,9 +615,18 @@ class Session:
         if not isinstance(self.sim, Draggable):
             raise ValueError("drag to push needs the simulation embedded in the studio")
         self.sim.set_drag(drag)
-        self.log.input(self.tick, "drag", {} if drag is None else {  # {}: let go
-            "point_trunk_m": list(drag.point_trunk_m), "target_m": list(drag.target_m),
-            "stiffness_n_per_m": drag.stiffness_n_per_m, "max_force_n": drag.max_force_n})
+        self.log.input(
+            self.tick,
+            "drag",
+            {}
+            if drag is None
+            else {  # {}: let go
+                "point_trunk_m": list(drag.point_trunk_m),
+                "target_m": list(drag.target_m),
+                "stiffness_n_per_m": drag.stiffness_n_per_m,
+                "max_force_n": drag.max_force_n,
+            },
+        )
 
     def _reset_adaptation(self) -> None:
         self.controller.reset_adaptation()
@@ -649,8 +704,11 @@ class Session:
             self._apply_values(self.live.applied | data["values"], data.get("sources", {}))
         elif kind == "push":
             force = data["force_n"]
-            self._apply_push(Push((force[0], force[1], force[2]), data["start_s"], data["duration_s"],
-                                  data["point"], data["wave_hz"]))
+            self._apply_push(
+                Push(
+                    (force[0], force[1], force[2]), data["start_s"], data["duration_s"], data["point"], data["wave_hz"]
+                )
+            )
         elif kind == "payload_on":
             self._apply_payload_on(bool(data["on"]))
         elif kind == "reset":
@@ -659,9 +717,16 @@ class Session:
             at = data["at"]
             self._recover(None if at is None else (float(at[0]), float(at[1]), float(at[2])))
         elif kind == "drag":
-            self._apply_drag(None if not data else Drag(
-                tuple(data["point_trunk_m"]), tuple(data["target_m"]), data["stiffness_n_per_m"],
-                data["max_force_n"]))
+            self._apply_drag(
+                None
+                if not data
+                else Drag(
+                    tuple(data["point_trunk_m"]),
+                    tuple(data["target_m"]),
+                    data["stiffness_n_per_m"],
+                    data["max_force_n"],
+                )
+            )
         elif kind == "reset_adaptation":
             self._reset_adaptation()
         elif kind == "arm":
@@ -675,8 +740,9 @@ class Session:
 
     # -- outputs -----------------------------------------------------------------------
     def _make_frame(self) -> Frame:
-        return make_frame(self.loop.state, self.tick, self.controller, self.sim, list(self.push_log),
-                          self.sim_controls.payload)
+        return make_frame(
+            self.loop.state, self.tick, self.controller, self.sim, list(self.push_log), self.sim_controls.payload
+        )
 
     def _record(self) -> None:
         self.telemetry.write_fields(telemetry_values(self.controller, self.loop.state, self.command))

@@ -52,8 +52,9 @@ class Frame:
         return Pose2.of(self.qpos[:3], self.qpos[3:7])
 
 
-def make_frame(state: RobotState, tick: int, controller: Controller, sim: SimExtras | None, pushes: list[Push],
-               payload: Payload) -> Frame:
+def make_frame(
+    state: RobotState, tick: int, controller: Controller, sim: SimExtras | None, pushes: list[Push], payload: Payload
+) -> Frame:
     """The frame for the scene: the true trunk pose of a simulation, the estimate on a real robot."""
     out = controller.output
     if sim is not None:
@@ -64,10 +65,22 @@ def make_frame(state: RobotState, tick: int, controller: Controller, sim: SimExt
     qpos = np.concatenate([trunk_pos, trunk_quat, state.q_rad])
     push_force = sum((p.force_at(state.time_s) for p in pushes), np.zeros(3))
     push_point = pushes[-1].point if pushes else "center"
-    return Frame(state.time_s, tick, qpos, np.array(out.forces_n), np.array(out.contact),
-                 np.array(out.desired_pos_m), float(out.desired_yaw_rad), push_force, push_point, payload,
-                 np.array(out.footholds_m), Pose2.of(controller.estimator.pos_m, state.quat_wxyz),
-                 steered_pose(controller, state.quat_wxyz), sim.drag_arrow() if isinstance(sim, Draggable) else None)
+    return Frame(
+        state.time_s,
+        tick,
+        qpos,
+        np.array(out.forces_n),
+        np.array(out.contact),
+        np.array(out.desired_pos_m),
+        float(out.desired_yaw_rad),
+        push_force,
+        push_point,
+        payload,
+        np.array(out.footholds_m),
+        Pose2.of(controller.estimator.pos_m, state.quat_wxyz),
+        steered_pose(controller, state.quat_wxyz),
+        sim.drag_arrow() if isinstance(sim, Draggable) else None,
+    )
 
 
 @dataclass(frozen=True)
@@ -106,9 +119,18 @@ def telemetry_values(controller: Controller, state: RobotState, command: Command
     out, est, l1 = controller.output, controller.estimator, controller.l1.state
     _, pitch, yaw = rpy_from_rot(quat_to_rot(state.quat_wxyz))
     return {
-        "t": state.time_s, "eta": out.eta, "eta_hat": l1.eta_hat, "theta_hat": l1.theta_hat, "u2": out.u2,
-        "height_des_m": out.desired_height_m, "height_m": est.pos_m[2] - est.ground_height_m(),
-        "pitch_des_rad": 0.0, "pitch_rad": pitch, "fz_n": out.forces_n[2::3], "vx_cmd_mps": command.vx_mps,
+        "t": state.time_s,
+        "eta": out.eta,
+        "eta_hat": l1.eta_hat,
+        "theta_hat": l1.theta_hat,
+        "u2": out.u2,
+        "height_des_m": out.desired_height_m,
+        "height_m": est.pos_m[2] - est.ground_height_m(),
+        "pitch_des_rad": 0.0,
+        "pitch_rad": pitch,
+        "fz_n": out.forces_n[2::3],
+        "vx_cmd_mps": command.vx_mps,
         "vx_mps": math.cos(yaw) * est.vel_mps[0] + math.sin(yaw) * est.vel_mps[1],  # heading frame
-        "adaptive": float(controller.adaptive), "saturated_joints": out.saturated_joints,
+        "adaptive": float(controller.adaptive),
+        "saturated_joints": out.saturated_joints,
     }

@@ -43,9 +43,14 @@ class SimControls:
         """Put the payload of the `payload.*` values (or none, when off) on the robot if it differs."""
         if self.sim is None:
             return
-        wanted = Payload(float(values["payload.mass_kg"]) if self.payload_on else 0.0,
-                         (float(values["payload.offset_x_m"]), float(values["payload.offset_y_m"]),
-                          float(values["payload.offset_z_m"])))
+        wanted = Payload(
+            float(values["payload.mass_kg"]) if self.payload_on else 0.0,
+            (
+                float(values["payload.offset_x_m"]),
+                float(values["payload.offset_y_m"]),
+                float(values["payload.offset_z_m"]),
+            ),
+        )
         if wanted != self.payload_sent:
             self.sim.set_payload(wanted)
             self.payload_sent = wanted
@@ -80,9 +85,13 @@ class SimControls:
         return self.payload_sent or Payload()
 
 
-def push_settings(values: dict[str, Value], direction: str | None = None, force_n: float | None = None,
-                  duration_s: float | None = None, point: str | None = None
-                  ) -> tuple[tuple[float, float, float], float, str]:
+def push_settings(
+    values: dict[str, Value],
+    direction: str | None = None,
+    force_n: float | None = None,
+    duration_s: float | None = None,
+    point: str | None = None,
+) -> tuple[tuple[float, float, float], float, str]:
     """(force vector [N, heading frame], duration [s], point) of a push; what is left out comes from the
     `push.*` values. Raises ParamError for a bad direction, point, force or duration. `heading_to_world`
     turns the force into the world frame at the tick it is applied."""

@@ -53,11 +53,11 @@ ACTION_PERIOD_S = (0.05, 0.4)  # pause between fuzz inputs [s]
 MAX_BROWSERS = 4
 
 
-
 def push_labels() -> tuple[str, ...]:
     """The page's push buttons: `Push` and one per preset of web_panels/push.toml."""
     tables = (PANELS_DIR / "push.toml").read_text()
     return ("Push", *(t["label"] for t in tomllib.loads(tables).get("push_presets", [])))
+
 
 class ExceptionCount(logging.Handler):
     """Counts logged exceptions (records with exc_info) and errors of asyncio, plus uncaught thread exceptions."""
@@ -126,8 +126,9 @@ class Fuzzer:
 
     def step(self) -> None:
         """One random input."""
-        kind = self.rng.choices(("param", "gait", "push", "payload", "preset", "estop", "browser", "reset"),
-                                (60, 6, 8, 4, 4, 3, 6, 2))[0]
+        kind = self.rng.choices(
+            ("param", "gait", "push", "payload", "preset", "estop", "browser", "reset"), (60, 6, 8, 4, 4, 3, 6, 2)
+        )[0]
         op = self.operator
         if kind == "param":
             self._param()
@@ -276,4 +277,3 @@ def run(args: argparse.Namespace) -> int:
             print(f"{k}: {v}")
     healthy = report.loop_alive and report.exceptions == 0 and report.recoveries == report.falls
     return 0 if healthy else 1
-

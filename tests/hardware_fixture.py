@@ -46,8 +46,17 @@ class FakeRobot:
 @contextlib.contextmanager
 def fake_a1(pace: str = "lockstep", robot_port: int | None = None, pc_port: int | None = None) -> Iterator[FakeRobot]:
     robot_port, pc_port, control_port = robot_port or free_udp_port(), pc_port or free_udp_port(), free_udp_port()
-    argv = a1studio("fake-a1", "--listen", f"127.0.0.1:{robot_port}", "--pc", f"127.0.0.1:{pc_port}",
-                    "--control", f"127.0.0.1:{control_port}", "--pace", pace)
+    argv = a1studio(
+        "fake-a1",
+        "--listen",
+        f"127.0.0.1:{robot_port}",
+        "--pc",
+        f"127.0.0.1:{pc_port}",
+        "--control",
+        f"127.0.0.1:{control_port}",
+        "--pace",
+        pace,
+    )
     with ready_child(argv, "fake-a1 ready", READY_TIMEOUT_S, real_time_priority) as proc:
         control = FakeA1Control(("127.0.0.1", control_port))
         try:
@@ -57,13 +66,27 @@ def fake_a1(pace: str = "lockstep", robot_port: int | None = None, pc_port: int 
 
 
 @contextlib.contextmanager
-def hardware_bridge(robot_id: str, fake: FakeRobot, *extra: str, live: bool = True,
-                    endpoint: str | None = None) -> Iterator[tuple[str, subprocess.Popen]]:
+def hardware_bridge(
+    robot_id: str, fake: FakeRobot, *extra: str, live: bool = True, endpoint: str | None = None
+) -> Iterator[tuple[str, subprocess.Popen]]:
     """`a1studio bridge --hardware` against `fake`; yields its zenoh endpoint and process."""
     endpoint = endpoint or free_endpoint()
-    argv = a1studio("bridge", "--hardware", "--robot-ip", "127.0.0.1", "--robot-port", str(fake.robot_port),
-                    "--local-port", str(fake.pc_port), "--listen", endpoint, "--robot-id", robot_id,
-                    *(["--live"] if live else []), *extra)
+    argv = a1studio(
+        "bridge",
+        "--hardware",
+        "--robot-ip",
+        "127.0.0.1",
+        "--robot-port",
+        str(fake.robot_port),
+        "--local-port",
+        str(fake.pc_port),
+        "--listen",
+        endpoint,
+        "--robot-id",
+        robot_id,
+        *(["--live"] if live else []),
+        *extra,
+    )
     kind = "live" if live else "dry-run"
     with ready_child(argv, f"bridge ready {robot_id} real {kind}", READY_TIMEOUT_S, real_time_priority) as proc:
         yield endpoint, proc

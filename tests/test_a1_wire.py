@@ -60,8 +60,11 @@ def test_every_state_vector_field_for_field(case):
     assert decoded["footForceEst"] == list(struct.unpack_from("<4h", data, 711))
 
 
-@pytest.mark.parametrize("case", VECTORS["state_bad_crc"] + VECTORS["state_bad_size"],
-                         ids=[c["note"][:40] for c in VECTORS["state_bad_crc"] + VECTORS["state_bad_size"]])
+@pytest.mark.parametrize(
+    "case",
+    VECTORS["state_bad_crc"] + VECTORS["state_bad_size"],
+    ids=[c["note"][:40] for c in VECTORS["state_bad_crc"] + VECTORS["state_bad_size"]],
+)
 def test_datagrams_the_contract_rejects_raise_wire_error(case):
     data = bytes.fromhex(case["wire_hex"])
     expected = "bad CRC" if len(data) == w.STATE_BYTES else f"{len(data)} bytes, expected 771"
@@ -81,7 +84,7 @@ def test_the_robot_side_reads_back_what_the_sdk_sent_and_writes_what_it_accepted
 def crc_bitwise(data: bytes, words: int) -> int:
     """The README's bit-serial CRC, word by word, most significant bit first."""
     crc = 0xFFFFFFFF
-    for (word,) in struct.iter_unpack("<I", data[:4 * words]):
+    for (word,) in struct.iter_unpack("<I", data[: 4 * words]):
         for bit in range(31, -1, -1):
             top = crc >> 31
             crc = (crc << 1) & 0xFFFFFFFF
@@ -102,22 +105,36 @@ def test_crc_matches_the_bit_serial_definition_and_the_known_answers():
 def test_the_crc_leaves_the_last_bytes_before_it_unprotected():
     wire = bytearray(bytes.fromhex(VECTORS["state"][1]["wire_hex"]))
     wire[765] ^= 0xFF  # inside reserve, outside the CRC span (bytes 0-763)
-    assert w.decode_state(bytes(wire))["reserve"] != w.decode_state(bytes.fromhex(VECTORS["state"][1]["wire_hex"]))[
-        "reserve"]
+    assert (
+        w.decode_state(bytes(wire))["reserve"]
+        != w.decode_state(bytes.fromhex(VECTORS["state"][1]["wire_hex"]))["reserve"]
+    )
     wire[763] ^= 0x01  # the first reserve byte is protected
     with pytest.raises(w.WireError, match="bad CRC"):
         w.decode_state(bytes(wire))
 
 
-@pytest.mark.parametrize(("value", "scale", "wire"), [
-    (0.0039062499, 256, 1),  # rounded to float32 first: exactly 1/256
-    (0.003, 256, 0), (-0.003, 256, 0),  # truncated toward zero
-    (-0.00390625, 256, 0xFFFF), (1.999, 256, 511),
-    (128.0, 256, 0x8000), (200.0, 256, 0xC800), (-200.0, 256, 0x3800),  # wraps, does not saturate
-    (2048.0, 32, 0x0000), (-1.0, 32, 0xFFE0),
-    (8388608.0, 256, 0), (-8388609.0, 256, 0),  # scaled outside (-2^31, 2^31): x86-64 gives 0x80000000
-    (math.nan, 16, 0), (math.inf, 16, 0), (-math.inf, 32, 0), (3.4e38, 256, 0),
-])
+@pytest.mark.parametrize(
+    ("value", "scale", "wire"),
+    [
+        (0.0039062499, 256, 1),  # rounded to float32 first: exactly 1/256
+        (0.003, 256, 0),
+        (-0.003, 256, 0),  # truncated toward zero
+        (-0.00390625, 256, 0xFFFF),
+        (1.999, 256, 511),
+        (128.0, 256, 0x8000),
+        (200.0, 256, 0xC800),
+        (-200.0, 256, 0x3800),  # wraps, does not saturate
+        (2048.0, 32, 0x0000),
+        (-1.0, 32, 0xFFE0),
+        (8388608.0, 256, 0),
+        (-8388609.0, 256, 0),  # scaled outside (-2^31, 2^31): x86-64 gives 0x80000000
+        (math.nan, 16, 0),
+        (math.inf, 16, 0),
+        (-math.inf, 32, 0),
+        (3.4e38, 256, 0),
+    ],
+)
 def test_fixed_point_follows_the_vendor_rules(value, scale, wire):
     assert int(w.fixed16([value], scale)[0]) == wire
     field = {256: "tau", 32: "Kp", 16: "Kd"}[scale]
@@ -140,17 +157,20 @@ def test_init_cmd_is_the_sdk_default_and_passive():
     assert all(m["Kp"] == m["Kd"] == m["tau"] == 0.0 and m["mode"] == w.MODE_SERVO for m in decoded["motorCmd"])
 
 
-@pytest.mark.parametrize(("fields", "message"), [
-    ("not a dict", "expected a dict"),
-    ({"motorcmd": []}, "unknown field"),
-    ({"motorCmd": [{"kp": 1.0}]}, r"motorCmd\[0\]: unknown field"),
-    ({"motorCmd": [{"mode": 256}]}, r"motorCmd\[0\].mode: expected an integer 0..255"),
-    ({"motorCmd": [{"q": "zero"}]}, "must be numbers"),
-    ({"motorCmd": [{}] * 21}, "at most 20"),
-    ({"SN": -1}, "SN: expected an integer"),
-    ({"led": [{"r": 300}]}, r"led\[0\]"),
-    ({"motorCmd": [{"reserve": [1, 2]}]}, "expected 3 words"),
-])
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ("not a dict", "expected a dict"),
+        ({"motorcmd": []}, "unknown field"),
+        ({"motorCmd": [{"kp": 1.0}]}, r"motorCmd\[0\]: unknown field"),
+        ({"motorCmd": [{"mode": 256}]}, r"motorCmd\[0\].mode: expected an integer 0..255"),
+        ({"motorCmd": [{"q": "zero"}]}, "must be numbers"),
+        ({"motorCmd": [{}] * 21}, "at most 20"),
+        ({"SN": -1}, "SN: expected an integer"),
+        ({"led": [{"r": 300}]}, r"led\[0\]"),
+        ({"motorCmd": [{"reserve": [1, 2]}]}, "expected 3 words"),
+    ],
+)
 def test_bad_command_fields_raise_a_clear_wire_error(fields, message):
     with pytest.raises(w.WireError, match=message):
         w.encode_cmd(fields)

@@ -189,10 +189,12 @@ def test_the_session_arms_the_link_right_before_its_first_command_even_after_an_
         session.estop("test")
         session.arm()
         robot.release.set()
-        wait_until(lambda: robot.events.count("arm") == 2 and robot.events[-1] == "accepted"
-                   and session.arming.armed, what="the re-arm and its first command")
+        wait_until(
+            lambda: robot.events.count("arm") == 2 and robot.events[-1] == "accepted" and session.arming.armed,
+            what="the re-arm and its first command",
+        )
     finally:
         session.stop()
-    after_estop = robot.events[robot.events.index("estop"):]
+    after_estop = robot.events[robot.events.index("estop") :]
     assert after_estop[:3] == ["estop", "refused", "arm"]  # the arm waits for the exchange in flight ...
     assert after_estop[3] == "accepted"  # ... and the first command follows it directly

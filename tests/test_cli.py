@@ -17,27 +17,47 @@ def test_scenario_prints_one_json_object_with_every_key():
     p = run("scenario", "--duration", "1.5", "--json")
     assert p.returncode == 0, p.stderr
     result = json.loads(p.stdout)
-    for key in ("controller", "gait", "payload_kg", "duration_s", "fell", "z_err_rms_m", "z_err_max_m",
-                "z_err_final_m", "pitch_err_max_deg", "roll_err_max_deg", "forward_m", "lateral_m",
-                "yaw_change_deg", "torque_saturation_frac", "tick_us_p50", "tick_us_p99", "real_time_factor",
-                "theta_hat_final", "u2_final"):
+    for key in (
+        "controller",
+        "gait",
+        "payload_kg",
+        "duration_s",
+        "fell",
+        "z_err_rms_m",
+        "z_err_max_m",
+        "z_err_final_m",
+        "pitch_err_max_deg",
+        "roll_err_max_deg",
+        "forward_m",
+        "lateral_m",
+        "yaw_change_deg",
+        "torque_saturation_frac",
+        "tick_us_p50",
+        "tick_us_p99",
+        "real_time_factor",
+        "theta_hat_final",
+        "u2_final",
+    ):
         assert key in result, key
     assert result["controller"] == "baseline" and result["fell"] is False
 
 
-@pytest.mark.parametrize("args, flag", [
-    (["--gait", "gallop"], "--gait"),
-    (["--controller", "mpc"], "--controller"),
-    (["--payload-offset", "1,2"], "--payload-offset"),
-    (["--push", "0,60,0@x:1"], "--push"),
-    (["--duration", "nan"], "--duration"),
-    (["--set", "qp.mu=7"], "qp.mu"),
-    (["--payload", "40"], "--payload"),
-    (["--preset", "no_such_preset"], "no_such_preset"),
-    (["--goal", "1"], "--goal"),
-    (["--goal", "1,0.5,x"], "--goal"),
-    (["--goal", "1,0.5", "--vx", "0.1"], "--goal"),
-])
+@pytest.mark.parametrize(
+    "args, flag",
+    [
+        (["--gait", "gallop"], "--gait"),
+        (["--controller", "mpc"], "--controller"),
+        (["--payload-offset", "1,2"], "--payload-offset"),
+        (["--push", "0,60,0@x:1"], "--push"),
+        (["--duration", "nan"], "--duration"),
+        (["--set", "qp.mu=7"], "qp.mu"),
+        (["--payload", "40"], "--payload"),
+        (["--preset", "no_such_preset"], "no_such_preset"),
+        (["--goal", "1"], "--goal"),
+        (["--goal", "1,0.5,x"], "--goal"),
+        (["--goal", "1,0.5", "--vx", "0.1"], "--goal"),
+    ],
+)
 def test_bad_flag_values_exit_nonzero_with_one_line_naming_the_flag(args, flag):
     p = run("scenario", "--duration", "0.5", *args)
     assert p.returncode == 2
@@ -58,8 +78,14 @@ def test_bench_prints_every_controller_figure_as_json():
     p = run("bench", "--only", "controller", "--quick", "--json")
     assert p.returncode == 0, p.stderr
     figures = json.loads(p.stdout)
-    for key in ("qp_solve_us_p50", "baseline_tick_us_p50", "baseline_tick_us_p99", "adaptive_tick_us_p50",
-                "adaptive_tick_us_p99", "closed_loop_rtf"):
+    for key in (
+        "qp_solve_us_p50",
+        "baseline_tick_us_p50",
+        "baseline_tick_us_p99",
+        "adaptive_tick_us_p50",
+        "adaptive_tick_us_p99",
+        "closed_loop_rtf",
+    ):
         assert figures[key] > 0, key
 
 

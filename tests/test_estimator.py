@@ -15,11 +15,21 @@ from a1studio.sim_extras import Payload
 
 
 @pytest.mark.parametrize("world", ["ideal", "realistic"])
-@pytest.mark.parametrize("gait, vx, payload_kg, velocity_mps, height_m, drift_m", [
-    ("stand", 0.0, 0.0, 0.01, 0.003, 0.01),
-    ("walk", 0.1, 6.0, 0.05, 0.01, 0.05),  # quasi-static: three feet down, leg odometry holds
-    ("trot", 0.3, 0.0, 0.2, 0.01, 0.25),  # two feet down and foot impacts: the velocity filter lags, odometry drifts
-])
+@pytest.mark.parametrize(
+    "gait, vx, payload_kg, velocity_mps, height_m, drift_m",
+    [
+        ("stand", 0.0, 0.0, 0.01, 0.003, 0.01),
+        ("walk", 0.1, 6.0, 0.05, 0.01, 0.05),  # quasi-static: three feet down, leg odometry holds
+        (
+            "trot",
+            0.3,
+            0.0,
+            0.2,
+            0.01,
+            0.25,
+        ),  # two feet down and foot impacts: the velocity filter lags, odometry drifts
+    ],
+)
 def test_the_estimate_follows_the_true_trunk(world, gait, vx, payload_kg, velocity_mps, height_m, drift_m):
     """In the stiff ideal world and in the realistic one (rubber feet that sink ~1 cm, lossy joints),
     with the controller calibrated for the world as `a1studio scenario` does it."""

@@ -28,8 +28,9 @@ def run(session: Session, ticks: int) -> None:
 
 
 def is_fall_damping(command: JointCommand) -> bool:
-    return (not command.kp_nm_per_rad.any() and not command.tau_ff_nm.any()
-            and np.allclose(command.kd_nms_per_rad, KD_FALL))
+    return (
+        not command.kp_nm_per_rad.any() and not command.tau_ff_nm.any() and np.allclose(command.kd_nms_per_rad, KD_FALL)
+    )
 
 
 def sim_session(**values) -> Session:
@@ -155,9 +156,11 @@ def test_a_real_robot_that_falls_is_disarmed_on_its_estimate_and_recover_only_cl
         session.recover()
         wait_until(lambda: not session.fallen, what="the latch to clear")
         assert not session.arming.armed and not robot.armed  # no auto-reset, no auto-arm
+
         def put_up() -> None:  # the operator takes the load off and stands the robot up
             robot.sim.set_payload(Payload())
             robot.sim.reset()
+
         session.post("put up", put_up)
         wait_until(lambda: session.loop.state.time_s == 0.0, what="the disarmed loop to read the robot standing")
         session.arm()
@@ -175,13 +178,16 @@ def test_the_page_shows_the_fall_and_its_recover_button_clears_it():
             client.wait_for_label("Recover")
             client.send_gui_value("Payload [kg]", 15.0)
             wait_until(lambda: session.fallen, what="the fall")
-            wait_until(lambda: "robot fell" in status.handle.content and "robot fell" in messages.handle.content,
-                       what="the page to say robot fell")
+            wait_until(
+                lambda: "robot fell" in status.handle.content and "robot fell" in messages.handle.content,
+                what="the page to say robot fell",
+            )
             client.send_gui_value("Payload [kg]", 0.0)
             wait_until(lambda: session.live.applied["payload.mass_kg"] == 0.0, what="the load off")
             client.send_gui_value("Recover", True)
-            wait_until(lambda: not session.fallen and "robot fell" not in status.handle.content,
-                       what="the recovery to show")
+            wait_until(
+                lambda: not session.fallen and "robot fell" not in status.handle.content, what="the recovery to show"
+            )
         finally:
             client.close()
 

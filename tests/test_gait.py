@@ -58,7 +58,7 @@ def test_switching_back_to_stand_waits_for_the_swing_to_land():
     states = run(scheduler, 0.5)
     first_stand = next(i for i, s in enumerate(states) if s.gait == "stand")
     assert first_stand > 100  # the FR swing (0.3 s) finished first
-    assert all(not s.contact.all() for s in states[:first_stand - 1])
+    assert all(not s.contact.all() for s in states[: first_stand - 1])
 
 
 def test_transition_points_are_inside_both_neighbouring_triangles():

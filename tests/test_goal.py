@@ -66,12 +66,12 @@ def test_it_stops_inside_the_tolerance_and_not_outside():
 
 def test_at_the_spot_it_turns_to_the_goal_yaw_in_place_then_stops():
     step = goal_command(Pose2(0, 0, 0.0), Goal(0.0, 0.0, math.radians(-20)), LAW, "walk")
-    assert step.phase == "align" and step.wz_radps == pytest.approx(-min(LAW.yaw_gain_per_s * math.radians(20),
-                                                                          LAW.yaw_rate_radps))
+    assert step.phase == "align" and step.wz_radps == pytest.approx(
+        -min(LAW.yaw_gain_per_s * math.radians(20), LAW.yaw_rate_radps)
+    )
     assert step.vx_mps == step.vy_mps == 0.0
     # Across the +-pi seam: from 179 deg to -179 deg is 2 deg counter-clockwise, within the tolerance.
-    assert goal_command(Pose2(0, 0, math.radians(179)), Goal(0, 0, math.radians(-179)), LAW, "walk").phase == \
-        "reached"
+    assert goal_command(Pose2(0, 0, math.radians(179)), Goal(0, 0, math.radians(-179)), LAW, "walk").phase == "reached"
     across = goal_command(Pose2(0, 0, math.radians(175)), Goal(0, 0, math.radians(-175)), LAW, "walk")
     assert across.phase == "align" and across.wz_radps > 0
 
@@ -81,9 +81,12 @@ def test_no_command_ever_exceeds_what_the_gait_holds():
         limits = LAW.limits(gait)
         for i in range(400):
             angle, distance = 0.37 * i, 0.004 * i
-            step = goal_command(Pose2(0.1, -0.2, 0.11 * i), Goal(0.1 + distance * math.cos(angle),
-                                                                 -0.2 + distance * math.sin(angle), 0.05 * i),
-                                LAW, gait)
+            step = goal_command(
+                Pose2(0.1, -0.2, 0.11 * i),
+                Goal(0.1 + distance * math.cos(angle), -0.2 + distance * math.sin(angle), 0.05 * i),
+                LAW,
+                gait,
+            )
             assert abs(step.vx_mps) <= limits.speed_mps + 1e-12
             assert abs(step.vy_mps) <= limits.lateral_mps + 1e-12
             assert abs(step.wz_radps) <= limits.yaw_rate_radps + 1e-12
@@ -99,17 +102,23 @@ def _drive_a_kinematic_robot(start: Pose2, goal: Goal, seconds: float = 60.0, dt
         if step is None:
             return pose
         c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
-        pose = Pose2(pose.x_m + (c * step.vx_mps - s * step.vy_mps) * dt_s,
-                     pose.y_m + (s * step.vx_mps + c * step.vy_mps) * dt_s, pose.yaw_rad + step.wz_radps * dt_s)
+        pose = Pose2(
+            pose.x_m + (c * step.vx_mps - s * step.vy_mps) * dt_s,
+            pose.y_m + (s * step.vx_mps + c * step.vy_mps) * dt_s,
+            pose.yaw_rad + step.wz_radps * dt_s,
+        )
     raise AssertionError(f"not reached in {seconds} s: {pose}")
 
 
-@pytest.mark.parametrize("start, goal", [
-    (Pose2(0, 0, 0), Goal(1.0, 0.5)),
-    (Pose2(0, 0, 0), Goal(-0.5, -0.5, math.radians(90))),
-    (Pose2(1, 2, 3.0), Goal(-1.0, 0.0, math.radians(-170))),
-    (Pose2(0, 0, 0), Goal(0.0, 0.1)),
-])
+@pytest.mark.parametrize(
+    "start, goal",
+    [
+        (Pose2(0, 0, 0), Goal(1.0, 0.5)),
+        (Pose2(0, 0, 0), Goal(-0.5, -0.5, math.radians(90))),
+        (Pose2(1, 2, 3.0), Goal(-1.0, 0.0, math.radians(-170))),
+        (Pose2(0, 0, 0), Goal(0.0, 0.1)),
+    ],
+)
 def test_a_robot_that_follows_the_command_stops_within_the_tolerances(start, goal):
     end = _drive_a_kinematic_robot(start, goal)
     assert math.hypot(goal.x_m - end.x_m, goal.y_m - end.y_m) <= LAW.position_tol_m

@@ -18,8 +18,10 @@ pytestmark = [
     pytest.mark.skipif(shutil.which(CHROMIUM) is None, reason=f"{CHROMIUM} is not installed (apt install chromium)"),
 ]
 
-CANVAS_JS = "() => { const r = document.querySelector('canvas').getBoundingClientRect(); " \
-            "return [r.x, r.y, r.width, r.height]; }"
+CANVAS_JS = (
+    "() => { const r = document.querySelector('canvas').getBoundingClientRect(); "
+    "return [r.x, r.y, r.width, r.height]; }"
+)
 
 
 def _pixel(studio, page, point_m: np.ndarray) -> tuple[float, float]:
@@ -36,8 +38,9 @@ def _pixel(studio, page, point_m: np.ndarray) -> tuple[float, float]:
 
 def _click_checkbox(page, label: str) -> None:
     """Click the checkbox labelled exactly `label` through the DOM."""
-    page.evaluate("label => [...document.querySelectorAll('label')].find(e => e.textContent === label).control.click()",
-                  label)
+    page.evaluate(
+        "label => [...document.querySelectorAll('label')].find(e => e.textContent === label).control.click()", label
+    )
 
 
 def _freeze_camera(studio, page) -> None:
@@ -66,8 +69,7 @@ def test_a_click_on_the_ground_in_go_to_mode_walks_the_robot_there(tmp_path):
                 continue
         clicked = block.source.goal
         assert clicked is not None and math.hypot(clicked.x_m - goal[0], clicked.y_m - goal[1]) < 0.03
-        page.wait_for_function("() => window.__viserMutable.nodeRefFromName['/goal']?.visible === true",
-                               timeout=20_000)
+        page.wait_for_function("() => window.__viserMutable.nodeRefFromName['/goal']?.visible === true", timeout=20_000)
         wait_until(lambda: block.source.ended == "reached", timeout_s=120.0, what="the goal to be reached")
         reached_s = session.frame.time_s
         wait_until(lambda: session.frame.time_s > reached_s + 1.0, timeout_s=30.0, what="1 s standing")
@@ -93,8 +95,7 @@ def test_a_ctrl_drag_on_the_trunk_pulls_it_toward_the_cursor_with_the_arrow_draw
             time.sleep(0.03)
         wait_until(lambda: session.frame.drag is not None, timeout_s=20.0, what="the spring")
         held_at_s = session.frame.time_s
-        page.wait_for_function("() => window.__viserMutable.nodeRefFromName['/drag']?.visible === true",
-                               timeout=20_000)
+        page.wait_for_function("() => window.__viserMutable.nodeRefFromName['/drag']?.visible === true", timeout=20_000)
         wait_until(lambda: session.frame.time_s >= held_at_s + 1.0, timeout_s=30.0, what="1 s held")
         moved = rot.T @ (session.frame.qpos[:3] - trunk)
         page.mouse.up()

@@ -62,8 +62,10 @@ def test_a_click_in_go_to_mode_walks_the_robot_there_within_5_cm(studio, client)
     goal = block.source.goal
     assert goal is not None and (goal.x_m, goal.y_m) == pytest.approx((goal_x, goal_y), abs=1e-6)
     wait_until(lambda: block.marker.visible, what="the goal marker")
-    wait_until(lambda: session.params["command.gait"] == "walk" and session.params["command.vx_mps"] > 0.1,
-               what="the robot to walk toward the goal")
+    wait_until(
+        lambda: session.params["command.gait"] == "walk" and session.params["command.vx_mps"] > 0.1,
+        what="the robot to walk toward the goal",
+    )
     wait_until(lambda: block.source.ended == "reached", timeout_s=90.0, what="the goal to be reached")
     assert session.params["command.gait"] == "stand" and session.params["command.vx_mps"] == 0.0
     reached_s = session.frame.time_s

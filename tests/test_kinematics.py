@@ -59,11 +59,11 @@ def test_foot_position_and_jacobian_match_mujoco(robot):
             foot_in_trunk = rot.T @ (d.site_xpos[site] - d.qpos[:3])
             jacp = np.zeros((3, m.nv))
             mujoco.mj_jacSite(m, d, jacp, None, site)
-            leg_jac_trunk = rot.T @ jacp[:, 6 + 3 * leg: 9 + 3 * leg]
+            leg_jac_trunk = rot.T @ jacp[:, 6 + 3 * leg : 9 + 3 * leg]
             np.testing.assert_allclose(feet[leg], foot_in_trunk, atol=1e-10)
             np.testing.assert_allclose(jacobians[leg], leg_jac_trunk, atol=1e-10)
-            np.testing.assert_allclose(foot_position(leg, q[3 * leg: 3 * leg + 3], geometry), feet[leg])
-            np.testing.assert_allclose(foot_jacobian(leg, q[3 * leg: 3 * leg + 3], geometry), jacobians[leg])
+            np.testing.assert_allclose(foot_position(leg, q[3 * leg : 3 * leg + 3], geometry), feet[leg])
+            np.testing.assert_allclose(foot_jacobian(leg, q[3 * leg : 3 * leg + 3], geometry), jacobians[leg])
 
 
 def test_inverse_kinematics_round_trip(robot):
@@ -83,5 +83,8 @@ def test_leg_gravity_equals_mujoco_bias_at_rest(robot):
         q, quat = random_pose(rng, robot)
         gravity_body = quat_to_rot(quat).T @ np.array([0.0, 0.0, -9.81])
         # At zero velocity qfrc_bias of the leg joints is the gravity force on them.
-        np.testing.assert_allclose(leg_gravity_compensation(q, gravity_body, facts.leg_geometry, facts.leg_links),
-                                   robot.data.qfrc_bias[6:18], atol=1e-10)
+        np.testing.assert_allclose(
+            leg_gravity_compensation(q, gravity_body, facts.leg_geometry, facts.leg_links),
+            robot.data.qfrc_bias[6:18],
+            atol=1e-10,
+        )

@@ -24,7 +24,7 @@ DT = 0.001
 PAPER = ControllerConfig.from_values(load_preset("iros2021"))
 
 
-@pytest.mark.filterwarnings("ignore:Input \"a\" has an eigenvalue pair")
+@pytest.mark.filterwarnings('ignore:Input "a" has an eigenvalue pair')
 def test_lyapunov_p_is_symmetric_positive_definite_and_solves_the_equation():
     q = lyapunov_q(PAPER.l1.q_scale, PAPER.l1.q_position)
     p = lyapunov_p(PAPER.kp, PAPER.kd, q)
@@ -181,8 +181,9 @@ def test_the_spanning_stance_shortcut_gives_what_the_eigen_path_gives():
         if stance_spans_plane(feet, contact):
             spanning += 1
             assert np.array_equal(projector_by_eigen(feet, contact, mass_matrix), np.eye(6))
-        assert np.array_equal(actuated_projector(feet, contact, mass_matrix),
-                              projector_by_eigen(feet, contact, mass_matrix))
+        assert np.array_equal(
+            actuated_projector(feet, contact, mass_matrix), projector_by_eigen(feet, contact, mass_matrix)
+        )
     assert 50 < spanning < 300
     line = np.array([[0.2, 0.0, -0.3], [0.0, 0.0, -0.3], [-0.2, 1e-4, -0.3], [0.4, 0.0, -0.3]])  # one line, nearly
     assert not stance_spans_plane(line, np.array([True, True, True, False]))
@@ -222,12 +223,15 @@ def test_adaptation_in_two_leg_support_does_not_wind_up_along_the_support_line()
     assert np.max(np.abs(l1.state.beta_hat)) < 0.5 * config.l1.beta_bound
 
 
-@pytest.mark.filterwarnings("ignore:Input \"a\" has an eigenvalue pair")
-@pytest.mark.parametrize("change, words", [
-    ({"pd.kp_x": 0.0}, "must be positive"),
-    ({"trot.kd_pitch": 0.0}, "trot"),
-    ({"l1.q_scale": 100.0}, "spectral radius"),
-])
+@pytest.mark.filterwarnings('ignore:Input "a" has an eigenvalue pair')
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        ({"pd.kp_x": 0.0}, "must be positive"),
+        ({"trot.kd_pitch": 0.0}, "trot"),
+        ({"l1.q_scale": 100.0}, "spectral radius"),
+    ],
+)
 def test_a_reference_model_that_cannot_work_is_refused_and_nothing_changes(change, words):
     l1 = L1Adaptation(PAPER)
     p_before = l1.p.copy()

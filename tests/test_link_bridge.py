@@ -51,8 +51,12 @@ def a1studio(*args: str) -> list[str]:
 def bridge(robot_id: str, *extra: str) -> Iterator[tuple[str, subprocess.Popen]]:
     """A running `a1studio bridge --sim`; yields its endpoint and process."""
     endpoint = free_endpoint()
-    with ready_child(a1studio("bridge", "--sim", "--listen", endpoint, "--robot-id", robot_id, *extra),
-                     f"bridge ready {robot_id} sim", READY_TIMEOUT_S, real_time_priority) as proc:
+    with ready_child(
+        a1studio("bridge", "--sim", "--listen", endpoint, "--robot-id", robot_id, *extra),
+        f"bridge ready {robot_id} sim",
+        READY_TIMEOUT_S,
+        real_time_priority,
+    ) as proc:
         yield endpoint, proc
 
 
@@ -65,8 +69,10 @@ class Observer:
         self.cond = threading.Condition()
         self.status: p.StatusMsg | None = None
         self.truth: p.TruthMsg | None = None
-        self.subs = [self.session.declare_subscriber(self.keys["status"], self._on_status),
-                     self.session.declare_subscriber(f"{self.keys['sim']}/truth", self._on_truth)]
+        self.subs = [
+            self.session.declare_subscriber(self.keys["status"], self._on_status),
+            self.session.declare_subscriber(f"{self.keys['sim']}/truth", self._on_truth),
+        ]
 
     def _on_status(self, sample: zenoh.Sample) -> None:
         with self.cond:
@@ -81,8 +87,9 @@ class Observer:
         """A status newer than now that satisfies `want` (fails the test after `timeout_s`)."""
         with self.cond:
             after = self.status.seq if self.status else 0
-            ok = self.cond.wait_for(lambda: self.status is not None and self.status.seq > after
-                                    and want(self.status), timeout_s)
+            ok = self.cond.wait_for(
+                lambda: self.status is not None and self.status.seq > after and want(self.status), timeout_s
+            )
             assert ok and self.status is not None, f"no matching status within {timeout_s} s; last: {self.status}"
             return self.status
 
@@ -105,8 +112,7 @@ def observer(endpoint: str, robot_id: str) -> Iterator[Observer]:
 
 
 def stand_command() -> JointCommand:
-    return JointCommand(q_des_rad=STAND_Q_RAD.copy(), kp_nm_per_rad=np.full(12, 80.0),
-                        kd_nms_per_rad=np.full(12, 2.0))
+    return JointCommand(q_des_rad=STAND_Q_RAD.copy(), kp_nm_per_rad=np.full(12, 80.0), kd_nms_per_rad=np.full(12, 2.0))
 
 
 class Commander:
@@ -164,8 +170,12 @@ def test_info_status_and_sim_extras():
         assert rpy_from_rot(quat_to_rot(pose.quat_wxyz))[2] == pytest.approx(1.0)
         with pytest.raises(LinkError, match="reset"):
             r._sim("reset", {"at": [0.0, float("nan"), 0.0]})
-        out = subprocess.run(a1studio("status", "--connect", endpoint, "--robot-id", "info", "--json"),
-                             capture_output=True, text=True, timeout=30)
+        out = subprocess.run(
+            a1studio("status", "--connect", endpoint, "--robot-id", "info", "--json"),
+            capture_output=True,
+            text=True,
+            timeout=30,
+        )
         assert out.returncode == 0, out.stderr
         view = json.loads(out.stdout)
         assert view["mode"] in ("passive", "damping") and set(view["rejected"]) == set(p.REJECT_CAUSES)
@@ -174,8 +184,11 @@ def test_info_status_and_sim_extras():
 
 def test_bad_commands_are_rejected_and_counted_while_the_robot_stands():
     rid = "badcmd"
-    with bridge(rid, "--pace", "lockstep") as (endpoint, proc), robot(endpoint, rid) as r, \
-            observer(endpoint, rid) as obs:
+    with (
+        bridge(rid, "--pace", "lockstep") as (endpoint, proc),
+        robot(endpoint, rid) as r,
+        observer(endpoint, rid) as obs,
+    ):
         with Commander(r, stand_command()) as commander:
             before = obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > 300)
             height_before = trunk_height_m(r)
@@ -192,8 +205,9 @@ def test_bad_commands_are_rejected_and_counted_while_the_robot_stands():
             }
             for data in bad.values():
                 obs.put("cmd", data)
-            after = obs.wait_status(lambda s: sum(s.rejected.values()) >= len(bad) and s.accepted > before.accepted
-                                    + 100)
+            after = obs.wait_status(
+                lambda s: sum(s.rejected.values()) >= len(bad) and s.accepted > before.accepted + 100
+            )
             assert commander.error is None
         assert proc.poll() is None, "the bridge died"
         assert after.rejected == dict.fromkeys(p.REJECT_CAUSES, 0) | dict.fromkeys(bad, 1)
@@ -204,12 +218,16 @@ def test_bad_commands_are_rejected_and_counted_while_the_robot_stands():
 
 def test_estop_from_the_cli_latches_until_rearmed():
     rid = "estopcli"  # damping holds while the CLI's arm process exits (it can take seconds on a loaded machine)
-    with bridge(rid, "--passive-after-ms", "10000") as (endpoint, _), robot(endpoint, rid) as r, \
-            observer(endpoint, rid) as obs:
+    with (
+        bridge(rid, "--passive-after-ms", "10000") as (endpoint, _),
+        robot(endpoint, rid) as r,
+        observer(endpoint, rid) as obs,
+    ):
         with Commander(r, stand_command()) as commander:
             obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > 200)
-            out = subprocess.run(a1studio("estop", "--connect", endpoint, "--robot-id", rid),
-                                 capture_output=True, text=True, timeout=30)
+            out = subprocess.run(
+                a1studio("estop", "--connect", endpoint, "--robot-id", rid), capture_output=True, text=True, timeout=30
+            )
             assert out.returncode == 0, out.stderr
             commander.thread.join(timeout=5)
         assert isinstance(commander.error, LinkError) and "not accepting" in str(commander.error)
@@ -221,8 +239,9 @@ def test_estop_from_the_cli_latches_until_rearmed():
         status = obs.wait_status(lambda s: s.rejected["estopped"] >= 3)
         assert status.estopped and not status.armed and status.mode != p.MODE_ACTIVE
         assert trunk_height_m(r) <= height_at_stop + 0.005  # nothing stood it up
-        out = subprocess.run(a1studio("arm", "--connect", endpoint, "--robot-id", rid),
-                             capture_output=True, text=True, timeout=30)
+        out = subprocess.run(
+            a1studio("arm", "--connect", endpoint, "--robot-id", rid), capture_output=True, text=True, timeout=30
+        )
         assert out.returncode == 0 and "armed True" in out.stdout, out.stderr
         for _ in range(400):
             r.exchange(tall)
@@ -250,23 +269,37 @@ def test_estop_from_the_client_api_latches_and_disarm_damps():
 
 
 def test_no_bridge_gives_a_clear_error():
-    config = ClientConfig(robot_id="nobody", link=LinkConfig(connect=[f"tcp/127.0.0.1:{free_port()}"]),
-                          connect_timeout_s=1.0)
+    config = ClientConfig(
+        robot_id="nobody", link=LinkConfig(connect=[f"tcp/127.0.0.1:{free_port()}"]), connect_timeout_s=1.0
+    )
     with pytest.raises(LinkError, match="no bridge answered a1studio/nobody/info"):
         ZenohRobot(config)
 
 
 def scenario_args(duration_s: float) -> list[str]:
-    return ["--controller", "adaptive", "--gait", "walk", "--vx", "0.1", "--payload", "6",
-            "--duration", str(duration_s), "--json"]
+    return [
+        "--controller",
+        "adaptive",
+        "--gait",
+        "walk",
+        "--vx",
+        "0.1",
+        "--payload",
+        "6",
+        "--duration",
+        str(duration_s),
+        "--json",
+    ]
 
 
 def skip_if_starved(status: p.StatusMsg, what: str) -> None:
     """A real-time loop on a shared 2-core machine can be starved of CPU; the watchdog then trips, as
     designed. That says nothing about the link, so the real-time variants stop there (lockstep always runs)."""
     if status.trips["stale"] or status.overruns:
-        pytest.skip(f"{what}: the machine starved the real-time loop ({status.trips['stale']} stale trips, "
-                    f"{status.overruns} bridge overruns)")
+        pytest.skip(
+            f"{what}: the machine starved the real-time loop ({status.trips['stale']} stale trips, "
+            f"{status.overruns} bridge overruns)"
+        )
 
 
 @pytest.mark.slow
@@ -274,9 +307,13 @@ def skip_if_starved(status: p.StatusMsg, what: str) -> None:
 def test_adaptive_walks_6kg_over_zenoh_like_in_process(pace):
     rid = f"walk{pace}"
     with bridge(rid, "--pace", pace) as (endpoint, _), observer(endpoint, rid) as obs:
-        out = subprocess.run(a1studio("scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", rid,
-                                      *scenario_args(10.0)), capture_output=True, text=True, timeout=180,
-                             preexec_fn=real_time_priority)
+        out = subprocess.run(
+            a1studio("scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", rid, *scenario_args(10.0)),
+            capture_output=True,
+            text=True,
+            timeout=180,
+            preexec_fn=real_time_priority,
+        )
         after = obs.wait_status(lambda s: not s.controller_alive, timeout_s=10.0)
     assert out.returncode in (0, 1) and out.stdout, out.stderr  # a crash is a failure, starved or not
     remote = json.loads(out.stdout)  # a clean end: the JSON, with why the robot ended it early if it did
@@ -301,18 +338,26 @@ def test_adaptive_walks_6kg_over_zenoh_like_in_process(pace):
 def test_sigkill_of_the_controller_damps_within_100_ms_and_the_robot_settles(pace):
     rid = f"kill{pace}"
     with bridge(rid, "--pace", pace) as (endpoint, bridge_proc), observer(endpoint, rid) as obs:
-        ctrl = subprocess.Popen(a1studio("scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", rid,
-                                         *scenario_args(60.0)), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                preexec_fn=real_time_priority)
+        ctrl = subprocess.Popen(
+            a1studio("scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", rid, *scenario_args(60.0)),
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            preexec_fn=real_time_priority,
+        )
         try:
-            walking = obs.wait_status(lambda s: (s.mode == p.MODE_ACTIVE and s.accepted > 1000)
-                                      or s.trips["stale"] > 0 or ctrl.poll() is not None, timeout_s=60.0)
+            walking = obs.wait_status(
+                lambda s: (
+                    (s.mode == p.MODE_ACTIVE and s.accepted > 1000) or s.trips["stale"] > 0 or ctrl.poll() is not None
+                ),
+                timeout_s=60.0,
+            )
             if pace == "realtime" and ctrl.poll() in (None, 0):  # skip only a clean run the machine starved
                 skip_if_starved(walking, "real-time walk before the kill")
             assert walking.mode == p.MODE_ACTIVE and walking.controller_alive, walking
             with obs.cond:
-                assert obs.truth is not None and obs.truth.pos_m[2] > 0.2, \
+                assert obs.truth is not None and obs.truth.pos_m[2] > 0.2, (
                     "the robot must be walking, not down, when the controller dies"
+                )
             os.kill(ctrl.pid, signal.SIGKILL)
             ctrl.wait(timeout=5)
         finally:

@@ -55,9 +55,14 @@ def test_disarm_or_estop_ends_an_exchange_in_flight(stop):
 def test_a_scenario_the_robot_stops_ends_cleanly_and_says_why():
     rid = "stopscenario"
     with bridge(rid, "--pace", "lockstep") as (endpoint, _), observer(endpoint, rid) as obs:
-        ctrl = subprocess.Popen(a1studio("scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", rid,
-                                         "--duration", "30", "--json"), stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True)
+        ctrl = subprocess.Popen(
+            a1studio(
+                "scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", rid, "--duration", "30", "--json"
+            ),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         try:
             obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > 200, timeout_s=60.0)
             obs.put("estop", p.pack_estop(1, "cli"))

@@ -65,8 +65,13 @@ def wire_motors(**first) -> list[dict]:
 
 def test_fake_motors_follow_the_motor_law_and_the_stop_values():
     law = motor_command(wire_motors(q=0.5, dq=1.0, Kp=20.0, Kd=2.0, tau=3.0))
-    assert (law.q_des_rad[0], law.dq_des_radps[0], law.kp_nm_per_rad[0], law.kd_nms_per_rad[0],
-            law.tau_ff_nm[0]) == (0.5, 1.0, 20.0, 2.0, 3.0)
+    assert (law.q_des_rad[0], law.dq_des_radps[0], law.kp_nm_per_rad[0], law.kd_nms_per_rad[0], law.tau_ff_nm[0]) == (
+        0.5,
+        1.0,
+        20.0,
+        2.0,
+        3.0,
+    )
     no_position = motor_command(wire_motors(Kp=20.0, Kd=2.0, dq=0.0))  # q = PosStopF: no Kp term
     assert no_position.kp_nm_per_rad[0] == 0.0 and no_position.kd_nms_per_rad[0] == 2.0
     no_velocity = motor_command(wire_motors(q=0.5, Kp=20.0, Kd=2.0))  # dq = VelStopF: no Kd term
@@ -85,8 +90,12 @@ def test_fake_frames_are_classified_by_what_they_ask_of_the_motors():
 # -- dry run and disarmed frames -----------------------------------------------------------------
 def test_a_dry_run_sends_nothing_and_publishes_the_robots_state():
     rid = "dry"
-    with fake_a1("realtime") as fake, hardware_bridge(rid, fake, live=False) as (endpoint, _), \
-            observer(endpoint, rid) as obs, open_zenoh_robot([endpoint], [], rid) as link:
+    with (
+        fake_a1("realtime") as fake,
+        hardware_bridge(rid, fake, live=False) as (endpoint, _),
+        observer(endpoint, rid) as obs,
+        open_zenoh_robot([endpoint], [], rid) as link,
+    ):
         first = link.read_state()
         status = obs.wait_status(lambda s: s.rx_valid > 300)
         assert not status.robot_lost and status.tx_frames == 0 and status.rx_bad == 0
@@ -102,8 +111,11 @@ def test_a_dry_run_sends_nothing_and_publishes_the_robots_state():
 
 def test_live_and_disarmed_every_frame_is_passive_or_damping():
     rid = "disarmed"
-    with fake_a1("lockstep") as fake, hardware_bridge(rid, fake, *LOCKSTEP, *HOLD_DAMPING) as (endpoint, _), \
-            observer(endpoint, rid) as obs:
+    with (
+        fake_a1("lockstep") as fake,
+        hardware_bridge(rid, fake, *LOCKSTEP, *HOLD_DAMPING) as (endpoint, _),
+        observer(endpoint, rid) as obs,
+    ):
         wait_until(lambda: fake.control.query("stats")["received"] > 200, what="passive frames")
         assert arm(obs).armed  # armed, but no controller: the bridge holds damping
         wait_until(lambda: fake.control.query("stats")["damping"] > 100, what="damping frames")
@@ -120,9 +132,11 @@ WALK = Scenario(controller="adaptive", gait="walk", vx_mps=0.1, payload_kg=6.0, 
 @pytest.mark.slow
 def test_adaptive_6kg_walk_over_the_hardware_chain_is_like_in_process(tmp_path):
     rid = "chain"
-    with fake_a1("lockstep") as fake, \
-            hardware_bridge(rid, fake, *LOCKSTEP, "--feet", exact_feet(tmp_path / "feet.toml")) as (endpoint, _), \
-            observer(endpoint, rid) as obs:
+    with (
+        fake_a1("lockstep") as fake,
+        hardware_bridge(rid, fake, *LOCKSTEP, "--feet", exact_feet(tmp_path / "feet.toml")) as (endpoint, _),
+        observer(endpoint, rid) as obs,
+    ):
         with open_zenoh_robot([endpoint], [], rid, auto_arm=True) as link:
             chain = run_scenario(WALK, robot=ChainRobot(link, fake.control))
         status = obs.wait_status(lambda s: not s.armed)
@@ -141,15 +155,19 @@ def test_killing_fake_a1_mid_walk_reports_robot_lost_within_20_ms_and_a_new_one_
     with fake_a1("lockstep") as fake:
         ports = fake.robot_port, fake.pc_port
         feet = exact_feet(tmp_path / "feet.toml")
-        with hardware_bridge(rid, fake, *LOCKSTEP, "--feet", feet) as (endpoint, bridge), \
-                observer(endpoint, rid) as obs:
+        with (
+            hardware_bridge(rid, fake, *LOCKSTEP, "--feet", feet) as (endpoint, bridge),
+            observer(endpoint, rid) as obs,
+        ):
             errors: list[Exception] = []
 
             def walk() -> None:
                 try:
                     with open_zenoh_robot([endpoint], [], rid, auto_arm=True) as link:
-                        run_scenario(Scenario(controller="adaptive", gait="walk", vx_mps=0.1, payload_kg=6.0,
-                                              duration_s=60.0), robot=ChainRobot(link, fake.control))
+                        run_scenario(
+                            Scenario(controller="adaptive", gait="walk", vx_mps=0.1, payload_kg=6.0, duration_s=60.0),
+                            robot=ChainRobot(link, fake.control),
+                        )
                 except (LinkError, RuntimeError) as err:
                     errors.append(err)
 
@@ -171,8 +189,9 @@ def test_killing_fake_a1_mid_walk_reports_robot_lost_within_20_ms_and_a_new_one_
                 assert not obs.wait_status(lambda s: True).armed  # ... but nothing moves until re-armed
                 assert second.control.query("stats")["active"] == 0
                 with robot(endpoint, rid) as link, Commander(link, stand_command()) as commander:
-                    active = obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > lost.accepted + 500,
-                                             timeout_s=60.0)
+                    active = obs.wait_status(
+                        lambda s: s.mode == p.MODE_ACTIVE and s.accepted > lost.accepted + 500, timeout_s=60.0
+                    )
                 assert commander.error is None and active.armed and not active.robot_lost
                 assert second.control.query("truth")["pos_m"][2] > 0.2 and second.control.query("stats")["active"] > 500
 
@@ -186,17 +205,22 @@ def swing_calf(tau_nm: float) -> JointCommand:
     return cmd
 
 
-@pytest.mark.parametrize(("cause", "limits"), [
-    ("velocity", ("--dq-limit", "8")),
-    ("power", ("--power-limit-w", "30", "--power-hold-ms", "5")),
-])
+@pytest.mark.parametrize(
+    ("cause", "limits"),
+    [
+        ("velocity", ("--dq-limit", "8")),
+        ("power", ("--power-limit-w", "30", "--power-hold-ms", "5")),
+    ],
+)
 def test_a_joint_past_a_limit_trips_damping_with_that_cause_and_the_bridge_lives_on(cause, limits):
     rid = f"trip{cause}"
     # The trip's damping must outlast the checks below on a loaded machine: the bridge's own fall-back to passive
     # (1 s after the last command by default) is another test's subject.
-    with fake_a1("lockstep") as fake, \
-            hardware_bridge(rid, fake, *LOCKSTEP, *limits, *HOLD_DAMPING) as (endpoint, bridge), \
-            observer(endpoint, rid) as obs:
+    with (
+        fake_a1("lockstep") as fake,
+        hardware_bridge(rid, fake, *LOCKSTEP, *limits, *HOLD_DAMPING) as (endpoint, bridge),
+        observer(endpoint, rid) as obs,
+    ):
         fake.control.query("hang", height_m=0.6)  # legs free in the air
         with robot(endpoint, rid) as link, Commander(link, swing_calf(10.0)) as commander:
             tripped = obs.wait_status(lambda s: s.last_trip != "none", timeout_s=30.0)
@@ -212,8 +236,11 @@ def test_a_joint_past_a_limit_trips_damping_with_that_cause_and_the_bridge_lives
 
 def test_motor_temperature_and_tilt_trip_with_their_causes():
     rid = "heat"
-    with fake_a1("lockstep") as fake, hardware_bridge(rid, fake, *LOCKSTEP, *HOLD_DAMPING) as (endpoint, _), \
-            observer(endpoint, rid) as obs:
+    with (
+        fake_a1("lockstep") as fake,
+        hardware_bridge(rid, fake, *LOCKSTEP, *HOLD_DAMPING) as (endpoint, _),
+        observer(endpoint, rid) as obs,
+    ):
         assert arm(obs).armed
         fake.control.query("temperature", celsius=82, joint="RL_thigh")
         hot = obs.wait_status(lambda s: s.last_trip != "none")
@@ -232,8 +259,12 @@ def test_motor_temperature_and_tilt_trip_with_their_causes():
 def test_sigterm_while_armed_leaves_damping_frames_last():
     rid = "term"
     with fake_a1("lockstep") as fake:
-        with hardware_bridge(rid, fake, *LOCKSTEP) as (endpoint, bridge), observer(endpoint, rid) as obs, \
-                robot(endpoint, rid) as link, Commander(link, stand_command()):
+        with (
+            hardware_bridge(rid, fake, *LOCKSTEP) as (endpoint, bridge),
+            observer(endpoint, rid) as obs,
+            robot(endpoint, rid) as link,
+            Commander(link, stand_command()),
+        ):
             obs.wait_status(lambda s: s.mode == p.MODE_ACTIVE and s.accepted > 200, timeout_s=30.0)
             bridge.send_signal(signal.SIGTERM)
             assert bridge.wait(timeout=20) == 0
@@ -244,8 +275,11 @@ def test_sigterm_while_armed_leaves_damping_frames_last():
 # -- the robot's own remote ------------------------------------------------------------------------------
 def test_holding_l2_and_b_latches_the_estop_in_the_bridge_with_no_studio():
     rid = "remote"
-    with fake_a1("lockstep") as fake, hardware_bridge(rid, fake, *LOCKSTEP, *HOLD_DAMPING) as (endpoint, _), \
-            observer(endpoint, rid) as obs:
+    with (
+        fake_a1("lockstep") as fake,
+        hardware_bridge(rid, fake, *LOCKSTEP, *HOLD_DAMPING) as (endpoint, _),
+        observer(endpoint, rid) as obs,
+    ):
         assert arm(obs).armed and not obs.wait_status(lambda s: True).controller_alive  # nobody drives it
         fake.control.query("remote", buttons=["L2"])  # half the combination: nothing happens
         wait_until(lambda: fake.control.query("stats")["received"] > 300, what="frames with L2 held")
@@ -262,8 +296,11 @@ def test_holding_l2_and_b_latches_the_estop_in_the_bridge_with_no_studio():
 
 def test_the_remotes_sticks_and_buttons_reach_zenoh():
     rid = "sticks"
-    with fake_a1("realtime") as fake, hardware_bridge(rid, fake, live=False) as (endpoint, _), \
-            open_zenoh_robot([endpoint], [], rid) as link:
+    with (
+        fake_a1("realtime") as fake,
+        hardware_bridge(rid, fake, live=False) as (endpoint, _),
+        open_zenoh_robot([endpoint], [], rid) as link,
+    ):
         fake.control.query("remote", buttons=["A", "up"], lx=-0.5, ly=0.75, rx=0.25, l2=1.0)
         wait_until(lambda: getattr(link.remote(), "ly", None) == 0.75, what="the remote on zenoh")
         remote = link.remote()
@@ -276,8 +313,21 @@ def test_calibrate_feet_in_the_air_then_standing_gives_newtons(tmp_path):
     path = tmp_path / "a1-test.toml"
     with fake_a1("realtime") as fake:  # the zero: straight from the robot, no bridge, the robot in the air
         fake.control.query("hang", height_m=0.6)
-        out = cli("calibrate-feet", "zero", "--robot-ip", "127.0.0.1", "--robot-port", str(fake.robot_port),
-                  "--local-port", str(fake.pc_port), "--out", str(path), "--robot", "test-dog", "--json")
+        out = cli(
+            "calibrate-feet",
+            "zero",
+            "--robot-ip",
+            "127.0.0.1",
+            "--robot-port",
+            str(fake.robot_port),
+            "--local-port",
+            str(fake.pc_port),
+            "--out",
+            str(path),
+            "--robot",
+            "test-dog",
+            "--json",
+        )
         assert out.returncode == 0, out.stderr
     zero = json.loads(out.stdout)["zero_counts"]
     np.testing.assert_allclose(zero, FOOT_OFFSET_COUNTS)
@@ -285,32 +335,56 @@ def test_calibrate_feet_in_the_air_then_standing_gives_newtons(tmp_path):
     rid = "calib"
     with fake_a1("lockstep") as fake:  # the scale: through the bridge, the robot standing under a controller
         mass_kg = fake.control.query("info")["mass_kg"]
-        with hardware_bridge(rid, fake, *LOCKSTEP) as (endpoint, _), robot(endpoint, rid) as link, \
-                Commander(link, stand_command()):
+        with (
+            hardware_bridge(rid, fake, *LOCKSTEP) as (endpoint, _),
+            robot(endpoint, rid) as link,
+            Commander(link, stand_command()),
+        ):
             wait_until(lambda: fake.control.query("stats")["sim_time_s"] > 1.5, timeout_s=60.0, what="a still stand")
-            out = cli("calibrate-feet", "scale", "--connect", endpoint, "--robot-id", rid, "--feet", str(path),
-                      "--mass-kg", f"{mass_kg}", "--json")
+            out = cli(
+                "calibrate-feet",
+                "scale",
+                "--connect",
+                endpoint,
+                "--robot-id",
+                rid,
+                "--feet",
+                str(path),
+                "--mass-kg",
+                f"{mass_kg}",
+                "--json",
+            )
             assert out.returncode == 0, out.stderr
         calibration = load_calibration(path)
         assert calibration.newton_per_count is not None and calibration.robot == "test-dog"
         np.testing.assert_allclose(calibration.newton_per_count, 1.0 / FOOT_COUNTS_PER_N, rtol=0.15)
         fake.control.query("reset")
-        with hardware_bridge(rid, fake, *LOCKSTEP, "--feet", str(path)) as (endpoint, _), \
-                robot(endpoint, rid) as link, Commander(link, stand_command()):
+        with (
+            hardware_bridge(rid, fake, *LOCKSTEP, "--feet", str(path)) as (endpoint, _),
+            robot(endpoint, rid) as link,
+            Commander(link, stand_command()),
+        ):
             standing_from = fake.control.query("stats")["sim_time_s"]
-            wait_until(lambda: fake.control.query("stats")["sim_time_s"] > standing_from + 2.0, timeout_s=60.0,
-                       what="a calibrated stand")
+            wait_until(
+                lambda: fake.control.query("stats")["sim_time_s"] > standing_from + 2.0,
+                timeout_s=60.0,
+                what="a calibrated stand",
+            )
             force = link.read_state().foot_force_n
             true_n = np.array(fake.control.query("feet")["foot_force_n"])
-    assert force.sum() == pytest.approx(true_n.sum(), rel=0.03) and true_n.sum() == pytest.approx(mass_kg * 9.81,
-                                                                                                     rel=0.03)
+    assert force.sum() == pytest.approx(true_n.sum(), rel=0.03) and true_n.sum() == pytest.approx(
+        mass_kg * 9.81, rel=0.03
+    )
     np.testing.assert_allclose(force, true_n, rtol=0.1)
 
 
 def test_uncalibrated_feet_are_said_to_be_so_and_status_shows_the_state():
     rid = "nocal"
-    with fake_a1("realtime") as fake, hardware_bridge(rid, fake, live=False) as (endpoint, _), \
-            open_zenoh_robot([endpoint], [], rid) as link:
+    with (
+        fake_a1("realtime") as fake,
+        hardware_bridge(rid, fake, live=False) as (endpoint, _),
+        open_zenoh_robot([endpoint], [], rid) as link,
+    ):
         state = link.read_state()
         assert np.isnan(state.foot_force_n).all() and link.info["feet_calibrated"] is False
         out = cli("status", "--connect", endpoint, "--robot-id", rid, "--state", "--json", "--timeout", "10")
@@ -326,8 +400,27 @@ def test_hold_with_low_gains_on_a_hanging_robot_checks_each_joints_sign():
     rid = "hold"
     with fake_a1("lockstep") as fake, hardware_bridge(rid, fake, *LOCKSTEP) as (endpoint, _):
         fake.control.query("hang", height_m=0.6)
-        out = cli("hold", "--connect", endpoint, "--robot-id", rid, "--pose", "stand", "--kp", "20", "--kd", "0.5",
-                  "--seconds", "2", "--offset", "FR_calf=0.3", "--offset", "RL_hip=-0.2", "--json", timeout_s=120.0)
+        out = cli(
+            "hold",
+            "--connect",
+            endpoint,
+            "--robot-id",
+            rid,
+            "--pose",
+            "stand",
+            "--kp",
+            "20",
+            "--kd",
+            "0.5",
+            "--seconds",
+            "2",
+            "--offset",
+            "FR_calf=0.3",
+            "--offset",
+            "RL_hip=-0.2",
+            "--json",
+            timeout_s=120.0,
+        )
         assert out.returncode == 0, out.stderr
         stats = fake.control.query("stats")
     report = json.loads(out.stdout)
@@ -352,9 +445,12 @@ def test_a_bad_feet_file_is_one_line_and_exit_2(tmp_path):
 
 def test_the_remotes_sticks_drive_the_robot_when_the_studios_drive_source_is_remote(tmp_path):
     rid = "studioremote"
-    with fake_a1("lockstep") as fake, \
-            hardware_bridge(rid, fake, *LOCKSTEP, "--feet", exact_feet(tmp_path / "feet.toml")) as (endpoint, _), \
-            open_zenoh_robot([endpoint], [], rid) as link, studio_on(link) as studio:
+    with (
+        fake_a1("lockstep") as fake,
+        hardware_bridge(rid, fake, *LOCKSTEP, "--feet", exact_feet(tmp_path / "feet.toml")) as (endpoint, _),
+        open_zenoh_robot([endpoint], [], rid) as link,
+        studio_on(link) as studio,
+    ):
         session = studio.session
         client = HeadlessClient(studio.url)
         try:
@@ -368,8 +464,11 @@ def test_the_remotes_sticks_drive_the_robot_when_the_studios_drive_source_is_rem
             client.send_gui_value("Drive source", "Remote")
             wait_until(lambda: session.params["command.vx_mps"] > 0.1, what="the sticks in the command")
             assert session.params["command.gait"] == "walk" and session.params["command.vy_mps"] == 0.0
-            wait_until(lambda: fake.control.query("truth")["pos_m"][0] > start_x + 0.1, timeout_s=120.0,
-                       what="the robot walking forward")
+            wait_until(
+                lambda: fake.control.query("truth")["pos_m"][0] > start_x + 0.1,
+                timeout_s=120.0,
+                what="the robot walking forward",
+            )
             fake.control.query("remote")  # sticks centred
             wait_until(lambda: session.params["command.vx_mps"] == 0.0, what="the command back to zero")
             assert session.arming.armed and fake.control.query("truth")["pos_m"][2] > 0.2

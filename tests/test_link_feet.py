@@ -29,15 +29,18 @@ def test_file_round_trip_and_newtons(tmp_path):
     np.testing.assert_allclose(loaded.newtons([30, -5, -3, 102.5]), [10.0, 0.0, 0.0, 25.0])
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ("robot = 'x'\n", "no \\[feet\\] table"),
-    ("[feet]\nzero_counts = [1, 2, 3]\n", "zero_counts: expected 4 finite numbers"),
-    ("[feet]\nzero_counts = [1, 2, 3, 'a']\n", "zero_counts: expected 4 finite numbers"),
-    ("[feet]\nzero_counts = [1, 2, 3, 4]\nnewton_per_count = [1, 1, 0, 1]\n", "newton_per_count: expected scales"),
-    ("[feet]\nzero_counts = [1, 2, 3, 4]\nnewton_per_count = [1, 1, 1, nan]\n", "4 finite numbers"),
-    ("[feet]\nzero_counts = [1, 2, 3, 4]\nscale = 2\n", "unknown key"),
-    ("[feet\n", "not valid TOML"),
-])
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("robot = 'x'\n", "no \\[feet\\] table"),
+        ("[feet]\nzero_counts = [1, 2, 3]\n", "zero_counts: expected 4 finite numbers"),
+        ("[feet]\nzero_counts = [1, 2, 3, 'a']\n", "zero_counts: expected 4 finite numbers"),
+        ("[feet]\nzero_counts = [1, 2, 3, 4]\nnewton_per_count = [1, 1, 0, 1]\n", "newton_per_count: expected scales"),
+        ("[feet]\nzero_counts = [1, 2, 3, 4]\nnewton_per_count = [1, 1, 1, nan]\n", "4 finite numbers"),
+        ("[feet]\nzero_counts = [1, 2, 3, 4]\nscale = 2\n", "unknown key"),
+        ("[feet\n", "not valid TOML"),
+    ],
+)
 def test_bad_files_name_the_problem(tmp_path, text, message):
     path = tmp_path / "feet.toml"
     path.write_text(text)

@@ -80,10 +80,17 @@ def test_states_become_robot_state_and_only_advancing_ticks_are_fresh():
     with plant_and_robot() as (plant, robot):
         assert not plant.sense().fresh  # nothing heard yet
         remote = RemoteState(frozenset({"L2", "B"}), lx=0.5, ly=-0.25)
-        robot.send(1000, motorState=motor_states(STAND_Q_RAD),
-                   imu={"quaternion": [0.9, 0.1, -0.2, 0.3], "gyroscope": [0.01, 0.02, 0.03],
-                        "accelerometer": [0.5, -0.4, 9.7]},
-                   footForce=[150, -30, 100, 20], wirelessRemote=list(encode_remote(remote)))
+        robot.send(
+            1000,
+            motorState=motor_states(STAND_Q_RAD),
+            imu={
+                "quaternion": [0.9, 0.1, -0.2, 0.3],
+                "gyroscope": [0.01, 0.02, 0.03],
+                "accelerometer": [0.5, -0.4, 9.7],
+            },
+            footForce=[150, -30, 100, 20],
+            wirelessRemote=list(encode_remote(remote)),
+        )
         sensed = settle(plant)
         assert sensed.fresh and sensed.robot_tick == 1000 and plant.rx_valid == 1
         s = sensed.state
@@ -142,8 +149,13 @@ def test_uncalibrated_nan_feet_leave_contact_to_the_gait_schedule():
 
 
 def test_a_dry_run_sends_nothing_and_live_sends_the_sdk_forms():
-    cmd = JointCommand(q_des_rad=STAND_Q_RAD + 0.01, dq_des_radps=np.full(12, 0.5), kp_nm_per_rad=np.full(12, 60.0),
-                       kd_nms_per_rad=np.full(12, 2.5), tau_ff_nm=np.linspace(-3, 3, 12))
+    cmd = JointCommand(
+        q_des_rad=STAND_Q_RAD + 0.01,
+        dq_des_radps=np.full(12, 0.5),
+        kp_nm_per_rad=np.full(12, 60.0),
+        kd_nms_per_rad=np.full(12, 2.5),
+        tau_ff_nm=np.linspace(-3, 3, 12),
+    )
     with plant_and_robot() as (plant, robot):
         for mode in (p.MODE_PASSIVE, p.MODE_DAMPING, p.MODE_ACTIVE):
             plant.step(cmd, mode)
@@ -194,11 +206,16 @@ def test_tick_advance_wraps_at_32_bits():
     assert not tick_advanced(2**32 - 2, 3)
 
 
-@pytest.mark.parametrize(("config", "message"), [
-    (dict(robot_ip="192.168.123"), "--robot-ip"), (dict(robot_ip="robot.local"), "--robot-ip"),
-    (dict(robot_port=0), "--robot-port"), (dict(local_port=70000), "--local-port"),
-    (dict(reply_wait_s=0.5), "needs --live"),
-])
+@pytest.mark.parametrize(
+    ("config", "message"),
+    [
+        (dict(robot_ip="192.168.123"), "--robot-ip"),
+        (dict(robot_ip="robot.local"), "--robot-ip"),
+        (dict(robot_port=0), "--robot-port"),
+        (dict(local_port=70000), "--local-port"),
+        (dict(reply_wait_s=0.5), "needs --live"),
+    ],
+)
 def test_bad_udp_settings_say_which_flag(config, message):
     with pytest.raises(ValueError, match=message):
         HardwarePlant(UdpConfig(**config))
@@ -213,8 +230,10 @@ def test_a_taken_local_port_is_a_clear_error():
 
 
 def test_the_hardware_bridge_imports_no_simulator_and_no_compiler():
-    code = ("import sys; import a1studio.link.bridge, a1studio.link.hardware, a1studio.link.cli, "
-            "a1studio.link.bridge_record; "
-            "print('mujoco' in sys.modules, 'numba' in sys.modules)")
+    code = (
+        "import sys; import a1studio.link.bridge, a1studio.link.hardware, a1studio.link.cli, "
+        "a1studio.link.bridge_record; "
+        "print('mujoco' in sys.modules, 'numba' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0 and out.stdout.strip() == "False False", out.stderr

@@ -16,9 +16,17 @@ from a1studio.robot import JointCommand, RobotState
 
 def a_state() -> RobotState:
     rng = np.random.default_rng(1)
-    return RobotState(time_s=1.234, tick=1234, q_rad=rng.normal(size=12), dq_radps=rng.normal(size=12),
-                      tau_est_nm=rng.normal(size=12), quat_wxyz=np.array([0.9, 0.1, -0.2, 0.3]),
-                      gyro_radps=rng.normal(size=3), acc_mps2=rng.normal(size=3), foot_force_n=rng.uniform(0, 80, 4))
+    return RobotState(
+        time_s=1.234,
+        tick=1234,
+        q_rad=rng.normal(size=12),
+        dq_radps=rng.normal(size=12),
+        tau_est_nm=rng.normal(size=12),
+        quat_wxyz=np.array([0.9, 0.1, -0.2, 0.3]),
+        gyro_radps=rng.normal(size=3),
+        acc_mps2=rng.normal(size=3),
+        foot_force_n=rng.uniform(0, 80, 4),
+    )
 
 
 def a_command() -> JointCommand:
@@ -76,11 +84,32 @@ def test_layout_is_little_endian_header_first():
 def test_status_round_trip_with_counters():
     rejected = {cause: i + 1 for i, cause in enumerate(p.REJECT_CAUSES)}
     trips = {cause: 10 + i for i, cause in enumerate(p.TRIP_CAUSES[1:])}
-    status = p.StatusMsg(seq=3, mode=p.MODE_ACTIVE, armed=True, estopped=False, controller_alive=True,
-                         robot_lost=True, tick=10, last_cmd_seq=9, cmd_age_ms=1.5, robot_age_ms=12.0, accepted=100,
-                         clipped=2, overruns=5, trips=trips, rejected=rejected, last_trip="velocity",
-                         last_trip_cmd_age_ms=3.25, last_trip_value=31.5, last_trip_joint=7, robot_tick=2**32 - 1,
-                         rx_valid=70, rx_bad=3, tx_frames=81, link_security="insecure")
+    status = p.StatusMsg(
+        seq=3,
+        mode=p.MODE_ACTIVE,
+        armed=True,
+        estopped=False,
+        controller_alive=True,
+        robot_lost=True,
+        tick=10,
+        last_cmd_seq=9,
+        cmd_age_ms=1.5,
+        robot_age_ms=12.0,
+        accepted=100,
+        clipped=2,
+        overruns=5,
+        trips=trips,
+        rejected=rejected,
+        last_trip="velocity",
+        last_trip_cmd_age_ms=3.25,
+        last_trip_value=31.5,
+        last_trip_joint=7,
+        robot_tick=2**32 - 1,
+        rx_valid=70,
+        rx_bad=3,
+        tx_frames=81,
+        link_security="insecure",
+    )
     assert p.unpack_status(p.pack_status(status)) == status
     never = p.unpack_status(p.pack_status(p.StatusMsg()))
     assert never.cmd_age_ms == math.inf and never.as_dict()["cmd_age_ms"] is None
@@ -90,7 +119,11 @@ def test_status_round_trip_with_counters():
     assert view["robot_lost"] is True and view["trips"]["velocity"] == trips["velocity"]
     assert view["link_security"] == "insecure" and never.link_security == "plain"
     assert (view["last_trip"], view["last_trip_value"], view["last_trip_unit"], view["last_trip_joint"]) == (
-        "velocity", 31.5, "rad/s", "RR_thigh")
+        "velocity",
+        31.5,
+        "rad/s",
+        "RR_thigh",
+    )
     with pytest.raises(p.ProtocolError, match="joint"):
         p.unpack_status(p.pack_status(p.StatusMsg(last_trip_joint=12)))
 

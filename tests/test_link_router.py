@@ -18,18 +18,33 @@ from a1studio.processes import free_endpoint, ready_child
 def test_bridge_controller_and_status_meet_through_a_router():
     router = free_endpoint()
     client = ["--zenoh-mode", "client", "--connect", router]
-    with ready_child(a1studio("router", "--listen", router), "router ready"), \
-            ready_child(a1studio("bridge", "--sim", "--pace", "lockstep", "--listen", free_endpoint(),
-                                 "--robot-id", "routed", *client), "bridge ready routed sim", READY_TIMEOUT_S,
-                        real_time_priority):
-        run = subprocess.run(a1studio("scenario", "--robot", "zenoh", "--robot-id", "routed", *client,
-                                      "--duration", "3", "--json"),
-                             capture_output=True, text=True, timeout=120, preexec_fn=real_time_priority)
+    with (
+        ready_child(a1studio("router", "--listen", router), "router ready"),
+        ready_child(
+            a1studio(
+                "bridge", "--sim", "--pace", "lockstep", "--listen", free_endpoint(), "--robot-id", "routed", *client
+            ),
+            "bridge ready routed sim",
+            READY_TIMEOUT_S,
+            real_time_priority,
+        ),
+    ):
+        run = subprocess.run(
+            a1studio("scenario", "--robot", "zenoh", "--robot-id", "routed", *client, "--duration", "3", "--json"),
+            capture_output=True,
+            text=True,
+            timeout=120,
+            preexec_fn=real_time_priority,
+        )
         assert run.returncode == 0, run.stderr
         result = json.loads(run.stdout)
         assert not result["fell"] and result["simulated_s"] == 3.0 and result["z_err_rms_m"] < 0.01
-        status = subprocess.run(a1studio("status", "--robot-id", "routed", *client, "--json", "--timeout", "10"),
-                                capture_output=True, text=True, timeout=60)
+        status = subprocess.run(
+            a1studio("status", "--robot-id", "routed", *client, "--json", "--timeout", "10"),
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         assert status.returncode == 0, status.stderr
         view = json.loads(status.stdout)
         assert view["armed"] is False and view["mode"] in ("damping", "passive")  # the scenario disarmed on exit

@@ -20,14 +20,20 @@ LEVEL = np.array([1.0, 0.0, 0.0, 0.0])
 def at(q=Q, dq=None, tau=None, quat=LEVEL, temperature=None, fresh=True) -> RobotReading:
     """A robot reading: joint angles q, speeds dq, torques tau (zeros by default), level, fresh."""
     zeros = np.zeros(12)
-    return RobotReading(np.asarray(q, dtype=float), zeros if dq is None else np.asarray(dq, dtype=float),
-                        zeros if tau is None else np.asarray(tau, dtype=float), np.asarray(quat, dtype=float),
-                        None if temperature is None else np.asarray(temperature, dtype=float), fresh)
+    return RobotReading(
+        np.asarray(q, dtype=float),
+        zeros if dq is None else np.asarray(dq, dtype=float),
+        zeros if tau is None else np.asarray(tau, dtype=float),
+        np.asarray(quat, dtype=float),
+        None if temperature is None else np.asarray(temperature, dtype=float),
+        fresh,
+    )
 
 
 def hold(kp: float = 60.0, tau: float = 1.0) -> JointCommand:
-    return JointCommand(q_des_rad=Q.copy(), kp_nm_per_rad=np.full(12, kp), kd_nms_per_rad=np.full(12, 2.0),
-                        tau_ff_nm=np.full(12, tau))
+    return JointCommand(
+        q_des_rad=Q.copy(), kp_nm_per_rad=np.full(12, kp), kd_nms_per_rad=np.full(12, 2.0), tau_ff_nm=np.full(12, tau)
+    )
 
 
 def armed_gate(**config) -> SafetyGate:
@@ -40,8 +46,12 @@ def armed_gate(**config) -> SafetyGate:
 
 
 def is_damping(cmd: JointCommand, q=Q) -> bool:
-    return bool(np.array_equal(cmd.q_des_rad, q) and not cmd.kp_nm_per_rad.any() and not cmd.tau_ff_nm.any()
-                and np.all(cmd.kd_nms_per_rad == 1.5))
+    return bool(
+        np.array_equal(cmd.q_des_rad, q)
+        and not cmd.kp_nm_per_rad.any()
+        and not cmd.tau_ff_nm.any()
+        and np.all(cmd.kd_nms_per_rad == 1.5)
+    )
 
 
 def test_starts_disarmed_and_passive_and_refuses_commands():
@@ -85,8 +95,13 @@ def test_each_bad_message_is_counted_by_cause_and_changes_nothing():
 
 def test_targets_torques_and_gains_are_clipped():
     gate = armed_gate(kp_max=100.0, kd_max=5.0)
-    wild = JointCommand(q_des_rad=np.full(12, 10.0), dq_des_radps=np.full(12, -100.0),
-                        kp_nm_per_rad=np.full(12, 1e4), kd_nms_per_rad=np.full(12, -3.0), tau_ff_nm=np.full(12, 500.0))
+    wild = JointCommand(
+        q_des_rad=np.full(12, 10.0),
+        dq_des_radps=np.full(12, -100.0),
+        kp_nm_per_rad=np.full(12, 1e4),
+        kd_nms_per_rad=np.full(12, -3.0),
+        tau_ff_nm=np.full(12, 500.0),
+    )
     assert gate.submit(p.pack_cmd(1, wild), 0.0)
     out = gate.update(0.0, at())
     np.testing.assert_array_equal(out.q_des_rad, JOINT_UPPER_RAD)
@@ -275,24 +290,32 @@ def test_power_above_the_limit_trips_only_when_it_lasts():
     assert_tripped(gate, "power", value=105.0)
 
 
-@pytest.mark.parametrize(("cause", "reading", "value", "joint"), [
-    ("velocity", dict(dq=np.r_[np.zeros(7), -31.0, np.zeros(4)]), 31.0, 7),
-    ("torque", dict(tau=np.r_[np.zeros(10), 36.0, 0.0]), 36.0, 10),
-    ("tilt", dict(quat=[math.cos(math.radians(61) / 2), math.sin(math.radians(61) / 2), 0, 0]), 61.0, -1),
-    ("tilt", dict(quat=[math.cos(math.radians(-62) / 2), 0, math.sin(math.radians(-62) / 2), 0]), 62.0, -1),
-    ("temperature", dict(temperature=np.r_[np.full(5, 40.0), 71.0, np.full(6, 40.0)]), 71.0, 5),
-])
+@pytest.mark.parametrize(
+    ("cause", "reading", "value", "joint"),
+    [
+        ("velocity", dict(dq=np.r_[np.zeros(7), -31.0, np.zeros(4)]), 31.0, 7),
+        ("torque", dict(tau=np.r_[np.zeros(10), 36.0, 0.0]), 36.0, 10),
+        ("tilt", dict(quat=[math.cos(math.radians(61) / 2), math.sin(math.radians(61) / 2), 0, 0]), 61.0, -1),
+        ("tilt", dict(quat=[math.cos(math.radians(-62) / 2), 0, math.sin(math.radians(-62) / 2), 0]), 62.0, -1),
+        ("temperature", dict(temperature=np.r_[np.full(5, 40.0), 71.0, np.full(6, 40.0)]), 71.0, 5),
+    ],
+)
 def test_each_limit_trips_damping_with_its_cause_value_and_joint(cause, reading, value, joint):
     gate = active_gate()
     gate.update(0.001, at(**reading))
     assert_tripped(gate, cause, value, joint)
 
 
-@pytest.mark.parametrize("reading", [
-    dict(dq=np.full(12, 29.9)), dict(tau=np.full(12, -34.9)),
-    dict(quat=[math.cos(math.radians(59) / 2), math.sin(math.radians(59) / 2), 0, 0]),
-    dict(temperature=np.full(12, -100.0)), dict(temperature=np.full(12, 70.0)),
-])
+@pytest.mark.parametrize(
+    "reading",
+    [
+        dict(dq=np.full(12, 29.9)),
+        dict(tau=np.full(12, -34.9)),
+        dict(quat=[math.cos(math.radians(59) / 2), math.sin(math.radians(59) / 2), 0, 0]),
+        dict(temperature=np.full(12, -100.0)),
+        dict(temperature=np.full(12, 70.0)),
+    ],
+)
 def test_readings_within_the_limits_do_not_trip(reading):
     gate = active_gate()
     gate.update(0.001, at(**reading))

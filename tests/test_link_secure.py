@@ -79,22 +79,33 @@ def client(endpoint: str, robot_id: str, tls: TlsConfig | None, **kw) -> Iterato
 
 
 def no_counter_moved(before: p.StatusMsg, after: p.StatusMsg) -> None:
-    assert (after.accepted, after.last_cmd_seq, after.rejected) == (before.accepted, before.last_cmd_seq,
-                                                                    before.rejected), (before, after)
+    assert (after.accepted, after.last_cmd_seq, after.rejected) == (
+        before.accepted,
+        before.last_cmd_seq,
+        before.rejected,
+    ), (before, after)
     assert not after.armed and after.mode != p.MODE_ACTIVE
 
 
 def test_certs_carry_the_role_in_the_common_name_and_the_bridge_its_addresses(certs):
     roles = {name: holder(certs, name).role for name in ("bridge", "router", "operator", "viewer", "alice")}
-    assert roles == {"bridge": "bridge", "router": "router", "operator": "operator", "viewer": "viewer",
-                     "alice": "operator"}
+    assert roles == {
+        "bridge": "bridge",
+        "router": "router",
+        "operator": "operator",
+        "viewer": "viewer",
+        "alice": "operator",
+    }
     cert = x509.load_pem_x509_certificate((certs / "alice.pem").read_bytes())
     assert cert.subject.get_attributes_for_oid(NameOID.COMMON_NAME)[0].value == "operator"
     assert cert.subject.get_attributes_for_oid(NameOID.ORGANIZATIONAL_UNIT_NAME)[0].value == "alice"
     ca = x509.load_pem_x509_certificate((certs / "ca.pem").read_bytes())
     cert.verify_directly_issued_by(ca)
-    san = x509.load_pem_x509_certificate((certs / "bridge.pem").read_bytes()).extensions.get_extension_for_class(
-        x509.SubjectAlternativeName).value
+    san = (
+        x509.load_pem_x509_certificate((certs / "bridge.pem").read_bytes())
+        .extensions.get_extension_for_class(x509.SubjectAlternativeName)
+        .value
+    )
     assert "localhost" in san.get_values_for_type(x509.DNSName)
     assert [str(a) for a in san.get_values_for_type(x509.IPAddress)] == ["127.0.0.1"]
     assert (certs / "alice.key").stat().st_mode & 0o077 == 0  # keys readable by their owner only
@@ -105,14 +116,25 @@ def test_certs_carry_the_role_in_the_common_name_and_the_bridge_its_addresses(ce
 
 
 def test_certs_command_line(tmp_path):
-    out = subprocess.run(a1studio("certs", "init", str(tmp_path / "c"), "--host", "192.168.123.161"),
-                         capture_output=True, text=True, timeout=180)
+    out = subprocess.run(
+        a1studio("certs", "init", str(tmp_path / "c"), "--host", "192.168.123.161"),
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert out.returncode == 0, out.stderr
-    added = subprocess.run(a1studio("certs", "add", str(tmp_path / "c"), "bob", "--role", "viewer"),
-                           capture_output=True, text=True, timeout=180)
+    added = subprocess.run(
+        a1studio("certs", "add", str(tmp_path / "c"), "bob", "--role", "viewer"),
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert added.returncode == 0 and holder(tmp_path / "c", "bob").role == "viewer", added.stderr
-    san = x509.load_pem_x509_certificate((tmp_path / "c" / "bridge.pem").read_bytes()).extensions \
-        .get_extension_for_class(x509.SubjectAlternativeName).value
+    san = (
+        x509.load_pem_x509_certificate((tmp_path / "c" / "bridge.pem").read_bytes())
+        .extensions.get_extension_for_class(x509.SubjectAlternativeName)
+        .value
+    )
     assert "192.168.123.161" in [str(a) for a in san.get_values_for_type(x509.IPAddress)]
 
 
@@ -123,8 +145,9 @@ def test_secure_link_refuses_plain_endpoints_and_hardware_refuses_plain_beyond_l
     assert LinkConfig(listen=["tcp/127.0.0.1:7447"]).security == "plain"
     assert LinkConfig(listen=["tcp/0.0.0.0:7447"]).security == "insecure"
     assert LinkConfig(listen=["tls/0.0.0.0:7447"], tls=tls).security == "mtls"
-    out = subprocess.run(a1studio("bridge", "--hardware", "--listen", "tcp/0.0.0.0:7447"), capture_output=True,
-                         text=True, timeout=180)
+    out = subprocess.run(
+        a1studio("bridge", "--hardware", "--listen", "tcp/0.0.0.0:7447"), capture_output=True, text=True, timeout=180
+    )
     assert out.returncode == 2 and "--secure" in out.stderr and "--insecure" in out.stderr, out.stderr
 
 
@@ -132,14 +155,32 @@ def test_insecure_hardware_bridge_says_so_at_start_and_in_status(tmp_path):
     from hardware_fixture import free_udp_port
 
     port = free_endpoint().rsplit(":", 1)[1]
-    argv = a1studio("bridge", "--hardware", "--robot-ip", "127.0.0.1", "--robot-port", str(free_udp_port()),
-                    "--local-port", str(free_udp_port()), "--listen", f"tcp/0.0.0.0:{port}", "--robot-id", "open",
-                    "--insecure")
+    argv = a1studio(
+        "bridge",
+        "--hardware",
+        "--robot-ip",
+        "127.0.0.1",
+        "--robot-port",
+        str(free_udp_port()),
+        "--local-port",
+        str(free_udp_port()),
+        "--listen",
+        f"tcp/0.0.0.0:{port}",
+        "--robot-id",
+        "open",
+        "--insecure",
+    )
     stderr = tmp_path / "stderr"
-    with stderr.open("w") as err, ready_child(argv, "bridge ready open real dry-run link insecure", READY_TIMEOUT_S,
-                                              stderr=err):
-        status = subprocess.run(a1studio("status", "--connect", f"tcp/127.0.0.1:{port}", "--robot-id", "open",
-                                         "--json", "--timeout", "10"), capture_output=True, text=True, timeout=180)
+    with (
+        stderr.open("w") as err,
+        ready_child(argv, "bridge ready open real dry-run link insecure", READY_TIMEOUT_S, stderr=err),
+    ):
+        status = subprocess.run(
+            a1studio("status", "--connect", f"tcp/127.0.0.1:{port}", "--robot-id", "open", "--json", "--timeout", "10"),
+            capture_output=True,
+            text=True,
+            timeout=180,
+        )
     assert status.returncode == 0, status.stderr
     assert json.loads(status.stdout)["link_security"] == "insecure"
     assert "WARNING: plain zenoh beyond loopback" in stderr.read_text()
@@ -178,9 +219,11 @@ def test_a_session_without_a_valid_certificate_cannot_connect(certs, tmp_path):
 
 def test_a_viewer_cannot_arm_command_or_reset_and_its_estop_latches(certs):
     rid = "viewer"
-    with secure_bridge(rid, certs, "--passive-after-ms", "10000") as endpoint, \
-            secure_observer(endpoint, rid, certs) as obs, \
-            client(endpoint, rid, tls_config(certs, "viewer")) as viewer:
+    with (
+        secure_bridge(rid, certs, "--passive-after-ms", "10000") as endpoint,
+        secure_observer(endpoint, rid, certs) as obs,
+        client(endpoint, rid, tls_config(certs, "viewer")) as viewer,
+    ):
         before = obs.wait_status(lambda s: True)
         assert viewer.link_status()["link_security"] == "mtls" and viewer.kind == "sim"  # it may read
         assert viewer.sim_extras is None and not viewer.may_drive  # a studio as viewer offers no sim controls
@@ -190,8 +233,12 @@ def test_a_viewer_cannot_arm_command_or_reset_and_its_estop_latches(certs):
             viewer.exchange(stand_command())  # never reaches the bridge: no "disarmed" rejection is counted
         with pytest.raises(LinkError, match="refused"):
             viewer.set_payload(Payload(6.0))
-        out = subprocess.run(a1studio("arm", "--connect", endpoint, "--robot-id", rid, "--secure", str(certs),
-                                      "--as", "viewer"), capture_output=True, text=True, timeout=180)
+        out = subprocess.run(
+            a1studio("arm", "--connect", endpoint, "--robot-id", rid, "--secure", str(certs), "--as", "viewer"),
+            capture_output=True,
+            text=True,
+            timeout=180,
+        )
         assert out.returncode == 1 and "access control" in out.stderr, out.stderr
         assert viewer.link_status()["refused"] == {"arm": 1, "cmd": 1, "payload": 1}
         no_counter_moved(before, obs.wait_status(lambda s: True))
@@ -214,9 +261,15 @@ def test_a_viewer_cannot_arm_command_or_reset_and_its_estop_latches(certs):
 def walk(endpoint: str, rid: str, obs: Observer, *secure: str) -> dict | None:
     """The 6 kg adaptive walk over the link (lockstep); None when the machine starved the controller for longer
     than the bridge's lockstep wait (its watchdog then tripped stale, as designed: nothing about the link)."""
-    out = subprocess.run(a1studio("scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", rid,
-                                  *secure, *scenario_args(10.0)), capture_output=True, text=True, timeout=300,
-                         preexec_fn=real_time_priority)
+    out = subprocess.run(
+        a1studio(
+            "scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", rid, *secure, *scenario_args(10.0)
+        ),
+        capture_output=True,
+        text=True,
+        timeout=300,
+        preexec_fn=real_time_priority,
+    )
     assert out.returncode in (0, 1) and out.stdout, out.stderr  # a crash is a failure, starved or not
     result = json.loads(out.stdout)
     after = obs.wait_status(lambda s: not s.controller_alive)
@@ -243,8 +296,10 @@ def test_operator_walks_6kg_over_tls_like_over_plain_tcp(certs):
     warm_up()
     with bridge("walkplain", "--pace", "lockstep") as (endpoint, _), observer(endpoint, "walkplain") as obs:
         plain = walk_twice(endpoint, "walkplain", obs)
-    with secure_bridge("walktls", certs, "--pace", "lockstep") as endpoint, \
-            secure_observer(endpoint, "walktls", certs) as obs:
+    with (
+        secure_bridge("walktls", certs, "--pace", "lockstep") as endpoint,
+        secure_observer(endpoint, "walktls", certs) as obs,
+    ):
         secure = walk_twice(endpoint, "walktls", obs, "--secure", str(certs), "--as", "alice")
     for run in (plain, secure):
         assert not run["fell"] and run["simulated_s"] == pytest.approx(10.0) and run["forward_m"] > 0.5
@@ -253,8 +308,12 @@ def test_operator_walks_6kg_over_tls_like_over_plain_tcp(certs):
 
 
 def test_insecure_is_for_hardware_only():
-    out = subprocess.run(a1studio("bridge", "--sim", "--insecure", "--listen", "tcp/127.0.0.1:1"),
-                         capture_output=True, text=True, timeout=180)
+    out = subprocess.run(
+        a1studio("bridge", "--sim", "--insecure", "--listen", "tcp/127.0.0.1:1"),
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert out.returncode == 2 and "--insecure: only with --hardware" in out.stderr, out.stderr
 
 
@@ -262,16 +321,31 @@ def test_through_a_secure_router_a_viewer_is_refused_and_an_operator_drives(cert
     router = tls_endpoint()
     secure = ["--secure", str(certs)]
     client_flags = ["--zenoh-mode", "client", "--connect", router, "--robot-id", "routedtls"]
-    with ready_child(a1studio("router", "--listen", router, *secure), "router ready"), \
-            ready_child(a1studio("bridge", "--sim", "--pace", "lockstep", "--listen", tls_endpoint(), *secure,
-                                 *client_flags), "bridge ready routedtls sim link mtls", READY_TIMEOUT_S,
-                        real_time_priority):
-        refused = subprocess.run(a1studio("arm", *client_flags, *secure, "--as", "viewer", "--timeout", "10"),
-                                 capture_output=True, text=True, timeout=180)
+    with (
+        ready_child(a1studio("router", "--listen", router, *secure), "router ready"),
+        ready_child(
+            a1studio("bridge", "--sim", "--pace", "lockstep", "--listen", tls_endpoint(), *secure, *client_flags),
+            "bridge ready routedtls sim link mtls",
+            READY_TIMEOUT_S,
+            real_time_priority,
+        ),
+    ):
+        refused = subprocess.run(
+            a1studio("arm", *client_flags, *secure, "--as", "viewer", "--timeout", "10"),
+            capture_output=True,
+            text=True,
+            timeout=180,
+        )
         assert refused.returncode == 1 and "access control" in refused.stderr, refused.stderr
-        run = subprocess.run(a1studio("scenario", "--robot", "zenoh", *client_flags, *secure, "--as", "operator",
-                                      "--duration", "3", "--json"), capture_output=True, text=True, timeout=180,
-                             preexec_fn=real_time_priority)
+        run = subprocess.run(
+            a1studio(
+                "scenario", "--robot", "zenoh", *client_flags, *secure, "--as", "operator", "--duration", "3", "--json"
+            ),
+            capture_output=True,
+            text=True,
+            timeout=180,
+            preexec_fn=real_time_priority,
+        )
         assert run.returncode == 0, run.stderr
         result = json.loads(run.stdout)
         assert not result["fell"] and result["simulated_s"] == 3.0

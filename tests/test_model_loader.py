@@ -30,11 +30,12 @@ def test_facts_of_models_a1_are_the_published_figures():
     np.testing.assert_allclose(facts.leg_geometry[:, 4:], 0.2)
     assert facts.foot_radius_m == pytest.approx(0.02)
     np.testing.assert_allclose(facts.leg_links[:, :, MASS], [[0.696, 1.013, 0.226]] * 4)
-    coms = facts.leg_links[:, :, COM_X:COM_Z + 1]
+    coms = facts.leg_links[:, :, COM_X : COM_Z + 1]
     np.testing.assert_allclose(coms[:, 0], np.column_stack([-0.0033 * front, 0.0006 * side, np.zeros(4)]), atol=1e-4)
     # The thigh's lateral offset points inboard: +y on the right legs, -y on the left.
-    np.testing.assert_allclose(coms[:, 1], np.column_stack([np.full(4, -0.0032), -0.0223 * side, np.full(4, -0.0273)]),
-                               atol=1e-4)
+    np.testing.assert_allclose(
+        coms[:, 1], np.column_stack([np.full(4, -0.0032), -0.0223 * side, np.full(4, -0.0273)]), atol=1e-4
+    )
     assert all(coms[leg, 1, 1] > 0.02 for leg in RIGHT_LEGS) and all(coms[leg, 1, 1] < -0.02 for leg in LEFT_LEGS)
     np.testing.assert_allclose(coms[:, 2], [[0.0047, 0.0, -0.132]] * 4, atol=1e-4)
     assert facts.mass_kg == pytest.approx(4.713 + 4 * (0.696 + 1.013 + 0.226))
@@ -129,7 +130,8 @@ def test_a_public_style_a1_loads_as_the_torque_driven_studio_a1(caplog):
 def test_a_collision_geom_with_a_missing_mesh_is_refused(tmp_path):
     text = PUBLIC_STYLE.read_text().replace(
         '<geom class="collision" type="box" size="0.1335 0.097 0.057"/>',
-        '<geom class="collision" type="mesh" mesh="trunk_mesh"/>')
+        '<geom class="collision" type="mesh" mesh="trunk_mesh"/>',
+    )
     path = tmp_path / "collision_mesh.xml"
     path.write_text(text)
     with pytest.raises(ModelError, match="collision geom .* on trunk uses mesh .trunk_mesh."):
@@ -140,11 +142,15 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "a1studio.cli", *args], capture_output=True, text=True, timeout=300)
 
 
-@pytest.mark.parametrize("model, flags", [
-    ("public style", ("--duration", "4")),
-    ("public style", ("--gait", "walk", "--vx", "0.1", "--duration", "5")),
-    ("stretched", ("--gait", "walk", "--vx", "0.1", "--duration", "5")),
-], ids=["public style stand", "public style walk", "stretched walk"])
+@pytest.mark.parametrize(
+    "model, flags",
+    [
+        ("public style", ("--duration", "4")),
+        ("public style", ("--gait", "walk", "--vx", "0.1", "--duration", "5")),
+        ("stretched", ("--gait", "walk", "--vx", "0.1", "--duration", "5")),
+    ],
+    ids=["public style stand", "public style walk", "stretched walk"],
+)
 def test_other_a1_models_stand_and_walk_from_the_cli(model, flags, tmp_path):
     """Closed loop on models the controller was not written for; the stretched one (3 and 2 cm longer
     links, bigger feet) rolls 12 degrees if the controller drives it with the figures of models/a1.xml."""
@@ -170,10 +176,17 @@ def test_a_file_that_is_not_an_a1_gets_one_line_naming_what_is_missing(tmp_path)
     assert len(lines) == 1 and "missing joint RL_calf_joint" in lines[0], run.stderr
 
 
-@pytest.mark.parametrize("command", [["scenario"], ["serve", "--port", "1"], ["reproduce", "--quick"],
-                                     ["robustness", "--worlds", "1"],
-                                     ["bridge", "--sim", "--listen", "tcp/127.0.0.1:1"]],
-                         ids=lambda c: c[0])
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["scenario"],
+        ["serve", "--port", "1"],
+        ["reproduce", "--quick"],
+        ["robustness", "--worlds", "1"],
+        ["bridge", "--sim", "--listen", "tcp/127.0.0.1:1"],
+    ],
+    ids=lambda c: c[0],
+)
 def test_every_command_that_takes_a_model_refuses_one_that_is_not_an_a1(command, tmp_path):
     path = tmp_path / "no_rl_calf.xml"
     path.write_text(PUBLIC_STYLE.read_text().replace('<joint name="RL_calf_joint" class="calf"/>', ""))
@@ -187,11 +200,40 @@ def test_every_command_that_takes_a_model_refuses_one_that_is_not_an_a1(command,
 def test_a_controller_over_zenoh_drives_the_public_style_a1_of_a_bridge():
     """(That the bridge really loads --model: the refusal test above, for `bridge --sim`.)"""
     endpoint = free_endpoint()
-    bridge = [sys.executable, "-m", "a1studio.cli", "bridge", "--sim", "--pace", "lockstep", "--listen", endpoint,
-              "--robot-id", "model", "--model", str(PUBLIC_STYLE)]
+    bridge = [
+        sys.executable,
+        "-m",
+        "a1studio.cli",
+        "bridge",
+        "--sim",
+        "--pace",
+        "lockstep",
+        "--listen",
+        endpoint,
+        "--robot-id",
+        "model",
+        "--model",
+        str(PUBLIC_STYLE),
+    ]
     with ready_child(bridge, "bridge ready model sim"):
-        run = _cli("scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", "model",
-                   "--model", str(PUBLIC_STYLE), "--gait", "walk", "--vx", "0.1", "--duration", "3", "--json")
+        run = _cli(
+            "scenario",
+            "--robot",
+            "zenoh",
+            "--connect",
+            endpoint,
+            "--robot-id",
+            "model",
+            "--model",
+            str(PUBLIC_STYLE),
+            "--gait",
+            "walk",
+            "--vx",
+            "0.1",
+            "--duration",
+            "3",
+            "--json",
+        )
     assert run.returncode == 0, run.stderr
     result = json.loads(run.stdout)
     assert not result["fell"] and result["forward_m"] > 0.15
@@ -199,12 +241,18 @@ def test_a_controller_over_zenoh_drives_the_public_style_a1_of_a_bridge():
 
 
 def test_a_missing_texture_file_leaves_its_material_untextured(tmp_path, caplog):
-    text = PUBLIC_STYLE.read_text().replace(
-        '<mesh name="trunk_mesh" file="trunk.obj"/>',
-        '<mesh name="trunk_mesh" file="trunk.obj"/>\n    <texture name="skin" type="2d" file="skin.png"/>\n'
-        '    <material name="painted" texture="skin"/>').replace(
-        '<geom class="collision" type="box" size="0.1335 0.097 0.057"/>',
-        '<geom class="collision" type="box" size="0.1335 0.097 0.057" material="painted"/>')
+    text = (
+        PUBLIC_STYLE.read_text()
+        .replace(
+            '<mesh name="trunk_mesh" file="trunk.obj"/>',
+            '<mesh name="trunk_mesh" file="trunk.obj"/>\n    <texture name="skin" type="2d" file="skin.png"/>\n'
+            '    <material name="painted" texture="skin"/>',
+        )
+        .replace(
+            '<geom class="collision" type="box" size="0.1335 0.097 0.057"/>',
+            '<geom class="collision" type="box" size="0.1335 0.097 0.057" material="painted"/>',
+        )
+    )
     path = tmp_path / "textured.xml"
     path.write_text(text)
     with caplog.at_level(logging.WARNING, logger="a1studio.sim.model_loader"):

@@ -22,8 +22,8 @@ def _optional_imports(tree: ast.AST) -> set[ast.AST]:
     optional: set[ast.AST] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Try) and any(
-                isinstance(h.type, ast.Name) and h.type.id in ("ImportError", "ModuleNotFoundError")
-                for h in node.handlers):
+            isinstance(h.type, ast.Name) and h.type.id in ("ImportError", "ModuleNotFoundError") for h in node.handlers
+        ):
             optional.update(n for stmt in node.body for n in ast.walk(stmt))
     return optional
 
@@ -67,8 +67,10 @@ def test_every_imported_package_is_declared():
 
 def test_the_robot_side_of_the_link_imports_no_mujoco():
     """The bridge for the real A1 runs on the robot's computer, where MuJoCo need not be installed."""
-    code = ("import sys, a1studio.link.bridge, a1studio.link.hardware, a1studio.link.safety, a1studio.sim_extras; "
-            "print('mujoco' in sys.modules)")
+    code = (
+        "import sys, a1studio.link.bridge, a1studio.link.hardware, a1studio.link.safety, a1studio.sim_extras; "
+        "print('mujoco' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"

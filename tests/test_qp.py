@@ -81,8 +81,8 @@ def _bounds_with_inf(contact, w: QPWeights):
     lower, upper = np.zeros(20), np.zeros(20)
     for leg in np.flatnonzero(contact):
         r = 5 * leg
-        lower[r:r + 5] = [-np.inf, 0.0, -np.inf, 0.0, w.fz_min_n]
-        upper[r:r + 5] = [0.0, np.inf, 0.0, np.inf, w.fz_max_n]
+        lower[r : r + 5] = [-np.inf, 0.0, -np.inf, 0.0, w.fz_min_n]
+        upper[r : r + 5] = [0.0, np.inf, 0.0, np.inf, w.fz_max_n]
     return lower, upper
 
 

@@ -18,7 +18,7 @@ def _summary() -> str:
     text = (ROOT / "README.md").read_text()
     start = text.index("Results in short")
     end = text.find("\n\n", start)
-    return re.sub(r"\s+", " ", text[start:end if end >= 0 else len(text)])
+    return re.sub(r"\s+", " ", text[start : end if end >= 0 else len(text)])
 
 
 def cm(row: dict[str, str], column: str) -> str:
@@ -35,9 +35,14 @@ def test_the_readme_summary_quotes_the_committed_csv():
     walk_b, walk_a = r["walk forward 6 kg", "baseline"], r["walk forward 6 kg", "adaptive"]
     assert f"baseline {cm(walk_b, 'z_err_max_m')} height error" in summary
     assert f"adaptive {cm(walk_a, 'z_err_max_m')} and {float(walk_a['pitch_err_max_deg']):.1f}° pitch" in summary
-    for case in ("all directions: forward 6 kg", "all directions: backward 6 kg", "all directions: left 6 kg",
-                 "all directions: right 6 kg", "all directions: turning 6 kg",
-                 "slope 6 kg + varying vertical force"):
+    for case in (
+        "all directions: forward 6 kg",
+        "all directions: backward 6 kg",
+        "all directions: left 6 kg",
+        "all directions: right 6 kg",
+        "all directions: turning 6 kg",
+        "slope 6 kg + varying vertical force",
+    ):
         assert r[case, "adaptive"]["fell"] == "False", case  # "walks ... and climbs the slope"
     assert r["slope 6 kg + varying vertical force", "baseline"]["fell"] == "True"  # "where the baseline falls"
 

@@ -29,8 +29,7 @@ SCENARIO = ["--gait", "walk", "--vx", "0.1", "--payload", "6", "--controller", "
 
 
 def a1studio(*args: str, check: bool = True) -> subprocess.CompletedProcess:
-    done = subprocess.run([sys.executable, "-m", "a1studio.cli", *args], capture_output=True, text=True,
-                          timeout=900)
+    done = subprocess.run([sys.executable, "-m", "a1studio.cli", *args], capture_output=True, text=True, timeout=900)
     if check and done.returncode != 0:
         raise AssertionError(f"a1studio {' '.join(args)} exited {done.returncode}: {done.stderr}")
     return done
@@ -53,8 +52,9 @@ def test_scenario_recording_opens_with_mcap_and_holds_every_channel(recorded):
         for channel in TICK_CHANNELS:
             assert abs(counts[channel.topic] - 10_000) <= 1, (channel.topic, counts[channel.topic])
         assert counts["/events/payload"] == 1 and counts["/inputs"] == 1 and counts["/run"] == 1
-        schemas = {summary.channels[c].topic: summary.schemas[summary.channels[c].schema_id].name
-                   for c in summary.channels}
+        schemas = {
+            summary.channels[c].topic: summary.schemas[summary.channels[c].schema_id].name for c in summary.channels
+        }
         assert schemas["/trunk/pose"] == "foxglove.PoseInFrame" and schemas["/tf"] == "foxglove.FrameTransforms"
         last: dict[str, int] = {}
         for _, mcap_channel, message in reader.iter_messages(log_time_order=False):
@@ -95,8 +95,9 @@ def test_resim_reproduces_the_trajectory_and_a_changed_gain_differs(recorded, tm
 
 def test_a_studio_session_recorded_mid_run_resimulates_exactly(tmp_path):
     """Inputs from other threads land wherever the loop is; the recording started after the session did."""
-    session = Session(MujocoRobot(SimConfig()), ParamStore(load_preset("iros2021")),
-                      SessionConfig(paced=True, speed=4.0))
+    session = Session(
+        MujocoRobot(SimConfig()), ParamStore(load_preset("iros2021")), SessionConfig(paced=True, speed=4.0)
+    )
     path = tmp_path / "session.mcap"
     with session:
         time.sleep(0.2)
@@ -121,8 +122,14 @@ def test_a_studio_session_recorded_mid_run_resimulates_exactly(tmp_path):
     for kind in ("params", "push", "reset_adaptation", "armed", "arm"):
         assert kind in kinds
     channels = {e["channel"] for e in recording.events()}
-    assert channels >= {"/events/param_change", "/events/adaptive", "/events/payload", "/events/push",
-                        "/events/reset", "/events/arming"}
+    assert channels >= {
+        "/events/param_change",
+        "/events/adaptive",
+        "/events/payload",
+        "/events/push",
+        "/events/reset",
+        "/events/arming",
+    }
     result = resim(path, ResimRequest(tmp_path / "again.mcap"))
     assert result["max_deviation_m"] < 1e-9 and result["ticks_compared"] == len(recording.table("/trunk/pose"))
     held = recording.table("/loop")["armed"]
@@ -150,6 +157,7 @@ def test_export_csv_round_trips_the_numbers(recorded, tmp_path):
 
 def test_export_parquet_round_trips_the_numbers(recorded, tmp_path):
     import pyarrow.parquet as pq  # a test dependency (the [test] extra): missing, the test fails
+
     a1studio("export", str(recorded), "--parquet", str(tmp_path / "pq"))
     table = pq.read_table(tmp_path / "pq" / "joints.state.parquet").to_pydict()
     joints = read_recording(recorded, ["/joints/state"]).table("/joints/state")
@@ -164,10 +172,13 @@ def test_a_broken_file_is_one_line_naming_the_file_and_offset(recorded, tmp_path
         data = data[: len(data) // 2]
     else:
         middle = len(data) // 2
-        data[middle:middle + 64] = bytes(64)
+        data[middle : middle + 64] = bytes(64)
     broken.write_bytes(bytes(data))
-    for command in (["info", str(broken)], ["resim", str(broken)], ["export", str(broken), "--csv",
-                                                                     str(tmp_path / "x")]):
+    for command in (
+        ["info", str(broken)],
+        ["resim", str(broken)],
+        ["export", str(broken), "--csv", str(tmp_path / "x")],
+    ):
         done = a1studio(*command, check=False)
         assert done.returncode == 2, command
         lines = done.stderr.strip().splitlines()
@@ -238,9 +249,15 @@ def test_the_writer_of_a_real_time_loop_yields_the_cpu_and_a_headless_one_does_n
 def test_bench_measures_what_recording_costs_the_loop():
     done = a1studio("bench", "--only", "record", "--quick", "--json")
     figures = json.loads(done.stdout)
-    assert set(figures) == {"record_overhead_frac", "record_overhead_frac_200hz", "record_tick_us_p50",
-                            "record_capture_us_p50", "record_run_overhead_frac", "record_writer_cpu_us_per_tick",
-                            "record_bytes_per_tick"}
+    assert set(figures) == {
+        "record_overhead_frac",
+        "record_overhead_frac_200hz",
+        "record_tick_us_p50",
+        "record_capture_us_p50",
+        "record_run_overhead_frac",
+        "record_writer_cpu_us_per_tick",
+        "record_bytes_per_tick",
+    }
     assert all(math.isfinite(v) for v in figures.values())
     assert 0 < figures["record_capture_us_p50"] < figures["record_tick_us_p50"]
     assert 500 < figures["record_bytes_per_tick"] < 20_000  # JSON rows of 263 numbers, zstd-compressed

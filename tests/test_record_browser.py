@@ -68,8 +68,9 @@ def test_a_studio_session_records_the_page_inputs_at_their_ticks(tmp_path):
     values = load_preset("iros2021")
     session = ObservedSession(MujocoRobot(SimConfig()), ParamStore(values))
     settings = RecordingSettings(SessionsFolder(tmp_path / "sessions"), every_ticks=5, header={"preset": "iros2021"})
-    studio = Studio(session, load_scene().model, StudioConfig(port=free_port(), preset="iros2021",
-                                                              recording=settings), values)
+    studio = Studio(
+        session, load_scene().model, StudioConfig(port=free_port(), preset="iros2021", recording=settings), values
+    )
     try:
         path = start_session_recording(session, settings)
         session.start()
@@ -147,8 +148,10 @@ def test_a_studio_session_records_the_page_inputs_at_their_ticks(tmp_path):
 
 def test_replay_scrubs_to_the_recorded_pose(tmp_path):
     path = tmp_path / "walk.mcap"
-    run_scenario(Scenario(controller="adaptive", gait="walk", vx_mps=0.15, payload_kg=6, duration_s=6.0),
-                 record=RecordConfig(path))
+    run_scenario(
+        Scenario(controller="adaptive", gait="walk", vx_mps=0.15, payload_kg=6, duration_s=6.0),
+        record=RecordConfig(path),
+    )
     recorded = read_recording(path, ["/trunk/pose"]).table("/trunk/pose")
     at = {round(t, 3): i for i, t in enumerate(recorded.log_time_s)}
 
@@ -167,7 +170,9 @@ def test_replay_scrubs_to_the_recorded_pose(tmp_path):
                 expected = pose_at(t_s)
                 page.wait_for_function(
                     f"() => {{ const p = ({TRUNK_POSITION_JS})(); return p && Math.abs(p[0] - {expected[0]}) "
-                    f"< 1e-5 && Math.abs(p[1] - {expected[1]}) < 1e-5; }}", timeout=20_000)
+                    f"< 1e-5 && Math.abs(p[1] - {expected[1]}) < 1e-5; }}",
+                    timeout=20_000,
+                )
                 shown = np.array(page.evaluate(TRUNK_POSITION_JS))
                 assert np.max(np.abs(shown - expected)) < 1e-5, (t_s, shown, expected)
             assert abs(replay.t_s - 5.0) < 1e-9

@@ -25,22 +25,61 @@ def _by_field(loop: ClosedLoop, armed: bool, source: str, strings: StringTable) 
     sim = loop.robot.sim_extras
     assert sim is not None
     truth = sim.true_pose()
-    scalars = [loop.counters.ticks, state.time_s, float(armed),
-               loop.controller_s.last_us if armed else 0.0, loop.exchange_s.last_us,
-               command.vx_mps, command.vy_mps, command.wz_radps, command.height_m, strings.code(command.gait),
-               strings.code(source), float(controller.adaptive), strings.code(out.qp_status),
-               float(out.qp_solved), strings.code(l1.qp_status), out.saturated_joints, out.desired_yaw_rad,
-               out.desired_height_m, est.pos_m[2] - est.ground_height_m()]
+    scalars = [
+        loop.counters.ticks,
+        state.time_s,
+        float(armed),
+        loop.controller_s.last_us if armed else 0.0,
+        loop.exchange_s.last_us,
+        command.vx_mps,
+        command.vy_mps,
+        command.wz_radps,
+        command.height_m,
+        strings.code(command.gait),
+        strings.code(source),
+        float(controller.adaptive),
+        strings.code(out.qp_status),
+        float(out.qp_solved),
+        strings.code(l1.qp_status),
+        out.saturated_joints,
+        out.desired_yaw_rad,
+        out.desired_height_m,
+        est.pos_m[2] - est.ground_height_m(),
+    ]
     fields = {
-        "scalars": scalars, "true_pos": truth.pos_m, "true_quat": truth.quat_wxyz, "true_linvel": truth.linvel_mps,
-        "true_angvel": truth.angvel_radps, "est_pos": est.pos_m, "est_quat": state.quat_wxyz,
-        "est_vel": est.vel_mps, "desired_pos": out.desired_pos_m, "q": state.q_rad, "dq": state.dq_radps,
-        "tau_est": state.tau_est_nm, "gyro": state.gyro_radps, "acc": state.acc_mps2,
-        "foot_force": state.foot_force_n, "contact": out.contact, "footholds": out.footholds_m.ravel(),
-        "q_des": joint.q_des_rad, "dq_des": joint.dq_des_radps, "kp": joint.kp_nm_per_rad,
-        "kd": joint.kd_nms_per_rad, "tau_ff": joint.tau_ff_nm, "tau_req": out.tau_requested_nm, "eta": out.eta,
-        "eta_hat": l1.eta_hat, "theta_hat": l1.theta_hat, "alpha_hat": l1.alpha_hat, "beta_hat": l1.beta_hat,
-        "u1": out.u1, "u2": out.u2, "grf": out.forces_n, "ref_grf": l1.forces_hat_n, "b_desired": out.b_desired,
+        "scalars": scalars,
+        "true_pos": truth.pos_m,
+        "true_quat": truth.quat_wxyz,
+        "true_linvel": truth.linvel_mps,
+        "true_angvel": truth.angvel_radps,
+        "est_pos": est.pos_m,
+        "est_quat": state.quat_wxyz,
+        "est_vel": est.vel_mps,
+        "desired_pos": out.desired_pos_m,
+        "q": state.q_rad,
+        "dq": state.dq_radps,
+        "tau_est": state.tau_est_nm,
+        "gyro": state.gyro_radps,
+        "acc": state.acc_mps2,
+        "foot_force": state.foot_force_n,
+        "contact": out.contact,
+        "footholds": out.footholds_m.ravel(),
+        "q_des": joint.q_des_rad,
+        "dq_des": joint.dq_des_radps,
+        "kp": joint.kp_nm_per_rad,
+        "kd": joint.kd_nms_per_rad,
+        "tau_ff": joint.tau_ff_nm,
+        "tau_req": out.tau_requested_nm,
+        "eta": out.eta,
+        "eta_hat": l1.eta_hat,
+        "theta_hat": l1.theta_hat,
+        "alpha_hat": l1.alpha_hat,
+        "beta_hat": l1.beta_hat,
+        "u1": out.u1,
+        "u2": out.u2,
+        "grf": out.forces_n,
+        "ref_grf": l1.forces_hat_n,
+        "b_desired": out.b_desired,
     }
     row = np.empty(ROW_WIDTH)
     fill_row(row, parts_from(fields))
@@ -65,8 +104,9 @@ def test_every_captured_number_lands_in_its_column():
         expected[:] = _by_field(loop, armed, "page", strings)
         others = np.ones(ROW_WIDTH, bool)
         others[TRUE_OMEGA] = False  # rotation @ omega: the same sum in another order (last bits)
-        assert np.array_equal(captured[others], expected[others]), \
-            [c for c, i in COLUMN_INDEX.items() if others[i] and captured[i] != expected[i]]
+        assert np.array_equal(captured[others], expected[others]), [
+            c for c, i in COLUMN_INDEX.items() if others[i] and captured[i] != expected[i]
+        ]
         np.testing.assert_allclose(captured[TRUE_OMEGA], expected[TRUE_OMEGA], rtol=0, atol=1e-12)
 
 

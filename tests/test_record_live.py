@@ -61,8 +61,9 @@ class FoxgloveClient:
             frame = self.ws.recv(timeout=max(deadline - time.monotonic(), 0.1))
             if isinstance(frame, bytes) and frame[0] == 1:
                 subscription = int.from_bytes(frame[1:5], "little")
-                received.append((self.topic_of[subscription], int.from_bytes(frame[5:13], "little"),
-                                 json.loads(frame[13:])))
+                received.append(
+                    (self.topic_of[subscription], int.from_bytes(frame[5:13], "little"), json.loads(frame[13:]))
+                )
             else:
                 self._take(frame)
         return received
@@ -83,9 +84,11 @@ def serving(argv: list[str], line_prefix: str, timeout_s: float = 180.0) -> Iter
     """Start `argv` and wait for a stdout line starting with `line_prefix` (other lines come first)."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     lines: queue.Queue[str] = queue.Queue()
+
     def forward() -> None:
         for line in proc.stdout or ():
             lines.put(line)
+
     threading.Thread(target=forward, daemon=True).start()
     try:
         deadline = time.monotonic() + timeout_s
@@ -130,10 +133,29 @@ def test_both_ends_of_a_zenoh_run_record(tmp_path):
     rid = "recboth"
     bridge_file, controller_file = tmp_path / "bridge.mcap", tmp_path / "controller.mcap"
     with bridge(rid, "--pace", "lockstep", "--record", str(bridge_file)) as (endpoint, proc):
-        done = subprocess.run(a1studio("scenario", "--robot", "zenoh", "--connect", endpoint, "--robot-id", rid,
-                                       "--duration", "1", "--payload", "6", "--push", "0,40,0@0.5:0.1",
-                                       "--record", str(controller_file), "--json"),
-                              capture_output=True, text=True, timeout=300)
+        done = subprocess.run(
+            a1studio(
+                "scenario",
+                "--robot",
+                "zenoh",
+                "--connect",
+                endpoint,
+                "--robot-id",
+                rid,
+                "--duration",
+                "1",
+                "--payload",
+                "6",
+                "--push",
+                "0,40,0@0.5:0.1",
+                "--record",
+                str(controller_file),
+                "--json",
+            ),
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert done.returncode == 0, done.stderr
         os.kill(proc.pid, signal.SIGTERM)
         proc.wait(timeout=30)
@@ -166,8 +188,10 @@ def test_both_ends_of_a_zenoh_run_record(tmp_path):
 def test_a_studio_session_over_zenoh_records_its_link_events(tmp_path):
     rid = "reclink"
     path = tmp_path / "session.mcap"
-    with bridge(rid, "--pace", "lockstep") as (endpoint, proc), \
-            open_zenoh_robot([endpoint], [], rid, auto_arm=False) as robot:
+    with (
+        bridge(rid, "--pace", "lockstep") as (endpoint, proc),
+        open_zenoh_robot([endpoint], [], rid, auto_arm=False) as robot,
+    ):
         session = Session(robot, ParamStore(load_preset("iros2021")))
         with session:
             session.start_recording(RecordConfig(path))
@@ -184,5 +208,7 @@ def test_a_studio_session_over_zenoh_records_its_link_events(tmp_path):
     arming = [e for e in recording.events() if e["channel"] == "/events/arming"]
     assert arming[0]["armed"] is True  # the arm of the page, recorded when the loop took it
     assert len(recording.table("/joints/state")) >= 300  # the states received
-    assert "cannot re-simulate" in subprocess.run(a1studio("resim", str(path)), capture_output=True,
-                                                  text=True, timeout=120).stderr
+    assert (
+        "cannot re-simulate"
+        in subprocess.run(a1studio("resim", str(path)), capture_output=True, text=True, timeout=120).stderr
+    )

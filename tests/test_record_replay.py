@@ -31,8 +31,8 @@ def test_replay_overlays_b_dashed_against_a_in_every_plot(tmp_path):
             n = len(plot.columns)
             data, series = plot.handle.data, plot.handle.series
             assert len(data) == len(series) == 1 + 2 * n
-            assert all(s["label"].startswith("A ") and not s.get("dash") for s in series[1:1 + n])
-            assert all(s["label"].startswith("B ") and s.get("dash") for s in series[1 + n:])
+            assert all(s["label"].startswith("A ") and not s.get("dash") for s in series[1 : 1 + n])
+            assert all(s["label"].startswith("B ") and s.get("dash") for s in series[1 + n :])
             times = data[0]
             assert abs(times[-1] - 2.5) < 0.011 and times[0] >= 2.5 - 10.0
             for i, column in enumerate(plot.columns):

@@ -34,8 +34,10 @@ def test_a_rotated_part_holds_the_inputs_before_it_and_resimulates_exactly(tmp_p
     session.set_param("payload.mass_kg", 4.0, "page")
     with session:
         wait_until(lambda: path.with_name("session.part3.mcap").exists(), timeout_s=300, what="the third part")
-    first, second, third = (read_recording(path.with_name(name), ["/inputs", "/trunk/pose"])
-                            for name in ("session.mcap", "session.part2.mcap", "session.part3.mcap"))
+    first, second, third = (
+        read_recording(path.with_name(name), ["/inputs", "/trunk/pose"])
+        for name in ("session.mcap", "session.part2.mcap", "session.part3.mcap")
+    )
     assert [r.header.get("part") for r in (first, second, third)] == [1, 2, 3]
     assert first.table("/trunk/pose").log_time_s[-1] < second.table("/trunk/pose").log_time_s[0]  # it goes on
     changed = {k for entry in second.inputs() if entry["kind"] == "params" for k in entry["data"]["values"]}
@@ -57,10 +59,21 @@ def _group_alive(pgid: int) -> bool:
 
 def test_a_studio_killed_mid_session_leaves_a_finished_recording_and_no_writer(tmp_path):
     """SIGKILL gives the studio no chance to finish its file: its writer process does, and then exits."""
-    argv = [sys.executable, "-m", "a1studio.cli", "serve", "--port", str(free_port()), "--sessions-dir",
-            str(tmp_path), "--record-every", "1"]
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
-                            start_new_session=True)  # the studio and its writer in a group of their own
+    argv = [
+        sys.executable,
+        "-m",
+        "a1studio.cli",
+        "serve",
+        "--port",
+        str(free_port()),
+        "--sessions-dir",
+        str(tmp_path),
+        "--record-every",
+        "1",
+    ]
+    proc = subprocess.Popen(
+        argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, start_new_session=True
+    )  # the studio and its writer in a group of their own
     try:
         assert proc.stdout is not None
         path = None
@@ -114,9 +127,10 @@ def test_a_new_session_file_never_overwrites_one(tmp_path):
     assert first.name == "session-20260102-030405.mcap" and second.name == "session-20260102-030405-2.mcap"
 
 
-@pytest.mark.parametrize(("cap_mb", "file_mb", "flag"), [(0.5, 0.5, "--sessions-cap-mb"),
-                                                         (10, 20, "--sessions-file-mb"),
-                                                         (10, 0.5, "--sessions-file-mb")])
+@pytest.mark.parametrize(
+    ("cap_mb", "file_mb", "flag"),
+    [(0.5, 0.5, "--sessions-cap-mb"), (10, 20, "--sessions-file-mb"), (10, 0.5, "--sessions-file-mb")],
+)
 def test_bad_sizes_name_their_flag(tmp_path, cap_mb, file_mb, flag):
     with pytest.raises(ValueError, match=flag):
         SessionsFolder(tmp_path, int(cap_mb * MIB), int(file_mb * MIB)).validate()

@@ -16,9 +16,18 @@ A1STUDIO = [sys.executable, "-m", "a1studio.cli"]
 
 def test_the_battery_is_the_issues_list():
     names = [case.name for case in battery(quick=False)]
-    assert names == ["stand 6 kg", "walk forward 6 kg", "walk backward 6 kg", "walk left 6 kg", "walk right 6 kg",
-                     "trot 0.3 m/s 0 kg", "trot 0.3 m/s 6 kg", "trot 0.5 m/s 0 kg", "trot 0.5 m/s 6 kg",
-                     "trot 0.3 m/s, 60 N push"]
+    assert names == [
+        "stand 6 kg",
+        "walk forward 6 kg",
+        "walk backward 6 kg",
+        "walk left 6 kg",
+        "walk right 6 kg",
+        "trot 0.3 m/s 0 kg",
+        "trot 0.3 m/s 6 kg",
+        "trot 0.5 m/s 0 kg",
+        "trot 0.5 m/s 6 kg",
+        "trot 0.3 m/s, 60 N push",
+    ]
     push = battery(quick=False)[-1].scenario.pushes[0]
     assert abs(push.force_n[1]) == 60.0 and push.duration_s > 0
 
@@ -35,8 +44,25 @@ def test_a_run_is_determined_by_its_seed():
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("robustness")
-    p = subprocess.run([*A1STUDIO, "robustness", "--worlds", "2", "--quick", "--json", "--workers", "2",
-                        "--world", "realistic", "--out", str(out)], capture_output=True, text=True, timeout=1500)
+    p = subprocess.run(
+        [
+            *A1STUDIO,
+            "robustness",
+            "--worlds",
+            "2",
+            "--quick",
+            "--json",
+            "--workers",
+            "2",
+            "--world",
+            "realistic",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=1500,
+    )
     assert p.returncode == 0, p.stderr
     return out, json.loads(p.stdout), p.stderr
 
@@ -46,8 +72,9 @@ def test_quick_run_with_two_worlds_json_matches_the_csv(quick_run):
     with open(out / "results.csv") as f:
         rows = list(csv.DictReader(f))
     assert summary["worlds"] == 2 and summary["world"] == "realistic" and summary["runs"] == len(rows) == 2 * 10 * 2
-    assert {(r["world_seed"], r["controller"]) for r in rows} == {(s, c) for s in ("0", "1")
-                                                                 for c in ("baseline", "adaptive")}
+    assert {(r["world_seed"], r["controller"]) for r in rows} == {
+        (s, c) for s in ("0", "1") for c in ("baseline", "adaptive")
+    }
     for r in rows:
         fell = r["fell"] == "True"
         tilt_ok = float(r["roll_err_max_deg"]) < MAX_TILT_DEG and float(r["pitch_err_max_deg"]) < MAX_TILT_DEG

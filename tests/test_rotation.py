@@ -6,8 +6,10 @@ import pytest
 from a1studio.control.rotation import cross, exp_so3, log_so3, quat_to_rot, rot_z, rpy_from_rot
 
 
-@pytest.mark.parametrize("axis, angle", [((1, 0, 0), 0.3), ((0, 1, 0), -1.2), ((0, 0, 1), 2.5),
-                                         ((1, 1, 0), 0.7), ((1, -2, 3), 3.0), ((0, 0, 1), 1e-8)])
+@pytest.mark.parametrize(
+    "axis, angle",
+    [((1, 0, 0), 0.3), ((0, 1, 0), -1.2), ((0, 0, 1), 2.5), ((1, 1, 0), 0.7), ((1, -2, 3), 3.0), ((0, 0, 1), 1e-8)],
+)
 def test_log_of_axis_angle(axis, angle):
     axis = np.array(axis, float) / np.linalg.norm(axis)
     c, s = np.cos(angle), np.sin(angle)

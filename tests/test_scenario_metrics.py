@@ -40,8 +40,12 @@ def test_a_run_that_falls_before_settling_measured_nothing():
 
 
 def test_the_cli_prints_null_for_a_fall_before_settling():
-    out = subprocess.run([sys.executable, "-m", "a1studio.cli", "scenario", "--duration", "2",
-                          "--push", "0,600,0@0.3:0.4", "--json"], capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-m", "a1studio.cli", "scenario", "--duration", "2", "--push", "0,600,0@0.3:0.4", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 0, out.stderr
     assert '"z_err_max_m": null' in out.stdout
     assert json.loads(out.stdout)["pitch_err_max_deg"] is None
@@ -51,8 +55,12 @@ def test_the_reproduction_csv_writes_nan_for_what_was_not_measured(tmp_path):
     fallen = run_scenario(Scenario(duration_s=1.5, pushes=[Push((0.0, 600.0, 0.0), 0.3, 0.4, point="top")]))
     standing = run_scenario(Scenario(duration_s=1.5))
     case = Case("stand 0 kg", "stand", "", Scenario())
-    write_report(tmp_path, [case], {("stand 0 kg", "baseline"): fallen, ("stand 0 kg", "adaptive"): standing},
-                 command="a1studio reproduce --test")
+    write_report(
+        tmp_path,
+        [case],
+        {("stand 0 kg", "baseline"): fallen, ("stand 0 kg", "adaptive"): standing},
+        command="a1studio reproduce --test",
+    )
     rows = list(csv.DictReader((tmp_path / "results.csv").open()))
     assert math.isnan(float(rows[0]["z_err_max_m"])) and rows[0]["fell"] == "True"
     assert float(rows[1]["z_err_max_m"]) == standing["z_err_max_m"]

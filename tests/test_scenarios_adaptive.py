@@ -26,11 +26,17 @@ def test_adaptive_walks_with_6kg_and_the_baseline_does_not_track(scenario):
 
 
 def test_adaptive_climbs_the_slope_with_a_load_and_a_varying_vertical_force(scenario):
-    r = scenario(controller="adaptive", gait="walk", vx_mps=0.15, payload_kg=6.0, terrain="slope",
-                 duration_s=12.0, pushes=[Push((0.0, 0.0, -30.0), 2.0, 10.0, wave_hz=0.5)])
+    r = scenario(
+        controller="adaptive",
+        gait="walk",
+        vx_mps=0.15,
+        payload_kg=6.0,
+        terrain="slope",
+        duration_s=12.0,
+        pushes=[Push((0.0, 0.0, -30.0), 2.0, 10.0, wave_hz=0.5)],
+    )
     assert not r["fell"]
     assert r["forward_m"] > 1.0
-
 
 
 def test_a_swing_foot_that_lands_early_stands_on_rough_ground(scenario):
@@ -40,6 +46,7 @@ def test_a_swing_foot_that_lands_early_stands_on_rough_ground(scenario):
     assert not r["fell"]
     assert r["roll_err_max_deg"] < 7.0 and r["pitch_err_max_deg"] < 7.0
 
+
 def test_the_trot_holds_on_joints_with_less_damping_than_believed(scenario):
     """Joints with 0.57 times the damping the controller believes (the low end of the random worlds): fed
     back in full on the stance legs, the surplus made negative dampers of them (roll and pitch 25-30 deg)."""
@@ -47,7 +54,6 @@ def test_the_trot_holds_on_joints_with_less_damping_than_believed(scenario):
     r = scenario(controller="adaptive", gait="trot", vx_mps=0.3, duration_s=5.0, overrides=weak)
     assert not r["fell"]
     assert r["roll_err_max_deg"] < 8.0 and r["pitch_err_max_deg"] < 8.0
-
 
 
 # -- footholds around the trunk that is, not the one that should be -------------------------------------
@@ -72,9 +78,11 @@ def test_switching_to_adaptive_mid_loaded_trot_stays_level(scenario):
 def test_a_60n_shove_while_trotting_is_caught(scenario, controller):
     """0.1 s of 60 N sideways (0.48 m/s): footholds under the displaced trunk catch it; around the
     desired path both controllers fell."""
-    r = scenario(controller=controller, gait="trot", vx_mps=0.3, duration_s=7.0,
-                 pushes=[Push((0.0, 60.0, 0.0), 4.0, 0.1)])
+    r = scenario(
+        controller=controller, gait="trot", vx_mps=0.3, duration_s=7.0, pushes=[Push((0.0, 60.0, 0.0), 4.0, 0.1)]
+    )
     assert not r["fell"] and r["forward_m"] > 1.6
+
 
 JOLT_WINDOW_TICKS = 20  # C(s) at 400 rad/s settles in ~10 ms: a jolt from the switch shows here
 JOLT_MARGIN_N = 0.5  # per tick, on top of what the same gait phase did one cycle earlier
@@ -98,9 +106,9 @@ def test_switching_adaptive_on_mid_walk_does_not_jolt(switch_s):
         state = robot.exchange(controller.step(state, command, robot.dt_s))
         forces.append(controller.output.b_desired[:3].copy())
     change = np.linalg.norm(np.diff(np.array(forces), axis=0), axis=1)  # change[k]: tick k -> k + 1 [N]
-    after = change[switch_tick - 1: switch_tick - 1 + JOLT_WINDOW_TICKS].max()
+    after = change[switch_tick - 1 : switch_tick - 1 + JOLT_WINDOW_TICKS].max()
     earlier = switch_tick - 1 - cycle_ticks
-    one_cycle_before = change[earlier: earlier + JOLT_WINDOW_TICKS].max()
+    one_cycle_before = change[earlier : earlier + JOLT_WINDOW_TICKS].max()
     assert after <= one_cycle_before + JOLT_MARGIN_N, (after, one_cycle_before)
     assert robot.true_pose().pos_m[2] > 0.2
     assert controller.output.adaptive and abs(controller.l1.state.theta_hat[2]) > 0.5

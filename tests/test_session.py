@@ -166,7 +166,7 @@ def test_telemetry_records_controller_internals(session):
     assert np.all(np.diff(t) > 0)
     height = rows[:, TELEMETRY_COLUMNS.index("height_m")]
     assert np.all((height > 0.2) & (height < 0.35))
-    fz = rows[:, TELEMETRY_COLUMNS.index("fz_FR_n"):TELEMETRY_COLUMNS.index("fz_RL_n") + 1]
+    fz = rows[:, TELEMETRY_COLUMNS.index("fz_FR_n") : TELEMETRY_COLUMNS.index("fz_RL_n") + 1]
     assert np.sum(fz[-1]) == pytest.approx(12.45 * 9.81, rel=0.2)
 
 

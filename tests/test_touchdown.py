@@ -7,8 +7,14 @@ from a1studio.control.touchdown import TOUCHDOWN_FORCE_N, TOUCHDOWN_MIN_PROGRESS
 
 
 def _gait(contact, progress):
-    return GaitState(contact=np.array(contact, bool), swing_progress=np.array(progress, float),
-                     swing_duration_s=0.3, stance_duration_s=0.9, com_offset_m=np.zeros(2), gait="walk")
+    return GaitState(
+        contact=np.array(contact, bool),
+        swing_progress=np.array(progress, float),
+        swing_duration_s=0.3,
+        stance_duration_s=0.9,
+        com_offset_m=np.zeros(2),
+        gait="walk",
+    )
 
 
 def test_a_loaded_foot_late_in_its_swing_stands_until_its_stance_begins():

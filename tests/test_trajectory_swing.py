@@ -13,8 +13,7 @@ from a1studio.control.trajectory import DesiredTrajectory
 DT = 0.001
 
 
-def run(trajectory: DesiredTrajectory, seconds: float, vx=0.0, vy=0.0, wz=0.0, height=0.28, ground=0.0,
-        follow=True):
+def run(trajectory: DesiredTrajectory, seconds: float, vx=0.0, vy=0.0, wz=0.0, height=0.28, ground=0.0, follow=True):
     """Step the trajectory; the 'actual' robot follows the desired point exactly (no lag) unless told not to."""
     desired = None
     start, start_yaw = np.array([*trajectory.base_xy_m, height]), trajectory.yaw_rad

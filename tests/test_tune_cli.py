@@ -31,14 +31,19 @@ def trials_of(storage: str, study: str) -> list:
     return optuna.load_study(study_name=study, storage=storage).get_trials()
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--params", "kp_z,kp_zz"], "unknown parameter 'kp_zz'"),
-    (["--params", "foot_friction"], "'sim.foot_friction' is not a controller parameter"),
-    (["--params", "kp_z", "--battery", "nope"], "battery 'nope' not found"),
-    (["--params", "kp_z", "--storage", "postgresql://tuner:secret@127.0.0.1:{port}/studies"],
-     "--storage postgresql://tuner:***@127.0.0.1:{port}/studies: cannot open the storage"),
-    (["--params", "kp_z", "--storage", "nosuchdb://x"], "--storage nosuchdb://x: cannot open the storage"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--params", "kp_z,kp_zz"], "unknown parameter 'kp_zz'"),
+        (["--params", "foot_friction"], "'sim.foot_friction' is not a controller parameter"),
+        (["--params", "kp_z", "--battery", "nope"], "battery 'nope' not found"),
+        (
+            ["--params", "kp_z", "--storage", "postgresql://tuner:secret@127.0.0.1:{port}/studies"],
+            "--storage postgresql://tuner:***@127.0.0.1:{port}/studies: cannot open the storage",
+        ),
+        (["--params", "kp_z", "--storage", "nosuchdb://x"], "--storage nosuchdb://x: cannot open the storage"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line_naming_it(tmp_path, args, message):
     port = str(free_port())
     args = [a.replace("{port}", port) for a in args]
@@ -54,16 +59,28 @@ def test_an_empty_battery_exits_2_with_one_line(tmp_path):
     path = tiny_battery(tmp_path)
     path.write_text(path.read_text().split("[[scenario]]")[0])
     p = tune("--battery", str(path), "--params", "kp_z", "--trials", "2")
-    assert p.returncode == 2 and p.stderr.strip() == \
-        "a1studio tune: battery tiny.toml: the battery is empty (no [[scenario]])"
+    assert (
+        p.returncode == 2
+        and p.stderr.strip() == "a1studio tune: battery tiny.toml: the battery is empty (no [[scenario]])"
+    )
 
 
 def test_a_study_of_another_battery_or_parameters_is_not_continued(tmp_path):
     storage = f"sqlite:///{tmp_path}/s.db"
     study = optuna.create_study(study_name="taken", storage=storage)
     study.set_user_attr("params", ["something else"])
-    p = tune("--battery", str(tiny_battery(tmp_path)), "--params", "kp_z", "--trials", "2", "--storage", storage,
-             "--study", "taken")
+    p = tune(
+        "--battery",
+        str(tiny_battery(tmp_path)),
+        "--params",
+        "kp_z",
+        "--trials",
+        "2",
+        "--storage",
+        storage,
+        "--study",
+        "taken",
+    )
     assert p.returncode == 2 and "--study taken: the study in" in p.stderr and "give another --study" in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1
 
@@ -73,16 +90,40 @@ def short_study(tmp_path_factory):
     """Five trials of kp_z, kd_z on the tiny battery with two worker processes."""
     tmp = tmp_path_factory.mktemp("tune")
     storage, out = f"sqlite:///{tmp}/studies.db", tmp / "out"
-    p = tune("--battery", str(tiny_battery(tmp)), "--params", "kp_z,pd.kd_z", "--trials", "5", "--workers", "2",
-             "--storage", storage, "--study", "short", "--out", str(out), "--json")
+    p = tune(
+        "--battery",
+        str(tiny_battery(tmp)),
+        "--params",
+        "kp_z,pd.kd_z",
+        "--trials",
+        "5",
+        "--workers",
+        "2",
+        "--storage",
+        storage,
+        "--study",
+        "short",
+        "--out",
+        str(out),
+        "--json",
+    )
     assert p.returncode == 0, p.stderr
     return json.loads(p.stdout), storage, out, p.stderr
 
 
 def test_the_json_has_the_issues_keys_and_matches_the_study(short_study):
     data, storage, out, stderr = short_study
-    for key in ("trials", "best_cost", "start_cost", "heldout_best_cost", "heldout_start_cost", "heldout_best_falls",
-                "heldout_start_falls", "preset", "trials_per_min_per_core"):
+    for key in (
+        "trials",
+        "best_cost",
+        "start_cost",
+        "heldout_best_cost",
+        "heldout_start_cost",
+        "heldout_best_falls",
+        "heldout_start_falls",
+        "preset",
+        "trials_per_min_per_core",
+    ):
         assert key in data
     trials = trials_of(storage, "short")
     assert data["trials"] == len(trials) == 5 and [t.number for t in trials] == list(range(5))
@@ -106,8 +147,12 @@ def test_the_tuned_preset_loads_as_a_preset_and_drives_a_scenario(short_study):
     assert meta["commit"] == data["commit"] and meta["date"][:4].isdigit()
     values = load_preset(str(path))
     assert values == load_preset("iros2021") | data["best_params"]
-    p = subprocess.run([*A1STUDIO, "scenario", "--preset", str(path), "--duration", "0.2", "--json"],
-                       capture_output=True, text=True, timeout=300)
+    p = subprocess.run(
+        [*A1STUDIO, "scenario", "--preset", str(path), "--duration", "0.2", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert p.returncode == 0 and json.loads(p.stdout)["fell"] is False
 
 
@@ -121,12 +166,14 @@ def test_the_report_and_optunas_plots(short_study):
         assert (out / png).stat().st_size > 10_000 and f"({png})" in report
 
 
-def stop_while_running(command: list[str], storage: str, study: str, complete: int,
-                       stop: Callable[[subprocess.Popen], None]) -> tuple[subprocess.Popen, str]:
+def stop_while_running(
+    command: list[str], storage: str, study: str, complete: int, stop: Callable[[subprocess.Popen], None]
+) -> tuple[subprocess.Popen, str]:
     """Start `command` in a session of its own, `stop` it once `complete` trials are done and the next one runs;
     returns the process (ended) and its stderr."""
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)
+    process = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
     try:
         deadline = time.monotonic() + TIMEOUT_S
         while time.monotonic() < deadline:
@@ -148,9 +195,27 @@ def stop_while_running(command: list[str], storage: str, study: str, complete: i
 
 def test_ctrl_c_stops_the_study_and_the_same_command_continues_it(tmp_path):
     storage = f"sqlite:///{tmp_path}/studies.db"
-    command = [*A1STUDIO, "tune", "--battery", str(tiny_battery(tmp_path)), "--params", "kp_z,kd_z", "--trials",
-               "6", "--workers", "1", "--prune-after", "0", "--storage", storage, "--study", "resumed", "--out",
-               str(tmp_path / "out"), "--json"]
+    command = [
+        *A1STUDIO,
+        "tune",
+        "--battery",
+        str(tiny_battery(tmp_path)),
+        "--params",
+        "kp_z,kd_z",
+        "--trials",
+        "6",
+        "--workers",
+        "1",
+        "--prune-after",
+        "0",
+        "--storage",
+        storage,
+        "--study",
+        "resumed",
+        "--out",
+        str(tmp_path / "out"),
+        "--json",
+    ]
     # Ctrl-C: the whole foreground group
     first, stderr = stop_while_running(command, storage, "resumed", 2, lambda p: os.killpg(p.pid, signal.SIGINT))
     assert first.returncode == 130, stderr
@@ -175,8 +240,24 @@ def test_ctrl_c_stops_the_study_and_the_same_command_continues_it(tmp_path):
 
 def test_a_kill_of_the_command_alone_stops_its_workers_and_requeues_the_running_trial(tmp_path):
     storage = f"sqlite:///{tmp_path}/studies.db"
-    command = [*A1STUDIO, "tune", "--battery", str(tiny_battery(tmp_path)), "--params", "kp_z", "--trials", "6",
-               "--workers", "1", "--prune-after", "0", "--storage", storage, "--study", "killed"]
+    command = [
+        *A1STUDIO,
+        "tune",
+        "--battery",
+        str(tiny_battery(tmp_path)),
+        "--params",
+        "kp_z",
+        "--trials",
+        "6",
+        "--workers",
+        "1",
+        "--prune-after",
+        "0",
+        "--storage",
+        storage,
+        "--study",
+        "killed",
+    ]
     process, stderr = stop_while_running(command, storage, "killed", 1, lambda p: p.send_signal(signal.SIGTERM))
     assert process.returncode == 130, stderr
     assert "run the same command to continue the study" in stderr.strip().splitlines()[-1]
@@ -191,8 +272,9 @@ def test_a_kill_of_the_command_alone_stops_its_workers_and_requeues_the_running_
 
 
 def test_the_bench_reports_trials_per_minute_per_core():
-    p = subprocess.run([*A1STUDIO, "bench", "--only", "tune", "--quick", "--json"], capture_output=True, text=True,
-                       timeout=TIMEOUT_S)
+    p = subprocess.run(
+        [*A1STUDIO, "bench", "--only", "tune", "--quick", "--json"], capture_output=True, text=True, timeout=TIMEOUT_S
+    )
     assert p.returncode == 0, p.stderr
     figures = json.loads(p.stdout)
     assert figures["tune_trial_s"] > 0 and figures["tune_trial_cpu_s"] > 0
@@ -206,13 +288,23 @@ def test_the_tuned_preset_is_the_batterys_preset_with_the_best_values(tmp_path):
     from a1studio.tune.report import Setting, write_preset
 
     battery = load_battery("trot-loaded")
-    best = optuna.trial.create_trial(params={"trot.kp_roll": 210.0, "l1.gamma_z": 7000.0}, value=3.5,
-                                     distributions={"trot.kp_roll": FloatDistribution(60, 500, log=True),
-                                                    "l1.gamma_z": FloatDistribution(1250, 20000, log=True)})
+    best = optuna.trial.create_trial(
+        params={"trot.kp_roll": 210.0, "l1.gamma_z": 7000.0},
+        value=3.5,
+        distributions={
+            "trot.kp_roll": FloatDistribution(60, 500, log=True),
+            "l1.gamma_z": FloatDistribution(1250, 20000, log=True),
+        },
+    )
     best.number = 17
     path = write_preset(tmp_path, "s1", battery, Setting("best", best, [], []), "abc123")
     assert path == tmp_path / "presets" / "tuned-s1.toml"
     assert load_preset(str(path)) == load_preset("iros2021") | {"trot.kp_roll": 210.0, "l1.gamma_z": 7000.0}
     meta = tomllib.loads(path.read_text())["meta"]
-    assert (meta["study"], meta["trial"], meta["battery"], meta["commit"], meta["based_on"]) == \
-        ("s1", 17, "trot-loaded", "abc123", "iros2021")
+    assert (meta["study"], meta["trial"], meta["battery"], meta["commit"], meta["based_on"]) == (
+        "s1",
+        17,
+        "trot-loaded",
+        "abc123",
+        "iros2021",
+    )

@@ -9,15 +9,33 @@ from a1studio.scenarios import FALL_TILT_DEG, Scenario, run_scenario
 from a1studio.sim_extras import Push
 from a1studio.tune.cost import CostScales, RunScore, battery_cost, constraints, run_cost, score_run
 
-RESULT = {"fell": False, "z_err_rms_m": 0.01, "roll_err_rms_deg": 2.0, "pitch_err_rms_deg": 4.0,
-          "vx_err_rms_mps": 0.05, "vy_err_rms_mps": 0.02, "wz_err_rms_radps": 0.1, "torque_sq_mean_nm2": 100.0,
-          "torque_saturation_frac": 0.01, "friction_edge_frac": 0.2, "roll_err_max_deg": 6.0,
-          "pitch_err_max_deg": 12.0}
+RESULT = {
+    "fell": False,
+    "z_err_rms_m": 0.01,
+    "roll_err_rms_deg": 2.0,
+    "pitch_err_rms_deg": 4.0,
+    "vx_err_rms_mps": 0.05,
+    "vy_err_rms_mps": 0.02,
+    "wz_err_rms_radps": 0.1,
+    "torque_sq_mean_nm2": 100.0,
+    "torque_saturation_frac": 0.01,
+    "friction_edge_frac": 0.2,
+    "roll_err_max_deg": 6.0,
+    "pitch_err_max_deg": 12.0,
+}
 
 
 def test_a_runs_cost_is_the_rms_of_the_scaled_errors_plus_the_effort_terms():
-    scales = CostScales(height_m=0.02, attitude_deg=4.0, velocity_mps=0.1, yaw_rate_radps=0.5, torque_weight=0.5,
-                        saturation_weight=3.0, friction_weight=0.25, fall=40.0)
+    scales = CostScales(
+        height_m=0.02,
+        attitude_deg=4.0,
+        velocity_mps=0.1,
+        yaw_rate_radps=0.5,
+        torque_weight=0.5,
+        saturation_weight=3.0,
+        friction_weight=0.25,
+        fall=40.0,
+    )
     scaled = [0.01 / 0.02, 2.0 / 4.0, 4.0 / 4.0, 0.05 / 0.1, 0.02 / 0.1, 0.1 / 0.5]
     expected = math.sqrt(sum(e * e for e in scaled) / 6) + 0.5 * 100.0 / TORQUE_LIMIT_NM**2 + 3.0 * 0.01 + 0.25 * 0.2
     assert run_cost(RESULT, scales) == pytest.approx(expected, rel=1e-12)
@@ -27,8 +45,11 @@ def test_a_runs_cost_is_the_rms_of_the_scaled_errors_plus_the_effort_terms():
 
 
 def test_the_battery_cost_is_the_weighted_mean_and_the_constraints_count_falls_and_tilt():
-    scores = [RunScore("a", 1, 1.0, 2.0, False, 6.0), RunScore("b", 1, 3.0, 50.0, True, FALL_TILT_DEG),
-              RunScore("c", 2, 2.0, 1.0, False, 12.0)]
+    scores = [
+        RunScore("a", 1, 1.0, 2.0, False, 6.0),
+        RunScore("b", 1, 3.0, 50.0, True, FALL_TILT_DEG),
+        RunScore("c", 2, 2.0, 1.0, False, 12.0),
+    ]
     assert battery_cost(scores) == pytest.approx((2.0 + 150.0 + 2.0) / 6.0)
     assert constraints(scores, 10.0) == (1.0, FALL_TILT_DEG - 10.0)
     assert constraints([scores[0]], 10.0) == (0.0, -4.0)  # feasible
@@ -53,6 +74,5 @@ def test_the_effort_metrics_of_a_real_run():
     assert standing["pitch_err_rms_deg"] <= standing["pitch_err_max_deg"]
     loaded = run_scenario(Scenario(duration_s=1.5, payload_kg=6.0))
     assert 1.0 < standing["torque_sq_mean_nm2"] < loaded["torque_sq_mean_nm2"] < TORQUE_LIMIT_NM**2
-    pushed = run_scenario(Scenario(duration_s=1.5, overrides={"qp.mu": 0.1},
-                                   pushes=[Push((0.0, 80.0, 0.0), 0.5, 0.5)]))
+    pushed = run_scenario(Scenario(duration_s=1.5, overrides={"qp.mu": 0.1}, pushes=[Push((0.0, 80.0, 0.0), 0.5, 0.5)]))
     assert pushed["friction_edge_frac"] > 0.05

@@ -34,6 +34,9 @@ def test_a_study_from_the_page_and_its_best_trial_loaded_live(tmp_path):
         best = min((t for t in study.get_trials() if t.value is not None), key=lambda t: float(t.value or 0.0))
         block.load_best()
         expected = load_preset("iros2021") | best.params
-        wait_until(lambda: all(studio.session.live.applied[k] == v for k, v in expected.items()), timeout_s=10,
-                   what="the control loop to run the best trial's values")
+        wait_until(
+            lambda: all(studio.session.live.applied[k] == v for k, v in expected.items()),
+            timeout_s=10,
+            what="the control loop to run the best trial's values",
+        )
         assert studio.session.params["pd.kp_z"] == best.params["pd.kp_z"]

@@ -29,10 +29,33 @@ def postgres_url():
 
 def test_two_processes_share_one_study_on_a_real_server(tmp_path, postgres_url):
     battery = tiny_battery(tmp_path)
-    command = [*A1STUDIO, "tune", "--battery", str(battery), "--params", "kp_z,kd_z", "--trials", str(TRIALS),
-               "--workers", "1", "--storage", postgres_url, "--study", "shared", "--json"]
-    machines = [subprocess.Popen([*command, "--out", str(tmp_path / f"out{i}")], stdout=subprocess.PIPE,
-                                 stderr=subprocess.PIPE, text=True, start_new_session=True) for i in range(2)]
+    command = [
+        *A1STUDIO,
+        "tune",
+        "--battery",
+        str(battery),
+        "--params",
+        "kp_z,kd_z",
+        "--trials",
+        str(TRIALS),
+        "--workers",
+        "1",
+        "--storage",
+        postgres_url,
+        "--study",
+        "shared",
+        "--json",
+    ]
+    machines = [
+        subprocess.Popen(
+            [*command, "--out", str(tmp_path / f"out{i}")],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )
+        for i in range(2)
+    ]
     try:
         outputs = [m.communicate(timeout=900) for m in machines]
     finally:  # no "machine" (nor its workers) outlives the test

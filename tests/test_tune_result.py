@@ -22,8 +22,12 @@ def test_the_committed_preset_is_the_best_trial_on_the_starting_preset():
     path = ROOT / data["preset"]
     assert load_preset(str(path)) == load_preset(data["preset_start"]) | data["best_params"]
     meta = tomllib.loads(path.read_text())["meta"]
-    assert (meta["study"], meta["trial"], meta["battery"], meta["commit"]) == \
-        (data["study"], data["best_trial"], data["battery"], data["commit"])
+    assert (meta["study"], meta["trial"], meta["battery"], meta["commit"]) == (
+        data["study"],
+        data["best_trial"],
+        data["battery"],
+        data["commit"],
+    )
 
 
 def test_the_report_and_the_readme_quote_the_committed_figures():
@@ -34,7 +38,11 @@ def test_the_report_and_the_readme_quote_the_committed_figures():
     assert f"cost **{data['best_cost']:.4g}** against the start's {data['start_cost']:.4g}" in report
     assert f"held out **{data['heldout_best_cost']:.4g}** against {data['heldout_start_cost']:.4g}" in report
     readme = re.sub(r"\s+", " ", (ROOT / "README.md").read_text())
-    assert (f"cost {data['best_cost']:.3f} against the start's {data['start_cost']:.3f} "
-            f"(× {data['best_cost'] / data['start_cost']:.2f})") in readme
-    assert (f"held out {data['heldout_best_cost']:.2f} against {data['heldout_start_cost']:.2f} with "
-            f"{data['heldout_best_falls']} fall(s) against {data['heldout_start_falls']}") in readme
+    assert (
+        f"cost {data['best_cost']:.3f} against the start's {data['start_cost']:.3f} "
+        f"(× {data['best_cost'] / data['start_cost']:.2f})"
+    ) in readme
+    assert (
+        f"held out {data['heldout_best_cost']:.2f} against {data['heldout_start_cost']:.2f} with "
+        f"{data['heldout_best_falls']} fall(s) against {data['heldout_start_falls']}"
+    ) in readme

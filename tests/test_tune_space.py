@@ -27,20 +27,23 @@ def test_a_start_of_zero_searches_the_registry_range_linearly_and_a_given_range_
     assert "[20, 90] 1/s^2 (log)" in kp_z.describe()
 
 
-@pytest.mark.parametrize("text, message", [
-    ("kp_zz", "unknown parameter 'kp_zz' (not in the registry"),
-    ("pd.kp_w", "unknown parameter 'pd.kp_w'"),
-    ("sim.foot_friction", "is not a controller parameter"),
-    ("foot_friction", "is not a controller parameter"),
-    ("payload.mass_kg", "is not a controller parameter"),
-    ("adaptive", "is a bool, only numbers can be tuned"),
-    ("kp_z,pd.kp_z", "named twice"),
-    ("kp_z=90:20", "must lie within"),
-    ("kp_z=0:20", "must lie within"),
-    ("kp_z=60:90", "must contain the starting value 50"),
-    ("kp_z=a:b", "expected a range LO:HI"),
-    (" , ", "no parameters named"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("kp_zz", "unknown parameter 'kp_zz' (not in the registry"),
+        ("pd.kp_w", "unknown parameter 'pd.kp_w'"),
+        ("sim.foot_friction", "is not a controller parameter"),
+        ("foot_friction", "is not a controller parameter"),
+        ("payload.mass_kg", "is not a controller parameter"),
+        ("adaptive", "is a bool, only numbers can be tuned"),
+        ("kp_z,pd.kp_z", "named twice"),
+        ("kp_z=90:20", "must lie within"),
+        ("kp_z=0:20", "must lie within"),
+        ("kp_z=60:90", "must contain the starting value 50"),
+        ("kp_z=a:b", "expected a range LO:HI"),
+        (" , ", "no parameters named"),
+    ],
+)
 def test_bad_parameters_are_refused_with_the_reason(text, message):
     with pytest.raises(ParamError) as err:
         search_space(text, START)

@@ -16,8 +16,16 @@ from studio_fixture import running_studio, wait_until
 from a1studio.sim.mujoco_robot import MujocoRobot
 
 CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 ROOT = Path(__file__).resolve().parent.parent
 TRUNK_POSITION_JS = """() => {
   const ref = window.__viserMutable?.nodeRefFromName?.['/trunk'];
@@ -34,13 +42,13 @@ pytestmark = [
 def row_of(page, label: str):
     """The GUI row (label + widget) whose label is exactly `label`."""
     return page.locator("label", has_text=label).first.locator(
-        "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]")
+        "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]"
+    )
 
 
 def click(locator) -> None:
     """Click through the DOM: playwright's stability checks take seconds at software-WebGL frame rates."""
     locator.evaluate("e => e.click()")
-
 
 
 @contextlib.contextmanager
@@ -50,8 +58,9 @@ def studio_page(url: str, on_request: Callable[[str], None] | None = None) -> It
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
-        browser = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=ARGS, headless=True,
-                                                        viewport={"width": 1400, "height": 900})
+        browser = pw.chromium.launch_persistent_context(
+            profile, executable_path=CHROMIUM, args=ARGS, headless=True, viewport={"width": 1400, "height": 900}
+        )
         try:
             page = browser.new_page()
             page.set_default_timeout(90_000)  # a loaded machine draws at a few frames per second
@@ -62,6 +71,7 @@ def studio_page(url: str, on_request: Callable[[str], None] | None = None) -> It
             yield page
         finally:
             browser.close()
+
 
 def press_until(page, key: str, predicate, timeout_s: float = 90.0) -> None:
     """Press `key` every half second until `predicate()`. The first presses may come before the page has
@@ -110,8 +120,9 @@ def test_studio_in_a_real_browser():
                     raise
         assert sim.model.body_mass[sim.payload.body_id] > 1.0
 
-        page.wait_for_function("() => window.__viserMutable.nodeRefFromName['/trunk/payload']?.visible === true",
-                               timeout=20_000)
+        page.wait_for_function(
+            "() => window.__viserMutable.nodeRefFromName['/trunk/payload']?.visible === true", timeout=20_000
+        )
         page.mouse.move(500, 300)  # no tooltip in the screenshot
         page.get_by_text("Robot", exact=True).first.evaluate("e => e.scrollIntoView()")  # the top: E-STOP
         time.sleep(1.0)  # let the status and plots render
@@ -144,8 +155,13 @@ def test_a_rebuilt_plot_shows_the_latest_window_and_a_flat_zero_has_soft_limits(
 
     def latest_shown(c: dict) -> bool:
         span = c["x_last"] - c["x_first"]
-        return (c["n"] > 10 and c["x_min"] is not None and c["x_max"] is not None
-                and c["x_min"] <= c["x_first"] + 0.1 * span and c["x_max"] >= c["x_last"] - 0.1 * span)
+        return (
+            c["n"] > 10
+            and c["x_min"] is not None
+            and c["x_max"] is not None
+            and c["x_min"] <= c["x_first"] + 0.1 * span
+            and c["x_max"] >= c["x_last"] - 0.1 * span
+        )
 
     def all_latest() -> bool:
         shown = charts(page)
@@ -166,8 +182,11 @@ def test_a_rebuilt_plot_shows_the_latest_window_and_a_flat_zero_has_soft_limits(
         assert axes is not None
         axes.value = "x y z"  # type: ignore[misc]  # as the page's dropdown does: its callback rebuilds the chart
         rebuilt_at_s = session.stats().sim_time_s
-        wait_until(lambda: session.stats().sim_time_s > rebuilt_at_s + 3.0, timeout_s=60.0,
-                   what="3 simulated seconds after the rebuild")
+        wait_until(
+            lambda: session.stats().sim_time_s > rebuilt_at_s + 3.0,
+            timeout_s=60.0,
+            what="3 simulated seconds after the rebuild",
+        )
         try:
             wait_until(all_latest, timeout_s=10.0, what="every plot showing its latest data")
         except AssertionError as err:

@@ -47,8 +47,10 @@ def test_three_clients_all_receive_pose_updates(studio):
     try:
         wait_until(lambda: studio.session.clients == 3, what="3 connected clients")
         start = [c.pose_updates() for c in clients]
-        wait_until(lambda: all(c.pose_updates() >= s + 20 for c, s in zip(clients, start, strict=True)),
-                   what="pose updates on every client")
+        wait_until(
+            lambda: all(c.pose_updates() >= s + 20 for c, s in zip(clients, start, strict=True)),
+            what="pose updates on every client",
+        )
         assert all(c.pose_updates("/trunk") > 0 for c in clients)
     finally:
         for c in clients:
@@ -70,8 +72,10 @@ def test_bad_preset_shows_a_message_and_changes_nothing(studio, client):
     client.send_gui_value("Preset", "broken")
     wait_until(lambda: studio.presets.choice.value == "broken", what="the preset choice")
     client.send_gui_value("Load preset", True)
-    wait_until(lambda: any("nothing changed" in m.text for m in studio.session.messages.latest()),
-               what="the bad-preset message")
+    wait_until(
+        lambda: any("nothing changed" in m.text for m in studio.session.messages.latest()),
+        what="the bad-preset message",
+    )
     assert "9000" in studio.session.messages.latest(1)[0].text
     assert studio.session.params.snapshot() == before
 
@@ -128,8 +132,10 @@ def test_load_preset_sets_what_the_file_leaves_out_back_to_the_base_setting(stud
     handle = studio.binder.handles["joints.damping_nms_per_rad"][0]
     client.send_gui_value_to(handle._impl.uuid, 4.5)  # its label is shared with the simulated world's damping
     client.send_gui_value("K_P z [1/s^2]", 77.0)  # a value the preset holds (50): shows when the loop applied it
-    wait_until(lambda: session.live.applied["joints.damping_nms_per_rad"] == 4.5
-               and session.live.applied["pd.kp_z"] == 77.0, what="the page's values applied")
+    wait_until(
+        lambda: session.live.applied["joints.damping_nms_per_rad"] == 4.5 and session.live.applied["pd.kp_z"] == 77.0,
+        what="the page's values applied",
+    )
     client.send_gui_value("Preset", "iros2021")
     wait_until(lambda: studio.presets.choice.value == "iros2021", what="the preset choice")
     client.send_gui_value("Load preset", True)
@@ -167,8 +173,14 @@ def test_values_typed_in_the_page_are_never_lost_to_the_page_sync():
     assert lost == []
 
 
-UNREADABLE = {"5,5": "cannot read", "1e9": "outside", "12.5.3": "cannot read", "abc": "cannot read",
-              "2.5": "not a whole number", "": "cannot read"}
+UNREADABLE = {
+    "5,5": "cannot read",
+    "1e9": "outside",
+    "12.5.3": "cannot read",
+    "abc": "cannot read",
+    "2.5": "not a whole number",
+    "": "cannot read",
+}
 
 
 def test_typed_numbers_that_cannot_be_read_are_refused_with_a_message(studio, client):
@@ -228,8 +240,10 @@ def test_the_page_shows_the_active_gait_the_armed_state_and_a_pause_as_states(st
     wait_until(lambda: (link.arm_button.color, link.disarm_button.color) == ("green", None), what="Arm coloured")
     session.arm()
     wait_until(lambda: session.arming.armed, what="armed")
-    wait_until(lambda: (link.arm_button.color, link.disarm_button.color) == (None, "yellow"),
-               what="Disarm coloured while armed")
+    wait_until(
+        lambda: (link.arm_button.color, link.disarm_button.color) == (None, "yellow"),
+        what="Disarm coloured while armed",
+    )
 
     assert "RTF" in status_markdown(session)
     session.pause(True)
@@ -250,8 +264,12 @@ def test_reset_robot_zeroes_the_saturation_qp_and_overrun_counters(studio):
     session = studio.session
     session.loop.counters.saturation_ticks, session.loop.counters.qp_failures, session.overruns = 70, 3, 5
     session.reset()
-    wait_until(lambda: session.stats().saturation_ticks == 0 and session.stats().overruns == 0
-               and session.stats().qp_failures == 0, what="the counters zeroed by the reset")
+    wait_until(
+        lambda: (
+            session.stats().saturation_ticks == 0 and session.stats().overruns == 0 and session.stats().qp_failures == 0
+        ),
+        what="the counters zeroed by the reset",
+    )
 
 
 def test_messages_show_their_text_as_it_is_and_their_time(studio):
@@ -266,7 +284,8 @@ def test_messages_show_their_text_as_it_is_and_their_time(studio):
 
 
 def test_saved_presets_go_to_the_users_folder_shown_in_the_page_and_are_listed_with_the_packages(
-        studio, client, tmp_path, user_presets):
+    studio, client, tmp_path, user_presets
+):
     """The package's folder (the fixture's tmp_path) is never written; the user's folder is named in the page; the
     list merges both; a user preset loads; a name either folder has is refused."""
     presets = studio.presets

@@ -49,16 +49,23 @@ def robot_link(studio: Studio) -> RobotLinkBlock:
 
 
 def bridge_status_json(endpoint: str, robot_id: str) -> dict:
-    out = subprocess.run(a1studio("status", "--connect", endpoint, "--robot-id", robot_id, "--json"),
-                         capture_output=True, text=True, timeout=30)
+    out = subprocess.run(
+        a1studio("status", "--connect", endpoint, "--robot-id", robot_id, "--json"),
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert out.returncode == 0, out.stderr
     return json.loads(out.stdout)
 
 
 def test_arm_estop_and_deadman_over_zenoh():
     rid = "studio"
-    with bridge(rid, "--pace", "lockstep") as (endpoint, _), zenoh_studio(endpoint, rid) as studio, \
-            observer(endpoint, rid) as obs:
+    with (
+        bridge(rid, "--pace", "lockstep") as (endpoint, _),
+        zenoh_studio(endpoint, rid) as studio,
+        observer(endpoint, rid) as obs,
+    ):
         session = studio.session
         client = HeadlessClient(studio.url)
         try:
@@ -126,8 +133,12 @@ def test_a_real_robot_gets_no_sim_panels():
 
     def shown(kind: str, embedded: bool) -> tuple[set[str], set[str]]:
         visible = visible_panels(panels, robot_capabilities(kind, embedded))
-        items = {e.action if isinstance(e, ActionEntry) else e.block
-                 for panel in visible for e in panel.entries if isinstance(e, (ActionEntry, BlockEntry))}
+        items = {
+            e.action if isinstance(e, ActionEntry) else e.block
+            for panel in visible
+            for e in panel.entries
+            if isinstance(e, (ActionEntry, BlockEntry))
+        }
         return {panel.title for panel in visible}, items
 
     real_titles, real_items = shown("real", embedded=False)

@@ -21,10 +21,16 @@ def _run(argv: list[str], cwd: Path, timeout_s: float = 600) -> subprocess.Compl
 @pytest.mark.slow
 def test_the_wheel_installs_into_a_fresh_venv_and_runs_outside_the_checkout(tmp_path):
     source = tmp_path / "source"  # a copy: setuptools writes build/ and *.egg-info next to the sources
-    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(".venv", ".git", "build", "dist", "*.egg-info",
-                                                                 "__pycache__", "out", "artifacts"))
-    built = _run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(tmp_path / "dist"), str(source)],
-                 tmp_path)
+    shutil.copytree(
+        ROOT,
+        source,
+        ignore=shutil.ignore_patterns(
+            ".venv", ".git", "build", "dist", "*.egg-info", "__pycache__", "out", "artifacts"
+        ),
+    )
+    built = _run(
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(tmp_path / "dist"), str(source)], tmp_path
+    )
     assert built.returncode == 0, built.stderr
     wheel = next((tmp_path / "dist").glob("a1studio-*.whl"))
     venv = tmp_path / "venv"
@@ -35,8 +41,9 @@ def test_the_wheel_installs_into_a_fresh_venv_and_runs_outside_the_checkout(tmp_
     elsewhere.mkdir()
     where = _run([str(venv / "bin" / "python"), "-c", "import a1studio; print(a1studio.__file__)"], elsewhere)
     assert str(venv) in where.stdout and str(ROOT) not in where.stdout, where.stdout  # not the checkout
-    scenario = _run([str(venv / "bin" / "a1studio"), "scenario", "--duration", "1", "--world", "realistic", "--json"],
-                    elsewhere)  # the world files come with the package too
+    scenario = _run(
+        [str(venv / "bin" / "a1studio"), "scenario", "--duration", "1", "--world", "realistic", "--json"], elsewhere
+    )  # the world files come with the package too
     assert scenario.returncode == 0, scenario.stderr
     result = json.loads(scenario.stdout)
     assert result["fell"] is False and result["simulated_s"] == 1.0

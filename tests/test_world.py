@@ -72,8 +72,16 @@ def test_ideal_world_is_exactly_the_model_files_physics():
     mujoco.mj_resetDataKeyframe(plain, data, plain.key("stand").id)
     PayloadSlot(plain).apply(data, Payload())  # as the robot has always done at reset
     m = robot.model
-    for name in ("dof_damping", "dof_frictionloss", "dof_armature", "body_mass", "body_inertia", "geom_solref",
-                 "geom_solimp", "geom_friction"):
+    for name in (
+        "dof_damping",
+        "dof_frictionloss",
+        "dof_armature",
+        "body_mass",
+        "body_inertia",
+        "geom_solref",
+        "geom_solimp",
+        "geom_friction",
+    ):
         assert np.array_equal(getattr(m, name), getattr(plain, name)), name
     assert (m.opt.cone, m.opt.impratio) == (plain.opt.cone, plain.opt.impratio)
     torques = np.random.default_rng(3).uniform(-8, 8, size=(400, 12))
@@ -84,15 +92,15 @@ def test_ideal_world_is_exactly_the_model_files_physics():
     assert np.array_equal(robot.data.qpos, data.qpos)
 
 
-@pytest.mark.parametrize("stiffness_n_per_m, rubber_m, payload_kg",
-                         [(900.0, 0.024, 0.0), (3000.0, 0.012, 0.0), (900.0, 0.024, 6.0)])
+@pytest.mark.parametrize(
+    "stiffness_n_per_m, rubber_m, payload_kg", [(900.0, 0.024, 0.0), (3000.0, 0.012, 0.0), (900.0, 0.024, 6.0)]
+)
 def test_compliant_feet_sink_as_the_rubber_law_says(stiffness_n_per_m, rubber_m, payload_kg):
     """Closed form: a foot pressing with F sinks s with F = g(s) k s (a1studio.control.foot_rubber); the
     realistic feet (900 N/m, 2.4 cm) sink about 1 cm under the standing load. 3000 N/m over 1.2 cm and a
     6 kg load are cases the mapping was not tuned on."""
     robot = robot_in("realistic", {"sim.foot_stiffness_n_per_m": stiffness_n_per_m, "sim.foot_rubber_m": rubber_m})
-    run_scenario(Scenario(controller="adaptive", payload_kg=payload_kg, duration_s=3.0, world="realistic"),
-                 robot=robot)
+    run_scenario(Scenario(controller="adaptive", payload_kg=payload_kg, duration_s=3.0, world="realistic"), robot=robot)
     contacts = foot_contacts(robot)
     assert len(contacts) == 4
     for sink_m, force_n in contacts:
@@ -117,9 +125,17 @@ def test_a_parameter_change_in_the_studio_reaches_the_running_simulation():
     trunk_mass = float(model.body_mass[robot.trunk_id])
     invweight_before = model.dof_invweight0[thigh]
     session = Session(robot, ParamStore(load_preset("iros2021") | load_world("ideal")))
-    session.update_params({"sim.joint_damping_nms_per_rad": 1.7, "sim.abduction_damping_nms_per_rad": 0.9,
-                           "sim.joint_friction_nm": 0.25, "sim.armature_kgm2": 0.03, "sim.foot_contact": "compliant",
-                           "sim.trunk_mass_scale": 1.1, "sim.latency_ticks": 2.0})
+    session.update_params(
+        {
+            "sim.joint_damping_nms_per_rad": 1.7,
+            "sim.abduction_damping_nms_per_rad": 0.9,
+            "sim.joint_friction_nm": 0.25,
+            "sim.armature_kgm2": 0.03,
+            "sim.foot_contact": "compliant",
+            "sim.trunk_mass_scale": 1.1,
+            "sim.latency_ticks": 2.0,
+        }
+    )
     session.pause(True)
     with session:
         session.step(1)

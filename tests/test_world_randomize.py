@@ -39,8 +39,9 @@ def test_draws_stay_in_the_ranges_and_scale_the_base_world():
         assert 0.0 <= v["sim.bump_height_m"] <= 0.02
         damping_scale = v["sim.joint_damping_nms_per_rad"] / float(BASE["sim.joint_damping_nms_per_rad"])
         assert 0.5 <= damping_scale <= 2.0
-        assert v["sim.abduction_damping_nms_per_rad"] / float(BASE["sim.abduction_damping_nms_per_rad"]) == \
-            pytest.approx(damping_scale)
+        assert v["sim.abduction_damping_nms_per_rad"] / float(
+            BASE["sim.abduction_damping_nms_per_rad"]
+        ) == pytest.approx(damping_scale)
         assert 0.5 <= v["sim.joint_friction_nm"] / float(BASE["sim.joint_friction_nm"]) <= 2.0
         latencies.add(v["sim.latency_ticks"])
     assert latencies == {0.0, 1.0, 2.0, 3.0}
@@ -57,8 +58,9 @@ def test_bad_ranges_and_seeds_are_refused():
 
 
 def test_a_randomised_scenario_lives_in_its_world():
-    asked = Scenario(payload_kg=6.0, payload_offset_m=(0.01, 0.0, 0.0), randomize=4,
-                     overrides={"sim.foot_friction": 0.55})
+    asked = Scenario(
+        payload_kg=6.0, payload_offset_m=(0.01, 0.0, 0.0), randomize=4, overrides={"sim.foot_friction": 0.55}
+    )
     scenario, world = randomize_scenario(asked, BASE)
     assert scenario.terrain == "rough" and scenario.randomize is None and scenario.seed == 4
     assert scenario.payload_offset_m[0] == pytest.approx(0.01 + world.payload_offset_m[0])
@@ -110,9 +112,13 @@ def test_world_and_randomize_flags_reach_the_simulation(tmp_path):
     common = ["scenario", "--gait", "walk", "--vx", "0.1", "--duration", "1.5", "--json"]
     timing = ("tick_us_p50", "tick_us_p99", "real_time_factor", "world")
     results = {}
-    for label, extra in (("ideal", ["--world", "ideal"]), ("path", ["--world", str(copy)]),
-                         ("realistic", ["--world", "realistic"]), ("random", ["--randomize", "3"]),
-                         ("random again", ["--randomize", "3"])):
+    for label, extra in (
+        ("ideal", ["--world", "ideal"]),
+        ("path", ["--world", str(copy)]),
+        ("realistic", ["--world", "realistic"]),
+        ("random", ["--randomize", "3"]),
+        ("random again", ["--randomize", "3"]),
+    ):
         p = run_cli(*common, *extra)
         assert p.returncode == 0, p.stderr
         result = json.loads(p.stdout)
@@ -123,8 +129,16 @@ def test_world_and_randomize_flags_reach_the_simulation(tmp_path):
     assert results["random"]["terrain"] == "rough" and results["random"]["random_world"]["seed"] == 3
 
 
-@pytest.mark.parametrize("command", [["scenario", "--duration", "0.5"], ["serve"], ["reproduce", "--quick"],
-                                     ["bridge", "--sim"], ["robustness", "--worlds", "1"]])
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["scenario", "--duration", "0.5"],
+        ["serve"],
+        ["reproduce", "--quick"],
+        ["bridge", "--sim"],
+        ["robustness", "--worlds", "1"],
+    ],
+)
 def test_every_simulating_command_refuses_an_unknown_world_in_one_line(command):
     p = run_cli(*command, "--world", "moon")
     assert p.returncode == 2

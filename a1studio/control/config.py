@@ -22,14 +22,18 @@ def _trot_gains(values: Mapping[str, Value], gain: str) -> np.ndarray:
     gains = _axes(values, f"pd.{gain}")
     gains[3], gains[4] = float(values[f"trot.{gain}_roll"]), float(values[f"trot.{gain}_pitch"])
     return gains
+
+
 def nominal_inertia(values: Mapping[str, Value]) -> np.ndarray:
     """The nominal inertia tensor (3, 3) [kg m^2] from the `model.i*` values; ParamError unless positive definite."""
     i = {key: float(values[f"model.i{key}_kgm2"]) for key in ("xx", "yy", "zz", "xy", "xz", "yz")}
     tensor = np.array([[i["xx"], i["xy"], i["xz"]], [i["xy"], i["yy"], i["yz"]], [i["xz"], i["yz"], i["zz"]]])
     smallest = float(np.linalg.eigvalsh(tensor)[0])
     if smallest <= 0:
-        raise ParamError(f"model.i*: the nominal inertia tensor must be positive definite "
-                         f"(its smallest principal moment is {smallest:.3g} kg m^2)")
+        raise ParamError(
+            f"model.i*: the nominal inertia tensor must be positive definite "
+            f"(its smallest principal moment is {smallest:.3g} kg m^2)"
+        )
     return tensor
 
 
@@ -92,8 +96,14 @@ class ControllerConfig:
             kd=_axes(v, "pd.kd"),
             kp_trot=_trot_gains(v, "kp"),
             kd_trot=_trot_gains(v, "kd"),
-            qp=QPWeights(_axes(v, "qp.s"), float(v["qp.gamma1"]), float(v["qp.gamma2"]), float(v["qp.mu"]),
-                         float(v["qp.fz_min_n"]), float(v["qp.fz_max_n"])),
+            qp=QPWeights(
+                _axes(v, "qp.s"),
+                float(v["qp.gamma1"]),
+                float(v["qp.gamma2"]),
+                float(v["qp.mu"]),
+                float(v["qp.fz_min_n"]),
+                float(v["qp.fz_max_n"]),
+            ),
             mass_kg=float(v["model.mass_kg"]),
             inertia_body_kgm2=nominal_inertia(v),
             com_body_m=np.array([float(v["model.com_x_m"]), float(v["model.com_y_m"]), float(v["model.com_z_m"])]),
@@ -105,9 +115,14 @@ class ControllerConfig:
             swing_kp_nm_per_rad=float(v["swing.kp_nm_per_rad"]),
             swing_kd_nms_per_rad=float(v["swing.kd_nms_per_rad"]),
             stance_kd_nms_per_rad=float(v["swing.stance_kd_nms_per_rad"]),
-            joint_damping_nms_per_rad=np.tile([float(v["joints.abduction_damping_nms_per_rad"]),
-                                               float(v["joints.damping_nms_per_rad"]),
-                                               float(v["joints.damping_nms_per_rad"])], 4),
+            joint_damping_nms_per_rad=np.tile(
+                [
+                    float(v["joints.abduction_damping_nms_per_rad"]),
+                    float(v["joints.damping_nms_per_rad"]),
+                    float(v["joints.damping_nms_per_rad"]),
+                ],
+                4,
+            ),
             joint_friction_nm=np.full(12, float(v["joints.friction_nm"])),
             friction_speed_radps=float(v["joints.friction_speed_radps"]),
             stance_damping_frac=float(v["joints.stance_damping_frac"]),
@@ -115,8 +130,14 @@ class ControllerConfig:
             foot_damping_nspm=float(v["estimator.foot_damping_nspm"]),
             foot_rubber_m=float(v["estimator.foot_rubber_m"]),
             adaptive=bool(v["l1.adaptive"]),
-            l1=L1Config(_axes(v, "l1.gamma"), float(v["l1.omega_n_radps"]), float(v["l1.zeta"]),
-                        float(v["l1.q_scale"]), float(v["l1.q_position"]), float(v["l1.alpha_bound"]),
-                        float(v["l1.beta_bound"]),
-                        bool(v["l1.reference_qp"])),
+            l1=L1Config(
+                _axes(v, "l1.gamma"),
+                float(v["l1.omega_n_radps"]),
+                float(v["l1.zeta"]),
+                float(v["l1.q_scale"]),
+                float(v["l1.q_position"]),
+                float(v["l1.alpha_bound"]),
+                float(v["l1.beta_bound"]),
+                bool(v["l1.reference_qp"]),
+            ),
         )

@@ -79,8 +79,22 @@ class ControlOutput:
 
 
 @njit
-def control_law(pos_m, rot, vel_mps, omega_radps, feet_rel_m, pos_desired_m, rot_desired, vel_desired_mps,
-                yaw_rate_desired_radps, kp, kd, mass_kg, inertia_body_kgm2, com_body_m):
+def control_law(
+    pos_m,
+    rot,
+    vel_mps,
+    omega_radps,
+    feet_rel_m,
+    pos_desired_m,
+    rot_desired,
+    vel_desired_mps,
+    yaw_rate_desired_radps,
+    kp,
+    kd,
+    mass_kg,
+    inertia_body_kgm2,
+    com_body_m,
+):
     """eta (12), u1 = -K_P e - K_D de (6), M_bar (6x6, world), the QP's lever arms (4, 3) and the swing
     legs' reference twist [v_d; omega_d] - K_P / K_D e (6)."""
     eta = np.empty(12)
@@ -203,13 +217,32 @@ class Controller:
             self._swing_start = est.feet_world_m.copy()
             self._initialised = True
         moving = gait.gait != "stand"  # standing holds still whatever the speed command
-        desired = self.trajectory.step(command.vx_mps * moving, command.vy_mps * moving, command.wz_radps * moving,
-                                       command.height_m, gait.com_offset_m, self.estimator.ground_height_m(),
-                                       est.pos_m, yaw, dt_s)
+        desired = self.trajectory.step(
+            command.vx_mps * moving,
+            command.vy_mps * moving,
+            command.wz_radps * moving,
+            command.height_m,
+            gait.com_offset_m,
+            self.estimator.ground_height_m(),
+            est.pos_m,
+            yaw,
+            dt_s,
+        )
         eta, u1, mass_matrix, feet_from_com, reference_twist = control_law(
-            est.pos_m, est.rot, est.vel_mps, est.omega_radps, est.feet_rel_m, desired.pos_m, desired.rot,
-            desired.vel_mps, desired.yaw_rate_radps, *cfg.pd_gains(gait.gait), cfg.mass_kg, cfg.inertia_body_kgm2,
-            cfg.com_body_m)
+            est.pos_m,
+            est.rot,
+            est.vel_mps,
+            est.omega_radps,
+            est.feet_rel_m,
+            desired.pos_m,
+            desired.rot,
+            desired.vel_mps,
+            desired.yaw_rate_radps,
+            *cfg.pd_gains(gait.gait),
+            cfg.mass_kg,
+            cfg.inertia_body_kgm2,
+            cfg.com_body_m,
+        )
         gravity = self._gravity_wrench
         if self.adaptive:
             u2 = self.l1.step(eta, feet_from_com, gait.contact, mass_matrix, gravity, dt_s, gait.gait)
@@ -222,8 +255,15 @@ class Controller:
         self.output.feet_from_com_m = feet_from_com
         return command_out
 
-    def _joint_command(self, state: RobotState, est: Estimate, gait: GaitState, desired: Desired,
-                       reference_twist: np.ndarray, result: QPResult) -> JointCommand:
+    def _joint_command(
+        self,
+        state: RobotState,
+        est: Estimate,
+        gait: GaitState,
+        desired: Desired,
+        reference_twist: np.ndarray,
+        result: QPResult,
+    ) -> JointCommand:
         cfg, facts = self.config, self.facts
         contact = gait.contact
         track_lift_off(self._was_contact, contact, est.pos_m, est.feet_rel_m, self._swing_start)
@@ -234,17 +274,48 @@ class Controller:
         hip_base_xy = est.pos_m[:2] - desired.pos_m[:2] + desired.base_pos_m[:2]
         out = JointCommand()
         requested, saturated = joint_targets(
-            state.q_rad, state.dq_radps, state.gyro_radps, est.rot, est.jacobians, result.forces_n, contact,
-            gait.swing_progress, self._swing_start, est.pos_m, est.vel_mps, est.ground_plane,
-            hip_base_xy, desired.yaw_rad, vel_xy_desired, desired.yaw_rate_radps, reference_twist,
+            state.q_rad,
+            state.dq_radps,
+            state.gyro_radps,
+            est.rot,
+            est.jacobians,
+            result.forces_n,
+            contact,
+            gait.swing_progress,
+            self._swing_start,
+            est.pos_m,
+            est.vel_mps,
+            est.ground_plane,
+            hip_base_xy,
+            desired.yaw_rad,
+            vel_xy_desired,
+            desired.yaw_rate_radps,
+            reference_twist,
             cfg.com_body_m,
-            cfg.raibert_k_s, cfg.swing_height_m, gait.swing_duration_s, gait.stance_duration_s,
-            cfg.swing_kp_nm_per_rad, cfg.swing_kd_nms_per_rad, cfg.stance_kd_nms_per_rad,
-            cfg.joint_damping_nms_per_rad, cfg.joint_friction_nm, cfg.friction_speed_radps, cfg.stance_damping_frac,
+            cfg.raibert_k_s,
+            cfg.swing_height_m,
+            gait.swing_duration_s,
+            gait.stance_duration_s,
+            cfg.swing_kp_nm_per_rad,
+            cfg.swing_kd_nms_per_rad,
+            cfg.stance_kd_nms_per_rad,
+            cfg.joint_damping_nms_per_rad,
+            cfg.joint_friction_nm,
+            cfg.friction_speed_radps,
+            cfg.stance_damping_frac,
             est.foot_anchor_m,
-            est.foot_sink_rate_mps, facts.leg_geometry, facts.leg_links, facts.nominal_feet_xy_m,
-            facts.foot_radius_m, out.q_des_rad, out.dq_des_radps, out.kp_nm_per_rad, out.kd_nms_per_rad,
-            out.tau_ff_nm, self._footholds)
+            est.foot_sink_rate_mps,
+            facts.leg_geometry,
+            facts.leg_links,
+            facts.nominal_feet_xy_m,
+            facts.foot_radius_m,
+            out.q_des_rad,
+            out.dq_des_radps,
+            out.kp_nm_per_rad,
+            out.kd_nms_per_rad,
+            out.tau_ff_nm,
+            self._footholds,
+        )
         self.output.footholds_m = self._footholds
         self.output.tau_requested_nm = requested
         self.output.saturated_joints = saturated

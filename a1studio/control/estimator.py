@@ -80,9 +80,31 @@ def fit_ground_plane(contacts_m: np.ndarray) -> np.ndarray:
 
 
 @njit
-def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, height_gains, contact_force_n,
-              geometry, foot_radius_m, foot_stiffness_n_per_m, foot_damping_nspm, foot_rubber_m, pos, vel, anchor,
-              was_contact, vertical, sink, sink_rate):
+def _estimate(
+    q,
+    dq,
+    quat,
+    gyro,
+    acc,
+    foot_force,
+    stance,
+    dt_s,
+    velocity_gain,
+    height_gains,
+    contact_force_n,
+    geometry,
+    foot_radius_m,
+    foot_stiffness_n_per_m,
+    foot_damping_nspm,
+    foot_rubber_m,
+    pos,
+    vel,
+    anchor,
+    was_contact,
+    vertical,
+    sink,
+    sink_rate,
+):
     """One estimator tick; updates pos, vel, anchor (contact points), was_contact, the vertical
     filter's [z, vz] and each foot's sink in place.
 
@@ -103,8 +125,9 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, h
     for leg in range(4):
         force = foot_force[leg] if known[leg] and foot_force[leg] >= contact_force_n else 0.0
         previous = sink[leg]
-        sink[leg] = min(sink_step_m(previous, force, foot_stiffness_n_per_m, foot_damping_nspm, foot_rubber_m, dt_s),
-                        foot_radius_m)
+        sink[leg] = min(
+            sink_step_m(previous, force, foot_stiffness_n_per_m, foot_damping_nspm, foot_rubber_m, dt_s), foot_radius_m
+        )
         sink_rate[leg] = (sink[leg] - previous) / dt_s
         rho[leg] = foot_radius_m - sink[leg]
     # Velocity: accelerometer prediction, corrected by leg odometry (touching feet roll, never slip).
@@ -114,7 +137,7 @@ def _estimate(q, dq, quat, gyro, acc, foot_force, stance, dt_s, velocity_gain, h
     for leg in range(4):
         if touching[leg]:
             j = 3 * leg
-            foot_velocity = jacobians[leg] @ dq[j: j + 3] + cross3(gyro, feet_body[leg])  # vs trunk, trunk frame
+            foot_velocity = jacobians[leg] @ dq[j : j + 3] + cross3(gyro, feet_body[leg])  # vs trunk, trunk frame
             # The calf's angular velocity: trunk + abduction about x + thigh and calf about the abducted y.
             c0, s0, rate = np.cos(q[j]), np.sin(q[j]), dq[j + 1] + dq[j + 2]
             calf_omega = rot @ (gyro + np.array([dq[j], c0 * rate, s0 * rate]))
@@ -162,9 +185,16 @@ class StateEstimator:
     rigid feet; a1studio.control.foot_rubber).
     """
 
-    def __init__(self, velocity_tau_s: float = 0.02, contact_force_n: float = 5.0, facts: RobotFacts | None = None,
-                 foot_stiffness_n_per_m: float = 0.0, foot_damping_nspm: float = 0.0, foot_rubber_m: float = 0.02,
-                 height_bandwidth_radps: float = 20.0):
+    def __init__(
+        self,
+        velocity_tau_s: float = 0.02,
+        contact_force_n: float = 5.0,
+        facts: RobotFacts | None = None,
+        foot_stiffness_n_per_m: float = 0.0,
+        foot_damping_nspm: float = 0.0,
+        foot_rubber_m: float = 0.02,
+        height_bandwidth_radps: float = 20.0,
+    ):
         """See the class docstring; `height_bandwidth_radps` is the vertical filter's bandwidth."""
         self.facts = facts or default_facts()
         self.foot_radius_m = self.facts.foot_radius_m
@@ -198,8 +228,12 @@ class StateEstimator:
         if not self._initialised:
             feet_body, _ = leg_kinematics(state.q_rad, self.facts.leg_geometry)
             feet_rel = feet_body @ quat_to_rot(state.quat_wxyz).T
-            self._sink_m = np.array([min(sink_at_rest_m(f, self.foot_stiffness_n_per_m, self.foot_rubber_m),
-                                         self.foot_radius_m) for f in state.foot_force_n])  # standing still
+            self._sink_m = np.array(
+                [
+                    min(sink_at_rest_m(f, self.foot_stiffness_n_per_m, self.foot_rubber_m), self.foot_radius_m)
+                    for f in state.foot_force_n
+                ]
+            )  # standing still
             rho = self.foot_radius_m - self._sink_m
             self.pos_m = np.array([0.0, 0.0, float(np.mean(rho - feet_rel[:, 2]))])
             self.vel_mps = np.zeros(3)
@@ -209,17 +243,45 @@ class StateEstimator:
             self._was_contact = np.ones(4, bool)
             self._initialised = True
         rot, omega, feet_body, feet_rel, jacobians, landed = _estimate(
-            state.q_rad, state.dq_radps, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n,
-            np.asarray(contact, bool), dt_s, *self._gains(dt_s),
-            self.contact_force_n, self.facts.leg_geometry, self.foot_radius_m, self.foot_stiffness_n_per_m,
-            self.foot_damping_nspm, self.foot_rubber_m, self.pos_m, self.vel_mps, self.anchor_m, self._was_contact,
-            self._vertical, self._sink_m, self._sink_rate_mps)
+            state.q_rad,
+            state.dq_radps,
+            state.quat_wxyz,
+            state.gyro_radps,
+            state.acc_mps2,
+            state.foot_force_n,
+            np.asarray(contact, bool),
+            dt_s,
+            *self._gains(dt_s),
+            self.contact_force_n,
+            self.facts.leg_geometry,
+            self.foot_radius_m,
+            self.foot_stiffness_n_per_m,
+            self.foot_damping_nspm,
+            self.foot_rubber_m,
+            self.pos_m,
+            self.vel_mps,
+            self.anchor_m,
+            self._was_contact,
+            self._vertical,
+            self._sink_m,
+            self._sink_rate_mps,
+        )
         if landed or not self._plane_ready:
             self.ground_plane = fit_ground_plane(self.anchor_m)
             self._ground_m = float(self.anchor_m[:, 2].mean())
             self._plane_ready = True
-        return Estimate(self.pos_m.copy(), self.vel_mps.copy(), rot, omega, feet_body, feet_rel, jacobians,
-                        self.anchor_m, self.ground_plane, self._sink_rate_mps)
+        return Estimate(
+            self.pos_m.copy(),
+            self.vel_mps.copy(),
+            rot,
+            omega,
+            feet_body,
+            feet_rel,
+            jacobians,
+            self.anchor_m,
+            self.ground_plane,
+            self._sink_rate_mps,
+        )
 
     def _gains(self, dt_s: float) -> tuple[float, np.ndarray]:
         """Per-tick gains for a tick of `dt_s`: the velocity correction's, and the vertical filter's, a
@@ -228,8 +290,10 @@ class StateEstimator:
         key = (dt_s, self.velocity_tau_s, self.height_bandwidth_radps)
         if key != self._gains_key:
             w = self.height_bandwidth_radps
-            self._gains_value = (min(dt_s / self.velocity_tau_s, 1.0),
-                                 np.array([min(2.0 * w * dt_s, 1.0), w * w * dt_s]))
+            self._gains_value = (
+                min(dt_s / self.velocity_tau_s, 1.0),
+                np.array([min(2.0 * w * dt_s, 1.0), w * w * dt_s]),
+            )
             self._gains_key = key
         return self._gains_value
 

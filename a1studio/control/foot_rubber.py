@@ -84,8 +84,9 @@ def sink_at_rest_m(force_n: float, stiffness_n_per_m: float, rubber_m: float) ->
 
 
 @njit
-def sink_step_m(sink_m: float, force_n: float, stiffness_n_per_m: float, damping_nspm: float, rubber_m: float,
-                dt_s: float) -> float:
+def sink_step_m(
+    sink_m: float, force_n: float, stiffness_n_per_m: float, damping_nspm: float, rubber_m: float, dt_s: float
+) -> float:
     """The sink one tick on under a force `force_n` held over the tick: ds/dt = (F - g_k k s) / (g_c c),
     taken as the exact first-order step with g_k, g_c frozen at the start of the tick (rigid: 0; no
     damping: the static sink)."""
@@ -101,5 +102,7 @@ def sink_step_m(sink_m: float, force_n: float, stiffness_n_per_m: float, damping
 
 def solref_for(stiffness_n_per_m: float, damping_nspm: float, inverse_weight: float) -> tuple[float, float]:
     """MuJoCo's direct solref (-S, -B) that makes a foot of body inverse weight `inverse_weight` this rubber."""
-    return (-stiffness_n_per_m * inverse_weight * DMAX**2 * (1.0 - D0) / D0**2,
-            -damping_nspm * inverse_weight * (1.0 - D0) / D0)
+    return (
+        -stiffness_n_per_m * inverse_weight * DMAX**2 * (1.0 - D0) / D0**2,
+        -damping_nspm * inverse_weight * (1.0 - D0) / D0,
+    )

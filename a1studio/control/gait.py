@@ -45,6 +45,7 @@ WALK_ORDER_BACKWARD = (2, 3, 1, 0)  # RR, RL, FL, FR
 @dataclass(frozen=True)
 class GaitPattern:
     """A gait: its name, each leg's phase offset (4,) and the swing fraction of the cycle (0 for stand)."""
+
     name: str
     offsets: np.ndarray  # (4,) phase offset of each leg
     swing_fraction: float  # 0 for stand
@@ -165,8 +166,7 @@ class GaitScheduler:
         previous = self.current.name
         self.backward = self._requested_backward
         self.current = pattern(gait, self.backward)
-        self._transitions = walk_transition_points(WALK_ORDER_BACKWARD if self.backward else WALK_ORDER,
-                                                   self.feet_xy_m)
+        self._transitions = walk_transition_points(WALK_ORDER_BACKWARD if self.backward else WALK_ORDER, self.feet_xy_m)
         self._transition_list = self._transitions.tolist()
         self.phase = 0.0
         if gait == "walk":
@@ -198,8 +198,9 @@ class GaitScheduler:
             slot = int(self.phase * 4) % 4
             u = smoothstep(self.phase * 4 - slot)
             (sx, sy), (ex, ey) = self._transition_list[slot], self._transition_list[(slot + 1) % 4]
-            self._offset = np.array([self.com_shift * ((1 - u) * sx + u * ex),
-                                     self.com_shift * ((1 - u) * sy + u * ey)])
+            self._offset = np.array(
+                [self.com_shift * ((1 - u) * sx + u * ex), self.com_shift * ((1 - u) * sy + u * ey)]
+            )
         elif self._ramp_s > 0:
             self._ramp_s = max(self._ramp_s - dt_s, 0.0)
             self._offset = (1 - smoothstep(1 - self._ramp_s / self._ramp_total_s)) * self._offset_from

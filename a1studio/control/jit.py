@@ -34,6 +34,7 @@ if "NUMBA_CACHE_DIR" not in os.environ:
     os.environ["NUMBA_CACHE_DIR"] = str(cache_root / _source_hash())
 
 if os.environ.get("A1STUDIO_NO_JIT") == "1":
+
     def njit(function=None, **_options):
         """No compilation (A1STUDIO_NO_JIT=1): the plain Python function."""
         return function if function is not None else (lambda f: f)

@@ -40,12 +40,49 @@ from a1studio.robot import TORQUE_LIMIT_NM
 
 
 @njit
-def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, swing_start, pos_m, vel_mps,
-                  ground_plane, base_xy_m, yaw_rad, vel_xy_desired, wz_radps, reference_twist, com_body_m, raibert_k_s,
-                  swing_height_m, swing_duration_s, stance_duration_s, swing_kp, swing_kd, stance_kd,
-                  joint_damping, joint_friction_nm, friction_speed_radps, stance_damping_frac, foot_anchor_m,
-                  foot_sink_rate_mps,
-                  geometry, links, nominal_feet_xy_m, foot_radius_m, q_des, dq_des, kp, kd, tau_ff, footholds_m):
+def joint_targets(
+    q,
+    dq,
+    gyro,
+    rot,
+    jacobians,
+    forces,
+    contact,
+    swing_progress,
+    swing_start,
+    pos_m,
+    vel_mps,
+    ground_plane,
+    base_xy_m,
+    yaw_rad,
+    vel_xy_desired,
+    wz_radps,
+    reference_twist,
+    com_body_m,
+    raibert_k_s,
+    swing_height_m,
+    swing_duration_s,
+    stance_duration_s,
+    swing_kp,
+    swing_kd,
+    stance_kd,
+    joint_damping,
+    joint_friction_nm,
+    friction_speed_radps,
+    stance_damping_frac,
+    foot_anchor_m,
+    foot_sink_rate_mps,
+    geometry,
+    links,
+    nominal_feet_xy_m,
+    foot_radius_m,
+    q_des,
+    dq_des,
+    kp,
+    kd,
+    tau_ff,
+    footholds_m,
+):
     """Fill q_des, dq_des, kp, kd, tau_ff (12,) and footholds_m (4, 3: the contact point where each foot is
     pinned, or where a swing foot will touch down; odometry frame) in place; return (requested torque (12,),
     saturated joints). joint_damping (12,) [N m s/rad] and joint_friction_nm (12,) are the joints' own losses;
@@ -62,28 +99,49 @@ def joint_targets(q, dq, gyro, rot, jacobians, forces, contact, swing_progress, 
     for leg in range(4):
         j = 3 * leg
         if contact[leg]:
-            force_body = rot.T @ forces[j: j + 3]
-            tau_ff[j: j + 3] -= jacobians[leg].T @ force_body
+            force_body = rot.T @ forces[j : j + 3]
+            tau_ff[j : j + 3] -= jacobians[leg].T @ force_body
             foot_b = rot.T @ (foot_anchor_m[leg] - pos_m)
             sinking_body = rot[2] * -foot_sink_rate_mps[leg]  # R^T (0, 0, -ds/dt): the foot centre goes down
             speed = solve3(jacobians[leg], sinking_body - vel_reference_body - cross3(omega_reference_body, foot_b))
             for i in range(3):
-                tau_ff[j + i] += (stance_damping_frac * joint_damping[j + i] * dq[j + i]
-                                  + joint_friction_nm[j + i] * math.tanh(speed[i] / friction_speed_radps))
+                tau_ff[j + i] += stance_damping_frac * joint_damping[j + i] * dq[j + i] + joint_friction_nm[
+                    j + i
+                ] * math.tanh(speed[i] / friction_speed_radps)
             footholds_m[leg] = foot_anchor_m[leg]
         else:
-            q_leg, dq_leg, footholds_m[leg] = swing_joints(leg, swing_progress[leg], swing_start[leg], base_xy_m,
-                                         yaw_rad, vel_xy_desired, wz_radps, com_body_m, raibert_k_s, swing_height_m,
-                                         swing_duration_s, stance_duration_s, ground_plane, pos_m, vel_mps, rot,
-                                         jacobians[leg], gyro, geometry, nominal_feet_xy_m, foot_radius_m)
+            q_leg, dq_leg, footholds_m[leg] = swing_joints(
+                leg,
+                swing_progress[leg],
+                swing_start[leg],
+                base_xy_m,
+                yaw_rad,
+                vel_xy_desired,
+                wz_radps,
+                com_body_m,
+                raibert_k_s,
+                swing_height_m,
+                swing_duration_s,
+                stance_duration_s,
+                ground_plane,
+                pos_m,
+                vel_mps,
+                rot,
+                jacobians[leg],
+                gyro,
+                geometry,
+                nominal_feet_xy_m,
+                foot_radius_m,
+            )
             footholds_m[leg, 2] -= foot_radius_m  # the contact point, as for stance feet
-            q_des[j: j + 3] = q_leg
-            dq_des[j: j + 3] = dq_leg
+            q_des[j : j + 3] = q_leg
+            dq_des[j : j + 3] = dq_leg
             for i in range(3):
-                tau_ff[j + i] += (joint_damping[j + i] * dq_leg[i]
-                                  + joint_friction_nm[j + i] * math.tanh(dq_leg[i] / friction_speed_radps))
-            kp[j: j + 3] = swing_kp
-            kd[j: j + 3] = swing_kd
+                tau_ff[j + i] += joint_damping[j + i] * dq_leg[i] + joint_friction_nm[j + i] * math.tanh(
+                    dq_leg[i] / friction_speed_radps
+                )
+            kp[j : j + 3] = swing_kp
+            kd[j : j + 3] = swing_kd
     requested = tau_ff + kp * (q_des - q) + kd * (dq_des - dq)
     saturated = 0
     for i in range(12):

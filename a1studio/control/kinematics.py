@@ -19,8 +19,9 @@ from a1studio.control.model_facts import CALF_LENGTH, HIP_X, HIP_Y, HIP_Z, THIGH
 
 
 @njit
-def _leg_into(geometry: np.ndarray, leg: int, q0: float, q1: float, q2: float, foot: np.ndarray,
-              jacobian: np.ndarray) -> None:
+def _leg_into(
+    geometry: np.ndarray, leg: int, q0: float, q1: float, q2: float, foot: np.ndarray, jacobian: np.ndarray
+) -> None:
     """Write the foot position (3,) and Jacobian (3, 3) of one leg, trunk frame."""
     side_y, l1, l2 = geometry[leg, THIGH_OFFSET_Y], geometry[leg, THIGH_LENGTH], geometry[leg, CALF_LENGTH]
     s1, c1, s12, c12 = math.sin(q1), math.cos(q1), math.sin(q1 + q2), math.cos(q1 + q2)

@@ -69,7 +69,7 @@ def closed_loop_matrix(kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
 
 def lowpass_zoh(omega_n_radps: float, zeta: float, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact ZOH discretisation (Ad 2x2, Bd 2,) of C(s) in the state x = [y, y']."""
-    a = np.array([[0.0, 1.0], [-omega_n_radps**2, -2.0 * zeta * omega_n_radps]])
+    a = np.array([[0.0, 1.0], [-(omega_n_radps**2), -2.0 * zeta * omega_n_radps]])
     b = np.array([0.0, omega_n_radps**2])
     block = np.zeros((3, 3))
     block[:2, :2], block[:2, 2] = a, b
@@ -97,8 +97,7 @@ def adaptation_stiffness(p: np.ndarray, gamma: np.ndarray, dt_s: float) -> float
     return float(np.max(np.linalg.eigvalsh(root[:, None] * p[6:, 6:] * root[None, :])) * dt_s)
 
 
-def adaptation_spectral_radius(kp: np.ndarray, kd: np.ndarray, gamma: np.ndarray, p: np.ndarray,
-                               dt_s: float) -> float:
+def adaptation_spectral_radius(kp: np.ndarray, kd: np.ndarray, gamma: np.ndarray, p: np.ndarray, dt_s: float) -> float:
     """Spectral radius of the discrete loop (eta_tilde, beta_tilde) as this module integrates it.
 
     With the input held over a tick, eta_tilde[k+1] = (Phi - Gd K) eta_tilde[k] + Gd beta_tilde[k] and
@@ -126,12 +125,16 @@ def reference_model_p(config: ControllerConfig, dt_s: float = NOMINAL_DT_S) -> d
         try:
             p = lyapunov_p(kp, kd, q)
         except ValueError:
-            raise ValueError(f"gains {label}: every K_P and K_D must be positive for the L1 reference model "
-                             f"(K_P {kp.tolist()}, K_D {kd.tolist()})") from None
+            raise ValueError(
+                f"gains {label}: every K_P and K_D must be positive for the L1 reference model "
+                f"(K_P {kp.tolist()}, K_D {kd.tolist()})"
+            ) from None
         radius = adaptation_spectral_radius(kp, kd, config.l1.gamma, p, dt_s)
         if radius >= 1.0:
-            raise ValueError(f"gains {label}: the adaptation loop would diverge at a {1e3 * dt_s:g} ms tick "
-                             f"(spectral radius {radius:.4f} >= 1): lower Gamma, l1.q_scale or l1.q_position")
+            raise ValueError(
+                f"gains {label}: the adaptation loop would diverge at a {1e3 * dt_s:g} ms tick "
+                f"(spectral radius {radius:.4f} >= 1): lower Gamma, l1.q_scale or l1.q_position"
+            )
         p_by_gait[gait] = p
     return p_by_gait
 
@@ -140,6 +143,7 @@ def reference_model_p(config: ControllerConfig, dt_s: float = NOMINAL_DT_S) -> d
 class L1State:
     """The L1 internals of one tick: predictor eta_hat, estimates alpha_hat, beta_hat, theta_hat, the filter state,
     eta_tilde, u2, u1_hat and the reference QP's forces."""
+
     eta_hat: np.ndarray = field(default_factory=lambda: np.zeros(12))
     alpha_hat: np.ndarray = field(default_factory=lambda: np.zeros(6))
     beta_hat: np.ndarray = field(default_factory=lambda: np.zeros(6))
@@ -176,8 +180,16 @@ class L1Adaptation:
         stored. Raises ValueError, naming the gain set and the cause, and keeps
         the old configuration otherwise.
         """
-        key = (tuple(config.kp), tuple(config.kd), tuple(config.kp_trot), tuple(config.kd_trot),
-               config.l1.q_scale, config.l1.q_position, tuple(config.l1.gamma), self.dt_s)
+        key = (
+            tuple(config.kp),
+            tuple(config.kd),
+            tuple(config.kp_trot),
+            tuple(config.kd_trot),
+            config.l1.q_scale,
+            config.l1.q_position,
+            tuple(config.l1.gamma),
+            self.dt_s,
+        )
         p_by_gait = self._p_by_gait if key == self._gains_key else reference_model_p(config, self.dt_s)
         filter_key = (config.l1.omega_n_radps, config.l1.zeta, self.dt_s)
         ad, bd = lowpass_zoh(*filter_key)
@@ -213,8 +225,16 @@ class L1Adaptation:
             self.state.eta_hat = np.array(eta, dtype=float)
         self.reference_qp.reset()
 
-    def step(self, eta: np.ndarray, feet_rel_m: np.ndarray, contact: np.ndarray, mass_matrix: np.ndarray,
-             gravity_wrench: np.ndarray, dt_s: float, gait: str = "walk") -> np.ndarray:
+    def step(
+        self,
+        eta: np.ndarray,
+        feet_rel_m: np.ndarray,
+        contact: np.ndarray,
+        mass_matrix: np.ndarray,
+        gravity_wrench: np.ndarray,
+        dt_s: float,
+        gait: str = "walk",
+    ) -> np.ndarray:
         """One tick: returns u2 (6,) and advances predictor, adaptation and filter. `gait` picks
         the PD gains of the reference model (and so P), as the controller does."""
         cfg, s = self.config, self.state
@@ -224,16 +244,44 @@ class L1Adaptation:
         self.p = self._p_by_gait[gains_gait]
         pt_h = self._pt_h_by_gait[gains_gait]
         projector, theta_hat, u2, u1_hat, acceleration_hat, wrench_hat = _prediction(
-            eta, feet_rel_m, contact, mass_matrix, gravity_wrench, s.alpha_hat, s.beta_hat, s.filter_x, s.eta_hat,
-            kp, kd)
+            eta,
+            feet_rel_m,
+            contact,
+            mass_matrix,
+            gravity_wrench,
+            s.alpha_hat,
+            s.beta_hat,
+            s.filter_x,
+            s.eta_hat,
+            kp,
+            kd,
+        )
         through_qp = cfg.l1.reference_qp
         if through_qp:
             result = self.reference_qp.solve(feet_rel_m, contact, wrench_hat, cfg.qp)
             s.forces_hat_n, s.qp_status = result.forces_n, result.status
-        s.eta_tilde = _adaptation(eta, theta_hat, acceleration_hat, through_qp, feet_rel_m, s.forces_hat_n,
-                                  mass_matrix, gravity_wrench, pt_h, cfg.l1.gamma, cfg.l1.alpha_bound,
-                                  cfg.l1.beta_bound, ad, bd, dt_s, s.alpha_hat, s.beta_hat, s.eta_hat, s.filter_x,
-                                  projector)
+        s.eta_tilde = _adaptation(
+            eta,
+            theta_hat,
+            acceleration_hat,
+            through_qp,
+            feet_rel_m,
+            s.forces_hat_n,
+            mass_matrix,
+            gravity_wrench,
+            pt_h,
+            cfg.l1.gamma,
+            cfg.l1.alpha_bound,
+            cfg.l1.beta_bound,
+            ad,
+            bd,
+            dt_s,
+            s.alpha_hat,
+            s.beta_hat,
+            s.eta_hat,
+            s.filter_x,
+            projector,
+        )
         s.theta_hat, s.u2, s.u1_hat = theta_hat, u2, u1_hat
         return u2
 
@@ -262,8 +310,10 @@ def stance_spans_plane(feet_rel_m, contact):
         for j in range(i + 1, 4):
             for k in range(j + 1, 4):
                 if contact[i] and contact[j] and contact[k]:
-                    if np.linalg.norm(np.cross(feet_rel_m[j] - feet_rel_m[i],
-                                               feet_rel_m[k] - feet_rel_m[i])) >= SPANNING_TWICE_AREA_M2:
+                    if (
+                        np.linalg.norm(np.cross(feet_rel_m[j] - feet_rel_m[i], feet_rel_m[k] - feet_rel_m[i]))
+                        >= SPANNING_TWICE_AREA_M2
+                    ):
                         return True
     return False
 
@@ -275,7 +325,7 @@ def projector_by_eigen(feet_rel_m, contact, mass_matrix):
     a = wrench_matrix(feet_rel_m)
     for leg in range(4):
         if not contact[leg]:
-            a[:, 3 * leg: 3 * leg + 3] = 0.0
+            a[:, 3 * leg : 3 * leg + 3] = 0.0
     gram = a @ a.T
     w, v = np.linalg.eigh(gram)
     tol = 1e-9 * max(w[-1], 1e-12)
@@ -293,28 +343,60 @@ def projector_by_eigen(feet_rel_m, contact, mass_matrix):
 
 
 @njit
-def _prediction(eta, feet_rel_m, contact, mass_matrix, gravity_wrench, alpha_hat, beta_hat, filter_x, eta_hat, kp,
-                kd):
+def _prediction(eta, feet_rel_m, contact, mass_matrix, gravity_wrench, alpha_hat, beta_hat, filter_x, eta_hat, kp, kd):
     """The tick up to the reference QP: the actuated projector, the predictor tied to the measurement along
     unactuated directions (in place), theta_hat, u2, u1_hat, the predictor's acceleration and the wrench
     M_bar a_hat + G_bar the reference QP is asked for."""
     projector = actuated_projector(feet_rel_m, contact, mass_matrix)
     _drop_unactuated(eta_hat, eta, projector)
-    theta_hat, u2, u1_hat, acceleration_hat = _predict(eta, alpha_hat, beta_hat, filter_x, eta_hat, kp, kd,
-                                                       projector)
+    theta_hat, u2, u1_hat, acceleration_hat = _predict(eta, alpha_hat, beta_hat, filter_x, eta_hat, kp, kd, projector)
     return projector, theta_hat, u2, u1_hat, acceleration_hat, mass_matrix @ acceleration_hat + gravity_wrench
 
 
 @njit
-def _adaptation(eta, theta_hat, acceleration_hat, through_qp, feet_rel_m, forces_hat_n, mass_matrix,
-                gravity_wrench, pt_h, gamma, alpha_bound, beta_bound, ad, bd, dt_s, alpha_hat, beta_hat, eta_hat,
-                filter_x, projector):
+def _adaptation(
+    eta,
+    theta_hat,
+    acceleration_hat,
+    through_qp,
+    feet_rel_m,
+    forces_hat_n,
+    mass_matrix,
+    gravity_wrench,
+    pt_h,
+    gamma,
+    alpha_bound,
+    beta_bound,
+    ad,
+    bd,
+    dt_s,
+    alpha_hat,
+    beta_hat,
+    eta_hat,
+    filter_x,
+    projector,
+):
     """The tick after the reference QP: with `through_qp` the predictor accelerates as the QP's forces
     `forces_hat_n` do; then `_advance` (in place). Returns eta_tilde."""
     if through_qp:
         acceleration_hat = _achieved_acceleration(feet_rel_m, forces_hat_n, mass_matrix, gravity_wrench)
-    return _advance(eta, theta_hat, acceleration_hat, pt_h, gamma, alpha_bound, beta_bound, ad, bd, dt_s,
-                    alpha_hat, beta_hat, eta_hat, filter_x, projector)
+    return _advance(
+        eta,
+        theta_hat,
+        acceleration_hat,
+        pt_h,
+        gamma,
+        alpha_bound,
+        beta_bound,
+        ad,
+        bd,
+        dt_s,
+        alpha_hat,
+        beta_hat,
+        eta_hat,
+        filter_x,
+        projector,
+    )
 
 
 @njit
@@ -341,8 +423,23 @@ def _achieved_acceleration(feet_rel_m, forces_n, mass_matrix, gravity_wrench):
 
 
 @njit
-def _advance(eta, theta_hat, acceleration_hat, pt_h, gamma, alpha_bound, beta_bound, ad, bd, dt_s,
-             alpha_hat, beta_hat, eta_hat, filter_x, projector):
+def _advance(
+    eta,
+    theta_hat,
+    acceleration_hat,
+    pt_h,
+    gamma,
+    alpha_bound,
+    beta_bound,
+    ad,
+    bd,
+    dt_s,
+    alpha_hat,
+    beta_hat,
+    eta_hat,
+    filter_x,
+    projector,
+):
     """Adaptation (with projection), exact predictor step and filter step, in place; returns eta_tilde."""
     eta_tilde = eta_hat - eta
     y_beta = -(projector @ (pt_h @ eta_tilde))

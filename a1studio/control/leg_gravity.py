@@ -25,8 +25,9 @@ from a1studio.control.model_facts import COM_X, COM_Y, COM_Z, MASS, THIGH_LENGTH
 
 
 @njit
-def _leg(geometry: np.ndarray, links: np.ndarray, leg: int, q0: float, q1: float, q2: float,
-         gx: float, gy: float, gz: float) -> tuple[float, float, float]:
+def _leg(
+    geometry: np.ndarray, links: np.ndarray, leg: int, q0: float, q1: float, q2: float, gx: float, gy: float, gz: float
+) -> tuple[float, float, float]:
     hip, thigh, calf = links[leg, 0], links[leg, 1], links[leg, 2]
     m_hip, m_thigh, m_calf = hip[MASS], thigh[MASS], calf[MASS]
     oy, l1 = geometry[leg, THIGH_OFFSET_Y], geometry[leg, THIGH_LENGTH]
@@ -56,12 +57,14 @@ def _leg(geometry: np.ndarray, links: np.ndarray, leg: int, q0: float, q1: float
 
 
 @njit
-def leg_gravity_compensation(q12: np.ndarray, gravity_body_mps2: np.ndarray, geometry: np.ndarray,
-                             links: np.ndarray) -> np.ndarray:
+def leg_gravity_compensation(
+    q12: np.ndarray, gravity_body_mps2: np.ndarray, geometry: np.ndarray, links: np.ndarray
+) -> np.ndarray:
     """Joint torques (12,) that hold every leg's own weight: -sum_l m_l J_l^T g."""
     torques = np.empty(12)
     gx, gy, gz = gravity_body_mps2[0], gravity_body_mps2[1], gravity_body_mps2[2]
     for leg in range(4):
         torques[3 * leg], torques[3 * leg + 1], torques[3 * leg + 2] = _leg(
-            geometry, links, leg, q12[3 * leg], q12[3 * leg + 1], q12[3 * leg + 2], gx, gy, gz)
+            geometry, links, leg, q12[3 * leg], q12[3 * leg + 1], q12[3 * leg + 2], gx, gy, gz
+        )
     return torques

@@ -103,10 +103,15 @@ class RobotFacts:
         com, inertia = self.com_body_m, self.inertia_body_kgm2
         return {
             "model.mass_kg": float(self.mass_kg),
-            "model.com_x_m": float(com[0]), "model.com_y_m": float(com[1]), "model.com_z_m": float(com[2]),
-            "model.ixx_kgm2": float(inertia[0, 0]), "model.iyy_kgm2": float(inertia[1, 1]),
-            "model.izz_kgm2": float(inertia[2, 2]), "model.ixy_kgm2": float(inertia[0, 1]),
-            "model.ixz_kgm2": float(inertia[0, 2]), "model.iyz_kgm2": float(inertia[1, 2]),
+            "model.com_x_m": float(com[0]),
+            "model.com_y_m": float(com[1]),
+            "model.com_z_m": float(com[2]),
+            "model.ixx_kgm2": float(inertia[0, 0]),
+            "model.iyy_kgm2": float(inertia[1, 1]),
+            "model.izz_kgm2": float(inertia[2, 2]),
+            "model.ixy_kgm2": float(inertia[0, 1]),
+            "model.ixz_kgm2": float(inertia[0, 2]),
+            "model.iyz_kgm2": float(inertia[1, 2]),
         }
 
     @classmethod
@@ -141,8 +146,15 @@ class _ModelReader:
         self.pose(STAND_Q_RAD)
         mass, com, inertia = self._whole_robot()
         feet_z = [self._in_trunk(self.data.geom_xpos[g])[2] for g in foot_geoms]
-        return RobotFacts(_readonly(geometry), _readonly(links), radius, mass, _readonly(com),
-                          _readonly(inertia), radius - min(feet_z))
+        return RobotFacts(
+            _readonly(geometry),
+            _readonly(links),
+            radius,
+            mass,
+            _readonly(com),
+            _readonly(inertia),
+            radius - min(feet_z),
+        )
 
     # -- structure -----------------------------------------------------------------
     def _check_joints(self) -> None:
@@ -212,7 +224,7 @@ class _ModelReader:
             foot_offset = self._in_body(calf, d.geom_xpos[foot])
             if abs(foot_offset[0]) > OFFSET_TOLERANCE_M or abs(foot_offset[1]) > OFFSET_TOLERANCE_M:
                 self.problems.append(f"{name} foot must sit straight below the calf joint")
-            geometry[leg, HIP_X:HIP_Z + 1] = self._in_trunk(d.xpos[hip])
+            geometry[leg, HIP_X : HIP_Z + 1] = self._in_trunk(d.xpos[hip])
             geometry[leg, THIGH_OFFSET_Y] = thigh_offset[1]
             geometry[leg, THIGH_LENGTH] = -calf_offset[2]
             geometry[leg, CALF_LENGTH] = -foot_offset[2]
@@ -256,7 +268,7 @@ class _ModelReader:
                     continue
                 com_world = np.sum([m.body_mass[b] * d.xipos[b] for b in members], axis=0) / mass
                 links[leg, link, MASS] = mass
-                links[leg, link, COM_X:COM_Z + 1] = self._in_body(owner, com_world)
+                links[leg, link, COM_X : COM_Z + 1] = self._in_body(owner, com_world)
         return links
 
     def _robot_bodies(self) -> list[int]:

@@ -48,6 +48,7 @@ class QPWeights:
 @dataclass
 class QPResult:
     """One QP solve: forces [N, world, ground on foot] (12,), OSQP status, whether it solved, iterations."""
+
     forces_n: np.ndarray  # (12,) world frame
     status: str
     solved: bool
@@ -69,9 +70,22 @@ def wrench_matrix(r_feet_m: np.ndarray) -> np.ndarray:
 
 
 @njit
-def fill_qp_terms(r_feet_m: np.ndarray, s: np.ndarray, gamma1: float, gamma2: float, b_desired: np.ndarray,
-                  previous_n: np.ndarray, contact: np.ndarray, fz_min_n: float, fz_max_n: float, infinity: float,
-                  px: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+def fill_qp_terms(
+    r_feet_m: np.ndarray,
+    s: np.ndarray,
+    gamma1: float,
+    gamma2: float,
+    b_desired: np.ndarray,
+    previous_n: np.ndarray,
+    contact: np.ndarray,
+    fz_min_n: float,
+    fz_max_n: float,
+    infinity: float,
+    px: np.ndarray,
+    q: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> None:
     """OSQP's P (upper triangle, column-major values (78,)), q (12,) and the bounds l, u (20,), in place.
 
     Bounds of the 20 friction/normal rows: stance legs bounded, swing legs pinned to 0 (l = u = 0);
@@ -97,8 +111,9 @@ def fill_qp_terms(r_feet_m: np.ndarray, s: np.ndarray, gamma1: float, gamma2: fl
 
 
 @njit
-def forces_from_solution(x: np.ndarray, contact: np.ndarray, previous_n: np.ndarray,
-                         converged: bool) -> tuple[np.ndarray, bool]:
+def forces_from_solution(
+    x: np.ndarray, contact: np.ndarray, previous_n: np.ndarray, converged: bool
+) -> tuple[np.ndarray, bool]:
     """The QP's forces (12,) [N]: OSQP's x with swing legs exactly 0 when it converged to finite values,
     else the previous forces; and whether it did."""
     solved = converged
@@ -140,16 +155,42 @@ class BalanceQP:
     def __init__(self, eps: float = 1e-4, max_iter: int = 400):
         self._mu = 0.6
         p0 = sp.csc_matrix((np.ones(len(UPPER_ROWS)), (UPPER_ROWS, UPPER_COLS)), shape=(NUM_FORCES, NUM_FORCES))
-        self.terms = (np.zeros(len(UPPER_ROWS)), np.zeros(NUM_FORCES), np.zeros(4 * ROWS_PER_LEG),
-                      np.zeros(4 * ROWS_PER_LEG))  # P values, q, l, u of the latest solve
+        self.terms = (
+            np.zeros(len(UPPER_ROWS)),
+            np.zeros(NUM_FORCES),
+            np.zeros(4 * ROWS_PER_LEG),
+            np.zeros(4 * ROWS_PER_LEG),
+        )  # P values, q, l, u of the latest solve
         _, _, lower, upper = self.terms
-        fill_qp_terms(np.zeros((4, 3)), np.ones(6), 0.0, 0.0, np.zeros(6), np.zeros(NUM_FORCES), np.ones(4, np.bool_),
-                      0.0, 100.0, np.inf, *self.terms)  # set up with all four feet down
+        fill_qp_terms(
+            np.zeros((4, 3)),
+            np.ones(6),
+            0.0,
+            0.0,
+            np.zeros(6),
+            np.zeros(NUM_FORCES),
+            np.ones(4, np.bool_),
+            0.0,
+            100.0,
+            np.inf,
+            *self.terms,
+        )  # set up with all four feet down
         self.solver = osqp.OSQP()
         self.setup_problem = dict(
-            P=p0, q=np.zeros(NUM_FORCES), A=friction_matrix(self._mu), l=lower.copy(), u=upper.copy(),
-            verbose=False, polishing=False, warm_starting=True,
-            eps_abs=eps, eps_rel=eps, max_iter=max_iter, adaptive_rho=True, check_termination=5, scaling=0,
+            P=p0,
+            q=np.zeros(NUM_FORCES),
+            A=friction_matrix(self._mu),
+            l=lower.copy(),
+            u=upper.copy(),
+            verbose=False,
+            polishing=False,
+            warm_starting=True,
+            eps_abs=eps,
+            eps_rel=eps,
+            max_iter=max_iter,
+            adaptive_rho=True,
+            check_termination=5,
+            scaling=0,
         )  # the arguments of `solver.setup`, for a twin solver driven through the public API
         self.solver.setup(**self.setup_problem)
         self._compiled = self.solver._solver  # the extension's solver: update_data_vec/_mat, solve, info, solution
@@ -164,8 +205,22 @@ class BalanceQP:
         """Forces (12,) for foot positions r (4,3) relative to the COM, world frame."""
         contact = np.asarray(contact, bool)
         px, q, lower, upper = self.terms
-        fill_qp_terms(r_feet_m, w.s, w.gamma1, w.gamma2, b_desired, self.previous_n, contact, w.fz_min_n,
-                      w.fz_max_n, self._infinity, px, q, lower, upper)
+        fill_qp_terms(
+            r_feet_m,
+            w.s,
+            w.gamma1,
+            w.gamma2,
+            b_desired,
+            self.previous_n,
+            contact,
+            w.fz_min_n,
+            w.fz_max_n,
+            self._infinity,
+            px,
+            q,
+            lower,
+            upper,
+        )
         solver = self._compiled
         solver.update_data_vec(q=q, l=lower, u=upper)
         if w.mu != self._mu:
@@ -175,7 +230,6 @@ class BalanceQP:
             solver.update_data_mat(P_x=px, P_i=None, A_x=None, A_i=None)
         solver.solve()
         info = solver.info
-        forces, solved = forces_from_solution(solver.solution.x, contact, self.previous_n,
-                                              info.status_val in _SOLVED)
+        forces, solved = forces_from_solution(solver.solution.x, contact, self.previous_n, info.status_val in _SOLVED)
         self.previous_n = forces
         return QPResult(forces, info.status, solved, info.iter)

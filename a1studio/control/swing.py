@@ -26,8 +26,9 @@ from a1studio.control.rotation import cross3
 
 
 @njit
-def swing_point(start_m: np.ndarray, end_m: np.ndarray, progress: float, height_m: float,
-                duration_s: float) -> tuple[np.ndarray, np.ndarray]:
+def swing_point(
+    start_m: np.ndarray, end_m: np.ndarray, progress: float, height_m: float, duration_s: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Position [m] and velocity [m/s] of a swing foot at `progress` in [0, 1]."""
     u = min(max(progress, 0.0), 1.0)
     s = 0.5 - 0.5 * math.cos(math.pi * u)
@@ -41,42 +42,86 @@ def swing_point(start_m: np.ndarray, end_m: np.ndarray, progress: float, height_
 
 
 @njit
-def raibert_foothold(hip_at_touchdown_m: np.ndarray, velocity_mps: np.ndarray, velocity_desired_mps: np.ndarray,
-                     stance_duration_s: float, gain_s: float, yaw_rate_radps: float,
-                     hip_from_center_m: np.ndarray) -> np.ndarray:
+def raibert_foothold(
+    hip_at_touchdown_m: np.ndarray,
+    velocity_mps: np.ndarray,
+    velocity_desired_mps: np.ndarray,
+    stance_duration_s: float,
+    gain_s: float,
+    yaw_rate_radps: float,
+    hip_from_center_m: np.ndarray,
+) -> np.ndarray:
     """Foothold (x, y) [m] for a hip that will be at `hip_at_touchdown_m` (x, y).
 
     Half the stance is spent behind and half ahead of the hip; a yaw rate
     moves the hip sideways around the centre during stance.
     """
     turn = yaw_rate_radps * stance_duration_s / 2.0 * np.array([-hip_from_center_m[1], hip_from_center_m[0]])
-    return (hip_at_touchdown_m + velocity_desired_mps * stance_duration_s / 2.0
-            + gain_s * (velocity_mps - velocity_desired_mps) + turn)
+    return (
+        hip_at_touchdown_m
+        + velocity_desired_mps * stance_duration_s / 2.0
+        + gain_s * (velocity_mps - velocity_desired_mps)
+        + turn
+    )
 
 
 @njit
 def solve3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """x with a x = b for a 3x3 system by Cramer's rule; zero if a is (near) singular."""
-    c00, c01, c02 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1], a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2], \
-        a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]
+    c00, c01, c02 = (
+        a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1],
+        a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2],
+        a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1],
+    )
     det = a[0, 0] * c00 + a[1, 0] * c01 + a[2, 0] * c02
     if abs(det) < 1e-12:
         return np.zeros(3)
-    c10, c11, c12 = a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2], a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0], \
-        a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2]
-    c20, c21, c22 = a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0], a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1], \
-        a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
-    return np.array([c00 * b[0] + c01 * b[1] + c02 * b[2], c10 * b[0] + c11 * b[1] + c12 * b[2],
-                     c20 * b[0] + c21 * b[1] + c22 * b[2]]) / det
+    c10, c11, c12 = (
+        a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2],
+        a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0],
+        a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2],
+    )
+    c20, c21, c22 = (
+        a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0],
+        a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1],
+        a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0],
+    )
+    return (
+        np.array(
+            [
+                c00 * b[0] + c01 * b[1] + c02 * b[2],
+                c10 * b[0] + c11 * b[1] + c12 * b[2],
+                c20 * b[0] + c21 * b[1] + c22 * b[2],
+            ]
+        )
+        / det
+    )
 
 
 @njit
-def swing_joints(leg: int, progress: float, start_m: np.ndarray, base_xy_m: np.ndarray, yaw_rad: float,
-                 vel_xy_desired: np.ndarray, wz_radps: float, com_body_m: np.ndarray, raibert_k_s: float,
-                 height_m: float, swing_duration_s: float, stance_duration_s: float, ground_plane: np.ndarray,
-                 pos_m: np.ndarray, vel_mps: np.ndarray, rot: np.ndarray, jacobian: np.ndarray,
-                 gyro_radps: np.ndarray, geometry: np.ndarray, nominal_feet_xy_m: np.ndarray,
-                 foot_radius_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def swing_joints(
+    leg: int,
+    progress: float,
+    start_m: np.ndarray,
+    base_xy_m: np.ndarray,
+    yaw_rad: float,
+    vel_xy_desired: np.ndarray,
+    wz_radps: float,
+    com_body_m: np.ndarray,
+    raibert_k_s: float,
+    height_m: float,
+    swing_duration_s: float,
+    stance_duration_s: float,
+    ground_plane: np.ndarray,
+    pos_m: np.ndarray,
+    vel_mps: np.ndarray,
+    rot: np.ndarray,
+    jacobian: np.ndarray,
+    gyro_radps: np.ndarray,
+    geometry: np.ndarray,
+    nominal_feet_xy_m: np.ndarray,
+    foot_radius_m: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(q_des, dq_des, foothold) of a swing `leg` at `progress`, lifted off at `start_m` (world).
 
     base_xy_m: the estimated trunk position less the walk's COM shift; yaw_rad: the desired yaw; pos_m,

@@ -40,12 +40,14 @@ class EarlyTouchdown:
 
 
 @njit
-def latch_landings(landed: np.ndarray, contact: np.ndarray, swing_progress: np.ndarray,
-                   foot_force_n: np.ndarray) -> bool:
+def latch_landings(
+    landed: np.ndarray, contact: np.ndarray, swing_progress: np.ndarray, foot_force_n: np.ndarray
+) -> bool:
     """Update the per-leg latch `landed` (4,) in place: a scheduled stance clears it, a swing leg past
     `TOUCHDOWN_MIN_PROGRESS` reading at least `TOUCHDOWN_FORCE_N` sets it. Returns whether any leg is latched."""
     for leg in range(4):
         swinging = not contact[leg]
-        landed[leg] = swinging and (landed[leg] or (swing_progress[leg] >= TOUCHDOWN_MIN_PROGRESS
-                                                    and foot_force_n[leg] >= TOUCHDOWN_FORCE_N))
+        landed[leg] = swinging and (
+            landed[leg] or (swing_progress[leg] >= TOUCHDOWN_MIN_PROGRESS and foot_force_n[leg] >= TOUCHDOWN_FORCE_N)
+        )
     return bool(landed.any())

@@ -25,6 +25,7 @@ from a1studio.control.rotation import rot_z
 class Desired:
     """The desired trunk state of one tick (odometry frame): position [m], velocity [m/s], the path without the COM
     shift, yaw [rad], yaw rate [rad/s], rotation and height above the ground [m]."""
+
     pos_m: np.ndarray  # trunk origin including the walk's COM shift
     vel_mps: np.ndarray
     base_pos_m: np.ndarray  # the path without the COM shift
@@ -47,9 +48,16 @@ _VX, _VY, _WZ, _BASE_X, _BASE_Y, _YAW, _HEIGHT, _GROUND, _OFFSET_X, _OFFSET_Y, _
 
 class DesiredTrajectory:
     """Integrates the operator's command into a desired trajectory (see module docstring)."""
-    def __init__(self, height_rate_mps: float = 0.15, max_position_error_m: float = 0.12,
-                 max_yaw_error_rad: float = 0.3, ground_tau_s: float = 0.25, accel_mps2: float = 1.0,
-                 yaw_accel_radps2: float = 2.0):
+
+    def __init__(
+        self,
+        height_rate_mps: float = 0.15,
+        max_position_error_m: float = 0.12,
+        max_yaw_error_rad: float = 0.3,
+        ground_tau_s: float = 0.25,
+        accel_mps2: float = 1.0,
+        yaw_accel_radps2: float = 2.0,
+    ):
         self.accel_mps2 = accel_mps2
         self.yaw_accel_radps2 = yaw_accel_radps2
         self.height_rate_mps = height_rate_mps
@@ -61,7 +69,7 @@ class DesiredTrajectory:
     @property
     def base_xy_m(self) -> np.ndarray:
         """The desired path's point without the COM shift (odometry frame) [m] (2,)."""
-        return self._state[_BASE_X:_BASE_Y + 1].copy()
+        return self._state[_BASE_X : _BASE_Y + 1].copy()
 
     @property
     def yaw_rad(self) -> float:
@@ -82,25 +90,66 @@ class DesiredTrajectory:
         self._state[_GROUND] = ground_m
         self._state[_STARTED] = 1.0
 
-    def step(self, vx_mps: float, vy_mps: float, wz_radps: float, height_m: float, com_offset_m: np.ndarray,
-             ground_m: float, actual_pos_m: np.ndarray, actual_yaw_rad: float, dt_s: float) -> Desired:
+    def step(
+        self,
+        vx_mps: float,
+        vy_mps: float,
+        wz_radps: float,
+        height_m: float,
+        com_offset_m: np.ndarray,
+        ground_m: float,
+        actual_pos_m: np.ndarray,
+        actual_yaw_rad: float,
+        dt_s: float,
+    ) -> Desired:
         """Advance by `dt_s` under the command (heading-frame vx, vy [m/s], yaw rate [rad/s], height [m]);
         `com_offset_m` is the gait's trunk shift (heading frame), `actual_*` the estimate the desired point is
         kept within reach of."""
         pos, vel, base_pos, base_vel, rot = advance_desired(
-            self._state, vx_mps, vy_mps, wz_radps, height_m, float(com_offset_m[0]), float(com_offset_m[1]),
-            ground_m, float(actual_pos_m[0]), float(actual_pos_m[1]), actual_yaw_rad, dt_s, self.accel_mps2,
-            self.yaw_accel_radps2, self.height_rate_mps, self.ground_tau_s, self.max_position_error_m,
-            self.max_yaw_error_rad)
+            self._state,
+            vx_mps,
+            vy_mps,
+            wz_radps,
+            height_m,
+            float(com_offset_m[0]),
+            float(com_offset_m[1]),
+            ground_m,
+            float(actual_pos_m[0]),
+            float(actual_pos_m[1]),
+            actual_yaw_rad,
+            dt_s,
+            self.accel_mps2,
+            self.yaw_accel_radps2,
+            self.height_rate_mps,
+            self.ground_tau_s,
+            self.max_position_error_m,
+            self.max_yaw_error_rad,
+        )
         state = self._state
-        return Desired(pos, vel, base_pos, base_vel, float(state[_YAW]), float(state[_WZ]), rot,
-                       float(state[_HEIGHT]))
+        return Desired(pos, vel, base_pos, base_vel, float(state[_YAW]), float(state[_WZ]), rot, float(state[_HEIGHT]))
 
 
 @njit
-def advance_desired(state, vx_mps, vy_mps, wz_radps, height_m, offset_x_heading_m, offset_y_heading_m, ground_m,
-                    actual_x_m, actual_y_m, actual_yaw_rad, dt_s, accel_mps2, yaw_accel_radps2, height_rate_mps,
-                    ground_tau_s, max_position_error_m, max_yaw_error_rad):
+def advance_desired(
+    state,
+    vx_mps,
+    vy_mps,
+    wz_radps,
+    height_m,
+    offset_x_heading_m,
+    offset_y_heading_m,
+    ground_m,
+    actual_x_m,
+    actual_y_m,
+    actual_yaw_rad,
+    dt_s,
+    accel_mps2,
+    yaw_accel_radps2,
+    height_rate_mps,
+    ground_tau_s,
+    max_position_error_m,
+    max_yaw_error_rad,
+):
     """One tick of `DesiredTrajectory` on its state vector (in place, see _VX ...): returns the desired
     position, velocity, base position and base velocity (3,) each, odometry frame, and the rotation."""
     dv, dw = accel_mps2 * dt_s, yaw_accel_radps2 * dt_s

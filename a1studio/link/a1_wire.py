@@ -60,8 +60,16 @@ MOTOR_CMD_FIELDS = ("mode", "q", "dq", "tau", "Kp", "Kd", "reserve")
 CMD_FIELDS = HEADER_FIELDS + ("motorCmd", "led", "wirelessRemote", "reserve", "crc")
 MOTOR_STATE_FIELDS = ("mode", "q", "dq", "ddq", "tauEst", "q_raw", "dq_raw", "ddq_raw", "temperature", "reserve")
 IMU_FIELDS = ("quaternion", "gyroscope", "accelerometer", "rpy", "temperature")
-STATE_FIELDS = HEADER_FIELDS + ("imu", "motorState", "footForce", "footForceEst", "tick", "wirelessRemote",
-                                "reserve", "crc")
+STATE_FIELDS = HEADER_FIELDS + (
+    "imu",
+    "motorState",
+    "footForce",
+    "footForceEst",
+    "tick",
+    "wirelessRemote",
+    "reserve",
+    "crc",
+)
 
 
 class WireError(ValueError):
@@ -80,7 +88,7 @@ def crc32_words(data: bytes | bytearray, words: int) -> int:
     zlib's reflected CRC-32 does (it also complements its result): so the
     CRC is bit_reverse(~zlib.crc32(bytes of the bit-reversed words)).
     """
-    span = bytes(data[:4 * words]).translate(_BIT_REVERSED)  # bit-reverse every byte ...
+    span = bytes(data[: 4 * words]).translate(_BIT_REVERSED)  # bit-reverse every byte ...
     reversed_words = np.frombuffer(span, dtype="<u4").byteswap().tobytes()  # ... and the byte order of each word
     folded = zlib.crc32(reversed_words) ^ 0xFFFFFFFF
     return int(f"{folded:032b}"[::-1], 2)
@@ -112,7 +120,7 @@ def fixed16(values, scale) -> np.ndarray:
     with np.errstate(over="ignore", invalid="ignore"):
         f32 = np.asarray(values, dtype=float).astype(np.float32)
         scaled = f32 * np.asarray(scale, dtype=np.float32)
-        valid = np.isfinite(scaled) & (scaled > -2.0**31) & (scaled < 2.0**31)
+        valid = np.isfinite(scaled) & (scaled > -(2.0**31)) & (scaled < 2.0**31)
         whole = np.where(valid, np.trunc(np.where(valid, scaled, 0.0)), -(2.0**31)).astype(np.int64)
     return (whole & 0xFFFF).astype(np.uint16)
 
@@ -131,19 +139,32 @@ def _signed16(raw: int) -> int:
 def init_cmd() -> dict:
     """The command the SDK's `InitCmdData` prepares: low level, every motor in servo mode with
     no position or velocity target and zero torque and gains, everything else zero."""
-    motor = {"mode": MODE_SERVO, "q": POS_STOP_F, "dq": VEL_STOP_F, "tau": 0.0, "Kp": 0.0, "Kd": 0.0,
-             "reserve": [0, 0, 0]}
-    return {"levelFlag": LOWLEVEL, "commVersion": 0, "robotID": 0, "SN": 0, "bandWidth": 0,
-            "motorCmd": [dict(motor, reserve=[0, 0, 0]) for _ in range(NUM_MOTORS)],
-            "led": [{"r": 0, "g": 0, "b": 0} for _ in range(NUM_FEET)],
-            "wirelessRemote": [0] * REMOTE_BYTES, "reserve": 0}
+    motor = {
+        "mode": MODE_SERVO,
+        "q": POS_STOP_F,
+        "dq": VEL_STOP_F,
+        "tau": 0.0,
+        "Kp": 0.0,
+        "Kd": 0.0,
+        "reserve": [0, 0, 0],
+    }
+    return {
+        "levelFlag": LOWLEVEL,
+        "commVersion": 0,
+        "robotID": 0,
+        "SN": 0,
+        "bandWidth": 0,
+        "motorCmd": [dict(motor, reserve=[0, 0, 0]) for _ in range(NUM_MOTORS)],
+        "led": [{"r": 0, "g": 0, "b": 0} for _ in range(NUM_FEET)],
+        "wirelessRemote": [0] * REMOTE_BYTES,
+        "reserve": 0,
+    }
 
 
 def _unknown(fields: dict, known: tuple, what: str) -> None:
     extra = set(fields) - set(known)
     if extra:
-        raise WireError(f"{what}: unknown field(s) {', '.join(sorted(map(str, extra)))} "
-                        f"(expected {', '.join(known)})")
+        raise WireError(f"{what}: unknown field(s) {', '.join(sorted(map(str, extra)))} (expected {', '.join(known)})")
 
 
 def _listed(fields: dict, name: str, length: int, what: str) -> list:
@@ -187,7 +208,7 @@ def encode_cmd(fields: dict) -> bytes:
         if not isinstance(led, dict):
             raise WireError(f"command.led[{k}]: expected a dict with r, g, b")
         _unknown(led, ("r", "g", "b"), f"command.led[{k}]")
-        led_bytes[3 * k:3 * k + 3] = (led.get("r", 0), led.get("g", 0), led.get("b", 0))
+        led_bytes[3 * k : 3 * k + 3] = (led.get("r", 0), led.get("g", 0), led.get("b", 0))
     try:
         q_bits, dq_bits = _float32_bits([columns["q"], columns["dq"]]).tolist()
         tau, kp, kd = fixed16([columns["tau"], columns["Kp"], columns["Kd"]], _GAIN_SCALES).tolist()
@@ -210,6 +231,7 @@ _INT_RANGES = {"levelFlag": 8, "commVersion": 16, "robotID": 16, "SN": 32, "band
 
 def _integer_culprit(fields: dict, motors: list, leds: list, remote: list) -> str:
     """Name the integer field that does not fit its type (only called once packing failed)."""
+
     def bad(value, bits: int) -> bool:
         return not isinstance(value, (int, np.integer)) or not 0 <= int(value) < 2**bits
 
@@ -241,20 +263,36 @@ def decode_state(data: bytes) -> dict:
     crc = _check_crc(data, "state datagram")
     v = _STATE.unpack(data)
     out = dict(zip(HEADER_FIELDS, v[0:5], strict=True))
-    out["imu"] = {"quaternion": list(v[5:9]), "gyroscope": list(v[9:12]), "accelerometer": list(v[12:15]),
-                  "rpy": list(v[15:18]), "temperature": v[18]}
+    out["imu"] = {
+        "quaternion": list(v[5:9]),
+        "gyroscope": list(v[9:12]),
+        "accelerometer": list(v[12:15]),
+        "rpy": list(v[15:18]),
+        "temperature": v[18],
+    }
     motors, at = [], 19
     for _ in range(NUM_MOTORS):
-        mode, q, dq, ddq, tau_raw, q_raw, dq_raw, ddq_raw, temperature, r0, r1 = v[at:at + 11]
-        motors.append({"mode": mode, "q": q, "dq": dq, "ddq": float(ddq), "tauEst": tau_raw / TAU_SCALE,
-                       "q_raw": q_raw, "dq_raw": dq_raw, "ddq_raw": float(ddq_raw), "temperature": temperature,
-                       "reserve": [r0, r1]})
+        mode, q, dq, ddq, tau_raw, q_raw, dq_raw, ddq_raw, temperature, r0, r1 = v[at : at + 11]
+        motors.append(
+            {
+                "mode": mode,
+                "q": q,
+                "dq": dq,
+                "ddq": float(ddq),
+                "tauEst": tau_raw / TAU_SCALE,
+                "q_raw": q_raw,
+                "dq_raw": dq_raw,
+                "ddq_raw": float(ddq_raw),
+                "temperature": temperature,
+                "reserve": [r0, r1],
+            }
+        )
         at += 11
     out["motorState"] = motors
-    out["footForce"] = list(v[at:at + 4])
-    out["footForceEst"] = list(v[at + 4:at + 8])
+    out["footForce"] = list(v[at : at + 4])
+    out["footForceEst"] = list(v[at + 4 : at + 8])
     out["tick"] = v[at + 8]
-    out["wirelessRemote"] = list(v[at + 9:at + 49])
+    out["wirelessRemote"] = list(v[at + 9 : at + 49])
     out["reserve"] = v[at + 49]
     out["crc"] = crc
     return out
@@ -271,14 +309,23 @@ def decode_cmd(data: bytes) -> dict:
     out = dict(zip(HEADER_FIELDS, v[0:5], strict=True))
     motors, at = [], 5
     for _ in range(NUM_MOTORS):
-        mode, q, dq, tau, kp, kd, r0, r1, r2 = v[at:at + 9]
-        motors.append({"mode": mode, "q": q, "dq": dq, "tau": _signed16(tau) / TAU_SCALE, "Kp": kp / KP_SCALE,
-                       "Kd": kd / KD_SCALE, "reserve": [r0, r1, r2]})
+        mode, q, dq, tau, kp, kd, r0, r1, r2 = v[at : at + 9]
+        motors.append(
+            {
+                "mode": mode,
+                "q": q,
+                "dq": dq,
+                "tau": _signed16(tau) / TAU_SCALE,
+                "Kp": kp / KP_SCALE,
+                "Kd": kd / KD_SCALE,
+                "reserve": [r0, r1, r2],
+            }
+        )
         at += 9
     out["motorCmd"] = motors
-    led = v[at:at + 12]
+    led = v[at : at + 12]
     out["led"] = [{"r": led[3 * k], "g": led[3 * k + 1], "b": led[3 * k + 2]} for k in range(NUM_FEET)]
-    out["wirelessRemote"] = list(v[at + 12:at + 52])
+    out["wirelessRemote"] = list(v[at + 12 : at + 52])
     out["reserve"] = v[at + 52]
     out["crc"] = crc
     return out
@@ -316,9 +363,18 @@ def encode_state(fields: dict) -> bytes:
         m = motors[i] if i < len(motors) else {}
         _unknown(m, MOTOR_STATE_FIELDS, f"state.motorState[{i}]")
         reserve = list(m.get("reserve", (0, 0)))
-        values += [m.get("mode", 0), m.get("q", 0.0), m.get("dq", 0.0), _int16_of(m.get("ddq", 0.0)),
-                   _int16_of(m.get("tauEst", 0.0), TAU_SCALE), m.get("q_raw", 0.0), m.get("dq_raw", 0.0),
-                   _int16_of(m.get("ddq_raw", 0.0)), m.get("temperature", 0), *reserve]
+        values += [
+            m.get("mode", 0),
+            m.get("q", 0.0),
+            m.get("dq", 0.0),
+            _int16_of(m.get("ddq", 0.0)),
+            _int16_of(m.get("tauEst", 0.0), TAU_SCALE),
+            m.get("q_raw", 0.0),
+            m.get("dq_raw", 0.0),
+            _int16_of(m.get("ddq_raw", 0.0)),
+            m.get("temperature", 0),
+            *reserve,
+        ]
     for name in ("footForce", "footForceEst"):
         feet = list(fields.get(name, [0] * NUM_FEET))
         if len(feet) != NUM_FEET:

@@ -22,8 +22,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-ALL_MESSAGES = ("put", "delete", "declare_subscriber", "query", "declare_queryable", "reply", "liveliness_token",
-                "declare_liveliness_subscriber", "liveliness_query")
+ALL_MESSAGES = (
+    "put",
+    "delete",
+    "declare_subscriber",
+    "query",
+    "declare_queryable",
+    "reply",
+    "liveliness_token",
+    "declare_liveliness_subscriber",
+    "liveliness_query",
+)
 FULL_ROLES = ("bridge", "router", "operator")
 VIEWER_ROLES = ("viewer",)
 ALL_KEYS = "a1studio/**"
@@ -40,19 +49,34 @@ class AccessRule:
 
     def as_json(self) -> dict:
         """The rule in zenoh's ``access_control/rules`` format."""
-        return {"id": self.rule_id, "permission": "allow", "flows": [self.flow], "messages": list(self.messages),
-                "key_exprs": list(self.key_exprs)}
+        return {
+            "id": self.rule_id,
+            "permission": "allow",
+            "flows": [self.flow],
+            "messages": list(self.messages),
+            "key_exprs": list(self.key_exprs),
+        }
 
 
-FULL_RULES = (AccessRule("full_in", "ingress", ALL_MESSAGES, (ALL_KEYS,)),
-              AccessRule("full_out", "egress", ALL_MESSAGES, (ALL_KEYS,)))
+FULL_RULES = (
+    AccessRule("full_in", "ingress", ALL_MESSAGES, (ALL_KEYS,)),
+    AccessRule("full_out", "egress", ALL_MESSAGES, (ALL_KEYS,)),
+)
 VIEWER_RULES = (
-    AccessRule("viewer_watch", "ingress", ("declare_subscriber", "declare_liveliness_subscriber", "liveliness_query"),
-               (ALL_KEYS,)),
+    AccessRule(
+        "viewer_watch",
+        "ingress",
+        ("declare_subscriber", "declare_liveliness_subscriber", "liveliness_query"),
+        (ALL_KEYS,),
+    ),
     AccessRule("viewer_info", "ingress", ("query",), ("a1studio/*/info",)),
     AccessRule("viewer_estop", "ingress", ("put",), ("a1studio/*/estop",)),
-    AccessRule("viewer_out", "egress", ("put", "reply", "declare_subscriber", "declare_queryable", "liveliness_token"),
-               (ALL_KEYS,)),
+    AccessRule(
+        "viewer_out",
+        "egress",
+        ("put", "reply", "declare_subscriber", "declare_queryable", "liveliness_token"),
+        (ALL_KEYS,),
+    ),
 )
 
 
@@ -65,9 +89,16 @@ class AccessControl:
 
     def as_json(self) -> dict:
         """Zenoh's ``access_control`` object: default deny, the rules above per role."""
-        return {"enabled": True, "default_permission": "deny",
-                "rules": [rule.as_json() for rule in (*FULL_RULES, *VIEWER_RULES)],
-                "subjects": [{"id": "full", "cert_common_names": list(self.full_roles)},
-                             {"id": "viewer", "cert_common_names": list(self.viewer_roles)}],
-                "policies": [{"id": "full", "rules": [r.rule_id for r in FULL_RULES], "subjects": ["full"]},
-                             {"id": "viewer", "rules": [r.rule_id for r in VIEWER_RULES], "subjects": ["viewer"]}]}
+        return {
+            "enabled": True,
+            "default_permission": "deny",
+            "rules": [rule.as_json() for rule in (*FULL_RULES, *VIEWER_RULES)],
+            "subjects": [
+                {"id": "full", "cert_common_names": list(self.full_roles)},
+                {"id": "viewer", "cert_common_names": list(self.viewer_roles)},
+            ],
+            "policies": [
+                {"id": "full", "rules": [r.rule_id for r in FULL_RULES], "subjects": ["full"]},
+                {"id": "viewer", "rules": [r.rule_id for r in VIEWER_RULES], "subjects": ["viewer"]},
+            ],
+        }

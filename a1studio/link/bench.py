@@ -47,8 +47,11 @@ def _echo(listen: str, secure: Path | None) -> int:
 
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    link = LinkConfig(listen=[listen]) if secure is None else \
-        LinkConfig(listen=[listen], tls=tls_config(secure, "bridge"), access_control=AccessControl())
+    link = (
+        LinkConfig(listen=[listen])
+        if secure is None
+        else LinkConfig(listen=[listen], tls=tls_config(secure, "bridge"), access_control=AccessControl())
+    )
     session = open_session(link)
     try:
         pong = session.declare_publisher(PONG_KEY, priority=zenoh.Priority.REAL_TIME, express=True)
@@ -84,8 +87,9 @@ def zenoh_rtt_us(samples: int = 2000, warmup: int = 100, secure: bool = False) -
         return _ping_pong(endpoint, echo_flags, link(endpoint), samples, warmup)
 
 
-def _ping_pong(endpoint: str, echo_flags: list[str], link: LinkConfig, samples: int,
-               warmup: int) -> tuple[float, float]:
+def _ping_pong(
+    endpoint: str, echo_flags: list[str], link: LinkConfig, samples: int, warmup: int
+) -> tuple[float, float]:
     argv = [sys.executable, "-m", "a1studio.link.bench", "echo", "--listen", endpoint, *echo_flags]
     with ready_child(argv, "echo ready"):
         session = open_session(link)
@@ -136,11 +140,14 @@ def zenoh_loop_cmd_age_ms_p99(duration_s: float = 10.0) -> float:
 
     endpoint = free_endpoint()
     bridge = ["a1studio.cli", "bridge", "--sim", "--state-hz", "500", "--listen", endpoint, "--robot-id", "bench"]
-    with ready_child([sys.executable, "-m", *bridge], "bridge ready"), \
-            open_zenoh_robot([endpoint], [], "bench", auto_arm=True) as robot:
+    with (
+        ready_child([sys.executable, "-m", *bridge], "bridge ready"),
+        open_zenoh_robot([endpoint], [], "bench", auto_arm=True) as robot,
+    ):
         ticks = int(round(duration_s / robot.dt_s))
-        loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(parameter_values(Scenario()))),
-                          timing_ticks=ticks)
+        loop = ClosedLoop(
+            robot, Controller(ControllerConfig.from_values(parameter_values(Scenario()))), timing_ticks=ticks
+        )
         command = Command()  # stand
         for _ in range(ticks):
             loop.step(command)
@@ -155,8 +162,13 @@ def bench_figures(quick: bool = False, log: Callable[[str], None] = lambda _: No
     tls_p50, tls_p99 = zenoh_rtt_us(samples=300 if quick else 2000, secure=True)
     log("zenoh: 500 Hz closed loop against a sim bridge")
     age_ms = zenoh_loop_cmd_age_ms_p99(duration_s=2.0 if quick else 10.0)
-    return {"zenoh_rtt_us_p50": p50, "zenoh_rtt_us_p99": p99, "zenoh_rtt_tls_us_p50": tls_p50,
-            "zenoh_rtt_tls_us_p99": tls_p99, "zenoh_loop_cmd_age_ms_p99": age_ms}
+    return {
+        "zenoh_rtt_us_p50": p50,
+        "zenoh_rtt_us_p99": p99,
+        "zenoh_rtt_tls_us_p50": tls_p50,
+        "zenoh_rtt_tls_us_p99": tls_p99,
+        "zenoh_loop_cmd_age_ms_p99": age_ms,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -66,8 +66,9 @@ class BridgeConfig:
         self.safety.validate()
         ratio = 1.0 / (self.state_hz * dt_s) if self.state_hz > 0 else 0.5
         if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
-            raise ValueError(f"--state-hz: expected the tick rate {1 / dt_s:g} Hz divided by a whole number, "
-                             f"got {self.state_hz:g}")
+            raise ValueError(
+                f"--state-hz: expected the tick rate {1 / dt_s:g} Hz divided by a whole number, got {self.state_hz:g}"
+            )
         if self.pace not in PACES:
             raise ValueError(f"--pace: expected one of {', '.join(PACES)}, got {self.pace!r}")
         if not (0.5 <= self.status_hz <= 100.0):
@@ -95,8 +96,10 @@ class Bridge:
     def __init__(self, plant: Plant, config: BridgeConfig):
         config.validate(plant.dt_s)
         if config.pace == "lockstep" and not plant.supports_lockstep:
-            raise ValueError("--pace lockstep: this robot cannot wait for its controller (a simulation, or "
-                             "--hardware --live against fake-a1 --pace lockstep)")
+            raise ValueError(
+                "--pace lockstep: this robot cannot wait for its controller (a simulation, or "
+                "--hardware --live against fake-a1 --pace lockstep)"
+            )
         self.plant = plant
         self.config = config
         self.keys = p.keys(config.robot_id)
@@ -149,17 +152,32 @@ class Bridge:
 
     def _info(self) -> dict:
         c, lim = self.config.safety, self.config.safety.limits
-        return {"kind": self.plant.kind, "protocol_version": p.VERSION, "robot_id": self.config.robot_id,
-                "dt_s": 1.0 / self.config.state_hz, "physics_dt_s": self.plant.dt_s, "state_hz": self.config.state_hz,
-                "pace": self.config.pace, "joint_lower_rad": JOINT_LOWER_RAD.tolist(),
-                "joint_upper_rad": JOINT_UPPER_RAD.tolist(), "torque_limit_nm": TORQUE_LIMIT_NM, "kp_max": c.kp_max,
-                "kd_max": c.kd_max, "stale_ms": c.stale_ms, "passive_after_ms": c.passive_after_ms,
-                "ramp_s": c.ramp_s, "robot_lost_ms": lim.robot_lost_ms, "power_limit_w": lim.power_limit_w,
-                "power_hold_ms": lim.power_hold_ms, "dq_limit_radps": lim.dq_limit_radps,
-                "torque_trip_nm": lim.torque_limit_nm, "tilt_limit_deg": lim.tilt_limit_deg,
-                "temperature_limit_c": lim.temperature_limit_c,
-                "remote_estop": "+".join(self.config.remote_estop) or "none",
-                "link_security": self.config.link.security} | self.plant.describe()
+        return {
+            "kind": self.plant.kind,
+            "protocol_version": p.VERSION,
+            "robot_id": self.config.robot_id,
+            "dt_s": 1.0 / self.config.state_hz,
+            "physics_dt_s": self.plant.dt_s,
+            "state_hz": self.config.state_hz,
+            "pace": self.config.pace,
+            "joint_lower_rad": JOINT_LOWER_RAD.tolist(),
+            "joint_upper_rad": JOINT_UPPER_RAD.tolist(),
+            "torque_limit_nm": TORQUE_LIMIT_NM,
+            "kp_max": c.kp_max,
+            "kd_max": c.kd_max,
+            "stale_ms": c.stale_ms,
+            "passive_after_ms": c.passive_after_ms,
+            "ramp_s": c.ramp_s,
+            "robot_lost_ms": lim.robot_lost_ms,
+            "power_limit_w": lim.power_limit_w,
+            "power_hold_ms": lim.power_hold_ms,
+            "dq_limit_radps": lim.dq_limit_radps,
+            "torque_trip_nm": lim.torque_limit_nm,
+            "tilt_limit_deg": lim.tilt_limit_deg,
+            "temperature_limit_c": lim.temperature_limit_c,
+            "remote_estop": "+".join(self.config.remote_estop) or "none",
+            "link_security": self.config.link.security,
+        } | self.plant.describe()
 
     def _on_info(self, query: zenoh.Query) -> None:
         query.reply(query.key_expr, json.dumps(self._info()))
@@ -168,8 +186,14 @@ class Bridge:
         self._status_seq += 1
         status = self.gate.status(self._status_seq, self.plant.tick, now_s, self.overruns)
         c = self.plant.counters()
-        return dataclasses.replace(status, robot_tick=self._robot_tick, rx_valid=c.rx_valid, rx_bad=c.rx_bad,
-                                   tx_frames=c.tx_frames, link_security=self.config.link.security)
+        return dataclasses.replace(
+            status,
+            robot_tick=self._robot_tick,
+            rx_valid=c.rx_valid,
+            rx_bad=c.rx_bad,
+            tx_frames=c.tx_frames,
+            link_security=self.config.link.security,
+        )
 
     # -- sim-only extras ------------------------------------------------------------------
     def _sim_query(self, action: Callable[[dict], dict]) -> Callable[[zenoh.Query], None]:
@@ -182,6 +206,7 @@ class Bridge:
                 query.reply_err(f"{type(err).__name__}: {err}")
                 return
             query.reply(query.key_expr, json.dumps(result))
+
         return handler
 
     # -- the loop -------------------------------------------------------------------------------
@@ -199,18 +224,26 @@ class Bridge:
         drop = zenoh.CongestionControl.DROP
 
         def fast_publisher(key: str) -> zenoh.Publisher:
-            return session.declare_publisher(key, congestion_control=drop, priority=zenoh.Priority.REAL_TIME,
-                                             express=True)
-        pubs = _Publishers(state=fast_publisher(k["state"]),
-                           status=session.declare_publisher(k["status"], congestion_control=drop),
-                           remote=session.declare_publisher(k["remote"], congestion_control=drop),
-                           truth=fast_publisher(f"{k['sim']}/truth") if sim else None)
-        entities: list[Any] = [pubs.state, pubs.status, pubs.remote,
-                    session.declare_subscriber(k["cmd"], self._on_cmd),
-                    session.declare_subscriber(k["estop"], self._on_estop),
-                    session.declare_queryable(k["arm"], self._on_arm),
-                    session.declare_queryable(k["info"], self._on_info),
-                    session.liveliness().declare_subscriber(k["alive/controller"], self._on_controller, history=True)]
+            return session.declare_publisher(
+                key, congestion_control=drop, priority=zenoh.Priority.REAL_TIME, express=True
+            )
+
+        pubs = _Publishers(
+            state=fast_publisher(k["state"]),
+            status=session.declare_publisher(k["status"], congestion_control=drop),
+            remote=session.declare_publisher(k["remote"], congestion_control=drop),
+            truth=fast_publisher(f"{k['sim']}/truth") if sim else None,
+        )
+        entities: list[Any] = [
+            pubs.state,
+            pubs.status,
+            pubs.remote,
+            session.declare_subscriber(k["cmd"], self._on_cmd),
+            session.declare_subscriber(k["estop"], self._on_estop),
+            session.declare_queryable(k["arm"], self._on_arm),
+            session.declare_queryable(k["info"], self._on_info),
+            session.liveliness().declare_subscriber(k["alive/controller"], self._on_controller, history=True),
+        ]
         if sim is not None:
             entities.append(pubs.truth)
             for name, action in sim.sim_actions().items():
@@ -268,8 +301,11 @@ class Bridge:
                 status = self._status(self._now()) if wall_s >= next_status_s else None
             if publish:
                 state_seq += 1
-                pubs.state.put(p.pack_state(state_seq, sensed.state, applied_seq, sensed.robot_tick,
-                                            sensed.feet_calibrated, sensed.foot_raw))
+                pubs.state.put(
+                    p.pack_state(
+                        state_seq, sensed.state, applied_seq, sensed.robot_tick, sensed.feet_calibrated, sensed.foot_raw
+                    )
+                )
                 if truth is not None and pubs.truth is not None:
                     pubs.truth.put(p.pack_truth(state_seq, sensed.state.tick, *truth))
             if remote is not None:

@@ -64,8 +64,11 @@ class RecordingPlant:
         self._stepped = (cmd, mode)
         if mode != self.mode:
             self.mode = mode
-            self.recorder.event("/events/arming", self.ticks, {"armed": mode == p.MODE_ACTIVE, "estopped": None,
-                                                               "reason": f"the gate is {p.MODES[mode]}"})
+            self.recorder.event(
+                "/events/arming",
+                self.ticks,
+                {"armed": mode == p.MODE_ACTIVE, "estopped": None, "reason": f"the gate is {p.MODES[mode]}"},
+            )
 
     def sense(self) -> Sensed:
         """The plant's reading (after a step: recorded with it)."""
@@ -79,11 +82,38 @@ class RecordingPlant:
     def _fields(self, cmd: JointCommand, mode: int, sensed: Sensed) -> dict[str, object]:
         state, nan = sensed.state, np.nan
         return {
-            "scalars": [self.ticks, state.time_s, float(mode == p.MODE_ACTIVE), 0.0, 0.0, nan, nan, nan, nan,
-                        self._empty, self._source, nan, self._empty, nan, self._empty, nan, nan, nan, nan],
-            "q": state.q_rad, "dq": state.dq_radps, "tau_est": state.tau_est_nm, "gyro": state.gyro_radps,
-            "acc": state.acc_mps2, "foot_force": state.foot_force_n, "est_quat": state.quat_wxyz,
-            "q_des": cmd.q_des_rad, "dq_des": cmd.dq_des_radps, "kp": cmd.kp_nm_per_rad, "kd": cmd.kd_nms_per_rad,
+            "scalars": [
+                self.ticks,
+                state.time_s,
+                float(mode == p.MODE_ACTIVE),
+                0.0,
+                0.0,
+                nan,
+                nan,
+                nan,
+                nan,
+                self._empty,
+                self._source,
+                nan,
+                self._empty,
+                nan,
+                self._empty,
+                nan,
+                nan,
+                nan,
+                nan,
+            ],
+            "q": state.q_rad,
+            "dq": state.dq_radps,
+            "tau_est": state.tau_est_nm,
+            "gyro": state.gyro_radps,
+            "acc": state.acc_mps2,
+            "foot_force": state.foot_force_n,
+            "est_quat": state.quat_wxyz,
+            "q_des": cmd.q_des_rad,
+            "dq_des": cmd.dq_des_radps,
+            "kp": cmd.kp_nm_per_rad,
+            "kd": cmd.kd_nms_per_rad,
             "tau_ff": cmd.tau_ff_nm,
         }
 
@@ -109,8 +139,12 @@ class RecordingSimPlant(RecordingPlant):
 
     def _fields(self, cmd: JointCommand, mode: int, sensed: Sensed) -> dict[str, object]:
         pos, quat, linvel, angvel, _ground = self.sim.truth()
-        return super()._fields(cmd, mode, sensed) | {"true_pos": pos, "true_quat": quat, "true_linvel": linvel,
-                                                      "true_angvel": angvel}
+        return super()._fields(cmd, mode, sensed) | {
+            "true_pos": pos,
+            "true_quat": quat,
+            "true_linvel": linvel,
+            "true_angvel": angvel,
+        }
 
     def truth(self) -> tuple:
         """As the plant."""
@@ -127,6 +161,7 @@ class RecordingSimPlant(RecordingPlant):
             if event is not None:
                 self.recorder.event(event[0], self.ticks, event[1])
             return reply
+
         return run
 
 
@@ -134,14 +169,23 @@ def _sim_event(name: str, request: dict) -> tuple[str, dict] | None:
     """The event channel and fields of a `sim/<name>` request that succeeded (None: nothing to record)."""
     if name == "payload":
         x, y, z = (float(v) for v in request.get("offset_m", (0.0, 0.0, 0.0)))
-        return "/events/payload", {"mass_kg": float(request["mass_kg"]), "offset_x_m": x, "offset_y_m": y,
-                                   "offset_z_m": z}
+        return "/events/payload", {
+            "mass_kg": float(request["mass_kg"]),
+            "offset_x_m": x,
+            "offset_y_m": y,
+            "offset_z_m": z,
+        }
     if name == "push":
         fx, fy, fz = (float(f) for f in request["force_n"])
-        return "/events/push", {"force_x_n": fx, "force_y_n": fy, "force_z_n": fz,
-                                "start_s": float(request["start_s"]), "duration_s": float(request["duration_s"]),
-                                "point": str(request.get("point", "center")),
-                                "wave_hz": float(request.get("wave_hz", 0.0))}
+        return "/events/push", {
+            "force_x_n": fx,
+            "force_y_n": fy,
+            "force_z_n": fz,
+            "start_s": float(request["start_s"]),
+            "duration_s": float(request["duration_s"]),
+            "point": str(request.get("point", "center")),
+            "wave_hz": float(request.get("wave_hz", 0.0)),
+        }
     if name == "reset":
         return "/events/reset", {"what": "robot"}
     return None
@@ -166,23 +210,28 @@ class RecordingBridge(Bridge):
         return self.recording_plant.ticks
 
     def _on_estop(self, sample: zenoh.Sample) -> None:
-        self.recorder.event("/events/arming", self._tick(), {"armed": False, "estopped": True,
-                                                             "reason": "e-stop received"})
+        self.recorder.event(
+            "/events/arming", self._tick(), {"armed": False, "estopped": True, "reason": "e-stop received"}
+        )
         super()._on_estop(sample)
 
     def _on_controller(self, sample: zenoh.Sample) -> None:
         present = sample.kind == zenoh.SampleKind.PUT
-        self.recorder.event("/events/link", self._tick(), {"state": "controller " + ("present" if present
-                                                                                         else "gone"),
-                                                           "text": str(sample.key_expr)})
+        self.recorder.event(
+            "/events/link",
+            self._tick(),
+            {"state": "controller " + ("present" if present else "gone"), "text": str(sample.key_expr)},
+        )
         super()._on_controller(sample)
 
     def _on_arm(self, query: zenoh.Query) -> None:
         try:
             arm = p.unpack_arm(query.payload.to_bytes() if query.payload is not None else b"")
-            self.recorder.event("/events/arming", self._tick(), {"armed": arm, "estopped": None,
-                                                                 "reason": "arm requested" if arm
-                                                                 else "disarm requested"})
+            self.recorder.event(
+                "/events/arming",
+                self._tick(),
+                {"armed": arm, "estopped": None, "reason": "arm requested" if arm else "disarm requested"},
+            )
         except p.ProtocolError:
             pass  # the bridge answers it
         super()._on_arm(query)

@@ -62,8 +62,9 @@ class Samples:
     quat_wxyz: np.ndarray
 
 
-def static_foot_loads_n(q_rad: np.ndarray, quat_wxyz: np.ndarray, mass_kg: float, com_body_m: np.ndarray,
-                        leg_geometry: np.ndarray) -> np.ndarray:
+def static_foot_loads_n(
+    q_rad: np.ndarray, quat_wxyz: np.ndarray, mass_kg: float, com_body_m: np.ndarray, leg_geometry: np.ndarray
+) -> np.ndarray:
     """Vertical forces [N] (FR, FL, RR, RL) that hold a robot of `mass_kg` still on all four feet:
     sum m g, no moment about the COM in the horizontal plane, least norm among those. `leg_geometry`
     is `RobotFacts.leg_geometry` of the robot's model."""
@@ -95,8 +96,10 @@ def read_udp(config: UdpConfig, count: int, timeout_s: float) -> Samples:
     finally:
         plant.close()
     if len(rows) < count:
-        raise CalibrationError(f"{len(rows)} of {count} readings from {config.robot_ip}:{config.robot_port} on local "
-                               f"port {config.local_port} within {timeout_s:g} s (robot on? bridge stopped?)")
+        raise CalibrationError(
+            f"{len(rows)} of {count} readings from {config.robot_ip}:{config.robot_port} on local "
+            f"port {config.local_port} within {timeout_s:g} s (robot on? bridge stopped?)"
+        )
     return _samples(rows)
 
 
@@ -130,27 +133,40 @@ def read_zenoh(link: LinkConfig, robot_id: str, count: int, timeout_s: float) ->
     if simulated and not rows:
         raise CalibrationError("the bridge publishes no raw foot counts: it is a simulation (bridge --sim)")
     if len(rows) < count:
-        raise CalibrationError(f"{len(rows)} of {count} states from {p.keys(robot_id)['state']} within {timeout_s:g} s "
-                               f"(connect {link.connect}; is a hardware bridge running and the robot answering?)")
+        raise CalibrationError(
+            f"{len(rows)} of {count} states from {p.keys(robot_id)['state']} within {timeout_s:g} s "
+            f"(connect {link.connect}; is a hardware bridge running and the robot answering?)"
+        )
     return _samples(rows)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add `calibrate-feet` to the command line."""
     c = subparsers.add_parser("calibrate-feet", help="calibrate the foot force sensors into a per-robot TOML file")
-    c.add_argument("phase", choices=("zero", "scale"),
-                   help="zero: robot held in the air; scale: robot standing still on all four feet")
+    c.add_argument(
+        "phase",
+        choices=("zero", "scale"),
+        help="zero: robot held in the air; scale: robot standing still on all four feet",
+    )
     c.add_argument("--out", type=Path, help="zero: the file to write")
     c.add_argument("--feet", type=Path, help="scale: the file written by the zero phase (updated in place)")
     c.add_argument("--robot", default="", help="zero: a name for this robot, kept in the file")
-    c.add_argument("--mass-kg", type=float, default=float(spec("model.mass_kg").default),
-                   help="scale: the robot's mass with everything it carries [kg]")
+    c.add_argument(
+        "--mass-kg",
+        type=float,
+        default=float(spec("model.mass_kg").default),
+        help="scale: the robot's mass with everything it carries [kg]",
+    )
     c.add_argument("--samples", type=int, default=500, help="readings to average (1 kHz)")
     c.add_argument("--timeout", type=float, default=10.0, help="give up after this long [s]")
     source = c.add_mutually_exclusive_group(required=True)
     source.add_argument("--robot-ip", help="read the robot directly over UDP (no bridge running), e.g. 192.168.123.10")
-    source.add_argument("--connect", action="append", metavar="ENDPOINT",
-                        help="read through a running hardware bridge, e.g. tcp/127.0.0.1:7447")
+    source.add_argument(
+        "--connect",
+        action="append",
+        metavar="ENDPOINT",
+        help="read through a running hardware bridge, e.g. tcp/127.0.0.1:7447",
+    )
     c.add_argument("--robot-port", type=int, default=UdpConfig.robot_port, help="with --robot-ip")
     c.add_argument("--local-port", type=int, default=UdpConfig.local_port, help="with --robot-ip")
     c.add_argument("--robot-id", default="a1", help="with --connect")
@@ -166,8 +182,12 @@ def _measure(args: argparse.Namespace) -> Samples:
     if args.robot_ip:
         config = UdpConfig(robot_ip=args.robot_ip, robot_port=args.robot_port, local_port=args.local_port)
         return read_udp(config, args.samples, args.timeout)
-    return read_zenoh(LinkConfig(connect=list(args.connect), mode=args.zenoh_mode, tls=secure_tls(args)),
-                      args.robot_id, args.samples, args.timeout)
+    return read_zenoh(
+        LinkConfig(connect=list(args.connect), mode=args.zenoh_mode, tls=secure_tls(args)),
+        args.robot_id,
+        args.samples,
+        args.timeout,
+    )
 
 
 def calibrate(args: argparse.Namespace) -> dict:
@@ -178,8 +198,12 @@ def calibrate(args: argparse.Namespace) -> dict:
             raise ValueError("zero: give the file to write with --out FILE")
         calibration = zero_from_samples(_measure(args).foot_raw, args.robot)
         path = save_calibration(calibration, args.out)
-        return {"phase": "zero", "file": str(path), "zero_counts": list(calibration.zero_counts),
-                "samples": args.samples}
+        return {
+            "phase": "zero",
+            "file": str(path),
+            "zero_counts": list(calibration.zero_counts),
+            "samples": args.samples,
+        }
     if args.feet is None:
         raise ValueError("scale: give the file of the zero phase with --feet FILE")
     if not 1.0 <= args.mass_kg <= 100.0:
@@ -194,9 +218,15 @@ def calibrate(args: argparse.Namespace) -> dict:
     shares_n = static_foot_loads_n(q, quat, args.mass_kg, com, default_facts().leg_geometry)
     calibration = scale_from_samples(zeroed, samples.foot_raw, shares_n, args.mass_kg)
     save_calibration(calibration, args.feet)
-    return {"phase": "scale", "file": str(args.feet), "zero_counts": list(calibration.zero_counts),
-            "newton_per_count": list(calibration.newton_per_count or ()), "mass_kg": args.mass_kg,
-            "shares_n": shares_n.tolist(), "samples": args.samples}
+    return {
+        "phase": "scale",
+        "file": str(args.feet),
+        "zero_counts": list(calibration.zero_counts),
+        "newton_per_count": list(calibration.newton_per_count or ()),
+        "mass_kg": args.mass_kg,
+        "shares_n": shares_n.tolist(),
+        "samples": args.samples,
+    }
 
 
 def run(args: argparse.Namespace) -> int:
@@ -210,6 +240,8 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(report))
     else:
         scale = report.get("newton_per_count")
-        print(f"{report['phase']}: {report['file']}: zero {report['zero_counts']}"
-              + (f", N/count {scale}" if scale else " (next: calibrate-feet scale with the robot standing)"))
+        print(
+            f"{report['phase']}: {report['file']}: zero {report['zero_counts']}"
+            + (f", N/count {scale}" if scale else " (next: calibrate-feet scale with the robot standing)")
+        )
     return 0

@@ -21,11 +21,20 @@ from a1studio.link.config import TlsConfig
 
 def add_secure_flags(parser: argparse.ArgumentParser, default_as: str | None = None) -> None:
     """`--secure DIR` and `--as NAME` (`default_as`: the bridge's or router's own certificate)."""
-    parser.add_argument("--secure", type=Path, metavar="DIR",
-                        help="mutual TLS with the certificates in DIR (a1studio certs init): tls/ endpoints only")
-    parser.add_argument("--as", dest="as_name", default=default_as, metavar="NAME",
-                        help="with --secure: the certificate DIR/NAME.pem to show, e.g. operator or viewer"
-                             + (f" (default {default_as})" if default_as else ""))
+    parser.add_argument(
+        "--secure",
+        type=Path,
+        metavar="DIR",
+        help="mutual TLS with the certificates in DIR (a1studio certs init): tls/ endpoints only",
+    )
+    parser.add_argument(
+        "--as",
+        dest="as_name",
+        default=default_as,
+        metavar="NAME",
+        help="with --secure: the certificate DIR/NAME.pem to show, e.g. operator or viewer"
+        + (f" (default {default_as})" if default_as else ""),
+    )
     parser.set_defaults(as_default=default_as)
 
 
@@ -46,9 +55,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sub = c.add_subparsers(dest="certs_command", required=True)
     i = sub.add_parser("init", help="create DIR with a CA and certificates for bridge, router, operator, viewer")
     i.add_argument("dir", type=Path)
-    i.add_argument("--host", action="append", default=[],
-                   help="another name or address the bridge / router is reached at (repeatable; localhost and "
-                        "127.0.0.1 always)")
+    i.add_argument(
+        "--host",
+        action="append",
+        default=[],
+        help="another name or address the bridge / router is reached at (repeatable; localhost and 127.0.0.1 always)",
+    )
     i.set_defaults(func=run_certs)
     a = sub.add_parser("add", help="issue one more certificate from DIR's CA")
     a.add_argument("dir", type=Path)

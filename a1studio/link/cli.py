@@ -54,15 +54,30 @@ DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 DEFAULT_TLS_ENDPOINT = "tls/127.0.0.1:7447"
 
 
-def _link_flags(parser: argparse.ArgumentParser, listen_default: list[str] | None = None,
-                default_as: str | None = None) -> None:
-    parser.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
-                        help="zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
-    parser.add_argument("--listen", action="append", default=None, metavar="ENDPOINT",
-                        help=f"zenoh endpoint to listen on (repeatable; default {listen_default or 'none'})")
+def _link_flags(
+    parser: argparse.ArgumentParser, listen_default: list[str] | None = None, default_as: str | None = None
+) -> None:
+    parser.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)",
+    )
+    parser.add_argument(
+        "--listen",
+        action="append",
+        default=None,
+        metavar="ENDPOINT",
+        help=f"zenoh endpoint to listen on (repeatable; default {listen_default or 'none'})",
+    )
     parser.add_argument("--robot-id", default="a1", help="robot id in the key expressions a1studio/<id>/...")
-    parser.add_argument("--zenoh-mode", choices=("peer", "client"), default="peer",
-                        help="peer to peer (two processes) or client of a zenohd router (more)")
+    parser.add_argument(
+        "--zenoh-mode",
+        choices=("peer", "client"),
+        default="peer",
+        help="peer to peer (two processes) or client of a zenohd router (more)",
+    )
     add_secure_flags(parser, default_as)
     parser.set_defaults(listen_default=listen_default or [])
 
@@ -73,8 +88,13 @@ def _link_config(args: argparse.Namespace, accepting: bool = False) -> LinkConfi
     listen = args.listen if args.listen is not None else args.listen_default
     if tls is not None and args.listen is None:
         listen = [e.replace("tcp/", "tls/", 1) for e in listen]  # the default endpoint, over TLS
-    return LinkConfig(connect=list(args.connect), listen=list(listen), mode=args.zenoh_mode, tls=tls,
-                      access_control=AccessControl() if tls is not None and accepting else None)
+    return LinkConfig(
+        connect=list(args.connect),
+        listen=list(listen),
+        mode=args.zenoh_mode,
+        tls=tls,
+        access_control=AccessControl() if tls is not None and accepting else None,
+    )
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -84,48 +104,99 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     b = subparsers.add_parser("bridge", help="serve a simulated or real A1 over zenoh, with the safety gate")
     target = b.add_mutually_exclusive_group(required=True)
     target.add_argument("--sim", action="store_true", help="a MuJoCo A1 at 1 kHz, paced to real time")
-    target.add_argument("--hardware", action="store_true",
-                        help="the real A1 (or fake-a1) over its low-level UDP protocol")
-    b.add_argument("--live", action="store_true",
-                   help="with --hardware: send a frame every tick (passive/damping until armed); default: dry run")
+    target.add_argument(
+        "--hardware", action="store_true", help="the real A1 (or fake-a1) over its low-level UDP protocol"
+    )
+    b.add_argument(
+        "--live",
+        action="store_true",
+        help="with --hardware: send a frame every tick (passive/damping until armed); default: dry run",
+    )
     b.add_argument("--robot-ip", default=UdpConfig.robot_ip, help="with --hardware: the robot's low-level controller")
     b.add_argument("--robot-port", type=int, default=UdpConfig.robot_port, help="with --hardware")
-    b.add_argument("--local-port", type=int, default=UdpConfig.local_port,
-                   help="with --hardware: the UDP port the robot answers to")
-    b.add_argument("--feet", type=Path, help="with --hardware: foot calibration TOML (a1studio calibrate-feet); "
-                                             "without it foot force is published as NaN (uncalibrated)")
-    b.add_argument("--remote-estop", default="+".join(DEFAULT_ESTOP_COMBO),
-                   help="buttons of the robot's remote held together that latch the e-stop (or none)")
-    b.add_argument("--terrain", default="flat",
-                   help="with --sim: the scene, flat or slope (a studio over zenoh draws the terrain from its "
-                        "scene file alone, so not `rough`)")
+    b.add_argument(
+        "--local-port",
+        type=int,
+        default=UdpConfig.local_port,
+        help="with --hardware: the UDP port the robot answers to",
+    )
+    b.add_argument(
+        "--feet",
+        type=Path,
+        help="with --hardware: foot calibration TOML (a1studio calibrate-feet); "
+        "without it foot force is published as NaN (uncalibrated)",
+    )
+    b.add_argument(
+        "--remote-estop",
+        default="+".join(DEFAULT_ESTOP_COMBO),
+        help="buttons of the robot's remote held together that latch the e-stop (or none)",
+    )
+    b.add_argument(
+        "--terrain",
+        default="flat",
+        help="with --sim: the scene, flat or slope (a studio over zenoh draws the terrain from its "
+        "scene file alone, so not `rough`)",
+    )
     add_sim_flags(b, "; with --sim")
     b.add_argument("--seed", type=int, default=0, help="with --sim: sensor noise seed")
-    b.add_argument("--state-hz", type=float, default=500.0,
-                   help="state publish (= control) rate [Hz]: 500 (default) or 1000; physics runs at 1 kHz")
-    b.add_argument("--pace", choices=PACES, default="realtime",
-                   help="realtime (as the robot), or lockstep (the plant waits for each command while active; "
-                        "--sim, or --hardware --live against fake-a1 --pace lockstep)")
-    b.add_argument("--stale-ms", type=float, default=SafetyConfig.stale_ms,
-                   help="no valid command for this long -> damping [ms]")
-    b.add_argument("--passive-after-ms", type=float, default=SafetyConfig.passive_after_ms,
-                   help="damping this long without a command -> passive [ms]")
-    b.add_argument("--ramp-s", type=float, default=SafetyConfig.ramp_s,
-                   help="after arming, kp and q_des are blended in over this long [s]")
+    b.add_argument(
+        "--state-hz",
+        type=float,
+        default=500.0,
+        help="state publish (= control) rate [Hz]: 500 (default) or 1000; physics runs at 1 kHz",
+    )
+    b.add_argument(
+        "--pace",
+        choices=PACES,
+        default="realtime",
+        help="realtime (as the robot), or lockstep (the plant waits for each command while active; "
+        "--sim, or --hardware --live against fake-a1 --pace lockstep)",
+    )
+    b.add_argument(
+        "--stale-ms", type=float, default=SafetyConfig.stale_ms, help="no valid command for this long -> damping [ms]"
+    )
+    b.add_argument(
+        "--passive-after-ms",
+        type=float,
+        default=SafetyConfig.passive_after_ms,
+        help="damping this long without a command -> passive [ms]",
+    )
+    b.add_argument(
+        "--ramp-s",
+        type=float,
+        default=SafetyConfig.ramp_s,
+        help="after arming, kp and q_des are blended in over this long [s]",
+    )
     lim = LimitConfig()
-    b.add_argument("--robot-lost-ms", type=float, default=lim.robot_lost_ms,
-                   help="no fresh robot datagram for this long -> damping, robot_lost [ms]")
-    b.add_argument("--power-limit-w", type=float, default=lim.power_limit_w,
-                   help="sum of |tau dq| over the joints above this [W] ...")
+    b.add_argument(
+        "--robot-lost-ms",
+        type=float,
+        default=lim.robot_lost_ms,
+        help="no fresh robot datagram for this long -> damping, robot_lost [ms]",
+    )
+    b.add_argument(
+        "--power-limit-w",
+        type=float,
+        default=lim.power_limit_w,
+        help="sum of |tau dq| over the joints above this [W] ...",
+    )
     b.add_argument("--power-hold-ms", type=float, default=lim.power_hold_ms, help="... for this long -> damping [ms]")
     b.add_argument("--dq-limit", type=float, default=lim.dq_limit_radps, help="any joint faster -> damping [rad/s]")
-    b.add_argument("--torque-limit", type=float, default=lim.torque_limit_nm,
-                   help="any measured joint torque above -> damping [N m]")
+    b.add_argument(
+        "--torque-limit",
+        type=float,
+        default=lim.torque_limit_nm,
+        help="any measured joint torque above -> damping [N m]",
+    )
     b.add_argument("--tilt-limit", type=float, default=lim.tilt_limit_deg, help="roll or pitch beyond -> damping [deg]")
-    b.add_argument("--temperature-limit", type=float, default=lim.temperature_limit_c,
-                   help="any motor hotter -> damping [degC]")
-    b.add_argument("--insecure", action="store_true",
-                   help="with --hardware: allow plain (unauthenticated, unencrypted) endpoints beyond loopback")
+    b.add_argument(
+        "--temperature-limit", type=float, default=lim.temperature_limit_c, help="any motor hotter -> damping [degC]"
+    )
+    b.add_argument(
+        "--insecure",
+        action="store_true",
+        help="with --hardware: allow plain (unauthenticated, unencrypted) endpoints beyond loopback",
+    )
     _link_flags(b, [DEFAULT_ENDPOINT], default_as="bridge")
     add_record_flags(b)
     b.set_defaults(func=run_bridge)
@@ -134,8 +205,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _link_flags(s)
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--timeout", type=float, default=3.0, help="wait this long for a status [s]")
-    s.add_argument("--state", action="store_true",
-                   help="also the robot's latest state (joints, roll/pitch/yaw, feet); none while it is lost")
+    s.add_argument(
+        "--state",
+        action="store_true",
+        help="also the robot's latest state (joints, roll/pitch/yaw, feet); none while it is lost",
+    )
     s.set_defaults(func=run_status)
 
     e = subparsers.add_parser("estop", help="latch a bridge's e-stop (damping until re-armed)")
@@ -150,8 +224,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     a.set_defaults(func=run_arm)
 
     r = subparsers.add_parser("router", help="a zenoh router for three or more processes (they connect as clients)")
-    r.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
-                   help="endpoint to serve, e.g. tcp/127.0.0.1:7447 (repeatable)")
+    r.add_argument(
+        "--listen",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="endpoint to serve, e.g. tcp/127.0.0.1:7447 (repeatable)",
+    )
     add_secure_flags(r, "router")
     r.set_defaults(func=run_router)
 
@@ -163,8 +242,14 @@ def run_router(args: argparse.Namespace) -> int:
         return _fail("router", "--listen: give the endpoint to serve, e.g. --listen tcp/127.0.0.1:7447")
     try:
         tls = secure_tls(args)
-        session = open_session(LinkConfig(listen=list(args.listen), mode="router", tls=tls,
-                                          access_control=AccessControl() if tls is not None else None))
+        session = open_session(
+            LinkConfig(
+                listen=list(args.listen),
+                mode="router",
+                tls=tls,
+                access_control=AccessControl() if tls is not None else None,
+            )
+        )
     except ValueError as err:
         return _fail("router", str(err))
     stop = threading.Event()
@@ -184,12 +269,18 @@ def _fail(command: str, message: str, code: int = 2) -> int:
 
 
 def _safety_config(args: argparse.Namespace) -> SafetyConfig:
-    limits = LimitConfig(robot_lost_ms=args.robot_lost_ms, power_limit_w=args.power_limit_w,
-                         power_hold_ms=args.power_hold_ms, dq_limit_radps=args.dq_limit,
-                         torque_limit_nm=args.torque_limit, tilt_limit_deg=args.tilt_limit,
-                         temperature_limit_c=args.temperature_limit)
-    return SafetyConfig(stale_ms=args.stale_ms, passive_after_ms=args.passive_after_ms, ramp_s=args.ramp_s,
-                        limits=limits)
+    limits = LimitConfig(
+        robot_lost_ms=args.robot_lost_ms,
+        power_limit_w=args.power_limit_w,
+        power_hold_ms=args.power_hold_ms,
+        dq_limit_radps=args.dq_limit,
+        torque_limit_nm=args.torque_limit,
+        tilt_limit_deg=args.tilt_limit,
+        temperature_limit_c=args.temperature_limit,
+    )
+    return SafetyConfig(
+        stale_ms=args.stale_ms, passive_after_ms=args.passive_after_ms, ramp_s=args.ramp_s, limits=limits
+    )
 
 
 def _plant(args: argparse.Namespace, safety: SafetyConfig) -> Plant:
@@ -203,8 +294,10 @@ def _plant(args: argparse.Namespace, safety: SafetyConfig) -> Plant:
             raise ValueError("--live / --feet: only with --hardware")
         bridge_terrains = [t for t in TERRAINS if t != "rough"]  # a studio draws them from the scene file alone
         if args.terrain not in bridge_terrains:
-            raise ValueError(f"--terrain: expected {' or '.join(bridge_terrains)} (a studio over zenoh draws the "
-                             f"terrain from its scene file alone), got {args.terrain!r}")
+            raise ValueError(
+                f"--terrain: expected {' or '.join(bridge_terrains)} (a studio over zenoh draws the "
+                f"terrain from its scene file alone), got {args.terrain!r}"
+            )
         return SimPlant(sim_config(args.terrain, args.seed, load_world(chosen_world(args)), args.model))
     if args.model is not None:
         raise ValueError("--model: only with --sim (the real A1 is what it is)")
@@ -213,10 +306,15 @@ def _plant(args: argparse.Namespace, safety: SafetyConfig) -> Plant:
     from a1studio.link.feet import load_calibration
 
     feet = load_calibration(args.feet) if args.feet is not None else None
-    udp = UdpConfig(robot_ip=args.robot_ip, robot_port=args.robot_port, local_port=args.local_port, live=args.live,
-                    reply_wait_s=LOCKSTEP_WAIT_S if args.pace == "lockstep" else 0.0,
-                    reply_retries=math.ceil(safety.limits.robot_lost_ms / 1000.0 / HardwarePlant.dt_s),
-                    damping_kd=safety.damping_kd)
+    udp = UdpConfig(
+        robot_ip=args.robot_ip,
+        robot_port=args.robot_port,
+        local_port=args.local_port,
+        live=args.live,
+        reply_wait_s=LOCKSTEP_WAIT_S if args.pace == "lockstep" else 0.0,
+        reply_retries=math.ceil(safety.limits.robot_lost_ms / 1000.0 / HardwarePlant.dt_s),
+        damping_kd=safety.damping_kd,
+    )
     return HardwarePlant(udp, feet)
 
 
@@ -226,8 +324,14 @@ def run_bridge(args: argparse.Namespace) -> int:
         safety = _safety_config(args)
         link = _link_config(args, accepting=True)
         exposed(args, link)
-        config = BridgeConfig(robot_id=args.robot_id, link=link, state_hz=args.state_hz, pace=args.pace,
-                              safety=safety, remote_estop=parse_combo(args.remote_estop))
+        config = BridgeConfig(
+            robot_id=args.robot_id,
+            link=link,
+            state_hz=args.state_hz,
+            pace=args.pace,
+            safety=safety,
+            remote_estop=parse_combo(args.remote_estop),
+        )
         safety.validate()
         plant = _plant(args, safety)
     except ValueError as err:
@@ -253,8 +357,10 @@ def run_bridge(args: argparse.Namespace) -> int:
 
     def ready() -> None:
         if link.security == "insecure":
-            sys.stderr.write("a1studio bridge: WARNING: plain zenoh beyond loopback: anyone on the network can "
-                             "arm and drive this robot (--secure DIR to authenticate)\n")
+            sys.stderr.write(
+                "a1studio bridge: WARNING: plain zenoh beyond loopback: anyone on the network can "
+                "arm and drive this robot (--secure DIR to authenticate)\n"
+            )
         print(f"bridge ready {args.robot_id} {mode} link {link.security}", flush=True)
 
     try:
@@ -275,8 +381,10 @@ def exposed(args: argparse.Namespace, link: LinkConfig) -> None:
     if args.insecure and link.tls is not None:
         raise ValueError("--insecure: not with --secure")
     if args.hardware and link.security == "insecure" and not args.insecure:
-        raise ValueError("--hardware: plain endpoints beyond loopback let anyone on the network drive the robot; "
-                         "use --secure DIR (a1studio certs init), or --insecure to accept that")
+        raise ValueError(
+            "--hardware: plain endpoints beyond loopback let anyone on the network drive the robot; "
+            "use --secure DIR (a1studio certs init), or --insecure to accept that"
+        )
 
 
 def bridge_recorder(args: argparse.Namespace, plant: Plant, config: BridgeConfig) -> Recorder | None:
@@ -291,11 +399,25 @@ def bridge_recorder(args: argparse.Namespace, plant: Plant, config: BridgeConfig
         from a1studio.link.sim_plant import SimPlant
 
         sim = plant.robot.config if isinstance(plant, SimPlant) else None
-    header = run_header("bridge", plant.dt_s, plant.kind, {}, sim=sim, embedded=False, record_every=args.record_every,
-                        robot_id=config.robot_id, state_hz=config.state_hz, pace=config.pace)
+    header = run_header(
+        "bridge",
+        plant.dt_s,
+        plant.kind,
+        {},
+        sim=sim,
+        embedded=False,
+        record_every=args.record_every,
+        robot_id=config.robot_id,
+        state_hz=config.state_hz,
+        pace=config.pace,
+    )
     # the bridge's loop is real time: its writer yields the CPU, a full ring drops rows
-    return Recorder(RecordConfig(args.record, every_ticks=args.record_every, real_time=True), header, plant.dt_s,
-                    model_attachments(sim))
+    return Recorder(
+        RecordConfig(args.record, every_ticks=args.record_every, real_time=True),
+        header,
+        plant.dt_s,
+        model_attachments(sim),
+    )
 
 
 def _session(args: argparse.Namespace) -> zenoh.Session:
@@ -338,13 +460,17 @@ def state_view(msg: p.StateMsg) -> dict:
     """JSON-ready view of one state message: joints by name, roll/pitch/yaw, feet (None while uncalibrated)."""
     s = msg.state
     rpy = roll_pitch_yaw_rad(s.quat_wxyz)
-    return {"tick": s.tick, "robot_tick": msg.robot_tick,
-            "q_rad": dict(zip(JOINT_NAMES, s.q_rad.round(4).tolist(), strict=True)),
-            "dq_radps": dict(zip(JOINT_NAMES, s.dq_radps.round(3).tolist(), strict=True)),
-            "tau_est_nm": dict(zip(JOINT_NAMES, s.tau_est_nm.round(3).tolist(), strict=True)),
-            "rpy_deg": [round(math.degrees(a), 2) for a in rpy],
-            "foot_force_n": s.foot_force_n.round(1).tolist() if msg.feet_calibrated else None,
-            "foot_raw": list(msg.foot_raw), "feet_calibrated": msg.feet_calibrated}
+    return {
+        "tick": s.tick,
+        "robot_tick": msg.robot_tick,
+        "q_rad": dict(zip(JOINT_NAMES, s.q_rad.round(4).tolist(), strict=True)),
+        "dq_radps": dict(zip(JOINT_NAMES, s.dq_radps.round(3).tolist(), strict=True)),
+        "tau_est_nm": dict(zip(JOINT_NAMES, s.tau_est_nm.round(3).tolist(), strict=True)),
+        "rpy_deg": [round(math.degrees(a), 2) for a in rpy],
+        "foot_force_n": s.foot_force_n.round(1).tolist() if msg.feet_calibrated else None,
+        "foot_raw": list(msg.foot_raw),
+        "feet_calibrated": msg.feet_calibrated,
+    }
 
 
 def run_status(args: argparse.Namespace) -> int:
@@ -355,8 +481,11 @@ def run_status(args: argparse.Namespace) -> int:
         return _fail("status", str(err))
     try:
         status = _wait_status(session, args.robot_id, args.timeout)
-        state = _wait_message(session, p.keys(args.robot_id)["state"], p.unpack_state, args.timeout) \
-            if args.state and status is not None else None
+        state = (
+            _wait_message(session, p.keys(args.robot_id)["state"], p.unpack_state, args.timeout)
+            if args.state and status is not None
+            else None
+        )
     finally:
         session.close()
     if status is None:
@@ -371,10 +500,13 @@ def run_status(args: argparse.Namespace) -> int:
         trip = view["last_trip"]
         if view["last_trip_value"] is not None:
             trip += f" ({view['last_trip_value']:.1f} {view['last_trip_unit']}" + (
-                f" on {view['last_trip_joint']})" if view["last_trip_joint"] else ")")
-        print(f"mode {view['mode']}  armed {view['armed']}  e-stopped {view['estopped']}  "
-              f"robot_lost {view['robot_lost']}  cmd_age_ms {view['cmd_age_ms']}  last trip {trip}  "
-              f"rejected: {rejected}  link {view['link_security']}")
+                f" on {view['last_trip_joint']})" if view["last_trip_joint"] else ")"
+            )
+        print(
+            f"mode {view['mode']}  armed {view['armed']}  e-stopped {view['estopped']}  "
+            f"robot_lost {view['robot_lost']}  cmd_age_ms {view['cmd_age_ms']}  last trip {trip}  "
+            f"rejected: {rejected}  link {view['link_security']}"
+        )
         if args.state:
             print(f"state: {json.dumps(view['state'])}")
     return 0
@@ -391,8 +523,12 @@ def run_estop(args: argparse.Namespace) -> int:
         deadline = time.monotonic() + args.timeout
         status = None
         while status is None and time.monotonic() < deadline:  # re-send until the bridge confirms
-            session.put(key, p.pack_estop(1, "cli"), congestion_control=zenoh.CongestionControl.BLOCK,
-                        priority=zenoh.Priority.REAL_TIME)
+            session.put(
+                key,
+                p.pack_estop(1, "cli"),
+                congestion_control=zenoh.CongestionControl.BLOCK,
+                priority=zenoh.Priority.REAL_TIME,
+            )
             status = _wait_status(session, args.robot_id, 0.3, want=lambda s: s.estopped)
     finally:
         session.close()

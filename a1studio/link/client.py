@@ -66,6 +66,7 @@ class LinkError(RobotUnavailable, ValueError):
 @dataclass(frozen=True)
 class ClientConfig:
     """How to reach a bridge, and the waits [s] before a missing answer is an error."""
+
     robot_id: str = "a1"
     link: LinkConfig = LinkConfig()
     connect_timeout_s: float = 5.0
@@ -110,8 +111,9 @@ class ZenohRobot:
 
     def _declare(self) -> None:
         s, k = self._session, self.keys
-        self._cmd_pub = s.declare_publisher(k["cmd"], congestion_control=zenoh.CongestionControl.DROP,
-                                            priority=zenoh.Priority.REAL_TIME, express=True)
+        self._cmd_pub = s.declare_publisher(
+            k["cmd"], congestion_control=zenoh.CongestionControl.DROP, priority=zenoh.Priority.REAL_TIME, express=True
+        )
         self._entities: list[Undeclarable] = [
             self._cmd_pub,
             s.declare_subscriber(k["state"], self._on_state),
@@ -167,8 +169,11 @@ class ZenohRobot:
     def _query(self, key: str, payload: bytes | str | None = None, timeout_s: float | None = None) -> bytes:
         timeout_s = self.config.query_timeout_s if timeout_s is None else timeout_s
         t0 = time.monotonic()
-        replies = (self._session.get(key, timeout=timeout_s) if payload is None
-                   else self._session.get(key, timeout=timeout_s, payload=payload))
+        replies = (
+            self._session.get(key, timeout=timeout_s)
+            if payload is None
+            else self._session.get(key, timeout=timeout_s, payload=payload)
+        )
         for reply in replies:
             if reply.ok is None:
                 error = reply.err.payload.to_string() if reply.err is not None else "no reply"
@@ -179,8 +184,10 @@ class ZenohRobot:
         with self._cond:
             alive = self._bridge_alive
         if tls is not None and alive:
-            raise self._refusal(key.rsplit("/", 1)[-1], f"{key}: refused by the link's access control (this "
-                                f"certificate's role {tls.role!r} may not)")
+            raise self._refusal(
+                key.rsplit("/", 1)[-1],
+                f"{key}: refused by the link's access control (this certificate's role {tls.role!r} may not)",
+            )
         raise LinkError(f"no reply from {key} within {timeout_s:g} s (is the bridge running and reachable?)")
 
     def _refusal(self, cause: str, message: str) -> LinkError:
@@ -195,9 +202,10 @@ class ZenohRobot:
                 return json.loads(self._query(self.keys["info"], timeout_s=0.5))
             except LinkError:
                 if time.monotonic() > deadline:
-                    raise LinkError(f"no bridge answered {self.keys['info']} within "
-                                    f"{self.config.connect_timeout_s:g} s (connect {self.config.link.connect})") \
-                        from None
+                    raise LinkError(
+                        f"no bridge answered {self.keys['info']} within "
+                        f"{self.config.connect_timeout_s:g} s (connect {self.config.link.connect})"
+                    ) from None
 
     def _next_seq(self) -> int:
         self._other_seq += 1
@@ -230,8 +238,12 @@ class ZenohRobot:
     def estop(self, source: str = "client") -> None:
         """Latch the bridge's e-stop (damping until `arm`)."""
         self._stopping()
-        self._session.put(self.keys["estop"], p.pack_estop(self._next_seq(), source),
-                          congestion_control=zenoh.CongestionControl.BLOCK, priority=zenoh.Priority.REAL_TIME)
+        self._session.put(
+            self.keys["estop"],
+            p.pack_estop(self._next_seq(), source),
+            congestion_control=zenoh.CongestionControl.BLOCK,
+            priority=zenoh.Priority.REAL_TIME,
+        )
 
     # -- the robot interface --------------------------------------------------------------
     def read_state(self) -> RobotState:
@@ -282,8 +294,10 @@ class ZenohRobot:
             self._refused["cmd"] = self._refused.get("cmd", 0) + 1
             raise LinkError("cmd: refused by the link's access control (this certificate's role may not command)")
         st = self._status.as_dict() if self._status else {}
-        raise LinkError(f"the bridge is not accepting commands (mode {st.get('mode')}, armed {st.get('armed')}, "
-                        f"e-stopped {st.get('estopped')})")
+        raise LinkError(
+            f"the bridge is not accepting commands (mode {st.get('mode')}, armed {st.get('armed')}, "
+            f"e-stopped {st.get('estopped')})"
+        )
 
     # -- sim-only extras ------------------------------------------------------------------
     @property
@@ -310,9 +324,15 @@ class ZenohRobot:
         with self._cond:
             self._state = self._truth = None
             self._returned_state_seq = 0
-            fresh = self._cond.wait_for(lambda: self._state is not None and self._state.state.tick == 0
-                                        and self._truth is not None and self._truth.tick == 0,
-                                        self.config.state_timeout_s)
+            fresh = self._cond.wait_for(
+                lambda: (
+                    self._state is not None
+                    and self._state.state.tick == 0
+                    and self._truth is not None
+                    and self._truth.tick == 0
+                ),
+                self.config.state_timeout_s,
+            )
             if not fresh:
                 raise LinkError("no state from the bridge after the sim reset")
             assert self._state is not None
@@ -320,18 +340,28 @@ class ZenohRobot:
 
     def set_payload(self, payload: Payload) -> None:
         """Put `payload` on the simulated robot (sim bridge only)."""
-        self._sim("payload", {"mass_kg": payload.mass_kg, "offset_m": list(payload.offset_m),
-                              "size_m": list(payload.size_m)})
+        self._sim(
+            "payload", {"mass_kg": payload.mass_kg, "offset_m": list(payload.offset_m), "size_m": list(payload.size_m)}
+        )
 
     def add_push(self, push: Push) -> None:
         """Schedule `push` in the bridge's simulation time (sim bridge only)."""
-        self._sim("push", {"force_n": list(push.force_n), "start_s": push.start_s, "duration_s": push.duration_s,
-                           "point": push.point, "wave_hz": push.wave_hz})
+        self._sim(
+            "push",
+            {
+                "force_n": list(push.force_n),
+                "start_s": push.start_s,
+                "duration_s": push.duration_s,
+                "point": push.point,
+                "wave_hz": push.wave_hz,
+            },
+        )
 
     def set_world(self, world: WorldConfig) -> None:
         """Refused: a sim bridge's world is set where it runs (`a1studio bridge --sim --world ...`)."""
-        raise RuntimeError("set_world: a sim bridge's world is its own; start it with a1studio bridge --sim "
-                           "--world NAME|PATH")
+        raise RuntimeError(
+            "set_world: a sim bridge's world is its own; start it with a1studio bridge --sim --world NAME|PATH"
+        )
 
     def true_pose(self) -> TruePose:
         """The latest ground truth the sim bridge published."""
@@ -345,8 +375,7 @@ class ZenohRobot:
         """The latest ground truth as the recorder reads it (see `SimExtras.true_pose_views`): the angular
         velocity is already in the world frame."""
         t = self.true_pose()
-        return (np.concatenate((t.pos_m, t.quat_wxyz)), np.concatenate((t.linvel_mps, t.angvel_radps)),
-                _IDENTITY_3)
+        return (np.concatenate((t.pos_m, t.quat_wxyz)), np.concatenate((t.linvel_mps, t.angvel_radps)), _IDENTITY_3)
 
     def ground_height_m(self, point_m: np.ndarray) -> float:
         """Terrain height [m] below a world point: the bridge's own ray cast under the trunk, or a query."""
@@ -376,10 +405,19 @@ class ZenohRobot:
             else:
                 link = "connected"
             st = self._status.as_dict() if self._status else {}
-            return {"state": link, "rtt_ms": self._rtt_ms, "cmd_age_ms": st.get("cmd_age_ms"),
-                    "mode": st.get("mode"), "armed": st.get("armed"), "estopped": st.get("estopped"),
-                    "robot_lost": st.get("robot_lost"), "last_trip": st.get("last_trip"), "kind": self.kind,
-                    "link_security": st.get("link_security"), "refused": dict(self._refused)}
+            return {
+                "state": link,
+                "rtt_ms": self._rtt_ms,
+                "cmd_age_ms": st.get("cmd_age_ms"),
+                "mode": st.get("mode"),
+                "armed": st.get("armed"),
+                "estopped": st.get("estopped"),
+                "robot_lost": st.get("robot_lost"),
+                "last_trip": st.get("last_trip"),
+                "kind": self.kind,
+                "link_security": st.get("link_security"),
+                "refused": dict(self._refused),
+            }
 
     def close(self) -> None:
         """Undeclare everything and close the zenoh session."""
@@ -391,8 +429,16 @@ class ZenohRobot:
 
 
 @contextlib.contextmanager
-def open_zenoh_robot(connect: list[str], listen: list[str], robot_id: str, *, reset_sim: bool = True,
-                     auto_arm: bool = False, mode: str = "peer", tls: TlsConfig | None = None) -> Iterator[ZenohRobot]:
+def open_zenoh_robot(
+    connect: list[str],
+    listen: list[str],
+    robot_id: str,
+    *,
+    reset_sim: bool = True,
+    auto_arm: bool = False,
+    mode: str = "peer",
+    tls: TlsConfig | None = None,
+) -> Iterator[ZenohRobot]:
     """Connect, reset a sim bridge, and disarm on exit. `auto_arm` arms on the first command:
     for scripted runs that are an explicit request (scenarios, benchmarks), never for the studio. `tls`: a secure
     link (a viewer's certificate neither resets the sim nor disarms: it may not)."""

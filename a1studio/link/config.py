@@ -37,10 +37,15 @@ class TlsConfig:
     def as_json(self) -> dict:
         """Zenoh's ``transport/link/tls`` object."""
         cert, key = str(self.cert_path), str(self.key_path)
-        return {"root_ca_certificate": str(self.root_ca_path), "enable_mtls": True,
-                "listen_certificate": cert, "listen_private_key": key,
-                "connect_certificate": cert, "connect_private_key": key,
-                "verify_name_on_connect": self.verify_name_on_connect}
+        return {
+            "root_ca_certificate": str(self.root_ca_path),
+            "enable_mtls": True,
+            "listen_certificate": cert,
+            "listen_private_key": key,
+            "connect_certificate": cert,
+            "connect_private_key": key,
+            "verify_name_on_connect": self.verify_name_on_connect,
+        }
 
 
 def endpoint_host(endpoint: str) -> str:
@@ -64,6 +69,7 @@ def is_loopback(endpoint: str) -> bool:
 @dataclass(frozen=True)
 class LinkConfig:
     """A zenoh session: endpoints to connect to and listen on, and the mode (peer, client, router)."""
+
     connect: list[str] = field(default_factory=list)
     listen: list[str] = field(default_factory=list)
     mode: str = "peer"
@@ -86,8 +92,9 @@ class LinkConfig:
             raise ValueError(f"zenoh mode: expected one of {', '.join(LINK_MODES)}, got {self.mode!r}")
         for endpoint in [*self.connect, *self.listen]:
             if "/" not in endpoint:
-                raise ValueError(f"zenoh endpoint: expected PROTO/ADDRESS:PORT like tcp/127.0.0.1:7447, "
-                                 f"got {endpoint!r}")
+                raise ValueError(
+                    f"zenoh endpoint: expected PROTO/ADDRESS:PORT like tcp/127.0.0.1:7447, got {endpoint!r}"
+                )
         if self.tls is not None:
             plain = [e for e in [*self.connect, *self.listen] if not e.startswith("tls/")]
             if plain:
@@ -123,5 +130,6 @@ def open_session(config: LinkConfig) -> zenoh.Session:
     try:
         return zenoh.open(config.to_zenoh())
     except zenoh.ZError as err:
-        raise ValueError(f"cannot open zenoh session (listen {config.listen}, connect {config.connect}): {err}") \
-            from None
+        raise ValueError(
+            f"cannot open zenoh session (listen {config.listen}, connect {config.connect}): {err}"
+        ) from None

@@ -87,7 +87,7 @@ _VEL_STOP = float(np.float32(wire.VEL_STOP_F))
 
 
 def parse_address(text: str, flag: str) -> tuple[str, int]:
-    """"127.0.0.1:8007" -> ("127.0.0.1", 8007); raises ValueError naming the flag."""
+    """ "127.0.0.1:8007" -> ("127.0.0.1", 8007); raises ValueError naming the flag."""
     host, sep, port = text.rpartition(":")
     try:
         number = int(port)
@@ -116,7 +116,7 @@ class FakeA1Config:
 
 
 def frame_kind(motors: list[dict]) -> str:
-    """"active" (stiffness or torque asked of a servo motor), "damping" (only Kd), or "passive"."""
+    """ "active" (stiffness or torque asked of a servo motor), "damping" (only Kd), or "passive"."""
     servo = [m for m in motors[:NUM_JOINTS] if m["mode"] == wire.MODE_SERVO]
     if any(m["Kp"] != 0.0 or m["tau"] != 0.0 for m in servo):
         return "active"
@@ -161,8 +161,15 @@ class FrameStats:
 
     def as_dict(self) -> dict:
         """The ``stats`` reply."""
-        return {"received": self.received, "bad": self.bad, **self.kinds, "kp_nonzero": self.kp_nonzero,
-                "tau_nonzero": self.tau_nonzero, "last_frames": list(self.last), "last_error": self.last_error}
+        return {
+            "received": self.received,
+            "bad": self.bad,
+            **self.kinds,
+            "kp_nonzero": self.kp_nonzero,
+            "tau_nonzero": self.tau_nonzero,
+            "last_frames": list(self.last),
+            "last_error": self.last_error,
+        }
 
 
 class FakeA1:
@@ -242,15 +249,34 @@ class FakeA1:
         s = self.robot.read_state()
         raw = np.round(FOOT_OFFSET_COUNTS + FOOT_COUNTS_PER_N * s.foot_force_n)
         rpy = rpy_from_rot(quat_to_rot(s.quat_wxyz))
-        motors = [{"mode": self._modes[i], "q": float(s.q_rad[i]), "dq": float(s.dq_radps[i]),
-                   "tauEst": float(s.tau_est_nm[i]), "q_raw": float(s.q_rad[i]), "dq_raw": float(s.dq_radps[i]),
-                   "temperature": int(self.temperature_c[i])} for i in range(NUM_JOINTS)]
-        return wire.encode_state({
-            "levelFlag": wire.LOWLEVEL,
-            "imu": {"quaternion": s.quat_wxyz.tolist(), "gyroscope": s.gyro_radps.tolist(),
-                    "accelerometer": s.acc_mps2.tolist(), "rpy": rpy.tolist(), "temperature": IMU_TEMPERATURE_C},
-            "motorState": motors, "footForce": raw.tolist(), "tick": (self.ticks * 1000) % 2**32,
-            "wirelessRemote": list(encode_remote(self.remote))})
+        motors = [
+            {
+                "mode": self._modes[i],
+                "q": float(s.q_rad[i]),
+                "dq": float(s.dq_radps[i]),
+                "tauEst": float(s.tau_est_nm[i]),
+                "q_raw": float(s.q_rad[i]),
+                "dq_raw": float(s.dq_radps[i]),
+                "temperature": int(self.temperature_c[i]),
+            }
+            for i in range(NUM_JOINTS)
+        ]
+        return wire.encode_state(
+            {
+                "levelFlag": wire.LOWLEVEL,
+                "imu": {
+                    "quaternion": s.quat_wxyz.tolist(),
+                    "gyroscope": s.gyro_radps.tolist(),
+                    "accelerometer": s.acc_mps2.tolist(),
+                    "rpy": rpy.tolist(),
+                    "temperature": IMU_TEMPERATURE_C,
+                },
+                "motorState": motors,
+                "footForce": raw.tolist(),
+                "tick": (self.ticks * 1000) % 2**32,
+                "wirelessRemote": list(encode_remote(self.remote)),
+            }
+        )
 
     def _hold_trunk(self) -> None:
         if self.hang is None:
@@ -283,17 +309,29 @@ class FakeA1:
             return self.stats.as_dict() | {"held": self.held, "tick": self.ticks, "sim_time_s": self.robot.data.time}
         if op == "truth":
             pose = self.robot.true_pose()
-            return {"pos_m": pose.pos_m.tolist(), "quat_wxyz": pose.quat_wxyz.tolist(),
-                    "linvel_mps": pose.linvel_mps.tolist(), "angvel_radps": pose.angvel_radps.tolist(),
-                    "sim_time_s": self.robot.data.time, "tick": self.ticks, "held": self.held}
+            return {
+                "pos_m": pose.pos_m.tolist(),
+                "quat_wxyz": pose.quat_wxyz.tolist(),
+                "linvel_mps": pose.linvel_mps.tolist(),
+                "angvel_radps": pose.angvel_radps.tolist(),
+                "sim_time_s": self.robot.data.time,
+                "tick": self.ticks,
+                "held": self.held,
+            }
         if op == "feet":
             force = self.robot.read_state().foot_force_n
-            return {"foot_force_n": force.tolist(),
-                    "raw_counts": np.round(FOOT_OFFSET_COUNTS + FOOT_COUNTS_PER_N * force).tolist()}
+            return {
+                "foot_force_n": force.tolist(),
+                "raw_counts": np.round(FOOT_OFFSET_COUNTS + FOOT_COUNTS_PER_N * force).tolist(),
+            }
         if op == "info":
-            return {"mass_kg": float(mujoco.mj_getTotalmass(self.robot.model)), "dt_s": self.dt_s,
-                    "pace": self.config.pace, "foot_offset_counts": FOOT_OFFSET_COUNTS.tolist(),
-                    "foot_counts_per_n": FOOT_COUNTS_PER_N.tolist()}
+            return {
+                "mass_kg": float(mujoco.mj_getTotalmass(self.robot.model)),
+                "dt_s": self.dt_s,
+                "pace": self.config.pace,
+                "foot_offset_counts": FOOT_OFFSET_COUNTS.tolist(),
+                "foot_counts_per_n": FOOT_COUNTS_PER_N.tolist(),
+            }
         if op == "payload":
             ox, oy, oz = (float(x) for x in r.get("offset_m", (0.0, 0.0, 0.0)))
             payload = Payload(float(r["mass_kg"]), (ox, oy, oz))
@@ -331,8 +369,9 @@ class FakeA1:
             self.robot.command = JointCommand()
             self.held, self.hang = True, None
             return {"held": True}
-        raise ValueError(f"unknown op {op!r} (stats, truth, feet, info, payload, remote, temperature, hang, release, "
-                         f"reset)")
+        raise ValueError(
+            f"unknown op {op!r} (stats, truth, feet, info, payload, remote, temperature, hang, release, reset)"
+        )
 
     # -- the loop --------------------------------------------------------------------------------
     def serve(self, stop: threading.Event) -> None:
@@ -384,8 +423,10 @@ class FakeA1Control:
                 try:
                     reply = json.loads(self.sock.recv(65536))
                 except TimeoutError:
-                    raise RuntimeError(f"fake-a1 at {self.address[0]}:{self.address[1]} did not answer {op!r} "
-                                       f"within {self.timeout_s:g} s") from None
+                    raise RuntimeError(
+                        f"fake-a1 at {self.address[0]}:{self.address[1]} did not answer {op!r} "
+                        f"within {self.timeout_s:g} s"
+                    ) from None
                 if reply.pop("id", None) == self._id:
                     break
         if "error" in reply:
@@ -403,8 +444,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     f.add_argument("--listen", default="127.0.0.1:8007", help="HOST:PORT of the robot's low-level controller")
     f.add_argument("--pc", default="127.0.0.1:8080", help="HOST:PORT the states go to (the bridge's --local-port)")
     f.add_argument("--control", default="127.0.0.1:0", help="HOST:PORT of the JSON control socket (0: any port)")
-    f.add_argument("--pace", choices=PACES, default="realtime",
-                   help="realtime (1 kHz, like the robot) or lockstep (one tick per command, answered at once)")
+    f.add_argument(
+        "--pace",
+        choices=PACES,
+        default="realtime",
+        help="realtime (1 kHz, like the robot) or lockstep (one tick per command, answered at once)",
+    )
     f.add_argument("--terrain", default="flat", help="the simulated scene (flat, slope)")
     f.add_argument("--seed", type=int, default=0, help="sensor noise seed")
     add_sim_flags(f)
@@ -414,9 +459,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """`a1studio fake-a1`: serve the fake robot until SIGINT / SIGTERM."""
     try:
-        config = FakeA1Config(parse_address(args.listen, "--listen"), parse_address(args.pc, "--pc"),
-                              parse_address(args.control, "--control"), args.pace,
-                              sim_config(args.terrain, args.seed, load_world(chosen_world(args)), args.model))
+        config = FakeA1Config(
+            parse_address(args.listen, "--listen"),
+            parse_address(args.pc, "--pc"),
+            parse_address(args.control, "--control"),
+            args.pace,
+            sim_config(args.terrain, args.seed, load_world(chosen_world(args)), args.model),
+        )
         fake = FakeA1(config)
     except ValueError as err:
         sys.stderr.write(f"a1studio fake-a1: {err}\n")
@@ -426,8 +475,11 @@ def run(args: argparse.Namespace) -> int:
         signal.signal(sig, lambda *_: stop.set())
     try:
         host, port = fake.control_address
-        print(f"fake-a1 ready robot {':'.join(map(str, config.listen))} pc {':'.join(map(str, config.pc))} "
-              f"control {host}:{port}", flush=True)
+        print(
+            f"fake-a1 ready robot {':'.join(map(str, config.listen))} pc {':'.join(map(str, config.pc))} "
+            f"control {host}:{port}",
+            flush=True,
+        )
         fake.serve(stop)
     finally:
         fake.close()

@@ -63,8 +63,11 @@ class FootCalibration:
 
 
 def _four_numbers(value, what: str, positive: bool = False) -> tuple[float, float, float, float]:
-    if not isinstance(value, list) or len(value) != 4 or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+    if (
+        not isinstance(value, list)
+        or len(value) != 4
+        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+    ):
         raise CalibrationError(f"{what}: expected 4 finite numbers (FR, FL, RR, RL), got {value!r}")
     if positive and not all(0.0 < v <= MAX_NEWTON_PER_COUNT for v in value):
         raise CalibrationError(f"{what}: expected scales in (0, {MAX_NEWTON_PER_COUNT:g}] N/count, got {value!r}")
@@ -88,8 +91,11 @@ def load_calibration(path: Path | str) -> FootCalibration:
         raise CalibrationError(f"{path}: unknown key(s) in [feet]: {', '.join(sorted(unknown))}")
     try:
         zero = _four_numbers(feet["zero_counts"], "zero_counts")
-        scale = _four_numbers(feet["newton_per_count"], "newton_per_count", positive=True) \
-            if "newton_per_count" in feet else None
+        scale = (
+            _four_numbers(feet["newton_per_count"], "newton_per_count", positive=True)
+            if "newton_per_count" in feet
+            else None
+        )
     except CalibrationError as err:
         raise CalibrationError(f"{path}: {err}") from None
     return FootCalibration(zero, scale, str(doc.get("robot", "")), dict(doc.get("provenance", {})))
@@ -115,16 +121,19 @@ def zero_from_samples(raw_samples: np.ndarray, robot: str = "") -> FootCalibrati
     return FootCalibration(tuple(raw.mean(axis=0).tolist()), None, robot, {"zero_samples": len(raw)})
 
 
-def scale_from_samples(zeroed: FootCalibration, raw_samples: np.ndarray, shares_n: np.ndarray,
-                       mass_kg: float) -> FootCalibration:
+def scale_from_samples(
+    zeroed: FootCalibration, raw_samples: np.ndarray, shares_n: np.ndarray, mass_kg: float
+) -> FootCalibration:
     """Add per-foot scales from readings (n, 4) taken standing still, so that each foot reads
     its share `shares_n` (4,) [N] of the weight of `mass_kg`."""
     raw = np.asarray(raw_samples, dtype=float)
     load_counts = raw.mean(axis=0) - np.asarray(zeroed.zero_counts)
     for leg, (counts, share) in enumerate(zip(load_counts, shares_n, strict=True)):
         if counts < MIN_LOAD_COUNTS or share <= 0.0:
-            raise CalibrationError(f"foot {LEG_NAMES[leg]} reads {counts:.1f} counts above its zero (share "
-                                   f"{share:.1f} N): is the robot standing still on all four feet?")
+            raise CalibrationError(
+                f"foot {LEG_NAMES[leg]} reads {counts:.1f} counts above its zero (share "
+                f"{share:.1f} N): is the robot standing still on all four feet?"
+            )
     fr, fl, rr, rl = (float(v) for v in shares_n / load_counts)
     scale = (fr, fl, rr, rl)
     if not all(0.0 < s <= MAX_NEWTON_PER_COUNT for s in scale):

@@ -62,8 +62,9 @@ class UdpConfig:
         try:
             ipaddress.IPv4Address(self.robot_ip)
         except ValueError:
-            raise ValueError(f"--robot-ip: expected an IPv4 address like 192.168.123.10, got {self.robot_ip!r}") \
-                from None
+            raise ValueError(
+                f"--robot-ip: expected an IPv4 address like 192.168.123.10, got {self.robot_ip!r}"
+            ) from None
         for flag, port in (("--robot-port", self.robot_port), ("--local-port", self.local_port)):
             if not 0 < port < 65536:
                 raise ValueError(f"{flag}: expected a port in 1..65535, got {port}")
@@ -93,8 +94,10 @@ class HardwarePlant:
             self.sock.connect((config.robot_ip, config.robot_port))
         except OSError as err:
             self.sock.close()
-            raise ValueError(f"--local-port {config.local_port} / --robot-ip {config.robot_ip}:{config.robot_port}: "
-                             f"{err.strerror or err} (is another bridge running?)") from None
+            raise ValueError(
+                f"--local-port {config.local_port} / --robot-ip {config.robot_ip}:{config.robot_port}: "
+                f"{err.strerror or err} (is another bridge running?)"
+            ) from None
         self.sock.setblocking(False)
         self.tick = 0
         self.rx_valid = self.rx_bad = self.tx_frames = self.tx_errors = 0
@@ -113,8 +116,13 @@ class HardwarePlant:
     def describe(self) -> dict:
         """The link's settings and the feet calibration, for `info`."""
         c = self.config
-        return {"live": c.live, "robot_address": f"{c.robot_ip}:{c.robot_port}", "local_port": c.local_port,
-                "feet_calibrated": self.feet is not None, "feet_robot": self.feet.robot if self.feet else ""}
+        return {
+            "live": c.live,
+            "robot_address": f"{c.robot_ip}:{c.robot_port}",
+            "local_port": c.local_port,
+            "feet_calibrated": self.feet is not None,
+            "feet_robot": self.feet.robot if self.feet else "",
+        }
 
     def counters(self) -> LinkCounters:
         """Datagrams received (valid, bad) and sent."""
@@ -150,21 +158,36 @@ class HardwarePlant:
     def _sensed(self, fresh: bool) -> Sensed:
         d = self._latest
         if d is None:  # nothing heard yet: a placeholder the gate never acts on (the robot is lost)
-            return Sensed(RobotState(time_s=self.tick * self.dt_s, tick=self.tick), fresh=False,
-                          feet_calibrated=self.feet is not None)
+            return Sensed(
+                RobotState(time_s=self.tick * self.dt_s, tick=self.tick),
+                fresh=False,
+                feet_calibrated=self.feet is not None,
+            )
         motors = d["motorState"][:NUM_JOINTS]
         imu = d["imu"]
         fr, fl, rr, rl = d["footForce"]
         raw = (fr, fl, rr, rl)
         force = self.feet.newtons(raw) if self.feet is not None else np.full(4, np.nan)
         state = RobotState(
-            time_s=self.tick * self.dt_s, tick=self.tick,
-            q_rad=np.array([m["q"] for m in motors]), dq_radps=np.array([m["dq"] for m in motors]),
-            tau_est_nm=np.array([m["tauEst"] for m in motors]), quat_wxyz=np.array(imu["quaternion"], dtype=float),
-            gyro_radps=np.array(imu["gyroscope"], dtype=float), acc_mps2=np.array(imu["accelerometer"], dtype=float),
-            foot_force_n=force)
-        return Sensed(state, fresh, np.array([m["temperature"] for m in motors], dtype=float), d["tick"],
-                      self.feet is not None, raw, decode_remote(d["wirelessRemote"]))
+            time_s=self.tick * self.dt_s,
+            tick=self.tick,
+            q_rad=np.array([m["q"] for m in motors]),
+            dq_radps=np.array([m["dq"] for m in motors]),
+            tau_est_nm=np.array([m["tauEst"] for m in motors]),
+            quat_wxyz=np.array(imu["quaternion"], dtype=float),
+            gyro_radps=np.array(imu["gyroscope"], dtype=float),
+            acc_mps2=np.array(imu["accelerometer"], dtype=float),
+            foot_force_n=force,
+        )
+        return Sensed(
+            state,
+            fresh,
+            np.array([m["temperature"] for m in motors], dtype=float),
+            d["tick"],
+            self.feet is not None,
+            raw,
+            decode_remote(d["wirelessRemote"]),
+        )
 
     # -- sending -------------------------------------------------------------------------------
     def _encode(self, cmd: JointCommand, mode: int) -> bytes:
@@ -176,8 +199,11 @@ class HardwarePlant:
                 m["q"], m["dq"], m["tau"], m["Kp"], m["Kd"] = wire.POS_STOP_F, wire.VEL_STOP_F, 0.0, 0.0, 0.0
             else:
                 m["q"], m["dq"] = float(cmd.q_des_rad[i]), float(cmd.dq_des_radps[i])
-                m["tau"], m["Kp"], m["Kd"] = (float(cmd.tau_ff_nm[i]), float(cmd.kp_nm_per_rad[i]),
-                                              float(cmd.kd_nms_per_rad[i]))
+                m["tau"], m["Kp"], m["Kd"] = (
+                    float(cmd.tau_ff_nm[i]),
+                    float(cmd.kp_nm_per_rad[i]),
+                    float(cmd.kd_nms_per_rad[i]),
+                )
         return wire.encode_cmd(self._frame)
 
     def _send(self, data: bytes) -> None:

@@ -28,8 +28,7 @@ import numpy as np
 
 from a1studio.robot import JOINT_NAMES, TORQUE_LIMIT_NM
 
-UNITS = {"robot_lost": "ms", "power": "W", "velocity": "rad/s", "torque": "N m", "tilt": "deg",
-         "temperature": "degC"}
+UNITS = {"robot_lost": "ms", "power": "W", "velocity": "rad/s", "torque": "N m", "tilt": "deg", "temperature": "degC"}
 
 
 @dataclass(frozen=True)
@@ -46,13 +45,15 @@ class LimitConfig:
 
     def validate(self) -> None:
         """Raise ValueError naming the flag of a limit out of its sane range."""
-        checks = (("--robot-lost-ms", self.robot_lost_ms, 1.0, 1000.0),
-                  ("--power-limit-w", self.power_limit_w, 1.0, 1e4),
-                  ("--power-hold-ms", self.power_hold_ms, 0.0, 10000.0),
-                  ("--dq-limit", self.dq_limit_radps, 0.1, 100.0),
-                  ("--torque-limit", self.torque_limit_nm, 0.1, 100.0),
-                  ("--tilt-limit", self.tilt_limit_deg, 1.0, 180.0),
-                  ("--temperature-limit", self.temperature_limit_c, 0.0, 150.0))
+        checks = (
+            ("--robot-lost-ms", self.robot_lost_ms, 1.0, 1000.0),
+            ("--power-limit-w", self.power_limit_w, 1.0, 1e4),
+            ("--power-hold-ms", self.power_hold_ms, 0.0, 10000.0),
+            ("--dq-limit", self.dq_limit_radps, 0.1, 100.0),
+            ("--torque-limit", self.torque_limit_nm, 0.1, 100.0),
+            ("--tilt-limit", self.tilt_limit_deg, 1.0, 180.0),
+            ("--temperature-limit", self.temperature_limit_c, 0.0, 150.0),
+        )
         for flag, value, lo, hi in checks:
             if not (math.isfinite(value) and lo <= value <= hi):
                 raise ValueError(f"{flag}: expected {lo:g} to {hi:g}, got {value:g}")
@@ -95,9 +96,11 @@ def roll_pitch_yaw_rad(quat_wxyz) -> tuple[float, float, float]:
     w, x, y, z = (float(c) for c in quat_wxyz)
     norm = math.sqrt(w * w + x * x + y * y + z * z) or 1.0
     w, x, y, z = w / norm, x / norm, y / norm, z / norm
-    return (math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
-            math.asin(max(-1.0, min(1.0, 2.0 * (w * y - x * z)))),
-            math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+    return (
+        math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+        math.asin(max(-1.0, min(1.0, 2.0 * (w * y - x * z)))),
+        math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
+    )
 
 
 def tilt_deg(quat_wxyz) -> float:
@@ -152,8 +155,10 @@ class LimitMonitor:
                 return Breach("power", self.power_w)
         else:
             self._power_since_s = None
-        for cause, values, limit in (("velocity", reading.dq_radps, c.dq_limit_radps),
-                                     ("torque", reading.tau_est_nm, c.torque_limit_nm)):
+        for cause, values, limit in (
+            ("velocity", reading.dq_radps, c.dq_limit_radps),
+            ("torque", reading.tau_est_nm, c.torque_limit_nm),
+        ):
             worst = _worst(values[:12], limit)
             if worst is not None:
                 return Breach(cause, worst[1], worst[0])

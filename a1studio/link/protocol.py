@@ -74,10 +74,28 @@ HEADER = struct.Struct("<2sBBQ")
 STATE_BODY = struct.Struct("<QdQIB" + "f" * 50 + "4h")
 CMD_BODY = struct.Struct("<BH" + "f" * 60)
 REJECT_CAUSES = ("malformed", "version", "type", "size", "non_finite", "replay", "disarmed", "estopped")
-TRIP_CAUSES = ("none", "stale", "liveliness", "estop", "remote_estop", "robot_lost", "power", "velocity", "torque",
-               "tilt", "temperature")
-TRIP_UNITS = {"stale": "ms", "robot_lost": "ms", "power": "W", "velocity": "rad/s", "torque": "N m", "tilt": "deg",
-              "temperature": "degC"}  # of `last_trip_value`; the other causes carry no value
+TRIP_CAUSES = (
+    "none",
+    "stale",
+    "liveliness",
+    "estop",
+    "remote_estop",
+    "robot_lost",
+    "power",
+    "velocity",
+    "torque",
+    "tilt",
+    "temperature",
+)
+TRIP_UNITS = {
+    "stale": "ms",
+    "robot_lost": "ms",
+    "power": "W",
+    "velocity": "rad/s",
+    "torque": "N m",
+    "tilt": "deg",
+    "temperature": "degC",
+}  # of `last_trip_value`; the other causes carry no value
 STATUS_BODY = struct.Struct("<BBQQff" + "I" * (3 + len(TRIP_CAUSES) - 1 + len(REJECT_CAUSES)) + "Bffb" + "4I")
 REMOTE_BODY = struct.Struct("<IH5f")
 ESTOP_BODY = struct.Struct("<B")
@@ -147,13 +165,33 @@ class StateMsg:
     foot_raw: tuple[int, int, int, int] = (0, 0, 0, 0)
 
 
-def pack_state(seq: int, state: RobotState, last_cmd_seq: int, robot_tick: int = 0, feet_calibrated: bool = True,
-               foot_raw=(0, 0, 0, 0)) -> bytes:
+def pack_state(
+    seq: int,
+    state: RobotState,
+    last_cmd_seq: int,
+    robot_tick: int = 0,
+    feet_calibrated: bool = True,
+    foot_raw=(0, 0, 0, 0),
+) -> bytes:
     """Bytes of a state message."""
-    arrays = np.concatenate([state.q_rad, state.dq_radps, state.tau_est_nm, state.quat_wxyz,
-                             state.gyro_radps, state.acc_mps2, state.foot_force_n])
-    return _pack(MSG_STATE, seq, STATE_BODY.pack(state.tick, state.time_s, last_cmd_seq, robot_tick,
-                                                 int(feet_calibrated), *arrays.tolist(), *foot_raw))
+    arrays = np.concatenate(
+        [
+            state.q_rad,
+            state.dq_radps,
+            state.tau_est_nm,
+            state.quat_wxyz,
+            state.gyro_radps,
+            state.acc_mps2,
+            state.foot_force_n,
+        ]
+    )
+    return _pack(
+        MSG_STATE,
+        seq,
+        STATE_BODY.pack(
+            state.tick, state.time_s, last_cmd_seq, robot_tick, int(feet_calibrated), *arrays.tolist(), *foot_raw
+        ),
+    )
 
 
 def unpack_state(data: bytes) -> StateMsg:
@@ -161,10 +199,19 @@ def unpack_state(data: bytes) -> StateMsg:
     seq, fields = _unpack_header(data, MSG_STATE, STATE_BODY)
     tick, time_s, last_cmd_seq, robot_tick, flags = fields[:5]
     calibrated = bool(flags & 1)
-    _finite(fields[1:2] + fields[5:55 if calibrated else 51], "state")  # uncalibrated feet are NaN
+    _finite(fields[1:2] + fields[5 : 55 if calibrated else 51], "state")  # uncalibrated feet are NaN
     a = np.array(fields[5:55], dtype=float)
-    state = RobotState(time_s=time_s, tick=tick, q_rad=a[0:12], dq_radps=a[12:24], tau_est_nm=a[24:36],
-                       quat_wxyz=a[36:40], gyro_radps=a[40:43], acc_mps2=a[43:46], foot_force_n=a[46:50])
+    state = RobotState(
+        time_s=time_s,
+        tick=tick,
+        q_rad=a[0:12],
+        dq_radps=a[12:24],
+        tau_est_nm=a[24:36],
+        quat_wxyz=a[36:40],
+        gyro_radps=a[40:43],
+        acc_mps2=a[43:46],
+        foot_force_n=a[46:50],
+    )
     return StateMsg(seq, state, last_cmd_seq, robot_tick, calibrated, tuple(fields[55:59]))
 
 
@@ -181,8 +228,9 @@ class CmdMsg:
 
 def pack_cmd(seq: int, command: JointCommand, mode: int = MODE_ACTIVE, ttl_ms: int = 0) -> bytes:
     """Bytes of a command message."""
-    arrays = np.concatenate([command.q_des_rad, command.dq_des_radps, command.kp_nm_per_rad,
-                             command.kd_nms_per_rad, command.tau_ff_nm])
+    arrays = np.concatenate(
+        [command.q_des_rad, command.dq_des_radps, command.kp_nm_per_rad, command.kd_nms_per_rad, command.tau_ff_nm]
+    )
     return _pack(MSG_CMD, seq, CMD_BODY.pack(mode, ttl_ms, *arrays.tolist()))
 
 
@@ -194,8 +242,9 @@ def unpack_cmd(data: bytes) -> CmdMsg:
         raise ProtocolError("malformed", f"mode {mode}, expected 0..{len(MODES) - 1}")
     _finite(fields[2:], "command")
     a = np.array(fields[2:], dtype=float)
-    command = JointCommand(q_des_rad=a[0:12], dq_des_radps=a[12:24], kp_nm_per_rad=a[24:36],
-                           kd_nms_per_rad=a[36:48], tau_ff_nm=a[48:60])
+    command = JointCommand(
+        q_des_rad=a[0:12], dq_des_radps=a[12:24], kp_nm_per_rad=a[24:36], kd_nms_per_rad=a[36:48], tau_ff_nm=a[48:60]
+    )
     return CmdMsg(seq, mode, ttl_ms, command)
 
 
@@ -231,35 +280,72 @@ class StatusMsg:
 
     def as_dict(self) -> dict:
         """JSON-ready view (what `a1studio status --json` prints)."""
+
         def ms(value: float) -> float | None:
             return value if math.isfinite(value) else None
 
         value = self.last_trip_value if math.isfinite(self.last_trip_value) else None
         return {
-            "mode": MODES[self.mode], "armed": self.armed, "estopped": self.estopped,
-            "controller_alive": self.controller_alive, "robot_lost": self.robot_lost, "tick": self.tick,
-            "last_cmd_seq": self.last_cmd_seq, "cmd_age_ms": ms(self.cmd_age_ms),
-            "robot_age_ms": ms(self.robot_age_ms), "accepted": self.accepted, "clipped": self.clipped,
-            "watchdog_trips": self.trips["stale"] + self.trips["liveliness"], "trips": dict(self.trips),
-            "overruns": self.overruns, "rejected": dict(self.rejected), "last_trip": self.last_trip,
-            "last_trip_cmd_age_ms": self.last_trip_cmd_age_ms, "last_trip_value": value,
-            "last_trip_unit": TRIP_UNITS.get(self.last_trip), "last_trip_joint":
-                JOINT_NAMES[self.last_trip_joint] if 0 <= self.last_trip_joint < len(JOINT_NAMES) else None,
-            "robot_tick": self.robot_tick, "rx_valid": self.rx_valid, "rx_bad": self.rx_bad,
-            "tx_frames": self.tx_frames, "link_security": self.link_security,
+            "mode": MODES[self.mode],
+            "armed": self.armed,
+            "estopped": self.estopped,
+            "controller_alive": self.controller_alive,
+            "robot_lost": self.robot_lost,
+            "tick": self.tick,
+            "last_cmd_seq": self.last_cmd_seq,
+            "cmd_age_ms": ms(self.cmd_age_ms),
+            "robot_age_ms": ms(self.robot_age_ms),
+            "accepted": self.accepted,
+            "clipped": self.clipped,
+            "watchdog_trips": self.trips["stale"] + self.trips["liveliness"],
+            "trips": dict(self.trips),
+            "overruns": self.overruns,
+            "rejected": dict(self.rejected),
+            "last_trip": self.last_trip,
+            "last_trip_cmd_age_ms": self.last_trip_cmd_age_ms,
+            "last_trip_value": value,
+            "last_trip_unit": TRIP_UNITS.get(self.last_trip),
+            "last_trip_joint": JOINT_NAMES[self.last_trip_joint]
+            if 0 <= self.last_trip_joint < len(JOINT_NAMES)
+            else None,
+            "robot_tick": self.robot_tick,
+            "rx_valid": self.rx_valid,
+            "rx_bad": self.rx_bad,
+            "tx_frames": self.tx_frames,
+            "link_security": self.link_security,
         }
 
 
 def pack_status(status: StatusMsg) -> bytes:
     """Bytes of a status message."""
-    flags = (int(status.armed) | int(status.estopped) << 1 | int(status.controller_alive) << 2
-             | int(status.robot_lost) << 3 | LINK_SECURITY.index(status.link_security) << 4)
-    body = STATUS_BODY.pack(status.mode, flags, status.tick, status.last_cmd_seq, status.cmd_age_ms,
-                            status.robot_age_ms, status.accepted, status.clipped, status.overruns,
-                            *(status.trips[c] for c in TRIP_CAUSES[1:]), *(status.rejected[c] for c in REJECT_CAUSES),
-                            TRIP_CAUSES.index(status.last_trip), status.last_trip_cmd_age_ms, status.last_trip_value,
-                            status.last_trip_joint, status.robot_tick, status.rx_valid, status.rx_bad,
-                            status.tx_frames)
+    flags = (
+        int(status.armed)
+        | int(status.estopped) << 1
+        | int(status.controller_alive) << 2
+        | int(status.robot_lost) << 3
+        | LINK_SECURITY.index(status.link_security) << 4
+    )
+    body = STATUS_BODY.pack(
+        status.mode,
+        flags,
+        status.tick,
+        status.last_cmd_seq,
+        status.cmd_age_ms,
+        status.robot_age_ms,
+        status.accepted,
+        status.clipped,
+        status.overruns,
+        *(status.trips[c] for c in TRIP_CAUSES[1:]),
+        *(status.rejected[c] for c in REJECT_CAUSES),
+        TRIP_CAUSES.index(status.last_trip),
+        status.last_trip_cmd_age_ms,
+        status.last_trip_value,
+        status.last_trip_joint,
+        status.robot_tick,
+        status.rx_valid,
+        status.rx_bad,
+        status.tx_frames,
+    )
     return _pack(MSG_STATUS, status.seq, body)
 
 
@@ -269,19 +355,46 @@ def unpack_status(data: bytes) -> StatusMsg:
     mode, flags, tick, last_cmd_seq, age, robot_age = f[:6]
     accepted, clipped, overruns = f[6:9]
     n_trips, n_rejects = len(TRIP_CAUSES) - 1, len(REJECT_CAUSES)
-    trips = dict(zip(TRIP_CAUSES[1:], f[9:9 + n_trips], strict=True))
+    trips = dict(zip(TRIP_CAUSES[1:], f[9 : 9 + n_trips], strict=True))
     at = 9 + n_trips
-    rejected = dict(zip(REJECT_CAUSES, f[at:at + n_rejects], strict=True))
-    trip, trip_age, trip_value, trip_joint, robot_tick, rx_valid, rx_bad, tx = f[at + n_rejects:]
+    rejected = dict(zip(REJECT_CAUSES, f[at : at + n_rejects], strict=True))
+    trip, trip_age, trip_value, trip_joint, robot_tick, rx_valid, rx_bad, tx = f[at + n_rejects :]
     security = flags >> 4 & 3
-    if mode >= len(MODES) or trip >= len(TRIP_CAUSES) or not -1 <= trip_joint < len(JOINT_NAMES) \
-            or security >= len(LINK_SECURITY):
+    if (
+        mode >= len(MODES)
+        or trip >= len(TRIP_CAUSES)
+        or not -1 <= trip_joint < len(JOINT_NAMES)
+        or security >= len(LINK_SECURITY)
+    ):
         raise ProtocolError("malformed", f"status mode {mode} / trip cause {trip} / joint {trip_joint} out of range")
     if math.isnan(age) or math.isnan(robot_age) or not math.isfinite(trip_age):
         raise ProtocolError("non_finite", "status holds NaN")
-    return StatusMsg(seq, mode, bool(flags & 1), bool(flags & 2), bool(flags & 4), bool(flags & 8), tick,
-                     last_cmd_seq, age, robot_age, accepted, clipped, overruns, trips, rejected, TRIP_CAUSES[trip],
-                     trip_age, trip_value, trip_joint, robot_tick, rx_valid, rx_bad, tx, LINK_SECURITY[security])
+    return StatusMsg(
+        seq,
+        mode,
+        bool(flags & 1),
+        bool(flags & 2),
+        bool(flags & 4),
+        bool(flags & 8),
+        tick,
+        last_cmd_seq,
+        age,
+        robot_age,
+        accepted,
+        clipped,
+        overruns,
+        trips,
+        rejected,
+        TRIP_CAUSES[trip],
+        trip_age,
+        trip_value,
+        trip_joint,
+        robot_tick,
+        rx_valid,
+        rx_bad,
+        tx,
+        LINK_SECURITY[security],
+    )
 
 
 # -- remote (the robot's own wireless remote) --------------------------------------------
@@ -296,8 +409,13 @@ class RemoteMsg:
 
 def pack_remote(seq: int, robot_tick: int, remote: RemoteState) -> bytes:
     """Bytes of a remote message."""
-    return _pack(MSG_REMOTE, seq, REMOTE_BODY.pack(robot_tick, buttons_mask(remote.buttons), remote.lx, remote.ly,
-                                                   remote.rx, remote.ry, remote.l2))
+    return _pack(
+        MSG_REMOTE,
+        seq,
+        REMOTE_BODY.pack(
+            robot_tick, buttons_mask(remote.buttons), remote.lx, remote.ly, remote.rx, remote.ry, remote.l2
+        ),
+    )
 
 
 def unpack_remote(data: bytes) -> RemoteMsg:

@@ -67,7 +67,7 @@ def encode_remote(state: RemoteState, head: tuple[int, int] = (0, 0)) -> bytes:
 
 
 def parse_combo(text: str) -> tuple[str, ...]:
-    """"L2+B" -> ("L2", "B"); "none" -> () (no remote e-stop). Raises ValueError naming the bad button."""
+    """ "L2+B" -> ("L2", "B"); "none" -> () (no remote e-stop). Raises ValueError naming the bad button."""
     if text.strip().lower() == "none":
         return ()
     names = tuple(part.strip() for part in text.split("+"))

@@ -171,8 +171,11 @@ class SafetyGate:
         if self.mode == p.MODE_ACTIVE and self.cmd_age_s(now_s) > self._limit_s:
             self._trip("stale", now_s)
             self._enter(p.MODE_DAMPING, now_s)
-        if self.mode == p.MODE_DAMPING and now_s - self._damping_since_s > self.config.passive_after_ms / 1000.0 \
-                and self.cmd_age_s(now_s) > self.config.passive_after_ms / 1000.0:
+        if (
+            self.mode == p.MODE_DAMPING
+            and now_s - self._damping_since_s > self.config.passive_after_ms / 1000.0
+            and self.cmd_age_s(now_s) > self.config.passive_after_ms / 1000.0
+        ):
             self.armed = False
             self._enter(p.MODE_PASSIVE, now_s)
         if self.mode == p.MODE_ACTIVE:
@@ -189,13 +192,27 @@ class SafetyGate:
     def status(self, seq: int, tick: int, now_s: float, overruns: int = 0) -> p.StatusMsg:
         """The status message for the bridge to publish."""
         c, t = self.counters, self.last_trip
-        return p.StatusMsg(seq=seq, mode=self.mode, armed=self.armed, estopped=self.estopped,
-                           controller_alive=self.controller_alive, robot_lost=self.monitor.robot_lost(now_s),
-                           tick=tick, last_cmd_seq=self.last_cmd_seq, cmd_age_ms=1000.0 * self.cmd_age_s(now_s),
-                           robot_age_ms=1000.0 * self.monitor.robot_age_s(now_s), accepted=c.accepted,
-                           clipped=c.clipped, overruns=overruns, trips=dict(c.trips), rejected=dict(c.rejected),
-                           last_trip=t.cause, last_trip_cmd_age_ms=t.cmd_age_ms, last_trip_value=t.value,
-                           last_trip_joint=t.joint)
+        return p.StatusMsg(
+            seq=seq,
+            mode=self.mode,
+            armed=self.armed,
+            estopped=self.estopped,
+            controller_alive=self.controller_alive,
+            robot_lost=self.monitor.robot_lost(now_s),
+            tick=tick,
+            last_cmd_seq=self.last_cmd_seq,
+            cmd_age_ms=1000.0 * self.cmd_age_s(now_s),
+            robot_age_ms=1000.0 * self.monitor.robot_age_s(now_s),
+            accepted=c.accepted,
+            clipped=c.clipped,
+            overruns=overruns,
+            trips=dict(c.trips),
+            rejected=dict(c.rejected),
+            last_trip=t.cause,
+            last_trip_cmd_age_ms=t.cmd_age_ms,
+            last_trip_value=t.value,
+            last_trip_joint=t.joint,
+        )
 
     # -- internals -----------------------------------------------------------------
     def _reject(self, cause: str) -> bool:
@@ -235,9 +252,13 @@ class SafetyGate:
             return self._command
         r = max(r, 0.0)
         cmd = self._command
-        return JointCommand(q_des_rad=self._ramp_q0 + r * (cmd.q_des_rad - self._ramp_q0),
-                            dq_des_radps=cmd.dq_des_radps, kp_nm_per_rad=r * cmd.kp_nm_per_rad,
-                            kd_nms_per_rad=cmd.kd_nms_per_rad, tau_ff_nm=cmd.tau_ff_nm)
+        return JointCommand(
+            q_des_rad=self._ramp_q0 + r * (cmd.q_des_rad - self._ramp_q0),
+            dq_des_radps=cmd.dq_des_radps,
+            kp_nm_per_rad=r * cmd.kp_nm_per_rad,
+            kd_nms_per_rad=cmd.kd_nms_per_rad,
+            tau_ff_nm=cmd.tau_ff_nm,
+        )
 
     def _clip(self, cmd: JointCommand) -> tuple[JointCommand, bool]:
         c = self.config
@@ -250,7 +271,11 @@ class SafetyGate:
         )
         held = cmd.kp_nm_per_rad > 0  # q_des only matters where kp pulls towards it
         changed = not np.array_equal(cmd.q_des_rad[held], clipped.q_des_rad[held]) or any(
-            not np.array_equal(a, b) for a, b in zip(
+            not np.array_equal(a, b)
+            for a, b in zip(
                 (cmd.dq_des_radps, cmd.kp_nm_per_rad, cmd.kd_nms_per_rad, cmd.tau_ff_nm),
-                (clipped.dq_des_radps, clipped.kp_nm_per_rad, clipped.kd_nms_per_rad, clipped.tau_ff_nm), strict=True))
+                (clipped.dq_des_radps, clipped.kp_nm_per_rad, clipped.kd_nms_per_rad, clipped.tau_ff_nm),
+                strict=True,
+            )
+        )
         return clipped, changed

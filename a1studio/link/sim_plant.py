@@ -71,8 +71,9 @@ class SimPlant:
         return {"payload": self._payload, "push": self._push, "reset": self._reset, "ground": self._ground}
 
     def _payload(self, r: dict) -> dict:
-        payload = Payload(float(r["mass_kg"]), tuple(r.get("offset_m", (0.0, 0.0, 0.0))),
-                          tuple(r.get("size_m", Payload().size_m)))
+        payload = Payload(
+            float(r["mass_kg"]), tuple(r.get("offset_m", (0.0, 0.0, 0.0))), tuple(r.get("size_m", Payload().size_m))
+        )
         mass = spec("payload.mass_kg")
         if not (mass.lo <= payload.mass_kg <= mass.hi) or not np.all(np.isfinite(payload.offset_m)):
             raise ValueError(f"payload: expected {mass.lo:g} to {mass.hi:g} kg and a finite offset, got {r}")
@@ -81,8 +82,13 @@ class SimPlant:
 
     def _push(self, r: dict) -> dict:
         fx, fy, fz = (float(f) for f in r["force_n"])
-        push = Push((fx, fy, fz), float(r["start_s"]), float(r["duration_s"]),
-                    str(r.get("point", "center")), float(r.get("wave_hz", 0.0)))
+        push = Push(
+            (fx, fy, fz),
+            float(r["start_s"]),
+            float(r["duration_s"]),
+            str(r.get("point", "center")),
+            float(r.get("wave_hz", 0.0)),
+        )
         if not np.all(np.isfinite([*push.force_n, push.start_s, push.duration_s, push.wave_hz])):
             raise ValueError(f"push: expected finite numbers, got {r}")
         self.robot.add_push(push)

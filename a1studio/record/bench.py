@@ -39,8 +39,9 @@ REPEATS = 3
 STUDIO_EVERY_TICKS = 5  # the studio's default rate (200 Hz)
 
 
-def _run(duration_s: float, path: Path | None, every_ticks: int = 1
-         ) -> tuple[np.ndarray, np.ndarray, float, dict | None]:
+def _run(
+    duration_s: float, path: Path | None, every_ticks: int = 1
+) -> tuple[np.ndarray, np.ndarray, float, dict | None]:
     """Per-tick times [s], the capture's share of each [s] (the tick minus controller and exchange), the wall time
     [s] including the recorder's close, and its summary."""
     values = load_preset("iros2021") | {"l1.adaptive": True}
@@ -50,8 +51,9 @@ def _run(duration_s: float, path: Path | None, every_ticks: int = 1
     loop = ClosedLoop(robot, Controller(ControllerConfig.from_values(values)), timing_ticks=ticks)
     recorder = None
     if path is not None:
-        header = run_header("bench", robot.dt_s, robot.kind, values, sim=robot.config, embedded=True,
-                            record_every=every_ticks)
+        header = run_header(
+            "bench", robot.dt_s, robot.kind, values, sim=robot.config, embedded=True, record_every=every_ticks
+        )
         recorder = Recorder(RecordConfig(path, every_ticks=every_ticks, real_time=True), header, robot.dt_s)
         loop.recorder = recorder
     command = Command(vx_mps=0.1, gait="walk")
@@ -66,8 +68,9 @@ def _run(duration_s: float, path: Path | None, every_ticks: int = 1
 def bench_figures(quick: bool = False, log: Callable[[str], None] = lambda _: None) -> dict:
     """The recorder's figures (see module docstring)."""
     duration_s = 2.0 if quick else 10.0
-    runs: dict[str, list[float]] = {k: [] for k in ("tick", "tick_full", "tick_studio", "wall", "wall_full",
-                                                     "capture", "writer_us", "bytes")}
+    runs: dict[str, list[float]] = {
+        k: [] for k in ("tick", "tick_full", "tick_studio", "wall", "wall_full", "capture", "writer_us", "bytes")
+    }
     with tempfile.TemporaryDirectory(prefix="a1studio-bench-") as folder:
         for i in range(REPEATS):
             log(f"closed loop without / with the recorder at 1 kHz / at 200 Hz ({i + 1}/{REPEATS})")

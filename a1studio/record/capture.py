@@ -40,8 +40,9 @@ def parts_from(fields: dict[str, object]) -> list:
     unknown = set(fields) - {name for name, _ in CAPTURE_FIELDS}
     if unknown:
         raise KeyError(f"recorder: unknown capture fields {sorted(unknown)}")
-    return [fields.get(name, np.full(size, np.nan))
-            for (name, _), size in zip(CAPTURE_FIELDS, CAPTURE_SIZES, strict=True)]
+    return [
+        fields.get(name, np.full(size, np.nan)) for (name, _), size in zip(CAPTURE_FIELDS, CAPTURE_SIZES, strict=True)
+    ]
 
 
 def fill_row(row: np.ndarray, parts: list) -> None:
@@ -50,5 +51,6 @@ def fill_row(row: np.ndarray, parts: list) -> None:
         np.concatenate(parts, out=row)
     except ValueError:
         sizes = tuple(np.size(p) for p in parts)
-        raise ValueError(f"recorder: row parts {sizes} do not match the schema {CAPTURE_SIZES} "
-                         f"({ROW_WIDTH} columns)") from None
+        raise ValueError(
+            f"recorder: row parts {sizes} do not match the schema {CAPTURE_SIZES} ({ROW_WIDTH} columns)"
+        ) from None

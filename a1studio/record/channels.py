@@ -59,10 +59,30 @@ QUAT = ("qw", "qx", "qy", "qz")
 
 # (field, columns) in capture order: `capture.tick_parts` returns one part per field.
 CAPTURE_FIELDS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("scalars", ("tick", "sim_time_s", "armed", "controller_us", "exchange_us",
-                 "cmd_vx_mps", "cmd_vy_mps", "cmd_wz_radps", "cmd_height_m", "cmd_gait", "cmd_source",
-                 "adaptive", "qp_status", "qp_solved", "ref_qp_status", "saturated_joints",
-                 "desired_yaw_rad", "desired_height_m", "est_height_m")),
+    (
+        "scalars",
+        (
+            "tick",
+            "sim_time_s",
+            "armed",
+            "controller_us",
+            "exchange_us",
+            "cmd_vx_mps",
+            "cmd_vy_mps",
+            "cmd_wz_radps",
+            "cmd_height_m",
+            "cmd_gait",
+            "cmd_source",
+            "adaptive",
+            "qp_status",
+            "qp_solved",
+            "ref_qp_status",
+            "saturated_joints",
+            "desired_yaw_rad",
+            "desired_height_m",
+            "est_height_m",
+        ),
+    ),
     ("true_pos", _xyz("true_pos", "m")),
     ("true_quat", tuple(f"true_{q}" for q in QUAT)),
     ("true_linvel", _xyz("true_vel", "mps")),
@@ -127,39 +147,68 @@ def _cols(*fields: str) -> tuple[str, ...]:
 
 
 TICK_CHANNELS: tuple[TickChannel, ...] = (
-    TickChannel("/loop", ("tick", "sim_time_s", "armed", "controller_us", "exchange_us"),
-                "the loop: ticks since the session started, the simulation's clock [s], armed (1) or holding "
-                "damping (0), the controller step and the robot exchange of this tick [us]"),
-    TickChannel("/command", ("cmd_vx_mps", "cmd_vy_mps", "cmd_wz_radps", "cmd_height_m", "cmd_gait", "cmd_source",
-                             "adaptive"),
-                "the operator command (heading frame) and who set it last; adaptive (1) or baseline (0)"),
-    TickChannel("/trunk/pose", _cols("true_pos", "true_quat"),
-                "the trunk's true pose (simulation), or the estimate on a real robot", POSE_IN_FRAME),
-    TickChannel("/trunk/pose_estimated", _cols("est_pos", "est_quat"),
-                "the estimator's trunk pose (odometry frame, IMU orientation)", POSE_IN_FRAME),
-    TickChannel("/tf", _cols("true_pos", "true_quat", "est_pos", "est_quat", "desired_pos")
-                + ("desired_yaw_rad",), "world -> trunk, trunk_estimated, trunk_desired", FRAME_TRANSFORMS),
-    TickChannel("/trunk/state", _cols("true_linvel", "true_angvel", "est_vel", "desired_pos")
-                + ("desired_yaw_rad", "desired_height_m", "est_height_m"),
-                "true velocities (world; on a real robot the estimate), the estimated velocity, the desired "
-                "trunk position, yaw and height above the ground, the estimated height"),
+    TickChannel(
+        "/loop",
+        ("tick", "sim_time_s", "armed", "controller_us", "exchange_us"),
+        "the loop: ticks since the session started, the simulation's clock [s], armed (1) or holding "
+        "damping (0), the controller step and the robot exchange of this tick [us]",
+    ),
+    TickChannel(
+        "/command",
+        ("cmd_vx_mps", "cmd_vy_mps", "cmd_wz_radps", "cmd_height_m", "cmd_gait", "cmd_source", "adaptive"),
+        "the operator command (heading frame) and who set it last; adaptive (1) or baseline (0)",
+    ),
+    TickChannel(
+        "/trunk/pose",
+        _cols("true_pos", "true_quat"),
+        "the trunk's true pose (simulation), or the estimate on a real robot",
+        POSE_IN_FRAME,
+    ),
+    TickChannel(
+        "/trunk/pose_estimated",
+        _cols("est_pos", "est_quat"),
+        "the estimator's trunk pose (odometry frame, IMU orientation)",
+        POSE_IN_FRAME,
+    ),
+    TickChannel(
+        "/tf",
+        _cols("true_pos", "true_quat", "est_pos", "est_quat", "desired_pos") + ("desired_yaw_rad",),
+        "world -> trunk, trunk_estimated, trunk_desired",
+        FRAME_TRANSFORMS,
+    ),
+    TickChannel(
+        "/trunk/state",
+        _cols("true_linvel", "true_angvel", "est_vel", "desired_pos")
+        + ("desired_yaw_rad", "desired_height_m", "est_height_m"),
+        "true velocities (world; on a real robot the estimate), the estimated velocity, the desired "
+        "trunk position, yaw and height above the ground, the estimated height",
+    ),
     TickChannel("/joints/state", _cols("q", "dq", "tau_est"), "joint angles, rates and the motors' torques"),
-    TickChannel("/joints/command", _cols("q_des", "dq_des", "kp", "kd", "tau_ff", "tau_req")
-                + ("saturated_joints",),
-                "the joint command sent (motor law targets and gains), the torque the controller asked for "
-                "before clipping, and how many joints saturated"),
-    TickChannel("/sensors", _cols("gyro", "acc", "foot_force"),
-                "gyro and accelerometer (body frame) and the foot force sensors"),
-    TickChannel("/feet", _cols("contact", "footholds"),
-                "the gait's stance plan (1 stance) and the footholds (pinned or planned, odometry frame)"),
-    TickChannel("/controller/l1", _cols("eta", "eta_hat", "theta_hat", "alpha_hat", "beta_hat", "u1", "u2")
-                + ("adaptive",),
-                "error state eta = [e; de], the predictor's eta_hat, theta_hat = alpha_hat |eta| + beta_hat, "
-                "u1 (PD) and u2 (L1) [m/s^2, rad/s^2]"),
-    TickChannel("/controller/qp", ("qp_status", "qp_solved", "ref_qp_status") + _cols("grf", "ref_grf",
-                                                                                      "b_desired"),
-                "the balance QP's and the L1 reference QP's forces (ground on foot, world) and status, and the "
-                "desired wrench"),
+    TickChannel(
+        "/joints/command",
+        _cols("q_des", "dq_des", "kp", "kd", "tau_ff", "tau_req") + ("saturated_joints",),
+        "the joint command sent (motor law targets and gains), the torque the controller asked for "
+        "before clipping, and how many joints saturated",
+    ),
+    TickChannel(
+        "/sensors", _cols("gyro", "acc", "foot_force"), "gyro and accelerometer (body frame) and the foot force sensors"
+    ),
+    TickChannel(
+        "/feet",
+        _cols("contact", "footholds"),
+        "the gait's stance plan (1 stance) and the footholds (pinned or planned, odometry frame)",
+    ),
+    TickChannel(
+        "/controller/l1",
+        _cols("eta", "eta_hat", "theta_hat", "alpha_hat", "beta_hat", "u1", "u2") + ("adaptive",),
+        "error state eta = [e; de], the predictor's eta_hat, theta_hat = alpha_hat |eta| + beta_hat, "
+        "u1 (PD) and u2 (L1) [m/s^2, rad/s^2]",
+    ),
+    TickChannel(
+        "/controller/qp",
+        ("qp_status", "qp_solved", "ref_qp_status") + _cols("grf", "ref_grf", "b_desired"),
+        "the balance QP's and the L1 reference QP's forces (ground on foot, world) and status, and the desired wrench",
+    ),
 )
 
 # Event channels: topic -> (fields, what it holds). Every message also has `tick` (the session's tick at the
@@ -167,15 +216,21 @@ TICK_CHANNELS: tuple[TickChannel, ...] = (
 EVENT_CHANNELS: dict[str, tuple[tuple[str, ...], str]] = {
     "/inputs": (("tick", "seq", "kind", "data"), "every timed input, exactly, in the order the loop took them"),
     "/events/param_change": (("tick", "name", "old", "new", "source"), "a parameter changed (who: source)"),
-    "/events/push": (("tick", "force_x_n", "force_y_n", "force_z_n", "start_s", "duration_s", "point", "wave_hz"),
-                     "a push on the trunk (world frame)"),
-    "/events/payload": (("tick", "mass_kg", "offset_x_m", "offset_y_m", "offset_z_m"),
-                        "the load on the robot changed (0 kg: none)"),
+    "/events/push": (
+        ("tick", "force_x_n", "force_y_n", "force_z_n", "start_s", "duration_s", "point", "wave_hz"),
+        "a push on the trunk (world frame)",
+    ),
+    "/events/payload": (
+        ("tick", "mass_kg", "offset_x_m", "offset_y_m", "offset_z_m"),
+        "the load on the robot changed (0 kg: none)",
+    ),
     "/events/adaptive": (("tick", "adaptive"), "the controller switched baseline (false) / adaptive (true)"),
     "/events/arming": (("tick", "armed", "estopped", "reason"), "armed, disarmed or e-stopped"),
     "/events/reset": (("tick", "what"), "a reset of the robot (what: robot, recover) or of the adaptation"),
-    "/events/fall": (("tick", "time_s", "height_m", "roll_deg", "pitch_deg"),
-                     "the robot fell (a1studio.fall_watch): the session holds damping until Recover"),
+    "/events/fall": (
+        ("tick", "time_s", "height_m", "roll_deg", "pitch_deg"),
+        "the robot fell (a1studio.fall_watch): the session holds damping until Recover",
+    ),
     "/events/link": (("tick", "state", "text"), "the robot link: connected / stale / lost, failures"),
     "/events/message": (("tick", "level", "text"), "a message shown in the page"),
     "/events/recorder": (("tick", "text"), "the recorder itself (ticks it had to drop, rotation)"),
@@ -194,13 +249,34 @@ _VEC3 = {"type": "object", "properties": {a: {"type": "number"} for a in XYZ}}
 _QUAT = {"type": "object", "properties": {a: {"type": "number"} for a in ("x", "y", "z", "w")}}
 _TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
 FOXGLOVE_SCHEMAS = {
-    POSE_IN_FRAME: {"title": POSE_IN_FRAME, "type": "object", "properties": {
-        "timestamp": _TIME, "frame_id": {"type": "string"},
-        "pose": {"type": "object", "properties": {"position": _VEC3, "orientation": _QUAT}}}},
-    FRAME_TRANSFORMS: {"title": FRAME_TRANSFORMS, "type": "object", "properties": {"transforms": {
-        "type": "array", "items": {"type": "object", "properties": {
-            "timestamp": _TIME, "parent_frame_id": {"type": "string"}, "child_frame_id": {"type": "string"},
-            "translation": _VEC3, "rotation": _QUAT}}}}},
+    POSE_IN_FRAME: {
+        "title": POSE_IN_FRAME,
+        "type": "object",
+        "properties": {
+            "timestamp": _TIME,
+            "frame_id": {"type": "string"},
+            "pose": {"type": "object", "properties": {"position": _VEC3, "orientation": _QUAT}},
+        },
+    },
+    FRAME_TRANSFORMS: {
+        "title": FRAME_TRANSFORMS,
+        "type": "object",
+        "properties": {
+            "transforms": {
+                "type": "array",
+                "items": {
+                    "type": "object",
+                    "properties": {
+                        "timestamp": _TIME,
+                        "parent_frame_id": {"type": "string"},
+                        "child_frame_id": {"type": "string"},
+                        "translation": _VEC3,
+                        "rotation": _QUAT,
+                    },
+                },
+            }
+        },
+    },
 }
 
 

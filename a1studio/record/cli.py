@@ -42,11 +42,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     r = subparsers.add_parser("resim", help="re-run a recorded simulation exactly, or with changed parameters")
     r.add_argument("file", type=Path)
-    r.add_argument("--set", type=override, action="append", default=[], metavar="KEY=VALUE",
-                   help="change a parameter from the start, e.g. pd.kp_z=60 (repeatable)")
+    r.add_argument(
+        "--set",
+        type=override,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="change a parameter from the start, e.g. pd.kp_z=60 (repeatable)",
+    )
     r.add_argument("--controller", choices=CONTROLLERS, default=None, help="start with this controller")
-    r.add_argument("--out", type=Path, default=None,
-                   help="the re-run's recording (default NAME.resim.mcap, NAME.resim-changed.mcap when changed)")
+    r.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="the re-run's recording (default NAME.resim.mcap, NAME.resim-changed.mcap when changed)",
+    )
     r.add_argument("--json", action="store_true", help="print only the JSON object")
     r.set_defaults(func=run_resim)
 
@@ -62,10 +72,20 @@ def add_record_flags(parser: argparse.ArgumentParser) -> None:
     """--record FILE and --record-every N (scenario, bridge)."""
     from a1studio.sim.options import whole_number_from
 
-    parser.add_argument("--record", type=Path, default=None, metavar="FILE",
-                        help="record the run to an MCAP file (a1studio info / replay / resim / export read it)")
-    parser.add_argument("--record-every", type=whole_number_from(1), default=1, metavar="N",
-                        help="with --record: record every N-th tick (default 1: the full control rate)")
+    parser.add_argument(
+        "--record",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="record the run to an MCAP file (a1studio info / replay / resim / export read it)",
+    )
+    parser.add_argument(
+        "--record-every",
+        type=whole_number_from(1),
+        default=1,
+        metavar="N",
+        help="with --record: record every N-th tick (default 1: the full control rate)",
+    )
 
 
 def _fail(command: str, err: Exception) -> int:
@@ -82,9 +102,11 @@ def run_info(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary))
         return 0
-    print(f"{summary['file']}: {summary['source']} recording, {summary['duration_s']:.3f} s, "
-          f"{summary['size_bytes'] / 1e6:.2f} MB, every {summary['record_every']} tick(s) of "
-          f"{1e3 * (summary['dt_s'] or 0):g} ms, {'re-simulable' if summary['resimulable'] else 'not re-simulable'}")
+    print(
+        f"{summary['file']}: {summary['source']} recording, {summary['duration_s']:.3f} s, "
+        f"{summary['size_bytes'] / 1e6:.2f} MB, every {summary['record_every']} tick(s) of "
+        f"{1e3 * (summary['dt_s'] or 0):g} ms, {'re-simulable' if summary['resimulable'] else 'not re-simulable'}"
+    )
     print(f"  created {summary['created']} by `{summary['command']}` (commit {summary['commit']})")
     for topic, count in sorted(summary["channels"].items()):
         print(f"  {topic:26s} {count:9d} messages {summary['channel_bytes'][topic] / 1e6:9.2f} MB")
@@ -123,8 +145,10 @@ def run_resim(args: argparse.Namespace) -> int:
         return _fail("resim", err)
     print(json.dumps(result))
     if not args.json:
-        sys.stderr.write(f"a1studio resim: largest trunk deviation {result['max_deviation_m']:.3g} m over "
-                         f"{result['ticks_compared']} ticks; the re-run is in {result['out']}\n")
+        sys.stderr.write(
+            f"a1studio resim: largest trunk deviation {result['max_deviation_m']:.3g} m over "
+            f"{result['ticks_compared']} ticks; the re-run is in {result['out']}\n"
+        )
     return 0
 
 

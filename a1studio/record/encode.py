@@ -34,14 +34,21 @@ def _stamp(log_time_ns: int) -> dict:
 
 
 def _pose(v: Sequence[float], at: int) -> dict:
-    return {"position": {"x": v[at], "y": v[at + 1], "z": v[at + 2]},
-            "orientation": {"x": v[at + 4], "y": v[at + 5], "z": v[at + 6], "w": v[at + 3]}}
+    return {
+        "position": {"x": v[at], "y": v[at + 1], "z": v[at + 2]},
+        "orientation": {"x": v[at + 4], "y": v[at + 5], "z": v[at + 6], "w": v[at + 3]},
+    }
 
 
 def _transform(stamp: dict, child: str, v: Sequence[float], at: int) -> dict:
     pose = _pose(v, at)
-    return {"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": child,
-            "translation": pose["position"], "rotation": pose["orientation"]}
+    return {
+        "timestamp": stamp,
+        "parent_frame_id": "world",
+        "child_frame_id": child,
+        "translation": pose["position"],
+        "rotation": pose["orientation"],
+    }
 
 
 class TickEncoder:
@@ -56,15 +63,17 @@ class TickEncoder:
         self.strings: dict[int, str] = {}
         self._index = [[COLUMN_INDEX[c] for c in ch.columns] for ch in channels]
         self._strings_at = [[i for i, c in enumerate(ch.columns) if c in STRING_COLUMNS] for ch in channels]
-        self._structs = [msgspec.defstruct("a1studio" + ch.topic.replace("/", "_"), list(ch.columns))
-                         for ch in channels]
+        self._structs = [
+            msgspec.defstruct("a1studio" + ch.topic.replace("/", "_"), list(ch.columns)) for ch in channels
+        ]
 
     def encode(self, row: Sequence[float], log_time_ns: int) -> list[bytes]:
         """One message per channel, in `channels` order."""
         out = []
         stamp = _stamp(log_time_ns)
-        for channel, index, strings_at, struct in zip(self.channels, self._index, self._strings_at, self._structs,
-                                                      strict=True):
+        for channel, index, strings_at, struct in zip(
+            self.channels, self._index, self._strings_at, self._structs, strict=True
+        ):
             values: list = [row[i] for i in index]
             if channel.schema == POSE_IN_FRAME:
                 out.append(_ENCODER.encode({"timestamp": stamp, "frame_id": "world", "pose": _pose(values, 0)}))
@@ -72,9 +81,17 @@ class TickEncoder:
             if channel.schema == FRAME_TRANSFORMS:
                 yaw = values[17]
                 desired = list(values[14:17]) + [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
-                out.append(_ENCODER.encode({"transforms": [
-                    _transform(stamp, "trunk", values, 0), _transform(stamp, "trunk_estimated", values, 7),
-                    _transform(stamp, "trunk_desired", desired, 0)]}))
+                out.append(
+                    _ENCODER.encode(
+                        {
+                            "transforms": [
+                                _transform(stamp, "trunk", values, 0),
+                                _transform(stamp, "trunk_estimated", values, 7),
+                                _transform(stamp, "trunk_desired", desired, 0),
+                            ]
+                        }
+                    )
+                )
                 continue
             for i in strings_at:
                 values[i] = self.strings.get(int(values[i]), "")

@@ -33,8 +33,9 @@ def _cell(value: Any) -> Any:
 def _rows(table: Table) -> tuple[list[str], list[list[Any]]]:
     names = ["log_time_s", *table.columns]
     columns = [table.log_time_s, *table.columns.values()]
-    return names, [[_cell(float(c[i]) if not isinstance(c, list) else c[i]) for c in columns]
-                   for i in range(len(table))]
+    return names, [
+        [_cell(float(c[i]) if not isinstance(c, list) else c[i]) for c in columns] for i in range(len(table))
+    ]
 
 
 def export_csv(recording: Recording, directory: Path) -> list[Path]:
@@ -69,7 +70,8 @@ def export_parquet(recording: Recording, directory: Path) -> list[Path]:
         table = recording.table(topic)
         arrays = {"log_time_s": table.log_time_s} | {
             name: ([None if v is None else str(v) for v in col] if isinstance(col, list) else col)
-            for name, col in table.columns.items()}
+            for name, col in table.columns.items()
+        }
         path = directory / f"{table_name(topic)}.parquet"
         pq.write_table(pa.table(arrays), path)
         written.append(path)

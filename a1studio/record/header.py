@@ -52,24 +52,47 @@ def sha256_of(path: Path) -> str:
 def sim_fields(config: SimConfig) -> dict:
     """The simulated robot's build: terrain, seed, model path and hash, world values."""
     path = model_file(config.model_path)
-    return {"terrain": config.terrain, "seed": config.seed, "model_path": str(path), "model_sha256": sha256_of(path),
-            "default_model": config.model_path is None, "world": dataclasses.asdict(config.world)}
+    return {
+        "terrain": config.terrain,
+        "seed": config.seed,
+        "model_path": str(path),
+        "model_sha256": sha256_of(path),
+        "default_model": config.model_path is None,
+        "world": dataclasses.asdict(config.world),
+    }
 
 
-def run_header(source: str, dt_s: float, robot_kind: str, values: dict[str, Value], *, sim: SimConfig | None,
-               embedded: bool, record_every: int, preset: str | None = None, start_tick: int = 0,
-               **extra: Any) -> dict:
+def run_header(
+    source: str,
+    dt_s: float,
+    robot_kind: str,
+    values: dict[str, Value],
+    *,
+    sim: SimConfig | None,
+    embedded: bool,
+    record_every: int,
+    preset: str | None = None,
+    start_tick: int = 0,
+    **extra: Any,
+) -> dict:
     """The header of a recording (see module docstring); `extra` adds source-specific fields."""
     from a1studio.provenance import command_line, source_commit
 
     return {
-        "format": FORMAT, "version": VERSION, "source": source,
+        "format": FORMAT,
+        "version": VERSION,
+        "source": source,
         "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "commit": source_commit(), "command": command_line(),
-        "dt_s": float(dt_s), "record_every": int(record_every), "start_tick": int(start_tick),
-        "robot_kind": robot_kind, "embedded": bool(embedded),
+        "commit": source_commit(),
+        "command": command_line(),
+        "dt_s": float(dt_s),
+        "record_every": int(record_every),
+        "start_tick": int(start_tick),
+        "robot_kind": robot_kind,
+        "embedded": bool(embedded),
         "sim": sim_fields(sim) if sim is not None else None,
-        "values_at_start": dict(values), "preset": preset,
+        "values_at_start": dict(values),
+        "preset": preset,
     } | extra
 
 
@@ -80,10 +103,20 @@ def model_attachments(sim: SimConfig | None) -> tuple[tuple[str, str, bytes], ..
     return ((MODEL_ATTACHMENT, "application/xml", model_file(sim.model_path).read_bytes()),)
 
 
-def session_header(session: Session, record_every: int, inputs_before: list[dict], start_tick: int,
-                   sim: SimConfig | None, extra: dict) -> dict:
+def session_header(
+    session: Session, record_every: int, inputs_before: list[dict], start_tick: int, sim: SimConfig | None, extra: dict
+) -> dict:
     """The header of a studio session's recording (source "session")."""
-    return run_header("session", session.dt_s, session.robot.kind, session.values_at_start, sim=sim,
-                      embedded=sim is not None, record_every=record_every, start_tick=start_tick,
-                      inputs_before=inputs_before, facts="model" if session.facts_given else "default",
-                      **extra)
+    return run_header(
+        "session",
+        session.dt_s,
+        session.robot.kind,
+        session.values_at_start,
+        sim=sim,
+        embedded=sim is not None,
+        record_every=record_every,
+        start_tick=start_tick,
+        inputs_before=inputs_before,
+        facts="model" if session.facts_given else "default",
+        **extra,
+    )

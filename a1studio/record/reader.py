@@ -125,8 +125,9 @@ class Recording:
 
     def events(self) -> list[dict]:
         """Every event of the `/events/*` channels read, in time order: {t_s, channel, ...fields}."""
-        found = [{"t_s": t / 1e9, "channel": topic} | m for topic in EVENT_TOPICS for t, m in
-                 self.messages.get(topic, [])]
+        found = [
+            {"t_s": t / 1e9, "channel": topic} | m for topic in EVENT_TOPICS for t, m in self.messages.get(topic, [])
+        ]
         return sorted(found, key=lambda e: (e["t_s"], e.get("tick", 0)))
 
     def inputs(self) -> list[dict]:
@@ -185,8 +186,9 @@ def read_recording(path: str | Path, topics: Iterable[str] | None = (), every_ns
         except Exception as err:  # the mcap reader's errors, zstd, struct, JSON: one line with the offset
             what = str(err) or type(err).__name__
             kind = "truncated" if type(err).__name__ == "EndOfFile" else "corrupt"
-            raise RecordingError(f"{path}: {kind} MCAP file at byte {offsets.good} "
-                                 f"(of {path.stat().st_size}): {what}") from None
+            raise RecordingError(
+                f"{path}: {kind} MCAP file at byte {offsets.good} (of {path.stat().st_size}): {what}"
+            ) from None
     return recording
 
 

@@ -80,8 +80,14 @@ class RecordConfig:
 class Recorder:
     """One recording (see module docstring); `close` finishes the file and returns the writer's summary."""
 
-    def __init__(self, config: RecordConfig, header: dict, dt_s: float,
-                 attachments: tuple[tuple[str, str, bytes], ...] = (), start_tick: int = 0):
+    def __init__(
+        self,
+        config: RecordConfig,
+        header: dict,
+        dt_s: float,
+        attachments: tuple[tuple[str, str, bytes], ...] = (),
+        start_tick: int = 0,
+    ):
         config.validate()
         self.config = config
         self.every = int(config.every_ticks)
@@ -96,14 +102,22 @@ class Recorder:
         self._capture: Any = None  # `loop_capture.capture_tick`, imported by the first `tick` (a bridge never
         # ticks: it records without numba)
         sink_config = sink.SinkConfig(
-            path=str(config.path) if config.path is not None else None, dt_ns=self.dt_ns, header=header,
-            ring_name=self.ring.name, ring_capacity=self.ring.capacity, ring_width=ROW_WIDTH,
-            foxglove_host=config.foxglove_host, foxglove_port=config.foxglove_port,
-            max_file_bytes=config.max_file_bytes, attachments=attachments,
+            path=str(config.path) if config.path is not None else None,
+            dt_ns=self.dt_ns,
+            header=header,
+            ring_name=self.ring.name,
+            ring_capacity=self.ring.capacity,
+            ring_width=ROW_WIDTH,
+            foxglove_host=config.foxglove_host,
+            foxglove_port=config.foxglove_port,
+            max_file_bytes=config.max_file_bytes,
+            attachments=attachments,
             nice=REAL_TIME_WRITER_NICE if config.real_time else 0,
-            start_log_time_ns=start_tick * self.dt_ns)
-        self._process = subprocess.Popen([sys.executable, "-m", "a1studio.record.sink"], stdin=subprocess.PIPE,
-                                         stdout=subprocess.PIPE)
+            start_log_time_ns=start_tick * self.dt_ns,
+        )
+        self._process = subprocess.Popen(
+            [sys.executable, "-m", "a1studio.record.sink"], stdin=subprocess.PIPE, stdout=subprocess.PIPE
+        )
         assert self._process.stdin is not None and self._process.stdout is not None
         sink.write_frame(self._process.stdin, dataclasses.asdict(sink_config))
         self._reader = threading.Thread(target=self._read_replies, name="a1studio-recorder-replies", daemon=True)
@@ -165,8 +179,7 @@ class Recorder:
                 self._recorder_event(tick, f"the writer fell behind: ticks from {tick} on are not recorded")
         elif self._dropping:
             self._dropping = False
-            self._recorder_event(tick, f"recording again from tick {tick} ({self.ring.dropped} tick(s) dropped "
-                                       "so far)")
+            self._recorder_event(tick, f"recording again from tick {tick} ({self.ring.dropped} tick(s) dropped so far)")
         return row
 
     def _recorder_event(self, tick: int, text: str) -> None:

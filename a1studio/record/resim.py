@@ -102,10 +102,18 @@ def resim(path: Path, request: ResimRequest) -> dict:
             run = resim_session(recording, model_path, request, record)
     rerun = read_recording(request.out, ["/trunk/pose"])
     max_deviation, compared = deviation(recording, rerun)
-    return {"max_deviation_m": max_deviation, "out": str(request.out), "ticks_compared": compared,
-            "source": header["source"], "same_model": same_model, "overrides": dict(request.overrides),
-            "controller": request.controller, "recorded_commit": header.get("commit"),
-            "commit": rerun.header.get("commit"), "run": run}
+    return {
+        "max_deviation_m": max_deviation,
+        "out": str(request.out),
+        "ticks_compared": compared,
+        "source": header["source"],
+        "same_model": same_model,
+        "overrides": dict(request.overrides),
+        "controller": request.controller,
+        "recorded_commit": header.get("commit"),
+        "commit": rerun.header.get("commit"),
+        "run": run,
+    }
 
 
 def _resim_scenario(header: dict, model_path: str | None, request: ResimRequest, record: RecordConfig) -> dict:
@@ -119,5 +127,8 @@ def _resim_scenario(header: dict, model_path: str | None, request: ResimRequest,
     if request.controller is not None:
         scenario = replace(scenario, controller=request.controller, adaptive_at_s=None)
     result = run_scenario(scenario, record=record)
-    return {k: result[k] for k in ("fell", "simulated_s", "z_err_rms_m", "z_err_max_m", "pitch_err_max_deg",
-                                   "forward_m") if k in result}
+    return {
+        k: result[k]
+        for k in ("fell", "simulated_s", "z_err_rms_m", "z_err_max_m", "pitch_err_max_deg", "forward_m")
+        if k in result
+    }

@@ -46,8 +46,7 @@ def last_tick(recording: Recording) -> int:
     return int(round(stats.last_ns / (recording.dt_s * 1e9)))
 
 
-def resim_session(recording: Recording, model_path: str | None, request: ResimRequest, record: RecordConfig
-                  ) -> dict:
+def resim_session(recording: Recording, model_path: str | None, request: ResimRequest, record: RecordConfig) -> dict:
     """Re-run the session (see module docstring); returns what it ran."""
     from dataclasses import replace
 
@@ -64,8 +63,9 @@ def resim_session(recording: Recording, model_path: str | None, request: ResimRe
     values = dict(header["values_at_start"]) | changes
     if any(k.startswith("sim.") for k in changes):  # the world changed from the start
         robot = MujocoRobot(replace(config, world=WorldConfig.from_values(values)))
-    session = Session(robot, ParamStore(values), SessionConfig(paced=False),
-                      robot.facts if header.get("facts") == "model" else None)
+    session = Session(
+        robot, ParamStore(values), SessionConfig(paced=False), robot.facts if header.get("facts") == "model" else None
+    )
     ticks = last_tick(recording)
     inputs = without(recording.inputs(), set(changes))
     session.start_recording(record, preset=header.get("preset"), resim_of=str(recording.path))

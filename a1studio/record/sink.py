@@ -98,23 +98,41 @@ class _Writer:
         self.inputs: list[dict] = []  # the `/inputs` logged so far (the next part's header keeps them)
         schema = foxglove.Schema
         self.tick_channels = [
-            foxglove.Channel(ch.topic, schema=schema(name=ch.schema_name, encoding="jsonschema", data=schema_json(ch)),
-                             message_encoding="json", context=self.context) for ch in TICK_CHANNELS]
+            foxglove.Channel(
+                ch.topic,
+                schema=schema(name=ch.schema_name, encoding="jsonschema", data=schema_json(ch)),
+                message_encoding="json",
+                context=self.context,
+            )
+            for ch in TICK_CHANNELS
+        ]
         self.event_channels = {
-            topic: foxglove.Channel(topic, schema=schema(name="a1studio" + topic.replace("/", "."),
-                                                         encoding="jsonschema", data=event_schema_json(topic)),
-                                    message_encoding="json", context=self.context) for topic in EVENT_CHANNELS}
+            topic: foxglove.Channel(
+                topic,
+                schema=schema(
+                    name="a1studio" + topic.replace("/", "."), encoding="jsonschema", data=event_schema_json(topic)
+                ),
+                message_encoding="json",
+                context=self.context,
+            )
+            for topic in EVENT_CHANNELS
+        }
         self.run_channel = foxglove.Channel(RUN_TOPIC, message_encoding="json", context=self.context)
         if config.path is not None:
             self._open(Path(config.path))
         if config.foxglove_port is not None:
-            self.server = foxglove.start_server(name="a1studio", host=config.foxglove_host, port=config.foxglove_port,
-                                                context=self.context)
+            self.server = foxglove.start_server(
+                name="a1studio", host=config.foxglove_host, port=config.foxglove_port, context=self.context
+            )
 
     def _open(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        self.mcap = self.foxglove.open_mcap(str(path), allow_overwrite=True, context=self.context,
-                                            writer_options=self.options(compression_threads=0, compression_level=1))
+        self.mcap = self.foxglove.open_mcap(
+            str(path),
+            allow_overwrite=True,
+            context=self.context,
+            writer_options=self.options(compression_threads=0, compression_level=1),
+        )
         header = self.config.header | {"part": self.part}
         if self.part > 1:  # a part re-simulates on its own: it holds every input since the run started
             header["inputs_before"] = list(self.config.header.get("inputs_before", [])) + self.inputs
@@ -133,9 +151,14 @@ class _Writer:
         self.part += 1
         base, previous = Path(self.config.path or ""), self.path.name
         self._open(base.with_name(f"{base.stem}.part{self.part}{base.suffix}"))
-        self.log_event("/events/recorder", self.last_log_time_ns,
-                       {"tick": self.last_log_time_ns // self.config.dt_ns,
-                        "text": f"part {self.part}: the recording goes on from {previous}"})
+        self.log_event(
+            "/events/recorder",
+            self.last_log_time_ns,
+            {
+                "tick": self.last_log_time_ns // self.config.dt_ns,
+                "text": f"part {self.part}: the recording goes on from {previous}",
+            },
+        )
 
     def log_event(self, topic: str, log_time_ns: int, data: dict) -> None:
         self.event_channels[topic].log(encode_event(data), log_time=log_time_ns)
@@ -157,8 +180,13 @@ class _Writer:
             self.mcap.close()
         if self.server is not None:
             self.server.stop()
-        return {"ticks": self.counts.ticks, "events": dict(self.counts.messages), "parts": self.counts.parts,
-                "bad_rows": self.counts.bad_rows, "writer_cpu_s": time.process_time()}
+        return {
+            "ticks": self.counts.ticks,
+            "events": dict(self.counts.messages),
+            "parts": self.counts.parts,
+            "bad_rows": self.counts.bad_rows,
+            "writer_cpu_s": time.process_time(),
+        }
 
 
 def write_frame(stream: IO[bytes], message: object) -> None:
@@ -247,8 +275,9 @@ def _missing_strings(row: list[float], writer: _Writer) -> bool:
     return any(int(row[i]) not in writer.encoder.strings for i in STRING_INDEX)
 
 
-def _drain(events: queue.Queue, writer: _Writer, closing: bool, result: dict | None, block_s: float
-           ) -> tuple[bool, dict | None]:
+def _drain(
+    events: queue.Queue, writer: _Writer, closing: bool, result: dict | None, block_s: float
+) -> tuple[bool, dict | None]:
     """Take every queued message (waiting up to `block_s` for the first); returns (closing, result)."""
     timeout: float | None = block_s if block_s > 0 else None
     while True:

@@ -48,8 +48,13 @@ class ImuErrors:
 
 
 def _copy(cmd: JointCommand) -> JointCommand:
-    return JointCommand(cmd.q_des_rad.copy(), cmd.dq_des_radps.copy(), cmd.kp_nm_per_rad.copy(),
-                        cmd.kd_nms_per_rad.copy(), cmd.tau_ff_nm.copy())
+    return JointCommand(
+        cmd.q_des_rad.copy(),
+        cmd.dq_des_radps.copy(),
+        cmd.kp_nm_per_rad.copy(),
+        cmd.kd_nms_per_rad.copy(),
+        cmd.tau_ff_nm.copy(),
+    )
 
 
 class CommandDelay:
@@ -58,7 +63,8 @@ class CommandDelay:
     def __init__(self, latency_ticks: int, initial: JointCommand):
         self.latency_ticks = int(latency_ticks)
         self._line: collections.deque[JointCommand] = collections.deque(
-            [_copy(initial) for _ in range(self.latency_ticks)], maxlen=self.latency_ticks + 1)
+            [_copy(initial) for _ in range(self.latency_ticks)], maxlen=self.latency_ticks + 1
+        )
 
     def push(self, cmd: JointCommand) -> JointCommand:
         """Send `cmd` now; returns the command the motors apply this tick (sent `latency_ticks` ago)."""

@@ -114,6 +114,7 @@ def load_scene(model_path: str | Path | None = None, terrain: str = "flat") -> L
 
 # -- preparation -----------------------------------------------------------------------
 
+
 def _prepare(model_path: str | Path | None) -> tuple[mujoco.MjSpec, RobotFacts, tuple[str, ...], Path]:
     source = Path(model_path) if model_path else DEFAULT_MODEL
     if not source.is_file():
@@ -144,8 +145,7 @@ def _prepare(model_path: str | Path | None) -> tuple[mujoco.MjSpec, RobotFacts, 
     box = _trunk_box(robot, source)
     _add_sites_and_sensors(spec, robot, box, source)
     _add_payload(spec, box)
-    spec.add_key(name="stand", qpos=np.concatenate([[0.0, 0.0, facts.stand_height_m, 1.0, 0.0, 0.0, 0.0],
-                                                    STAND_Q_RAD]))
+    spec.add_key(name="stand", qpos=np.concatenate([[0.0, 0.0, facts.stand_height_m, 1.0, 0.0, 0.0, 0.0], STAND_Q_RAD]))
     return spec, facts, notes, source
 
 
@@ -203,20 +203,26 @@ def _drop_missing_meshes(spec: mujoco.MjSpec, source: Path) -> str:
     geoms = [g for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_MESH and g.meshname in missing_meshes]
     for geom in geoms:
         if not _is_visual(geom):
-            raise ModelError(f"model {source.name}: collision geom {geom.name or '(unnamed)'} on "
-                             f"{geom.parent.name} uses mesh {geom.meshname!r}, whose file is missing")
+            raise ModelError(
+                f"model {source.name}: collision geom {geom.name or '(unnamed)'} on "
+                f"{geom.parent.name} uses mesh {geom.meshname!r}, whose file is missing"
+            )
         if _gives_inertia(spec, geom):
-            raise ModelError(f"model {source.name}: geom {geom.name or '(unnamed)'} gives {geom.parent.name} "
-                             f"its inertia and uses mesh {geom.meshname!r}, whose file is missing")
+            raise ModelError(
+                f"model {source.name}: geom {geom.name or '(unnamed)'} gives {geom.parent.name} "
+                f"its inertia and uses mesh {geom.meshname!r}, whose file is missing"
+            )
     bare = {geom.parent.name for geom in geoms}
     for geom in geoms:
         spec.delete(geom)
     for mesh in [m for m in spec.meshes if m.name in missing_meshes]:
         spec.delete(mesh)
     drawn = _draw_collision_geoms(spec, bare)
-    return (f"{len(missing_files)} mesh file(s) not found ({', '.join(sorted(missing_files))}): "
-            f"dropped the {len(geoms)} visual geom(s) that use them; collision and inertia unchanged"
-            + (f"; the {len(drawn)} bodies left without one are drawn by their collision shapes" if drawn else ""))
+    return (
+        f"{len(missing_files)} mesh file(s) not found ({', '.join(sorted(missing_files))}): "
+        f"dropped the {len(geoms)} visual geom(s) that use them; collision and inertia unchanged"
+        + (f"; the {len(drawn)} bodies left without one are drawn by their collision shapes" if drawn else "")
+    )
 
 
 def _drop_missing_textures(spec: mujoco.MjSpec, source: Path) -> str:
@@ -243,9 +249,20 @@ def _draw_collision_geoms(spec: mujoco.MjSpec, body_names: set[str]) -> list[str
         if any(_is_visual(g) for g in body.geoms):
             continue
         for geom in [g for g in body.geoms if not _is_visual(g)]:
-            copy = body.add_geom(type=geom.type, size=geom.size, pos=geom.pos, quat=geom.quat, fromto=geom.fromto,
-                                 meshname=geom.meshname, contype=0, conaffinity=0, group=2, mass=0, density=0,
-                                 rgba=VISUAL_RGBA)
+            copy = body.add_geom(
+                type=geom.type,
+                size=geom.size,
+                pos=geom.pos,
+                quat=geom.quat,
+                fromto=geom.fromto,
+                meshname=geom.meshname,
+                contype=0,
+                conaffinity=0,
+                group=2,
+                mass=0,
+                density=0,
+                rgba=VISUAL_RGBA,
+            )
             copy.alt = geom.alt
             if geom.frame is not None:
                 copy.set_frame(geom.frame)
@@ -256,7 +273,8 @@ def _draw_collision_geoms(spec: mujoco.MjSpec, body_names: set[str]) -> list[str
 def _gives_inertia(spec: mujoco.MjSpec, geom: mujoco.MjsGeom) -> bool:
     mode = spec.compiler.inertiafromgeom
     from_geoms = mode == mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_TRUE or (
-        mode == mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO and not geom.parent.explicitinertial)
+        mode == mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO and not geom.parent.explicitinertial
+    )
     massless = geom.mass == 0 or (math.isnan(geom.mass) and geom.density == 0)
     return from_geoms and not massless
 
@@ -292,8 +310,9 @@ def _trunk_box(robot: mujoco.MjModel, source: Path) -> tuple[np.ndarray, np.ndar
     return corners.min(axis=0), corners.max(axis=0)
 
 
-def _add_sites_and_sensors(spec: mujoco.MjSpec, robot: mujoco.MjModel, box: tuple[np.ndarray, np.ndarray],
-                           source: Path) -> None:
+def _add_sites_and_sensors(
+    spec: mujoco.MjSpec, robot: mujoco.MjModel, box: tuple[np.ndarray, np.ndarray], source: Path
+) -> None:
     """Step 4 for the IMU, the feet and the push points."""
     trunk = spec.body("trunk")
     imu = spec.site("imu")
@@ -306,24 +325,41 @@ def _add_sites_and_sensors(spec: mujoco.MjSpec, robot: mujoco.MjModel, box: tupl
         centre = robot.geom_pos[foot]
         site = spec.site(f"{leg}_foot")
         if site is None:
-            body.add_site(name=f"{leg}_foot", pos=centre, type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                          size=[robot.geom_size[foot, 0] + FOOT_SITE_MARGIN_M, 0, 0], rgba=[0, 0, 0, 0])
+            body.add_site(
+                name=f"{leg}_foot",
+                pos=centre,
+                type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                size=[robot.geom_size[foot, 0] + FOOT_SITE_MARGIN_M, 0, 0],
+                rgba=[0, 0, 0, 0],
+            )
         elif site.parent.name != body.name or np.abs(np.asarray(site.pos) - centre).max() > FOOT_SITE_TOLERANCE_M:
-            raise ModelError(f"model {source.name}: site {leg}_foot must sit at the foot's centre on {body.name} "
-                             "(the foot touch sensor reads contacts there)")
+            raise ModelError(
+                f"model {source.name}: site {leg}_foot must sit at the foot's centre on {body.name} "
+                "(the foot touch sensor reads contacts there)"
+            )
     lower, upper = box
-    faces = {"front": (upper[0], 0, 0), "back": (lower[0], 0, 0), "left": (0, upper[1], 0),
-             "right": (0, lower[1], 0), "top": (0, 0, upper[2])}
+    faces = {
+        "front": (upper[0], 0, 0),
+        "back": (lower[0], 0, 0),
+        "left": (0, upper[1], 0),
+        "right": (0, lower[1], 0),
+        "top": (0, 0, upper[2]),
+    }
     for face in PUSH_FACES:
         if spec.site(f"push_{face}") is None:
             trunk.add_site(name=f"push_{face}", pos=faces[face], size=[0.005, 0, 0])
-    wanted = [("imu_quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT, mujoco.mjtObj.mjOBJ_SITE, "imu"),
-              ("imu_gyro", mujoco.mjtSensor.mjSENS_GYRO, mujoco.mjtObj.mjOBJ_SITE, "imu"),
-              ("imu_acc", mujoco.mjtSensor.mjSENS_ACCELEROMETER, mujoco.mjtObj.mjOBJ_SITE, "imu")]
-    wanted += [(f"{leg}_touch", mujoco.mjtSensor.mjSENS_TOUCH, mujoco.mjtObj.mjOBJ_SITE, f"{leg}_foot")
-               for leg in LEG_NAMES]
-    wanted += [(f"{name}_tau", mujoco.mjtSensor.mjSENS_JOINTACTFRC, mujoco.mjtObj.mjOBJ_JOINT, joint)
-               for name, joint in zip(JOINT_NAMES, LEG_JOINTS, strict=True)]
+    wanted = [
+        ("imu_quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT, mujoco.mjtObj.mjOBJ_SITE, "imu"),
+        ("imu_gyro", mujoco.mjtSensor.mjSENS_GYRO, mujoco.mjtObj.mjOBJ_SITE, "imu"),
+        ("imu_acc", mujoco.mjtSensor.mjSENS_ACCELEROMETER, mujoco.mjtObj.mjOBJ_SITE, "imu"),
+    ]
+    wanted += [
+        (f"{leg}_touch", mujoco.mjtSensor.mjSENS_TOUCH, mujoco.mjtObj.mjOBJ_SITE, f"{leg}_foot") for leg in LEG_NAMES
+    ]
+    wanted += [
+        (f"{name}_tau", mujoco.mjtSensor.mjSENS_JOINTACTFRC, mujoco.mjtObj.mjOBJ_JOINT, joint)
+        for name, joint in zip(JOINT_NAMES, LEG_JOINTS, strict=True)
+    ]
     for name, kind, objtype, objname in wanted:
         sensor = spec.sensor(name)
         if sensor is not None and (sensor.type, sensor.objtype, sensor.objname) == (kind, objtype, objname):
@@ -336,7 +372,21 @@ def _add_sites_and_sensors(spec: mujoco.MjSpec, robot: mujoco.MjModel, box: tupl
 def _add_payload(spec: mujoco.MjSpec, box: tuple[np.ndarray, np.ndarray]) -> None:
     """Step 4 for the payload: a body at the centre of the trunk's top face, its mount point
     (a1studio.sim.payload sets its mass, size and place); empty: 1 mg, invisible."""
-    body = spec.body("trunk").add_body(name=PAYLOAD_BODY, pos=[0, 0, box[1][2]], ipos=[0, 0, 0], mass=1e-6,
-                                       inertia=[1e-9, 1e-9, 1e-9], explicitinertial=True)
-    body.add_geom(name=PAYLOAD_BODY, type=mujoco.mjtGeom.mjGEOM_BOX, size=np.asarray(PAYLOAD_SIZE_M) / 2,
-                  contype=0, conaffinity=0, group=2, rgba=[0.9, 0.6, 0.1, 0.0], mass=0)
+    body = spec.body("trunk").add_body(
+        name=PAYLOAD_BODY,
+        pos=[0, 0, box[1][2]],
+        ipos=[0, 0, 0],
+        mass=1e-6,
+        inertia=[1e-9, 1e-9, 1e-9],
+        explicitinertial=True,
+    )
+    body.add_geom(
+        name=PAYLOAD_BODY,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=np.asarray(PAYLOAD_SIZE_M) / 2,
+        contype=0,
+        conaffinity=0,
+        group=2,
+        rgba=[0.9, 0.6, 0.1, 0.0],
+        mass=0,
+    )

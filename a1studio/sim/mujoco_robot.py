@@ -34,6 +34,7 @@ _TERRAIN_GROUP = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
 class SimConfig:
     """The simulation: terrain, seed, the A1 description, and the world (joints, feet, latency, sensor noise
     and drift: `a1studio.sim.world`)."""
+
     terrain: str = "flat"
     seed: int = 0  # sensor noise, and where the bumps of the rough terrain lie
     model_path: str | None = None  # an A1 MJCF (a1studio.sim.model_loader); None: models/a1.xml
@@ -58,8 +59,9 @@ class MujocoRobot:
         self._trunk_qpos, self._trunk_qvel = self.data.qpos[0:7], self.data.qvel[0:6]
         self._trunk_xmat = self.data.xmat[self.trunk_id].reshape(3, 3)
         self._push_sites = {
-            point: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE,
-                                     "imu" if point == "center" else f"push_{point}")
+            point: mujoco.mj_name2id(
+                self.model, mujoco.mjtObj.mjOBJ_SITE, "imu" if point == "center" else f"push_{point}"
+            )
             for point in PUSH_POINTS
         }
         self._sensor = {name: self._sensor_slice(name) for name in ("imu_quat", "imu_gyro", "imu_acc")}
@@ -195,7 +197,8 @@ class MujocoRobot:
                 wrench += wrench_at_com(self.data, self.trunk_id, self._push_sites[push.point], push.force_at(time_s))
         if self.drag is not None:
             point = self.data.xpos[self.trunk_id] + self.data.xmat[self.trunk_id].reshape(3, 3) @ np.asarray(
-                self.drag.point_trunk_m, float)
+                self.drag.point_trunk_m, float
+            )
             force = self.drag.force_n(point)
             wrench += np.concatenate([force, np.cross(point - self.data.xipos[self.trunk_id], force)])
             self._drag_arrow = (point, force)
@@ -205,8 +208,9 @@ class MujocoRobot:
     def ground_height_m(self, point_m: np.ndarray) -> float:
         """Height of the terrain (geom group 0) below a world point, by a ray cast down."""
         geom_id = np.zeros(1, dtype=np.int32)
-        distance = mujoco.mj_ray(self.model, self.data, np.asarray(point_m, dtype=float), _DOWN, _TERRAIN_GROUP,
-                                 1, -1, geom_id)
+        distance = mujoco.mj_ray(
+            self.model, self.data, np.asarray(point_m, dtype=float), _DOWN, _TERRAIN_GROUP, 1, -1, geom_id
+        )
         return float(point_m[2] - distance) if distance >= 0 else 0.0
 
     def true_pose(self) -> TruePose:

@@ -40,6 +40,7 @@ def world_argument(text: str) -> str:
 
 def whole_number_from(least: int) -> Callable[[str], int]:
     """An argparse type: a whole number >= `least`."""
+
     def parse(text: str) -> int:
         try:
             number = int(text)
@@ -48,6 +49,7 @@ def whole_number_from(least: int) -> Callable[[str], int]:
         if number < least:
             raise argparse.ArgumentTypeError(f"expected a whole number >= {least}, got {number}")
         return number
+
     return parse
 
 
@@ -57,16 +59,31 @@ seed_argument = whole_number_from(0)
 def add_sim_flags(parser: argparse.ArgumentParser, model_help_suffix: str = "", randomize: bool = False) -> None:
     """Add `--model PATH` (the A1 description simulated and driven) and `--world NAME|PATH` (default: the
     default world) to a sub-command, and `--randomize SEED` when asked."""
-    parser.add_argument("--model", type=model_file, default=None, metavar="PATH",
-                        help="an A1 MJCF in the conventions of the public MuJoCo A1 descriptions "
-                             f"(default: models/a1.xml){model_help_suffix}")
-    parser.add_argument("--world", type=world_argument, default=None, metavar="NAME|PATH",
-                        help=f"the simulated world: {' or '.join(world_names())} (presets/worlds/), or a .toml "
-                             f"file with a [sim] table (default {DEFAULT_WORLD})")
+    parser.add_argument(
+        "--model",
+        type=model_file,
+        default=None,
+        metavar="PATH",
+        help="an A1 MJCF in the conventions of the public MuJoCo A1 descriptions "
+        f"(default: models/a1.xml){model_help_suffix}",
+    )
+    parser.add_argument(
+        "--world",
+        type=world_argument,
+        default=None,
+        metavar="NAME|PATH",
+        help=f"the simulated world: {' or '.join(world_names())} (presets/worlds/), or a .toml "
+        f"file with a [sim] table (default {DEFAULT_WORLD})",
+    )
     if randomize:
-        parser.add_argument("--randomize", type=seed_argument, default=None, metavar="SEED",
-                            help="a seeded random world around --world: payload offset, trunk mass, foot "
-                                 "friction, joint damping and friction, latency, bumps (a1studio/sim/randomize.py)")
+        parser.add_argument(
+            "--randomize",
+            type=seed_argument,
+            default=None,
+            metavar="SEED",
+            help="a seeded random world around --world: payload offset, trunk mass, foot "
+            "friction, joint damping and friction, latency, bumps (a1studio/sim/randomize.py)",
+        )
 
 
 def model_is_an_a1(command: str, model_path: str | None) -> bool:

@@ -80,8 +80,11 @@ def draw_world(seed: int, base: Mapping[str, Value], ranges: RandomizationRanges
     rng = np.random.default_rng([int(seed), 0x5EED])
     uniform = lambda bounds: float(rng.uniform(*bounds))  # noqa: E731
     log_uniform = lambda bounds: math.exp(rng.uniform(math.log(bounds[0]), math.log(bounds[1])))  # noqa: E731
-    offset = (uniform(ranges.payload_offset_x_m), uniform(ranges.payload_offset_y_m),
-              uniform(ranges.payload_offset_z_m))
+    offset = (
+        uniform(ranges.payload_offset_x_m),
+        uniform(ranges.payload_offset_y_m),
+        uniform(ranges.payload_offset_z_m),
+    )
     mass_scale = uniform(ranges.trunk_mass_scale) * float(base["sim.trunk_mass_scale"])
     foot_friction = uniform(ranges.foot_friction)
     damping_scale = log_uniform(ranges.joint_damping_scale)
@@ -108,5 +111,11 @@ def randomize_scenario(scenario: Scenario, base: Mapping[str, Value]) -> tuple[S
     world = draw_world(scenario.randomize, base)
     x, y, z = (float(a + b) for a, b in zip(scenario.payload_offset_m, world.payload_offset_m, strict=True))
     terrain = "rough" if scenario.terrain == "flat" else scenario.terrain
-    return replace(scenario, randomize=None, overrides=world.sim_values | dict(scenario.overrides),
-                   payload_offset_m=(x, y, z), terrain=terrain, seed=world.seed), world
+    return replace(
+        scenario,
+        randomize=None,
+        overrides=world.sim_values | dict(scenario.overrides),
+        payload_offset_m=(x, y, z),
+        terrain=terrain,
+        seed=world.seed,
+    ), world

@@ -103,8 +103,10 @@ def resolve_world(name_or_path: str) -> Path:
     """A world name (file in presets/worlds/) or a path to a TOML file."""
     candidate = named_toml(name_or_path, WORLDS_DIR)
     if candidate is None:
-        raise ParamError(f"world {name_or_path!r} not found (known worlds: {', '.join(world_names())}, or a path "
-                         f"to a .toml file with a [sim] table)")
+        raise ParamError(
+            f"world {name_or_path!r} not found (known worlds: {', '.join(world_names())}, or a path "
+            f"to a .toml file with a [sim] table)"
+        )
     return candidate
 
 
@@ -146,8 +148,11 @@ def robot_calibration(world_values: Mapping[str, Value], robot_mass_kg: float) -
     compliant = world.foot_contact == "compliant"
     return {
         "estimator.foot_stiffness_n_per_m": world.foot_stiffness_n_per_m if compliant else 0.0,
-        "estimator.foot_damping_nspm": foot_damping_nms_per_m(world.foot_stiffness_n_per_m, world.foot_damping_ratio,
-                                                              robot_mass_kg) if compliant else 0.0,
+        "estimator.foot_damping_nspm": foot_damping_nms_per_m(
+            world.foot_stiffness_n_per_m, world.foot_damping_ratio, robot_mass_kg
+        )
+        if compliant
+        else 0.0,
         "estimator.foot_rubber_m": world.foot_rubber_m,
         "joints.damping_nms_per_rad": world.joint_damping_nms_per_rad,
         "joints.abduction_damping_nms_per_rad": world.abduction_damping_nms_per_rad,
@@ -183,10 +188,15 @@ class WorldSlot:
         payload = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "payload")
         # the robot as the model file builds it, without a load: what the feet's damping is sized for
         self.robot_mass_kg = float(model.body_subtreemass[self.trunk_id]) - (
-            float(model.body_mass[payload]) if payload >= 0 else 0.0)
+            float(model.body_mass[payload]) if payload >= 0 else 0.0
+        )
         self._trunk_inertia = model.body_inertia[self.trunk_id].copy()
-        self._stiff_contact = (model.geom_solref[self.feet].copy(), model.geom_solimp[self.feet].copy(),
-                               int(model.opt.cone), float(model.opt.impratio))
+        self._stiff_contact = (
+            model.geom_solref[self.feet].copy(),
+            model.geom_solimp[self.feet].copy(),
+            int(model.opt.cone),
+            float(model.opt.impratio),
+        )
         self._bumps = [g for g in range(model.ngeom) if (model.geom(g).name or "").startswith(BUMP_PREFIX)]
         self._bump_layout = np.zeros((len(self._bumps), 4))  # x, y, half size x, half size y [m]
         self._bump_heights = np.zeros(len(self._bumps))  # fraction of the bump height

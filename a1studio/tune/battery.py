@@ -53,8 +53,19 @@ from a1studio.sim_extras import Push
 from a1studio.tune.cost import CostScales
 
 BATTERIES_DIR = PRESETS_DIR / "batteries"
-SCENARIO_KEYS = ("gait", "vx_mps", "vy_mps", "wz_radps", "height_m", "duration_s", "payload_kg", "payload_offset_m",
-                 "payload_at_s", "terrain", "controller")
+SCENARIO_KEYS = (
+    "gait",
+    "vx_mps",
+    "vy_mps",
+    "wz_radps",
+    "height_m",
+    "duration_s",
+    "payload_kg",
+    "payload_offset_m",
+    "payload_at_s",
+    "terrain",
+    "controller",
+)
 PUSH_KEYS = {f.name for f in fields(Push)}
 GAITS = spec("command.gait").choices
 BATTERY_KEYS = ("preset", "controller", "world", "seeds", "heldout_seeds", "max_tilt_deg", "duration_s")
@@ -117,8 +128,9 @@ class Battery:
         return [self._run(s, seed) for s in self.scenarios + self.heldout for seed in self.heldout_seeds]
 
     def _run(self, s: BatteryScenario, seed: int) -> BatteryRun:
-        return BatteryRun(s.name, replace(s.scenario, preset=self.preset, world=self.world, randomize=seed),
-                          s.weight, seed)
+        return BatteryRun(
+            s.name, replace(s.scenario, preset=self.preset, world=self.world, randomize=seed), s.weight, seed
+        )
 
 
 def battery_names() -> tuple[str, ...]:
@@ -130,8 +142,10 @@ def resolve_battery(name_or_path: str) -> Path:
     """A battery name (presets/batteries/NAME.toml) or a path to a TOML file."""
     candidate = named_toml(name_or_path, BATTERIES_DIR)
     if candidate is None:
-        raise BatteryError(f"battery {name_or_path!r} not found (known batteries: {', '.join(battery_names())}, "
-                           "or a path to a .toml file)")
+        raise BatteryError(
+            f"battery {name_or_path!r} not found (known batteries: {', '.join(battery_names())}, "
+            "or a path to a .toml file)"
+        )
     return candidate
 
 
@@ -163,8 +177,9 @@ def _battery(name: str, document: dict, source: str) -> Battery:
     defaults = Scenario(controller=controller, duration_s=float(head.get("duration_s", 4.0)))
     seeds = _seeds(head.get("seeds", [0]), "[battery] seeds")
     heldout_seeds = _seeds(head.get("heldout_seeds", []), "[battery] heldout_seeds")
-    scenarios = tuple(_scenario(t, defaults, f"[[scenario]] {i + 1}") for i, t in enumerate(document.get("scenario",
-                                                                                                        [])))
+    scenarios = tuple(
+        _scenario(t, defaults, f"[[scenario]] {i + 1}") for i, t in enumerate(document.get("scenario", []))
+    )
     if not scenarios:
         raise BatteryError(f"{source}: the battery is empty (no [[scenario]])")
     if not seeds:
@@ -177,10 +192,18 @@ def _battery(name: str, document: dict, source: str) -> Battery:
     if len(set(names)) != len(names):
         raise BatteryError(f"{source}: scenario names must be unique")
     meta = document.get("meta", {})
-    return Battery(name, str(meta.get("description", "")) if isinstance(meta, dict) else "", preset, world, seeds,
-                   heldout_seeds, float(head.get("max_tilt_deg", 10.0)), scenarios, heldout,
-                   CostScales.from_table(_table(document.get("cost", {}), "[cost]",
-                                                tuple(f.name for f in fields(CostScales)))))
+    return Battery(
+        name,
+        str(meta.get("description", "")) if isinstance(meta, dict) else "",
+        preset,
+        world,
+        seeds,
+        heldout_seeds,
+        float(head.get("max_tilt_deg", 10.0)),
+        scenarios,
+        heldout,
+        CostScales.from_table(_table(document.get("cost", {}), "[cost]", tuple(f.name for f in fields(CostScales)))),
+    )
 
 
 def _table(value: object, where: str, allowed: tuple[str, ...]) -> dict:
@@ -193,8 +216,7 @@ def _table(value: object, where: str, allowed: tuple[str, ...]) -> dict:
 
 
 def _seeds(value: object, key: str) -> tuple[int, ...]:
-    if not isinstance(value, list) or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
-                                              for s in value):
+    if not isinstance(value, list) or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in value):
         raise BatteryError(f"{key}: expected a list of whole numbers >= 0, got {value!r}")
     return tuple(value)
 

@@ -30,5 +30,8 @@ def bench_figures(quick: bool = False, log: Callable[[str], None] = lambda _: No
     began, began_cpu = time.perf_counter(), time.process_time()
     score_runs(timed, {}, battery.cost)
     trial_s = (time.perf_counter() - began) * scale
-    return {"tune_trial_s": trial_s, "tune_trials_per_min_per_core": 60.0 / trial_s,
-            "tune_trial_cpu_s": (time.process_time() - began_cpu) * scale}
+    return {
+        "tune_trial_s": trial_s,
+        "tune_trials_per_min_per_core": 60.0 / trial_s,
+        "tune_trial_cpu_s": (time.process_time() - began_cpu) * scale,
+    }

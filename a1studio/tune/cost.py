@@ -73,13 +73,20 @@ def run_cost(result: Mapping, scales: CostScales) -> float:
     """The cost of one `run_scenario` result (see the module docstring)."""
     if result["fell"]:
         return scales.fall * (2.0 - min(result["simulated_s"] / result["duration_s"], 1.0))
-    errors = (result["z_err_rms_m"] / scales.height_m, result["roll_err_rms_deg"] / scales.attitude_deg,
-              result["pitch_err_rms_deg"] / scales.attitude_deg, result["vx_err_rms_mps"] / scales.velocity_mps,
-              result["vy_err_rms_mps"] / scales.velocity_mps, result["wz_err_rms_radps"] / scales.yaw_rate_radps)
+    errors = (
+        result["z_err_rms_m"] / scales.height_m,
+        result["roll_err_rms_deg"] / scales.attitude_deg,
+        result["pitch_err_rms_deg"] / scales.attitude_deg,
+        result["vx_err_rms_mps"] / scales.velocity_mps,
+        result["vy_err_rms_mps"] / scales.velocity_mps,
+        result["wz_err_rms_radps"] / scales.yaw_rate_radps,
+    )
     tracking = math.sqrt(sum(e * e for e in errors) / len(errors))
-    effort = (scales.torque_weight * result["torque_sq_mean_nm2"] / TORQUE_LIMIT_NM**2
-              + scales.saturation_weight * result["torque_saturation_frac"]
-              + scales.friction_weight * result["friction_edge_frac"])
+    effort = (
+        scales.torque_weight * result["torque_sq_mean_nm2"] / TORQUE_LIMIT_NM**2
+        + scales.saturation_weight * result["torque_saturation_frac"]
+        + scales.friction_weight * result["friction_edge_frac"]
+    )
     return tracking + effort
 
 

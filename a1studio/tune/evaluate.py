@@ -30,9 +30,13 @@ def refused_scores(runs: Sequence[BatteryRun], scales: CostScales) -> list[RunSc
     return [RunScore(r.name, r.seed, r.weight, 2.0 * scales.fall, True, FALL_TILT_DEG) for r in runs]
 
 
-def score_runs(runs: Sequence[BatteryRun], values: Mapping[str, Value], scales: CostScales,
-               run: RunFunction = run_scenario,
-               after_run: Callable[[list[RunScore]], None] | None = None) -> list[RunScore]:
+def score_runs(
+    runs: Sequence[BatteryRun],
+    values: Mapping[str, Value],
+    scales: CostScales,
+    run: RunFunction = run_scenario,
+    after_run: Callable[[list[RunScore]], None] | None = None,
+) -> list[RunScore]:
     """Each run with `values` on top of its preset, scored; raises SettingRefused for a refused setting."""
     scores: list[RunScore] = []
     for battery_run in runs:

@@ -96,4 +96,3 @@ def search_space(text: str, start: Mapping[str, Value], span: float = DEFAULT_SP
                 raise ParamError(f"{s.name}: no range to search around {value:g} (give one: {s.name}=LO:HI)")
         dimensions.append(SearchDimension(s.name, lo, hi, lo > 0))
     return tuple(dimensions)
-

@@ -87,8 +87,12 @@ class StudySpec:
 
     def attrs(self, battery: Battery) -> dict[str, Any]:
         """What a study is made of, stored with it: a later command must match it to continue it."""
-        return {"battery": battery.name, "preset": battery.preset, "world": battery.world,
-                "params": [d.describe() for d in self.space]}
+        return {
+            "battery": battery.name,
+            "preset": battery.preset,
+            "world": battery.world,
+            "params": [d.describe() for d in self.space],
+        }
 
 
 def display_url(url: str) -> str:
@@ -121,15 +125,21 @@ def open_storage(url: str) -> RDBStorage:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-                return RDBStorage(url, engine_kwargs={"connect_args": connect_args}, heartbeat_interval=HEARTBEAT_S,
-                                  grace_period=GRACE_PERIOD_S, heartbeat_stale_trial_callback=RETRY)
+                return RDBStorage(
+                    url,
+                    engine_kwargs={"connect_args": connect_args},
+                    heartbeat_interval=HEARTBEAT_S,
+                    grace_period=GRACE_PERIOD_S,
+                    heartbeat_stale_trial_callback=RETRY,
+                )
         except Exception as err:  # SQLAlchemy's and the drivers' errors have no common base worth naming
             # Two machines opening a new database at once both create Optuna's tables; one of them fails
             # (PostgreSQL: a duplicate key in pg_type) and finds the tables on the next attempt.
             attempt += 1
             if attempt == OPEN_ATTEMPTS or isinstance(err, ImportError | ValueError):
-                raise StudyError(f"--storage {display_url(url)}: cannot open the storage ({_first_line(err)})") \
-                    from None
+                raise StudyError(
+                    f"--storage {display_url(url)}: cannot open the storage ({_first_line(err)})"
+                ) from None
             time.sleep(attempt)
 
 
@@ -138,17 +148,20 @@ def make_sampler(spec: StudySpec, worker: int) -> optuna.samplers.BaseSampler:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
         return optuna.samplers.TPESampler(
-            constant_liar=True, multivariate=True,
+            constant_liar=True,
+            multivariate=True,
             n_startup_trials=min(10, max(3, spec.trials // 4)),
-            seed=None if spec.seed is None else spec.seed + worker)
+            seed=None if spec.seed is None else spec.seed + worker,
+        )
 
 
 def make_pruner(spec: StudySpec, battery: Battery) -> optuna.pruners.BasePruner:
     """Median pruning from the last run of the first `prune_after` scenarios on."""
     if spec.prune_after <= 0:
         return optuna.pruners.NopPruner()
-    return optuna.pruners.MedianPruner(n_startup_trials=4,
-                                       n_warmup_steps=max(battery.runs_of_first(spec.prune_after) - 1, 0))
+    return optuna.pruners.MedianPruner(
+        n_startup_trials=4, n_warmup_steps=max(battery.runs_of_first(spec.prune_after) - 1, 0)
+    )
 
 
 def prepare_study(spec: StudySpec, battery: Battery, start: Mapping[str, Value]) -> optuna.Study:
@@ -170,9 +183,11 @@ def prepare_study(spec: StudySpec, battery: Battery, start: Mapping[str, Value])
         stored = study.user_attrs
         different = [key for key, value in attrs.items() if stored.get(key) != value]
         if different:
-            raise StudyError(f"--study {spec.study}: the study in {display_url(spec.storage)} has another "
-                             + "; ".join(f"{k} ({stored.get(k)})" for k in different)
-                             + "; give another --study name") from None
+            raise StudyError(
+                f"--study {spec.study}: the study in {display_url(spec.storage)} has another "
+                + "; ".join(f"{k} ({stored.get(k)})" for k in different)
+                + "; give another --study name"
+            ) from None
     with study_lock(storage, spec):
         live = study.get_trials(deepcopy=False, states=LIVE_STATES)
         missing = spec.trials - len(live)
@@ -230,8 +245,9 @@ class _Pruned(Exception):
         self.scores = scores
 
 
-def run_trial(study: optuna.Study, trial: optuna.Trial, battery: Battery, spec: StudySpec,
-              run: RunFunction = run_scenario) -> FrozenTrial:
+def run_trial(
+    study: optuna.Study, trial: optuna.Trial, battery: Battery, spec: StudySpec, run: RunFunction = run_scenario
+) -> FrozenTrial:
     """Suggest the trial's values, score them on the battery run by run (reporting, maybe pruning), store the
     runs and constraints with the trial and tell the study."""
     values = {d.name: trial.suggest_float(d.name, d.lo, d.hi, log=d.log) for d in spec.space}
@@ -312,8 +328,9 @@ def work(spec: StudySpec, worker: int) -> None:
     warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)  # heartbeats, constant liar
     battery = load_battery(spec.battery)
     storage = open_storage(spec.storage)
-    study = optuna.load_study(study_name=spec.study, storage=storage, sampler=make_sampler(spec, worker),
-                              pruner=make_pruner(spec, battery))
+    study = optuna.load_study(
+        study_name=spec.study, storage=storage, sampler=make_sampler(spec, worker), pruner=make_pruner(spec, battery)
+    )
     while not stop.requested:
         fail_stale_trials(study)
         claimed = claim_trial(study, storage, spec)
@@ -363,14 +380,23 @@ def progress_of(study: optuna.Study, total: int) -> StudyProgress:
     """The study's progress read from its storage."""
     trials = study.get_trials(deepcopy=False)
     best, start = best_trial(trials), start_trial(trials)
-    return StudyProgress(sum(t.state in FINISHED_STATES for t in trials),
-                         sum(t.state == TrialState.PRUNED for t in trials), total,
-                         best.value if best else None, start.value if start else None)
+    return StudyProgress(
+        sum(t.state in FINISHED_STATES for t in trials),
+        sum(t.state == TrialState.PRUNED for t in trials),
+        total,
+        best.value if best else None,
+        start.value if start else None,
+    )
 
 
-def run_workers(spec: StudySpec, study: optuna.Study, workers: int,
-                on_progress: Callable[[StudyProgress], None] = lambda _: None,
-                stop: threading.Event | None = None, poll_s: float = 1.0) -> bool:
+def run_workers(
+    spec: StudySpec,
+    study: optuna.Study,
+    workers: int,
+    on_progress: Callable[[StudyProgress], None] = lambda _: None,
+    stop: threading.Event | None = None,
+    poll_s: float = 1.0,
+) -> bool:
     """Run `workers` worker processes on this machine while the queue has trials for them, then wait for the
     trials other machines still run; True if stopped (`stop` set, or SIGINT / SIGTERM when called from the main
     thread: the workers are asked to stop too), in which case the same study continues later. Raises RuntimeError
@@ -398,8 +424,14 @@ def run_workers(spec: StudySpec, study: optuna.Study, workers: int,
             signal.signal(number, handler)
 
 
-def _run_processes(spec: StudySpec, study: optuna.Study, workers: int, on_progress: Callable[[StudyProgress], None],
-                   stop: threading.Event, poll_s: float) -> None:
+def _run_processes(
+    spec: StudySpec,
+    study: optuna.Study,
+    workers: int,
+    on_progress: Callable[[StudyProgress], None],
+    stop: threading.Event,
+    poll_s: float,
+) -> None:
     context = multiprocessing.get_context("spawn")  # no fork of a process that runs threads (the studio)
     processes = [context.Process(target=work, args=(spec, i), name=f"a1studio-tune-{i}") for i in range(workers)]
     for process in processes:

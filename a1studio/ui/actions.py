@@ -29,17 +29,29 @@ def stand_up(session: Session) -> None:
 
 def sit_down(session: Session) -> None:
     """Stand still at the lowest height."""
-    session.update_params({"command.gait": "stand", "command.vx_mps": 0.0, "command.vy_mps": 0.0,
-                           "command.wz_radps": 0.0, "command.height_m": spec("command.height_m").lo}, "page")
+    session.update_params(
+        {
+            "command.gait": "stand",
+            "command.vx_mps": 0.0,
+            "command.vy_mps": 0.0,
+            "command.wz_radps": 0.0,
+            "command.height_m": spec("command.height_m").lo,
+        },
+        "page",
+    )
 
 
 ACTIONS: dict[str, Action] = {
-    "reset_adaptation": Action("Reset adaptation", Session.reset_adaptation,
-                               "Forget theta_hat and the filter state of the L1 adaptation."),
+    "reset_adaptation": Action(
+        "Reset adaptation", Session.reset_adaptation, "Forget theta_hat and the filter state of the L1 adaptation."
+    ),
     "reset": Action("Reset robot", Session.reset, "Put the simulated robot back at the start, standing."),
-    "recover": Action("Recover", Session.recover,
-                      "After a fall: a simulated robot stands up where it lies; a real one, once you have put it "
-                      "up, has the fall cleared (then Arm)."),
+    "recover": Action(
+        "Recover",
+        Session.recover,
+        "After a fall: a simulated robot stands up where it lies; a real one, once you have put it "
+        "up, has the fall cleared (then Arm).",
+    ),
     "stand_up": Action("Stand up", stand_up, "Back to the default body height."),
     "sit_down": Action("Sit down", sit_down, "Stop and lower the body to the lowest height."),
     "push": Action("Push", lambda s: s.push(), "Push the trunk with the settings above."),

@@ -53,8 +53,22 @@ from a1studio.ui.widgets import Guard, ParamBinder
 
 log = logging.getLogger(__name__)
 
-BLOCKS = {"status", "messages", "simulation", "joystick", "payload_toggle", "push_presets", "plots", "presets",
-          "overlays", "robot_link", "recording", "tune", "goal", "drag"}
+BLOCKS = {
+    "status",
+    "messages",
+    "simulation",
+    "joystick",
+    "payload_toggle",
+    "push_presets",
+    "plots",
+    "presets",
+    "overlays",
+    "robot_link",
+    "recording",
+    "tune",
+    "goal",
+    "drag",
+}
 
 
 class Updatable(Protocol):
@@ -69,6 +83,7 @@ class Updatable(Protocol):
 class StudioConfig:
     """Where and how fast the studio serves: address, port, stream rates [Hz], panel and preset folders, the loaded
     preset."""
+
     host: str = "127.0.0.1"
     port: int = 8080  # a taken port moves on to the next free one; see `Studio.port`
     scene_hz: float = 30.0
@@ -84,8 +99,13 @@ class StudioConfig:
 class Studio:
     """The browser studio for one session."""
 
-    def __init__(self, session: Session, model: mujoco.MjModel, config: StudioConfig = StudioConfig(),
-                 preset_values: dict[str, Value] | None = None):
+    def __init__(
+        self,
+        session: Session,
+        model: mujoco.MjModel,
+        config: StudioConfig = StudioConfig(),
+        preset_values: dict[str, Value] | None = None,
+    ):
         self.session = session
         self.config = config
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
@@ -151,7 +171,8 @@ class Studio:
                 elif isinstance(entry, ActionEntry):
                     action = ACTIONS[entry.action]
                     gui.add_button(action.label, hint=action.description or None).on_click(
-                        self.guard(action.label, lambda _e, a=action: a.run(self.session)))
+                        self.guard(action.label, lambda _e, a=action: a.run(self.session))
+                    )
                 elif isinstance(entry, BlockEntry):
                     self._build_block(gui, entry.block, panel, folder)
 
@@ -166,17 +187,26 @@ class Studio:
         elif block == "joystick":
             build_joystick(gui, self.drive, guard)
         elif block == "payload_toggle":
-            toggle = gui.add_checkbox("Load on the back", initial_value=session.payload_on,
-                                      hint="Put the payload on or take it off; the controller is not told.")
+            toggle = gui.add_checkbox(
+                "Load on the back",
+                initial_value=session.payload_on,
+                hint="Put the payload on or take it off; the controller is not told.",
+            )
             toggle.on_update(guard("payload on/off", lambda e: session.set_payload_on(e.target.value)))
         elif block == "push_presets":
             self._status.append(PushPresetsBlock(gui, session, guard, list(panel.extra.get("push_presets", []))))
         elif block == "plots":
             self.plots = Plots(gui, session, guard, folder)
         elif block == "presets":
-            self.presets = PresetsBlock(gui, session, guard, self.config.presets_dir,
-                                        self.config.user_presets_dir or user_presets_dir(), self.config.preset,
-                                        self._preset_values)
+            self.presets = PresetsBlock(
+                gui,
+                session,
+                guard,
+                self.config.presets_dir,
+                self.config.user_presets_dir or user_presets_dir(),
+                self.config.preset,
+                self._preset_values,
+            )
             self._status.append(self.presets)
         elif block == "goal":
             self.goal = GoalBlock(self.server, session, guard)
@@ -210,8 +240,9 @@ class Studio:
 
     def _add_browser_folder(self, client: viser.ClientHandle) -> None:
         with client.gui.add_folder("This browser", order=1000.0):
-            follow = client.gui.add_checkbox("Follow robot", initial_value=True,
-                                             hint="Move this browser's camera with the robot (off: free camera)")
+            follow = client.gui.add_checkbox(
+                "Follow robot", initial_value=True, hint="Move this browser's camera with the robot (off: free camera)"
+            )
         follow.on_update(self.guard("follow", lambda e: self.scene.follow(client, e.target.value)))
 
     def _on_disconnect(self, client: viser.ClientHandle) -> None:
@@ -235,8 +266,11 @@ class Studio:
 
     def _stream(self) -> None:
         """The streamer thread: every page change it makes runs on viser's event loop (`PageLoop`)."""
-        periods = {"scene": 1.0 / self.config.scene_hz, "plot": 1.0 / self.config.plot_hz,
-                   "status": 1.0 / self.config.status_hz}
+        periods = {
+            "scene": 1.0 / self.config.scene_hz,
+            "plot": 1.0 / self.config.plot_hz,
+            "status": 1.0 / self.config.status_hz,
+        }
         due = {name: time.monotonic() for name in periods}
         last_tick = -1
         while not self._stop.is_set():

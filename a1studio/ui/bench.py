@@ -26,8 +26,7 @@ from a1studio.ui.headless import HeadlessClient
 def _studio(paced: bool) -> Iterator[Studio]:
     values = load_preset("iros2021")
     session = Session(MujocoRobot(SimConfig()), ParamStore(values), SessionConfig(paced=paced))
-    studio = Studio(session, load_scene().model,
-                    StudioConfig(port=free_port(), preset="iros2021"), values)
+    studio = Studio(session, load_scene().model, StudioConfig(port=free_port(), preset="iros2021"), values)
     client = None
     try:
         client = HeadlessClient(studio.url)
@@ -78,8 +77,11 @@ def bench_figures(quick: bool = False, log: Callable[[str], None] = lambda _: No
     log("studio: scene update of the whole robot")
     pose_ms, whole_ms = scene_update_ms(updates=100 if quick else 300)
     log("studio: unpaced loop with one headless client connected")
-    return {"scene_update_ms_p50": pose_ms, "scene_update_with_camera_ms_p50": whole_ms,
-            "studio_rtf": studio_rtf(duration_s=2.0 if quick else 4.0)}
+    return {
+        "scene_update_ms_p50": pose_ms,
+        "scene_update_with_camera_ms_p50": whole_ms,
+        "studio_rtf": studio_rtf(duration_s=2.0 if quick else 4.0),
+    }
 
 
 if __name__ == "__main__":

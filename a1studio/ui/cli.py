@@ -64,18 +64,48 @@ def add_studio_record_flags(parser: argparse.ArgumentParser) -> None:
     from a1studio.record.sessions import default_sessions_dir
     from a1studio.sim.options import whole_number_from
 
-    parser.add_argument("--no-record", action="store_true", help="do not record the session (the page's Record "
-                        "button is then not offered)")
-    parser.add_argument("--sessions-dir", type=Path, default=None, metavar="DIR",
-                        help=f"where sessions are recorded (default {default_sessions_dir()})")
-    parser.add_argument("--sessions-cap-mb", type=float, default=2048.0, metavar="MB",
-                        help="the folder's size cap: the oldest recordings go first (default 2048)")
-    parser.add_argument("--sessions-file-mb", type=float, default=256.0, metavar="MB",
-                        help="a recording rotates into its next part at this size (default 256)")
-    parser.add_argument("--record-every", type=whole_number_from(1), default=5, metavar="N",
-                        help="record every N-th control tick (default 5: 200 Hz; 1: the full rate)")
-    parser.add_argument("--foxglove", type=port_number, nargs="?", const=8765, default=None, metavar="PORT",
-                        help="stream the recorded channels live to Foxglove on ws://HOST:PORT (default 8765)")
+    parser.add_argument(
+        "--no-record",
+        action="store_true",
+        help="do not record the session (the page's Record button is then not offered)",
+    )
+    parser.add_argument(
+        "--sessions-dir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help=f"where sessions are recorded (default {default_sessions_dir()})",
+    )
+    parser.add_argument(
+        "--sessions-cap-mb",
+        type=float,
+        default=2048.0,
+        metavar="MB",
+        help="the folder's size cap: the oldest recordings go first (default 2048)",
+    )
+    parser.add_argument(
+        "--sessions-file-mb",
+        type=float,
+        default=256.0,
+        metavar="MB",
+        help="a recording rotates into its next part at this size (default 256)",
+    )
+    parser.add_argument(
+        "--record-every",
+        type=whole_number_from(1),
+        default=5,
+        metavar="N",
+        help="record every N-th control tick (default 5: 200 Hz; 1: the full rate)",
+    )
+    parser.add_argument(
+        "--foxglove",
+        type=port_number,
+        nargs="?",
+        const=8765,
+        default=None,
+        metavar="PORT",
+        help="stream the recorded channels live to Foxglove on ws://HOST:PORT (default 8765)",
+    )
 
 
 @contextlib.contextmanager
@@ -87,8 +117,9 @@ def open_robot(args: argparse.Namespace, values: dict[str, Value]) -> Iterator[R
         from a1studio.link.client import open_zenoh_robot
 
         # The studio arms on an explicit click in the page, never on its own.
-        with open_zenoh_robot(args.connect, args.listen, args.robot_id, auto_arm=False,
-                              mode=args.zenoh_mode, tls=secure_tls(args)) as robot:
+        with open_zenoh_robot(
+            args.connect, args.listen, args.robot_id, auto_arm=False, mode=args.zenoh_mode, tls=secure_tls(args)
+        ) as robot:
             yield robot
     else:
         sim_robot = MujocoRobot(sim_config(args.terrain, args.seed, values, args.model))
@@ -111,8 +142,9 @@ def studio_recording(args: argparse.Namespace) -> RecordingSettings | None:
     """The sessions folder and rate the flags ask for (None with --no-record); ValueError for bad sizes."""
     if args.no_record:
         return None
-    folder = SessionsFolder(args.sessions_dir or default_sessions_dir(), int(args.sessions_cap_mb * MIB),
-                            int(args.sessions_file_mb * MIB))
+    folder = SessionsFolder(
+        args.sessions_dir or default_sessions_dir(), int(args.sessions_cap_mb * MIB), int(args.sessions_file_mb * MIB)
+    )
     folder.validate()
     return RecordingSettings(folder, args.record_every, header={"preset": args.preset})
 
@@ -124,8 +156,11 @@ def start_recordings(session: Session, recording: RecordingSettings | None, args
         path = start_session_recording(session, recording)
         print(f"Recording this session to {path}", flush=True)
     if args.foxglove is not None:
-        live = session.start_recording(RecordConfig(None, every_ticks=args.record_every, foxglove_port=args.foxglove,
-                                                    foxglove_host=args.host), name="live", preset=args.preset)
+        live = session.start_recording(
+            RecordConfig(None, every_ticks=args.record_every, foxglove_port=args.foxglove, foxglove_host=args.host),
+            name="live",
+            preset=args.preset,
+        )
         print(f"Foxglove: open ws://{args.host}:{live.foxglove_port}", flush=True)
 
 
@@ -139,8 +174,10 @@ def run(args: argparse.Namespace) -> int:
     if not model_is_an_a1("serve", args.model):  # before the warm-up
         return 2
     if args.robot == "zenoh" and args.world is not None:
-        sys.stderr.write("a1studio serve: --world: a robot over zenoh lives in the bridge's world "
-                         "(a1studio bridge --sim --world ...)\n")
+        sys.stderr.write(
+            "a1studio serve: --world: a robot over zenoh lives in the bridge's world "
+            "(a1studio bridge --sim --world ...)\n"
+        )
         return 2
     world_values = load_world(chosen_world(args))
     sys.stderr.write("a1studio serve: preparing the 1 kHz control path (a first run compiles it, ~20 s)\n")
@@ -159,8 +196,12 @@ def run(args: argparse.Namespace) -> int:
             start_values = base | preset_values  # also the reference for "differs from the preset" in the page
             session = Session(robot, ParamStore(start_values), SessionConfig(speed=args.speed), facts, base)
             recording = studio_recording(args)
-            studio = Studio(session, model, StudioConfig(host=args.host, port=args.port, preset=args.preset,
-                                                         recording=recording), start_values)
+            studio = Studio(
+                session,
+                model,
+                StudioConfig(host=args.host, port=args.port, preset=args.preset, recording=recording),
+                start_values,
+            )
             try:
                 start_recordings(session, recording, args)
                 session.start()

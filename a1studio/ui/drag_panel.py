@@ -40,12 +40,27 @@ class DragBlock:
 
     def __init__(self, server: viser.ViserServer, session: Session, guard: Guard):
         self.server, self.session, self.guard = server, session, guard
-        server.gui.add_markdown("**Ctrl-drag** (Cmd on a Mac) on the trunk pulls it toward the cursor with a "
-                                "spring; let go of the mouse to release.")
-        self.grab = server.scene.add_box("/trunk/grab", color=(255, 255, 255), dimensions=TRUNK_BOX_M,
-                                         opacity=0.0, cast_shadow=False, receive_shadow=False)
-        self.arrow = server.scene.add_arrows("/drag", np.zeros((1, 2, 3)), DRAG_RGB, shaft_radius=0.01,
-                                             head_radius=0.025, head_length=0.05, visible=False)
+        server.gui.add_markdown(
+            "**Ctrl-drag** (Cmd on a Mac) on the trunk pulls it toward the cursor with a "
+            "spring; let go of the mouse to release."
+        )
+        self.grab = server.scene.add_box(
+            "/trunk/grab",
+            color=(255, 255, 255),
+            dimensions=TRUNK_BOX_M,
+            opacity=0.0,
+            cast_shadow=False,
+            receive_shadow=False,
+        )
+        self.arrow = server.scene.add_arrows(
+            "/drag",
+            np.zeros((1, 2, 3)),
+            DRAG_RGB,
+            shaft_radius=0.01,
+            head_radius=0.025,
+            head_length=0.05,
+            visible=False,
+        )
         self._lock = threading.Lock()
         self._holder: int | None = None  # the browser holding the trunk
         self._point_trunk_m: tuple[float, float, float] | None = None
@@ -53,11 +68,13 @@ class DragBlock:
         server.on_client_disconnect(lambda client: self.release(client.client_id))
 
     async def _on_drag(self, event: viser.SceneNodeDragEvent[viser.BoxHandle]) -> None:
-        self.guard("drag to push", lambda: self.handle(event.client_id, event.phase, event.start_position,
-                                                       event.end_position))()
+        self.guard(
+            "drag to push", lambda: self.handle(event.client_id, event.phase, event.start_position, event.end_position)
+        )()
 
-    def handle(self, client_id: int, phase: str, grabbed_m: tuple[float, float, float],
-               cursor_m: tuple[float, float, float]) -> None:
+    def handle(
+        self, client_id: int, phase: str, grabbed_m: tuple[float, float, float], cursor_m: tuple[float, float, float]
+    ) -> None:
         """One drag event: "start" grabs the point `grabbed_m` (world), "update" moves the spring's other end to
         `cursor_m` (world), "end" lets go."""
         if phase == "end":

@@ -35,18 +35,27 @@ from a1studio.ui.widgets import Guard
 AXIS_PARAMS = {"vx": "command.vx_mps", "vy": "command.vy_mps", "wz": "command.wz_radps"}
 # (label, hotkey, axis, sign)
 KEYS: tuple[tuple[str, Literal["W", "S", "A", "D", "Q", "E"], str, int], ...] = (
-    ("Forward", "W", "vx", +1), ("Back", "S", "vx", -1),
-    ("Left", "A", "vy", +1), ("Right", "D", "vy", -1),
-    ("Turn left", "Q", "wz", +1), ("Turn right", "E", "wz", -1),
+    ("Forward", "W", "vx", +1),
+    ("Back", "S", "vx", -1),
+    ("Left", "A", "vy", +1),
+    ("Right", "D", "vy", -1),
+    ("Turn left", "Q", "wz", +1),
+    ("Turn right", "E", "wz", -1),
 )
-PAD_ICONS = {"Forward": viser.Icon.ARROW_UP, "Back": viser.Icon.ARROW_DOWN, "Left": viser.Icon.ARROW_LEFT,
-             "Right": viser.Icon.ARROW_RIGHT, "Turn left": viser.Icon.ROTATE_2,
-             "Turn right": viser.Icon.ROTATE_CLOCKWISE_2}
+PAD_ICONS = {
+    "Forward": viser.Icon.ARROW_UP,
+    "Back": viser.Icon.ARROW_DOWN,
+    "Left": viser.Icon.ARROW_LEFT,
+    "Right": viser.Icon.ARROW_RIGHT,
+    "Turn left": viser.Icon.ROTATE_2,
+    "Turn right": viser.Icon.ROTATE_CLOCKWISE_2,
+}
 
 
 @dataclass(frozen=True)
 class DriveConfig:
     """How the drive input behaves (see module docstring)."""
+
     key_step_fraction: float = 0.25  # of the gait's limit, per key-down
     pad_fraction: float = 0.8  # of the gait's limit, while a pad button is held
     hold_s: float = 0.4
@@ -122,8 +131,11 @@ class DriveInput:
             if not lo <= current <= hi:
                 limited = min(max(current, lo), hi)
                 self.session.set_param(name, limited, "limit")
-                self.session.messages.add("warning", f"{spec(name).label}: {current:+.2f} {spec(name).unit} is "
-                                                     f"more than {gait} holds; set {limited:+.2f}")
+                self.session.messages.add(
+                    "warning",
+                    f"{spec(name).label}: {current:+.2f} {spec(name).unit} is "
+                    f"more than {gait} holds; set {limited:+.2f}",
+                )
 
     def tick(self, now_s: float | None = None) -> None:
         """Keep the command inside the gait's limits, decay axes whose last input is older than `hold_s` (or follow
@@ -154,21 +166,29 @@ class DriveInput:
 
 def build_joystick(gui: viser.GuiApi, drive: DriveInput, guard: Guard) -> None:
     """Hotkeys W/S, A/D, Q/E and Space (stop), plus hold-able pad buttons."""
-    gui.add_markdown("Hold a pad button, or press **W/S** (forward/back), **A/D** (sideways), "
-                     "**Q/E** (turn), **Space** (stop).")
+    gui.add_markdown(
+        "Hold a pad button, or press **W/S** (forward/back), **A/D** (sideways), **Q/E** (turn), **Space** (stop)."
+    )
     for label, hotkey, axis, sign in KEYS:
-        command = gui.add_command(f"Drive: {label.lower()}", hotkey=hotkey,
-                                  description=f"{axis} {'+' if sign > 0 else '-'} one step")
+        command = gui.add_command(
+            f"Drive: {label.lower()}", hotkey=hotkey, description=f"{axis} {'+' if sign > 0 else '-'} one step"
+        )
         command.on_trigger(guard(f"key {hotkey}", lambda _e, a=axis, s=sign: drive.key(a, s)))
     gui.add_command("Drive: stop", hotkey="space", description="zero the speed command").on_trigger(
-        guard("key Space", lambda _e: drive.stop()))
+        guard("key Space", lambda _e: drive.stop())
+    )
     for label, hotkey, axis, sign in KEYS:
         button = gui.add_button(f"{label} ({hotkey})", icon=PAD_ICONS[label])
         button.on_hold(guard(f"pad {label}", lambda _e, a=axis, s=sign: drive.pad(a, s)), callback_hz=20.0)
     gui.add_button("Stop (Space)", icon=viser.Icon.PLAYER_STOP, color="red").on_click(
-        guard("stop", lambda _e: drive.stop()))
+        guard("stop", lambda _e: drive.stop())
+    )
     if drive.remote is not None:
         remote = drive.remote
-        source = gui.add_dropdown("Drive source", tuple(SOURCES), initial_value="Page",
-                                  hint="Page: this pad and the keys; Remote: the robot's own wireless remote's sticks")
+        source = gui.add_dropdown(
+            "Drive source",
+            tuple(SOURCES),
+            initial_value="Page",
+            hint="Page: this pad and the keys; Remote: the robot's own wireless remote's sticks",
+        )
         source.on_update(guard("drive source", lambda e: setattr(remote, "source", SOURCES[e.target.value])))

@@ -26,8 +26,9 @@ GOAL_RGB = (240, 120, 20)
 GROUND_Z_M = 0.0
 
 
-def ground_point(ray_origin: tuple[float, float, float], ray_direction: tuple[float, float, float]
-                 ) -> tuple[float, float] | None:
+def ground_point(
+    ray_origin: tuple[float, float, float], ray_direction: tuple[float, float, float]
+) -> tuple[float, float] | None:
     """Where a ray from the camera (world frame [m]) meets the ground plane z = 0; None when it points above it."""
     oz, dz = ray_origin[2] - GROUND_Z_M, ray_direction[2]
     if dz >= -1e-6 or oz <= 0.0:
@@ -43,18 +44,36 @@ class GoalBlock:
         self.server, self.session, self.guard = server, session, guard
         self.source = GoalSource(session)
         gui = server.gui
-        self.mode = gui.add_checkbox("Go to: click the ground", initial_value=False,
-                                     hint="On: a click on the ground sends the robot there (off: clicks orbit "
-                                          "the camera as usual). Any drive input cancels the goal.")
-        self.face = gui.add_checkbox("Face a yaw there", initial_value=False,
-                                     hint="Turn to the goal yaw once at the point")
-        self.yaw_deg = gui.add_number("Goal yaw [deg]", initial_value=0.0, min=-180.0, max=180.0, step=1.0,
-                                      hint="World frame, counter-clockwise from +x")
+        self.mode = gui.add_checkbox(
+            "Go to: click the ground",
+            initial_value=False,
+            hint="On: a click on the ground sends the robot there (off: clicks orbit "
+            "the camera as usual). Any drive input cancels the goal.",
+        )
+        self.face = gui.add_checkbox(
+            "Face a yaw there", initial_value=False, hint="Turn to the goal yaw once at the point"
+        )
+        self.yaw_deg = gui.add_number(
+            "Goal yaw [deg]",
+            initial_value=0.0,
+            min=-180.0,
+            max=180.0,
+            step=1.0,
+            hint="World frame, counter-clockwise from +x",
+        )
         gui.add_button("Cancel goal", icon=viser.Icon.X).on_click(
-            guard("cancel goal", lambda _e: self.source.cancel("Cancel goal pressed")))
+            guard("cancel goal", lambda _e: self.source.cancel("Cancel goal pressed"))
+        )
         self.line = gui.add_markdown("No goal.")
-        self.marker = server.scene.add_frame("/goal", show_axes=False, axes_length=0.2, axes_radius=0.008,
-                                             origin_radius=0.035, origin_color=GOAL_RGB, visible=False)
+        self.marker = server.scene.add_frame(
+            "/goal",
+            show_axes=False,
+            axes_length=0.2,
+            axes_radius=0.008,
+            origin_radius=0.035,
+            origin_color=GOAL_RGB,
+            visible=False,
+        )
         self.mode.on_update(guard("go to mode", lambda e: guard.on_page(lambda: self._set_mode(e.target.value))))
         self._clicks_on = False
         self._shown: tuple[Goal | None, str] | None = None
@@ -78,8 +97,11 @@ class GoalBlock:
         yaw = math.radians(float(self.yaw_deg.value)) if self.face.value else None
         goal = Goal(point[0], point[1], yaw)
         self.source.go(goal)
-        self.session.messages.add("info", f"go to: x = {goal.x_m:.2f} m, y = {goal.y_m:.2f} m"
-                                          + ("" if yaw is None else f", yaw = {math.degrees(yaw):.0f} deg"))
+        self.session.messages.add(
+            "info",
+            f"go to: x = {goal.x_m:.2f} m, y = {goal.y_m:.2f} m"
+            + ("" if yaw is None else f", yaw = {math.degrees(yaw):.0f} deg"),
+        )
         self.guard.on_page(self.update)
 
     def update(self) -> None:

@@ -26,13 +26,20 @@ def decode_frame(frame: bytes) -> list[dict[str, Any]]:
     """The messages of one server frame (binary buffers left as placeholders)."""
     inner_size = int.from_bytes(frame[0:8], "little")
     packed_size = int.from_bytes(frame[8:16], "little")
-    inner = zstandard.ZstdDecompressor().decompress(frame[16:16 + packed_size], max_output_size=inner_size)
+    inner = zstandard.ZstdDecompressor().decompress(frame[16 : 16 + packed_size], max_output_size=inner_size)
     return list(msgspec.msgpack.decode(inner)["messages"])
 
 
 _CAMERA_REPORT = {
-    "type": "ViewerCameraMessage", "wxyz": (1.0, 0.0, 0.0, 0.0), "position": (-1.0, -1.0, 0.8), "fov": 1.0,
-    "near": 0.01, "far": 100.0, "image_height": 720, "image_width": 1280, "look_at": (0.0, 0.0, 0.3),
+    "type": "ViewerCameraMessage",
+    "wxyz": (1.0, 0.0, 0.0, 0.0),
+    "position": (-1.0, -1.0, 0.8),
+    "fov": 1.0,
+    "near": 0.01,
+    "far": 100.0,
+    "image_height": 720,
+    "image_width": 1280,
+    "look_at": (0.0, 0.0, 0.3),
     "up_direction": (0.0, 0.0, 1.0),
 }
 
@@ -64,8 +71,13 @@ class HeadlessClient:
             self._error = err
 
     async def _receive(self) -> None:
-        async with websockets.connect(self.url, subprotocols=[Subprotocol(f"viser-v{viser.__version__}")],
-                                      max_size=None, compression=None, close_timeout=0.5) as ws:
+        async with websockets.connect(
+            self.url,
+            subprotocols=[Subprotocol(f"viser-v{viser.__version__}")],
+            max_size=None,
+            compression=None,
+            close_timeout=0.5,
+        ) as ws:
             self._ws = ws
             # The server counts a client as connected once it reports its camera.
             await ws.send(msgspec.msgpack.encode(_CAMERA_REPORT))
@@ -110,21 +122,46 @@ class HeadlessClient:
         data = msgspec.msgpack.encode(message)
         asyncio.run_coroutine_threadsafe(self._ws.send(data), self._loop).result(5.0)
 
-    def send_scene_click(self, ray_origin: tuple[float, float, float], ray_direction: tuple[float, float, float],
-                         modifier: str | None = None) -> None:
+    def send_scene_click(
+        self,
+        ray_origin: tuple[float, float, float],
+        ray_direction: tuple[float, float, float],
+        modifier: str | None = None,
+    ) -> None:
         """Click the scene along a ray from the camera (world frame), as a browser does when scene clicks are on."""
-        message = {"type": "ScenePointerMessage", "event_type": "click", "ray_origin": [float(v) for v in ray_origin],
-                   "ray_direction": [float(v) for v in ray_direction], "screen_pos": [[0.5, 0.5]], "modifier": modifier}
+        message = {
+            "type": "ScenePointerMessage",
+            "event_type": "click",
+            "ray_origin": [float(v) for v in ray_origin],
+            "ray_direction": [float(v) for v in ray_direction],
+            "screen_pos": [[0.5, 0.5]],
+            "modifier": modifier,
+        }
         asyncio.run_coroutine_threadsafe(self._ws.send(msgspec.msgpack.encode(message)), self._loop).result(5.0)
 
-    def send_drag(self, name: str, phase: str, grabbed_m: tuple[float, float, float],
-                  cursor_m: tuple[float, float, float], modifier: str | None = "cmd/ctrl") -> None:
+    def send_drag(
+        self,
+        name: str,
+        phase: str,
+        grabbed_m: tuple[float, float, float],
+        cursor_m: tuple[float, float, float],
+        modifier: str | None = "cmd/ctrl",
+    ) -> None:
         """A drag of scene node `name` ("start", "update", "end"), as a browser sends it: the grabbed point and the
         cursor on the drag plane, world frame [m]."""
-        message = {"type": "SceneNodeDragMessage", "phase": phase, "name": name, "instance_index": None,
-                   "start_position": [float(v) for v in grabbed_m], "start_screen_pos": [0.5, 0.5],
-                   "end_position": [float(v) for v in cursor_m], "end_screen_pos": [0.6, 0.5], "button": "left",
-                   "modifier": modifier, "owner": ""}
+        message = {
+            "type": "SceneNodeDragMessage",
+            "phase": phase,
+            "name": name,
+            "instance_index": None,
+            "start_position": [float(v) for v in grabbed_m],
+            "start_screen_pos": [0.5, 0.5],
+            "end_position": [float(v) for v in cursor_m],
+            "end_screen_pos": [0.6, 0.5],
+            "button": "left",
+            "modifier": modifier,
+            "owner": "",
+        }
         asyncio.run_coroutine_threadsafe(self._ws.send(msgspec.msgpack.encode(message)), self._loop).result(5.0)
 
     def close(self) -> None:

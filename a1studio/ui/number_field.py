@@ -63,9 +63,16 @@ class NumberField:
     """A text box that holds one number. `value` is the last number read; `apply` is called with each new one.
     Call `settle` a few times a second (the page's status loop); it reads a text that has stood still."""
 
-    def __init__(self, gui: viser.GuiApi, label: str, initial: float, accepts: NumberRange,
-                 refuse: Callable[[str], None], apply: Callable[[float], object] | None = None,
-                 hint: str | None = None):
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        label: str,
+        initial: float,
+        accepts: NumberRange,
+        refuse: Callable[[str], None],
+        apply: Callable[[float], object] | None = None,
+        hint: str | None = None,
+    ):
         self.label = label
         self.accepts = accepts
         self.value = float(initial)
@@ -74,9 +81,11 @@ class NumberField:
         self._lock = threading.Lock()
         self._typed: tuple[str, float] | None = None  # (text, when it was typed, monotonic [s]) not yet read
         range_text = f"{format_number(accepts.lo)} to {format_number(accepts.hi)}"
-        self.box = gui.add_text(label, initial_value=format_number(initial, accepts.integer),
-                                hint=f"{hint + ' ' if hint else ''}A number, {range_text}"
-                                     f"{', whole' if accepts.integer else ''}.")
+        self.box = gui.add_text(
+            label,
+            initial_value=format_number(initial, accepts.integer),
+            hint=f"{hint + ' ' if hint else ''}A number, {range_text}{', whole' if accepts.integer else ''}.",
+        )
         self.box.on_update(self._on_text)
 
     def _on_text(self, event: viser.GuiEvent) -> None:

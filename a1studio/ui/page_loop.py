@@ -50,6 +50,7 @@ class PageLoop:
                 future.set_result(func())
             except BaseException as err:  # handed to the caller
                 future.set_exception(err)
+
         self.loop.call_soon_threadsafe(call)
         try:
             return future.result(self.timeout_s)

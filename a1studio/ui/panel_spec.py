@@ -50,6 +50,7 @@ CAPABILITIES = {
 @dataclass(frozen=True)
 class ParamEntry:
     """A registry parameter shown with a widget (slider, number, checkbox, dropdown, buttons)."""
+
     name: str
     widget: str
     requires: frozenset[str] = frozenset()
@@ -58,6 +59,7 @@ class ParamEntry:
 @dataclass(frozen=True)
 class ActionEntry:
     """A button that runs one of `ui.actions.ACTIONS`."""
+
     action: str
     requires: frozenset[str] = frozenset()
 
@@ -65,6 +67,7 @@ class ActionEntry:
 @dataclass(frozen=True)
 class BlockEntry:
     """A block built in code (status, plots, joystick, ...)."""
+
     block: str
     requires: frozenset[str] = frozenset()
 
@@ -72,6 +75,7 @@ class BlockEntry:
 @dataclass(frozen=True)
 class FolderEntry:
     """A sub-folder of parameters."""
+
     title: str
     params: tuple[ParamEntry, ...]
     expanded: bool = False
@@ -84,6 +88,7 @@ Entry = ParamEntry | ActionEntry | BlockEntry | FolderEntry
 @dataclass(frozen=True)
 class PanelSpec:
     """One panel of the page: title, order, what the robot must offer (`requires`), entries and extra tables."""
+
     title: str
     order: float
     expanded: bool
@@ -129,8 +134,12 @@ def _entry(table: dict, where: str, actions: set[str], blocks: set[str]) -> Entr
     params = table.get("params")
     if not isinstance(params, list) or not params:
         raise ParamError(f"{where}: folder {table['folder']!r} needs a non-empty params list")
-    return FolderEntry(str(table["folder"]), tuple(_param_entry(p, table.get("widget"), where) for p in params),
-                       bool(table.get("expanded", False)), requires)
+    return FolderEntry(
+        str(table["folder"]),
+        tuple(_param_entry(p, table.get("widget"), where) for p in params),
+        bool(table.get("expanded", False)),
+        requires,
+    )
 
 
 def parse_panel(text: str, source: str, actions: set[str], blocks: set[str]) -> PanelSpec:
@@ -146,8 +155,15 @@ def parse_panel(text: str, source: str, actions: set[str], blocks: set[str]) -> 
         raise ParamError(f"{source}: entries must be an array of tables [[entries]]")
     parsed = tuple(_entry(e, f"{source} entry {i + 1}", actions, blocks) for i, e in enumerate(entries))
     extra = {k: v for k, v in doc.items() if k not in ("title", "order", "expanded", "entries", "requires")}
-    return PanelSpec(doc["title"], float(doc.get("order", 100)), bool(doc.get("expanded", True)), parsed, source,
-                     extra, _requires(doc, source))
+    return PanelSpec(
+        doc["title"],
+        float(doc.get("order", 100)),
+        bool(doc.get("expanded", True)),
+        parsed,
+        source,
+        extra,
+        _requires(doc, source),
+    )
 
 
 def load_panels(actions: set[str], blocks: set[str], directory: Path = PANELS_DIR) -> list[PanelSpec]:
@@ -158,5 +174,8 @@ def load_panels(actions: set[str], blocks: set[str], directory: Path = PANELS_DI
 
 def visible_panels(panels: list[PanelSpec], capabilities: frozenset[str]) -> list[PanelSpec]:
     """The panels and entries whose `requires` the robot's capabilities satisfy."""
-    return [replace(panel, entries=tuple(e for e in panel.entries if e.requires <= capabilities))
-            for panel in panels if panel.requires <= capabilities]
+    return [
+        replace(panel, entries=tuple(e for e in panel.entries if e.requires <= capabilities))
+        for panel in panels
+        if panel.requires <= capabilities
+    ]

@@ -40,6 +40,7 @@ ETA_SIGNALS = {"e (pose error)": "eta_{}", "ė (rate error)": "eta_d{}", "η̂ (
 class PlotSpec:
     """One plot: title, unit and the telemetry columns it draws; `soft_y` [the plot's unit]: the y axis
     spans at least ±soft_y (None: fitted to the data)."""
+
     title: str
     columns: tuple[str, ...]
     labels: tuple[str, ...]
@@ -67,21 +68,27 @@ def plot_scales(spec: PlotSpec) -> dict:
     config: mode 1 keeps the soft limit while the data lies within it, 10 % padding)."""
     scales: dict = {"x": {"time": False}}
     if spec.soft_y is not None:
-        scales["y"] = {"range": {"min": {"soft": -spec.soft_y, "mode": 1, "pad": 0.1},
-                                 "max": {"soft": spec.soft_y, "mode": 1, "pad": 0.1}}}
+        scales["y"] = {
+            "range": {
+                "min": {"soft": -spec.soft_y, "mode": 1, "pad": 0.1},
+                "max": {"soft": spec.soft_y, "mode": 1, "pad": 0.1},
+            }
+        }
     return scales
 
 
 class Plot:
     """One uPlot in the page, fed from the telemetry ring; `container`: the folder it lives in (a rebuild
     puts the new chart there)."""
+
     def __init__(self, gui: viser.GuiApi, spec: PlotSpec, guard: Guard, container: AbstractContextManager):
         self.gui, self.spec, self.container = gui, spec, container
         self.columns = spec.columns
         self.shown = set(spec.labels)
         if spec.six_axis and spec.columns[0] == "eta_x":
             gui.add_dropdown("η signal", tuple(ETA_SIGNALS), hint="What the η plot shows").on_update(
-                guard("η signal", lambda e: self._set_columns(ETA_SIGNALS[e.target.value])))
+                guard("η signal", lambda e: self._set_columns(ETA_SIGNALS[e.target.value]))
+            )
         self.axes_choice: viser.GuiDropdownHandle | None = None
         if spec.six_axis:
             self.axes_choice = gui.add_dropdown(f"Axes ({spec.title.split(':')[0]})", tuple(AXIS_CHOICES))
@@ -89,13 +96,20 @@ class Plot:
         self.handle = self._add_chart(tuple(np.zeros(2) for _ in range(len(spec.columns) + 1)))
 
     def _add_chart(self, data: tuple[np.ndarray, ...], order: float | None = None) -> viser.GuiUplotHandle:
-        return self.gui.add_uplot(data=data, series=self._series(), title=self.spec.title,
-                                  scales=plot_scales(self.spec), aspect=1.8, order=order)
+        return self.gui.add_uplot(
+            data=data,
+            series=self._series(),
+            title=self.spec.title,
+            scales=plot_scales(self.spec),
+            aspect=1.8,
+            order=order,
+        )
 
     def _series(self) -> tuple[Series, ...]:
         return (Series(label="t [s]"),) + tuple(
             Series(label=label, stroke=COLORS[i % len(COLORS)], width=1.5, show=label in self.shown)
-            for i, label in enumerate(self.spec.labels))
+            for i, label in enumerate(self.spec.labels)
+        )
 
     def _set_axes(self, axes: tuple[str, ...]) -> None:
         """Show `axes` only: a new chart in the old one's place (see module docstring)."""
@@ -132,7 +146,7 @@ class Plots:
             return
         self._seen = telemetry.count
         rows = telemetry.latest(self._rows)
-        rows = rows[(len(rows) - 1) % self._every::self._every] if len(rows) else rows
+        rows = rows[(len(rows) - 1) % self._every :: self._every] if len(rows) else rows
         if len(rows) < 2:
             return
         for plot in self.plots:

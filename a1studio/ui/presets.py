@@ -22,8 +22,17 @@ MAX_DIFF_LINES = 12
 
 class PresetsBlock:
     """The Presets panel: load, save under a new name, and what differs from the loaded preset."""
-    def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard, directory: Path, user_dir: Path,
-                 loaded: str | None, loaded_values: dict[str, Value] | None):
+
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        session: Session,
+        guard: Guard,
+        directory: Path,
+        user_dir: Path,
+        loaded: str | None,
+        loaded_values: dict[str, Value] | None,
+    ):
         self.session = session
         self.guard = guard
         self.directory = directory  # the package's presets (read only)
@@ -35,7 +44,8 @@ class PresetsBlock:
         gui.add_button("Load preset", icon=viser.Icon.UPLOAD).on_click(guard("load preset", lambda _e: self.load()))
         self.new_name = gui.add_text("New preset name", initial_value="", hint="letters, digits, _ or -")
         gui.add_button("Save as new preset", icon=viser.Icon.DEVICE_FLOPPY).on_click(
-            guard("save preset", lambda _e: self.save()))
+            guard("save preset", lambda _e: self.save())
+        )
         self.folder = gui.add_markdown(f"Saved presets go to `{user_dir}`")
         self.diff = gui.add_markdown(self._diff_text())
         self._seen_version: tuple[int, str] | None = None
@@ -57,8 +67,12 @@ class PresetsBlock:
         try:
             if name in self.names():
                 raise ParamError(f"preset {name!r} already exists")
-            path = save_preset(name, self.session.params.snapshot(), self.user_dir,
-                               description=f"saved from the studio, based on {self.loaded}")
+            path = save_preset(
+                name,
+                self.session.params.snapshot(),
+                self.user_dir,
+                description=f"saved from the studio, based on {self.loaded}",
+            )
         except ParamError as err:
             self.session.messages.add("error", f"preset not saved: {err}")
             return

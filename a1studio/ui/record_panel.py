@@ -37,8 +37,9 @@ class RecordingSettings:
 
     def config(self) -> RecordConfig:
         """The configuration of the next session file."""
-        return RecordConfig(self.folder.new_path(), every_ticks=self.every_ticks,
-                            max_file_bytes=self.folder.file_cap_bytes)
+        return RecordConfig(
+            self.folder.new_path(), every_ticks=self.every_ticks, max_file_bytes=self.folder.file_cap_bytes
+        )
 
 
 def start_session_recording(session: Session, settings: RecordingSettings) -> Path:
@@ -57,8 +58,12 @@ class RecordingBlock:
         self.session, self.settings, self.guard = session, settings, guard
         self._busy = threading.Lock()
         self.status = gui.add_markdown(self._status_text())
-        self.button = gui.add_button(self._button_label(), icon=viser.Icon.PLAYER_RECORD, color="red",
-                                     hint="Start or finish recording this session to an MCAP file")
+        self.button = gui.add_button(
+            self._button_label(),
+            icon=viser.Icon.PLAYER_RECORD,
+            color="red",
+            hint="Start or finish recording this session to an MCAP file",
+        )
         self.button.on_click(guard("record", lambda _e: self.toggle()))
         self.listing = gui.add_markdown(self._list_text())
 
@@ -96,8 +101,12 @@ class RecordingBlock:
         files = self.settings.folder.files()[:SHOWN_SESSIONS]
         if not files:
             return f"_No recordings yet in_ `{self.settings.folder.path}`"
-        lines = [f"Sessions in `{self.settings.folder.path}` (cap {self.settings.folder.cap_bytes / 1e6:.0f} MB):",
-                 "", "| file | size | saved |", "|---|---|---|"]
+        lines = [
+            f"Sessions in `{self.settings.folder.path}` (cap {self.settings.folder.cap_bytes / 1e6:.0f} MB):",
+            "",
+            "| file | size | saved |",
+            "|---|---|---|",
+        ]
         for f in files:
             saved = datetime.datetime.fromtimestamp(f.modified_s).strftime("%Y-%m-%d %H:%M:%S")
             lines.append(f"| `{f.path.name}` | {f.size_bytes / 1e6:.1f} MB | {saved} |")

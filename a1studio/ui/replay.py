@@ -42,11 +42,26 @@ from a1studio.ui.scene import CAMERA_OFFSET_M, StudioScene
 
 DISPLAY_HZ = 100.0
 SPEEDS = {"¼×": 0.25, "½×": 0.5, "1×": 1.0, "2×": 2.0, "4×": 4.0}
-TOPICS = ("/loop", "/command", "/trunk/pose", "/trunk/state", "/joints/state", "/feet", "/controller/l1",
-          "/controller/qp", "/events/push", "/events/payload")
+TOPICS = (
+    "/loop",
+    "/command",
+    "/trunk/pose",
+    "/trunk/state",
+    "/joints/state",
+    "/feet",
+    "/controller/l1",
+    "/controller/qp",
+    "/events/push",
+    "/events/payload",
+)
 # telemetry column prefix (a1studio.telemetry) -> the recorded one and its units (linear, angular)
-SIX = {"eta_": ("e_", "m", "rad"), "eta_d_": ("de_", "mps", "radps"), "eta_hat_": ("e_hat_", "m", "rad"),
-       "theta_hat_": ("theta_hat_", "mps2", "radps2"), "u2_": ("u2_", "mps2", "radps2")}
+SIX = {
+    "eta_": ("e_", "m", "rad"),
+    "eta_d_": ("de_", "mps", "radps"),
+    "eta_hat_": ("e_hat_", "m", "rad"),
+    "theta_hat_": ("theta_hat_", "mps2", "radps2"),
+    "u2_": ("u2_", "mps2", "radps2"),
+}
 
 
 def _recorded_name(prefix: str, axis: str) -> str:
@@ -86,6 +101,7 @@ class ReplayData:
 
         def cols(table, names) -> np.ndarray:
             return np.column_stack([np.asarray(table[c], float)[:n] for c in names])
+
         from a1studio.record.channels import CAPTURE_FIELDS
 
         by = dict(CAPTURE_FIELDS)
@@ -95,25 +111,62 @@ class ReplayData:
         w, x, y, z = quat.T
         yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
         vel = cols(state, ("est_vel_x_mps", "est_vel_y_mps"))
-        plots |= {"height_des_m": np.asarray(state["desired_height_m"], float)[:n],
-                  "height_m": np.asarray(state["est_height_m"], float)[:n],
-                  "pitch_des_rad": np.zeros(n), "pitch_rad": np.arcsin(np.clip(2 * (w * y - z * x), -1, 1)),
-                  "vx_cmd_mps": np.asarray(command["cmd_vx_mps"], float)[:n],
-                  "vx_mps": np.cos(yaw) * vel[:, 0] + np.sin(yaw) * vel[:, 1]}
+        plots |= {
+            "height_des_m": np.asarray(state["desired_height_m"], float)[:n],
+            "height_m": np.asarray(state["est_height_m"], float)[:n],
+            "pitch_des_rad": np.zeros(n),
+            "pitch_rad": np.arcsin(np.clip(2 * (w * y - z * x), -1, 1)),
+            "vx_cmd_mps": np.asarray(command["cmd_vx_mps"], float)[:n],
+            "vx_mps": np.cos(yaw) * vel[:, 0] + np.sin(yaw) * vel[:, 1],
+        }
         plots |= {f"fz_{leg}_n": np.asarray(qp[f"grf_{leg}_z_n"], float)[:n] for leg in ("FR", "FL", "RR", "RL")}
-        pushes = [(e["t_s"], Push((e["force_x_n"], e["force_y_n"], e["force_z_n"]), e["start_s"], e["duration_s"],
-                                  e["point"], e["wave_hz"])) for e in rec.events() if e["channel"] == "/events/push"]
+        pushes = [
+            (
+                e["t_s"],
+                Push(
+                    (e["force_x_n"], e["force_y_n"], e["force_z_n"]),
+                    e["start_s"],
+                    e["duration_s"],
+                    e["point"],
+                    e["wave_hz"],
+                ),
+            )
+            for e in rec.events()
+            if e["channel"] == "/events/push"
+        ]
         start = rec.header["values_at_start"]
-        payloads = [(-math.inf, Payload(float(start.get("payload.mass_kg", 0.0)),
-                                        (float(start.get("payload.offset_x_m", 0.0)),
-                                         float(start.get("payload.offset_y_m", 0.0)),
-                                         float(start.get("payload.offset_z_m", 0.0)))))]
-        payloads += [(e["t_s"], Payload(e["mass_kg"], (e["offset_x_m"], e["offset_y_m"], e["offset_z_m"])))
-                     for e in rec.events() if e["channel"] == "/events/payload"]
-        return cls(rec, pose.log_time_s[:n], np.asarray(loop["sim_time_s"], float)[:n], qpos,
-                   cols(qp, by["grf"]), cols(feet, by["contact"]) > 0.5, cols(state, by["desired_pos"]),
-                   np.asarray(state["desired_yaw_rad"], float)[:n], cols(feet, by["footholds"]).reshape(n, 4, 3),
-                   plots, pushes, payloads)
+        payloads = [
+            (
+                -math.inf,
+                Payload(
+                    float(start.get("payload.mass_kg", 0.0)),
+                    (
+                        float(start.get("payload.offset_x_m", 0.0)),
+                        float(start.get("payload.offset_y_m", 0.0)),
+                        float(start.get("payload.offset_z_m", 0.0)),
+                    ),
+                ),
+            )
+        ]
+        payloads += [
+            (e["t_s"], Payload(e["mass_kg"], (e["offset_x_m"], e["offset_y_m"], e["offset_z_m"])))
+            for e in rec.events()
+            if e["channel"] == "/events/payload"
+        ]
+        return cls(
+            rec,
+            pose.log_time_s[:n],
+            np.asarray(loop["sim_time_s"], float)[:n],
+            qpos,
+            cols(qp, by["grf"]),
+            cols(feet, by["contact"]) > 0.5,
+            cols(state, by["desired_pos"]),
+            np.asarray(state["desired_yaw_rad"], float)[:n],
+            cols(feet, by["footholds"]).reshape(n, 4, 3),
+            plots,
+            pushes,
+            payloads,
+        )
 
     def index_at(self, t_s: float) -> int:
         """The last row at or before `t_s`."""
@@ -125,9 +178,19 @@ class ReplayData:
         active = [p for at, p in self.pushes if at <= t]
         force = sum((p.force_at(sim_t) for p in active), np.zeros(3))
         payload = [p for at, p in self.payloads if at <= t][-1]
-        return Frame(t, i, self.qpos[i], self.forces_n[i], self.contact[i], self.desired_pos_m[i],
-                     float(self.desired_yaw_rad[i]), force, active[-1].point if active else "center", payload,
-                     self.footholds_m[i])
+        return Frame(
+            t,
+            i,
+            self.qpos[i],
+            self.forces_n[i],
+            self.contact[i],
+            self.desired_pos_m[i],
+            float(self.desired_yaw_rad[i]),
+            force,
+            active[-1].point if active else "center",
+            payload,
+            self.footholds_m[i],
+        )
 
 
 class ReplayPlot:
@@ -138,14 +201,23 @@ class ReplayPlot:
         self.columns = spec.columns[:3] if spec.six_axis else spec.columns  # six-axis plots: the linear axes
         labels = spec.labels[:3] if spec.six_axis else spec.labels
         series = [Series(label="t [s]")]
-        series += [Series(label=f"A {label}" if compare else label, stroke=COLORS[i % len(COLORS)], width=1.5)
-                   for i, label in enumerate(labels)]
+        series += [
+            Series(label=f"A {label}" if compare else label, stroke=COLORS[i % len(COLORS)], width=1.5)
+            for i, label in enumerate(labels)
+        ]
         if compare:
-            series += [Series(label=f"B {label}", stroke=COLORS[i % len(COLORS)], width=1.5, dash=(6.0, 4.0))
-                       for i, label in enumerate(labels)]
+            series += [
+                Series(label=f"B {label}", stroke=COLORS[i % len(COLORS)], width=1.5, dash=(6.0, 4.0))
+                for i, label in enumerate(labels)
+            ]
         self.compare = compare
-        self.handle = gui.add_uplot(data=tuple(np.zeros(2) for _ in series), series=tuple(series),
-                                    title=spec.title, scales=plot_scales(spec), aspect=1.8)
+        self.handle = gui.add_uplot(
+            data=tuple(np.zeros(2) for _ in series),
+            series=tuple(series),
+            title=spec.title,
+            scales=plot_scales(spec),
+            aspect=1.8,
+        )
 
     def update(self, a: ReplayData, b: ReplayData | None, t_s: float) -> None:
         """Redraw the window (WINDOW_S) ending at `t_s`."""
@@ -158,16 +230,25 @@ class ReplayPlot:
         data = [times] + [a.plot_columns[c][lo:hi:every][: len(times)] for c in self.columns]
         if self.compare:
             for c in self.columns:
-                data.append(np.interp(times, b.t_s, b.plot_columns[c], left=np.nan, right=np.nan)
-                            if b is not None and len(b.t_s) else np.full(len(times), np.nan))
+                data.append(
+                    np.interp(times, b.t_s, b.plot_columns[c], left=np.nan, right=np.nan)
+                    if b is not None and len(b.t_s)
+                    else np.full(len(times), np.nan)
+                )
         self.handle.data = tuple(np.asarray(d, float) for d in data)
 
 
 class Replay:
     """The replay page (see module docstring)."""
 
-    def __init__(self, a: ReplayData, model: mujoco.MjModel, b: ReplayData | None = None,
-                 host: str = "127.0.0.1", port: int = 8080):
+    def __init__(
+        self,
+        a: ReplayData,
+        model: mujoco.MjModel,
+        b: ReplayData | None = None,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+    ):
         self.a, self.b = a, b
         self.host = host
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
@@ -183,8 +264,14 @@ class Replay:
         with gui.add_folder("Timeline", expand_by_default=True):
             gui.add_markdown(f"**{name}** · {a.recording.header.get('source')} · {a.t_s[-1] - a.t_s[0]:.2f} s")
             step = float(np.median(np.diff(a.t_s))) if len(a.t_s) > 1 else a.recording.dt_s
-            self.slider = gui.add_slider("Time [s]", min=float(a.t_s[0]), max=float(a.t_s[-1]), step=step,
-                                         initial_value=float(a.t_s[0]), hint="Drag to scrub through the recording")
+            self.slider = gui.add_slider(
+                "Time [s]",
+                min=float(a.t_s[0]),
+                max=float(a.t_s[-1]),
+                step=step,
+                initial_value=float(a.t_s[0]),
+                hint="Drag to scrub through the recording",
+            )
             self.slider.on_update(lambda e: self._scrub(e))
             self.play_button = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY)
             self.play_button.on_click(lambda _e: self.set_playing(not self.playing))
@@ -192,8 +279,11 @@ class Replay:
             speed.on_update(lambda e: setattr(self, "speed", SPEEDS[e.target.value]))
             self.readout = gui.add_markdown("")
             overlays = self.scene.overlays
-            for label, attr in (("Ground reaction forces", "grf"), ("Desired trunk frame", "desired_frame"),
-                                ("Footholds", "footholds")):
+            for label, attr in (
+                ("Ground reaction forces", "grf"),
+                ("Desired trunk frame", "desired_frame"),
+                ("Footholds", "footholds"),
+            ):
                 box = gui.add_checkbox(label, initial_value=getattr(overlays, attr))
                 box.on_update(self._overlay_toggle(attr))
         with gui.add_folder("Plots", expand_by_default=True):
@@ -213,9 +303,11 @@ class Replay:
 
     def _overlay_toggle(self, attr: str) -> Callable[[viser.GuiEvent], None]:
         """The handler of one overlay's checkbox: show or hide it and redraw."""
+
         def toggle(event: viser.GuiEvent) -> None:
             setattr(self.scene.overlays, attr, bool(event.target.value))
             self.show(force=True)
+
         return toggle
 
     def _scrub(self, event: viser.GuiEvent) -> None:
@@ -248,8 +340,10 @@ class Replay:
         self.scene.update(frame)
         for plot in self.plots:
             plot.update(self.a, self.b, float(self.a.t_s[i]))
-        self.readout.content = (f"t = **{self.a.t_s[i]:.3f} s** (simulation clock {self.a.sim_time_s[i]:.3f} s) · "
-                                f"payload {frame.payload.mass_kg:.1f} kg")
+        self.readout.content = (
+            f"t = **{self.a.t_s[i]:.3f} s** (simulation clock {self.a.sim_time_s[i]:.3f} s) · "
+            f"payload {frame.payload.mass_kg:.1f} kg"
+        )
 
     def _play_loop(self) -> None:
         last = time.monotonic()

@@ -47,8 +47,10 @@ def link_markdown(session: Session) -> str:
         f"e-stopped {status.get('estopped')}{'' if state == 'connected' else ' (last known)'}",
     ]
     refused = ", ".join(f"{cause} {n}" for cause, n in (status.get("refused") or {}).items())
-    lines.append(f"link security **{status.get('link_security')}**"
-                 + (f" · refused by the access control: {refused}" if refused else ""))
+    lines.append(
+        f"link security **{status.get('link_security')}**"
+        + (f" · refused by the access control: {refused}" if refused else "")
+    )
     if status.get("robot_lost") or status.get("last_trip") not in (None, "none"):
         lines.append(f"robot lost {status.get('robot_lost')} · last trip **{status.get('last_trip')}**")
     if session.link_error:
@@ -66,15 +68,23 @@ class RobotLinkBlock:
 
     def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard):
         self.session = session
-        gui.add_button("E-STOP", color="red", icon=viser.Icon.ALERT_OCTAGON,
-                       hint="Emergency stop: damping at once, latched until Arm").on_click(
-            guard("E-STOP", lambda _e: session.estop("E-STOP pressed in the page")))
-        self.arm_button = gui.add_button("Arm", color="green", icon=viser.Icon.PLAYER_PLAY,
-                                         hint="Let the controller drive the robot (clears an E-STOP). "
-                                              "This browser then holds the deadman: closing it disarms the robot.")
+        gui.add_button(
+            "E-STOP",
+            color="red",
+            icon=viser.Icon.ALERT_OCTAGON,
+            hint="Emergency stop: damping at once, latched until Arm",
+        ).on_click(guard("E-STOP", lambda _e: session.estop("E-STOP pressed in the page")))
+        self.arm_button = gui.add_button(
+            "Arm",
+            color="green",
+            icon=viser.Icon.PLAYER_PLAY,
+            hint="Let the controller drive the robot (clears an E-STOP). "
+            "This browser then holds the deadman: closing it disarms the robot.",
+        )
         self.arm_button.on_click(guard("Arm", self._arm))
-        self.disarm_button = gui.add_button("Disarm", icon=viser.Icon.PLAYER_PAUSE,
-                                            hint="Stop driving the robot: it holds damping")
+        self.disarm_button = gui.add_button(
+            "Disarm", icon=viser.Icon.PLAYER_PAUSE, hint="Stop driving the robot: it holds damping"
+        )
         self.disarm_button.on_click(guard("Disarm", lambda _e: session.disarm("Disarm pressed in the page")))
         self.arming = gui.add_markdown(arming_markdown(session))
         self.link = gui.add_markdown(link_markdown(session))

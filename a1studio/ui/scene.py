@@ -59,20 +59,41 @@ class StudioScene:
         self._trunk_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
         self._payload_slot = PayloadSlot(model)
         self._foot_sites = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{leg}_foot") for leg in LEG_NAMES]
-        self._push_sites = {point: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE,
-                                                     "imu" if point == "center" else f"push_{point}")
-                            for point in ("center", "front", "back", "left", "right", "top")}
+        self._push_sites = {
+            point: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "imu" if point == "center" else f"push_{point}")
+            for point in ("center", "front", "back", "left", "right", "top")
+        }
         self.trunk = server.scene.add_frame("/trunk", show_axes=False)
-        self.payload_box = server.scene.add_box("/trunk/payload", color=PAYLOAD_RGB, dimensions=(0.2, 0.15, 0.08),
-                                                visible=False)
-        self.push_arrow = server.scene.add_arrows("/push", np.zeros((1, 2, 3)), (230, 40, 40), shaft_radius=0.012,
-                                                  head_radius=0.03, head_length=0.06, visible=False)
-        self.grf_arrows = server.scene.add_arrows("/grf", np.zeros((4, 2, 3)), (40, 140, 230), shaft_radius=0.006,
-                                                  head_radius=0.015, head_length=0.03, visible=False)
+        self.payload_box = server.scene.add_box(
+            "/trunk/payload", color=PAYLOAD_RGB, dimensions=(0.2, 0.15, 0.08), visible=False
+        )
+        self.push_arrow = server.scene.add_arrows(
+            "/push",
+            np.zeros((1, 2, 3)),
+            (230, 40, 40),
+            shaft_radius=0.012,
+            head_radius=0.03,
+            head_length=0.06,
+            visible=False,
+        )
+        self.grf_arrows = server.scene.add_arrows(
+            "/grf",
+            np.zeros((4, 2, 3)),
+            (40, 140, 230),
+            shaft_radius=0.006,
+            head_radius=0.015,
+            head_length=0.03,
+            visible=False,
+        )
         self.desired = server.scene.add_frame("/desired", axes_length=0.15, axes_radius=0.006, visible=False)
-        self.footholds = server.scene.add_point_cloud("/footholds", np.zeros((4, 3), np.float32),
-                                                      np.tile(np.array(FOOTHOLD_RGB, np.uint8), (4, 1)),
-                                                      point_size=0.03, point_shape="circle", visible=False)
+        self.footholds = server.scene.add_point_cloud(
+            "/footholds",
+            np.zeros((4, 3), np.float32),
+            np.tile(np.array(FOOTHOLD_RGB, np.uint8), (4, 1)),
+            point_size=0.03,
+            point_shape="circle",
+            visible=False,
+        )
         self._follow: dict[int, np.ndarray] = {}  # client id -> trunk xy the camera last followed
         self._lock = threading.Lock()
         self.updates = 0

@@ -54,12 +54,16 @@ def messages_markdown(session: Session) -> str:
     if not latest:
         return "_No messages._"
     marks = {"error": "⛔", "warning": "⚠️", "info": "ℹ️"}
-    return "  \n".join(f"{marks.get(m.level, '')} `{time.strftime('%H:%M:%S', time.localtime(m.wall_time_s))}` "
-                       f"{escape_markdown(m.text)}" for m in reversed(latest))
+    return "  \n".join(
+        f"{marks.get(m.level, '')} `{time.strftime('%H:%M:%S', time.localtime(m.wall_time_s))}` "
+        f"{escape_markdown(m.text)}"
+        for m in reversed(latest)
+    )
 
 
 class StatusBlock:
     """The status readout of the page."""
+
     def __init__(self, gui: viser.GuiApi, session: Session):
         self.session = session
         self.handle = gui.add_markdown(status_markdown(session))
@@ -71,6 +75,7 @@ class StatusBlock:
 
 class MessagesBlock:
     """The messages of the page."""
+
     def __init__(self, gui: viser.GuiApi, session: Session):
         self.session = session
         self.handle = gui.add_markdown(messages_markdown(session))
@@ -86,11 +91,12 @@ class MessagesBlock:
 def build_simulation(gui: viser.GuiApi, session: Session, guard: Guard) -> None:
     """Speed 1/4x..4x, pause and single step."""
     current = next((label for label, s in SPEED_LABELS.items() if s == session.config.speed), "1x")
-    speed = gui.add_dropdown("Speed", tuple(SPEED_LABELS), initial_value=current,
-                             hint="Simulated seconds per wall-clock second")
+    speed = gui.add_dropdown(
+        "Speed", tuple(SPEED_LABELS), initial_value=current, hint="Simulated seconds per wall-clock second"
+    )
     speed.on_update(guard("speed", lambda e: session.set_speed(SPEED_LABELS[e.target.value])))
     pause = gui.add_checkbox("Pause", initial_value=session.paused)
     pause.on_update(guard("pause", lambda e: session.pause(e.target.value)))
-    gui.add_button("Step 1 tick", icon=viser.Icon.PLAYER_TRACK_NEXT,
-                   hint="While paused: advance one control tick").on_click(
-        guard("step", lambda _e: session.step(1)))
+    gui.add_button(
+        "Step 1 tick", icon=viser.Icon.PLAYER_TRACK_NEXT, hint="While paused: advance one control tick"
+    ).on_click(guard("step", lambda _e: session.step(1)))

@@ -46,28 +46,45 @@ class TuneBlock:
         self.session = session
         self.storage = storage
         names = battery_names()
-        self.battery_choice = gui.add_dropdown("Battery", names, initial_value="trot-loaded" if "trot-loaded" in
-                                               names else names[0], hint="presets/batteries/")
-        self.params = gui.add_text("Parameters", initial_value=DEFAULT_PARAMS,
-                                   hint="comma-separated registry names or keys; NAME=LO:HI for a range")
+        self.battery_choice = gui.add_dropdown(
+            "Battery",
+            names,
+            initial_value="trot-loaded" if "trot-loaded" in names else names[0],
+            hint="presets/batteries/",
+        )
+        self.params = gui.add_text(
+            "Parameters",
+            initial_value=DEFAULT_PARAMS,
+            hint="comma-separated registry names or keys; NAME=LO:HI for a range",
+        )
         refuse = lambda text: session.messages.add("error", text)  # noqa: E731
         self.trials = NumberField(gui, "Trials", 20, NumberRange(1, 1000, integer=True), refuse)
-        self.workers = NumberField(gui, "Workers", 2, NumberRange(1, 64, integer=True), refuse,
-                                   hint="worker processes on this machine.")
+        self.workers = NumberField(
+            gui, "Workers", 2, NumberRange(1, 64, integer=True), refuse, hint="worker processes on this machine."
+        )
         self.start_button = gui.add_button("Start study", icon=viser.Icon.PLAYER_PLAY)
         self.start_button.on_click(guard("start study", lambda _e: self.start()))
         self.stop_button = gui.add_button("Stop study", icon=viser.Icon.PLAYER_STOP, disabled=True)
         self.stop_button.on_click(guard("stop study", lambda _e: self.stop()))
-        self.load_button = gui.add_button("Load best trial", icon=viser.Icon.UPLOAD, disabled=True,
-                                          hint="the battery's preset with the best values, applied live")
+        self.load_button = gui.add_button(
+            "Load best trial",
+            icon=viser.Icon.UPLOAD,
+            disabled=True,
+            hint="the battery's preset with the best values, applied live",
+        )
         self.load_button.on_click(guard("load best trial", lambda _e: self.load_best()))
         self.status = gui.add_markdown("No study running.")
-        self.history = gui.add_uplot(data=(np.zeros(1), np.zeros(1), np.zeros(1)),
-                                     series=(Series(label="trial"), Series(label="cost", stroke="#4363d8", width=0,
-                                                                          points={"show": True, "size": 5}),
-                                             Series(label="best so far", stroke="#e6194b", width=1.5)),
-                                     title="Study history (cost per trial)", scales={"x": {"time": False}},
-                                     aspect=1.8)
+        self.history = gui.add_uplot(
+            data=(np.zeros(1), np.zeros(1), np.zeros(1)),
+            series=(
+                Series(label="trial"),
+                Series(label="cost", stroke="#4363d8", width=0, points={"show": True, "size": 5}),
+                Series(label="best so far", stroke="#e6194b", width=1.5),
+            ),
+            title="Study history (cost per trial)",
+            scales={"x": {"time": False}},
+            aspect=1.8,
+        )
         self._lock = threading.Lock()
         self._progress: StudyProgress | None = None
         self._message = "No study running."
@@ -91,15 +108,18 @@ class TuneBlock:
         battery = load_battery(chosen)
         start = parameter_values(Scenario(preset=battery.preset, world=battery.world))
         space = search_space(self.params.value, start)
-        spec = StudySpec(default_study_name(chosen, self.params.value), self.storage, chosen, space,
-                         int(self.trials.value))
+        spec = StudySpec(
+            default_study_name(chosen, self.params.value), self.storage, chosen, space, int(self.trials.value)
+        )
         self.study, self.battery = prepare_study(spec, battery, start), battery
         self._stop.clear()
-        self._thread = threading.Thread(target=self._run, args=(spec, int(self.workers.value)),
-                                        name="a1studio-tune", daemon=True)
+        self._thread = threading.Thread(
+            target=self._run, args=(spec, int(self.workers.value)), name="a1studio-tune", daemon=True
+        )
         self._thread.start()
-        self._say(f"Study **{spec.study}** started: {spec.trials} trials of {len(space)} parameters on "
-                  f"`{battery.name}`.")
+        self._say(
+            f"Study **{spec.study}** started: {spec.trials} trials of {len(space)} parameters on `{battery.name}`."
+        )
 
     def _run(self, spec: StudySpec, workers: int) -> None:
         assert self.study is not None
@@ -131,8 +151,9 @@ class TuneBlock:
             self.session.messages.add("warning", "no complete trial to load yet")
             return
         self.session.update_params(load_preset(self.battery.preset) | {k: float(v) for k, v in best.params.items()})
-        self.session.messages.add("info", f"trial {best.number} of study {self.study.study_name} loaded "
-                                          f"(cost {best.value:.4g})")
+        self.session.messages.add(
+            "info", f"trial {best.number} of study {self.study.study_name} loaded (cost {best.value:.4g})"
+        )
 
     def update(self) -> None:
         """Read typed numbers; refresh the buttons, the status line and the history plot."""
@@ -146,8 +167,10 @@ class TuneBlock:
         if progress is not None:
             best = "-" if progress.best_cost is None else f"{progress.best_cost:.4g}"
             start = "-" if progress.start_cost is None else f"{progress.start_cost:.4g}"
-            message += (f"\n\n{progress.finished} / {progress.trials} trials ({progress.pruned} pruned); best cost "
-                        f"**{best}** (start {start}).")
+            message += (
+                f"\n\n{progress.finished} / {progress.trials} trials ({progress.pruned} pruned); best cost "
+                f"**{best}** (start {start})."
+            )
         self.load_button.disabled = progress is None or progress.best_cost is None
         shown = (message, progress)
         if shown == self._shown:
@@ -158,5 +181,8 @@ class TuneBlock:
             complete = [t for t in self.study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
             if complete:
                 costs = np.array([t.value for t in complete], dtype=float)
-                self.history.data = (np.array([t.number for t in complete], dtype=float), costs,
-                                     np.minimum.accumulate(costs))
+                self.history.data = (
+                    np.array([t.number for t in complete], dtype=float),
+                    costs,
+                    np.minimum.accumulate(costs),
+                )

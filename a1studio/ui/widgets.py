@@ -61,12 +61,14 @@ class Guard:
 
     def __call__(self, what: str, func: Callable[..., Any]) -> Callable[..., None]:
         """`func` wrapped: an exception is logged and shown in the page as `what: error`."""
+
         def guarded(*args: Any) -> None:
             try:
                 func(*args)
             except Exception as err:
                 log.exception("%s failed", what)
                 self.session.messages.add("error", f"{what}: {err}")
+
         return guarded
 
 
@@ -91,11 +93,19 @@ class ParamBinder:
         hint = f"{s.doc} Range {s.range_text()}, default {s.default}.".strip()
         handle: Any
         if widget == "slider":
-            handle = gui.add_slider(label, min=s.lo, max=s.hi, step=slider_step(s), initial_value=float(value),
-                                    hint=hint)
+            handle = gui.add_slider(
+                label, min=s.lo, max=s.hi, step=slider_step(s), initial_value=float(value), hint=hint
+            )
         elif widget == "number":
-            field = NumberField(gui, label, float(value), NumberRange(s.lo, s.hi), self._refuse,
-                                lambda v: self.session.set_param(name, v, "page"), hint=hint)
+            field = NumberField(
+                gui,
+                label,
+                float(value),
+                NumberRange(s.lo, s.hi),
+                self._refuse,
+                lambda v: self.session.set_param(name, v, "page"),
+                hint=hint,
+            )
             self.fields.setdefault(name, []).append(field)
             return field
         elif widget == "checkbox":
@@ -104,8 +114,11 @@ class ParamBinder:
             handle = gui.add_dropdown(label, s.choices, initial_value=str(value), hint=hint or None)
         elif widget == "buttons":
             handle = gui.add_button_group(label, marked_choices(s.choices, str(value)), hint=hint or None)
-            handle.on_click(self.guard(label, lambda event: self.session.set_param(
-                name, unmarked_choice(event.target.value), "page")))
+            handle.on_click(
+                self.guard(
+                    label, lambda event: self.session.set_param(name, unmarked_choice(event.target.value), "page")
+                )
+            )
             self.groups.setdefault(name, []).append(handle)
             return handle
         else:
@@ -122,8 +135,11 @@ class ParamBinder:
         bounds = self.bounds(name)
         if bounds is not None and not bounds[0] <= value <= bounds[1]:
             limited = min(max(float(value), bounds[0]), bounds[1])
-            self.session.messages.add("warning", f"{widget_label(spec(name))}: {value:+g} is more than "
-                                                 f"{self.session.params['command.gait']} holds; set {limited:+g}")
+            self.session.messages.add(
+                "warning",
+                f"{widget_label(spec(name))}: {value:+g} is more than "
+                f"{self.session.params['command.gait']} holds; set {limited:+g}",
+            )
             value = limited
             self.guard.on_page(lambda: setattr(event.target, "value", limited))
         if self.session.params[name] != value:
@@ -154,8 +170,11 @@ class ParamBinder:
         for name, handles in self.handles.items():
             bounds = self.bounds(name)
             for handle in handles:
-                if bounds is not None and isinstance(handle, viser.GuiSliderHandle) \
-                        and (handle.min, handle.max) != bounds:
+                if (
+                    bounds is not None
+                    and isinstance(handle, viser.GuiSliderHandle)
+                    and (handle.min, handle.max) != bounds
+                ):
                     handle.min, handle.max = bounds  # the slider spans what can be commanded now
                 if handle.value != values[name] and handle.value == self._shown[id(handle)]:
                     self._shown[id(handle)] = values[name]
