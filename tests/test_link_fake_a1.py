@@ -457,7 +457,8 @@ def test_the_remotes_sticks_drive_the_robot_when_the_studios_drive_source_is_rem
             client.wait_for_label("Drive source")
             session.arm()
             wait_until(lambda: session.arming.armed and session.tick > 300, timeout_s=60.0, what="the armed stand")
-            fake.control.query("remote", ly=0.3)  # the source is still the page: the sticks are ignored
+            # 0.6 of the walk's 0.25 m/s limit: 0.15 m/s; while the source is still the page the sticks are ignored
+            fake.control.query("remote", ly=0.6)
             time.sleep(0.5)
             assert session.params["command.vx_mps"] == 0.0 and session.params["command.gait"] == "stand"
             start_x = fake.control.query("truth")["pos_m"][0]

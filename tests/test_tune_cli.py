@@ -166,6 +166,11 @@ def test_the_report_and_optunas_plots(short_study):
         assert (out / png).stat().st_size > 10_000 and f"({png})" in report
 
 
+# Scenario length of the studies that are stopped mid-trial: a trial (two stands) lasts seconds even on a quiet
+# machine, so the trial seen running is still running when the signal arrives (with 1.3 s it could end first).
+STOPPED_TRIAL_S = 8.0
+
+
 def stop_while_running(
     command: list[str], storage: str, study: str, complete: int, stop: Callable[[subprocess.Popen], None]
 ) -> tuple[subprocess.Popen, str]:
@@ -184,7 +189,7 @@ def stop_while_running(
                 continue
             if states.count(TrialState.COMPLETE) >= complete and TrialState.RUNNING in states:
                 break
-        time.sleep(1.0)
+        time.sleep(0.3)
         stop(process)
         _, stderr = process.communicate(timeout=120)
     finally:
@@ -199,7 +204,7 @@ def test_ctrl_c_stops_the_study_and_the_same_command_continues_it(tmp_path):
         *A1STUDIO,
         "tune",
         "--battery",
-        str(tiny_battery(tmp_path)),
+        str(tiny_battery(tmp_path, duration_s=STOPPED_TRIAL_S)),
         "--params",
         "kp_z,kd_z",
         "--trials",
@@ -244,7 +249,7 @@ def test_a_kill_of_the_command_alone_stops_its_workers_and_requeues_the_running_
         *A1STUDIO,
         "tune",
         "--battery",
-        str(tiny_battery(tmp_path)),
+        str(tiny_battery(tmp_path, duration_s=STOPPED_TRIAL_S)),
         "--params",
         "kp_z",
         "--trials",

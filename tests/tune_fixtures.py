@@ -27,8 +27,8 @@ payload_kg = 4.0
 """
 
 
-def tiny_battery(directory: Path) -> Path:
-    """Write the tiny battery into `directory`; returns its path."""
+def tiny_battery(directory: Path, duration_s: float = 1.3) -> Path:
+    """Write the tiny battery, its scenarios `duration_s` long, into `directory`; returns its path."""
     path = directory / "tiny.toml"
-    path.write_text(TINY_BATTERY)
+    path.write_text(TINY_BATTERY.replace("duration_s = 1.3", f"duration_s = {duration_s}"))
     return path
