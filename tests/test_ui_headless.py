@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import time
 
 import pytest
 from studio_fixture import running_studio, wait_until
@@ -248,9 +249,16 @@ def test_the_page_shows_the_active_gait_the_armed_state_and_a_pause_as_states(st
     assert "RTF" in status_markdown(session)
     session.pause(True)
     wait_until(lambda: session.paused, what="the pause")
+
+    def holding_still() -> bool:  # the tick under way when the pause came may still end
+        tick = session.stats().tick
+        time.sleep(0.05)
+        return session.stats().tick == tick
+
+    wait_until(holding_still, what="the paused loop holding still")
+    stats = session.stats()
     text = status_markdown(session)
     assert "paused" in text and "RTF" not in text
-    stats = session.stats()
     assert f"sim time **{stats.sim_time_s * 1000:.0f} ms** · tick {stats.tick}" in text
     session.step(1)
     wait_until(lambda: session.stats().tick > stats.tick, what="one tick")
