@@ -10,6 +10,7 @@ from a1studio.processes import free_port
 from a1studio.record.recorder import RecordConfig
 from a1studio.scenarios import Scenario, run_scenario
 from a1studio.sim_extras import Push
+from a1studio.ui.plots import WINDOW_S
 from a1studio.ui.replay import Replay, ReplayData, replay_model
 
 
@@ -33,11 +34,17 @@ def test_replay_overlays_b_dashed_against_a_in_every_plot(tmp_path):
             assert len(data) == len(series) == 1 + 2 * n
             assert all(s["label"].startswith("A ") and not s.get("dash") for s in series[1 : 1 + n])
             assert all(s["label"].startswith("B ") and s.get("dash") for s in series[1 + n :])
-            times = data[0]
-            assert abs(times[-1] - 2.5) < 0.011 and times[0] >= 2.5 - 10.0
+            # x: seconds before the last sample shown (at most one sample before 2.5 s), from exactly -10 s
+            # (held back from the first sample, 0.01 s, since the run is younger than the window).
+            assert data[0][0] == -WINDOW_S and data[0][-1] == 0.0 and np.all(np.diff(data[0]) > 0)
+            times = data[0][1:] - data[0][1] + 0.01
+            assert abs(times[-1] - 2.5) < 0.011
             for i, column in enumerate(plot.columns):
-                np.testing.assert_array_equal(data[1 + i], np.interp(times, a.t_s, a.plot_columns[column]))
-                np.testing.assert_array_equal(data[1 + n + i], np.interp(times, b.t_s, b.plot_columns[column]))
+                for k, ours in ((0, a), (1, b)):
+                    shown = data[1 + k * n + i]
+                    expected = np.interp(times, ours.t_s, ours.plot_columns[column])
+                    assert shown[0] == expected[0]
+                    np.testing.assert_allclose(shown[1:], expected, rtol=0, atol=1e-12)
         height = next(p for p in replay.plots if p.spec.title.startswith("Height"))
         actual = height.columns.index("height_m")
         sag_a, sag_b = (height.handle.data[1 + k * len(height.columns) + actual][-1] for k in (0, 1))

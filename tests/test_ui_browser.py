@@ -14,6 +14,7 @@ import pytest
 from studio_fixture import running_studio, wait_until
 
 from a1studio.sim.mujoco_robot import MujocoRobot
+from a1studio.ui.plots import WINDOW_S
 
 CHROMIUM = "/usr/bin/chromium"
 ARGS = [
@@ -138,23 +139,23 @@ def test_studio_in_a_real_browser():
 
 CHARTS_JS = """() => Object.values(window.__viserTestpoints?.uplots ?? {}).map(({chart}) => {
   const xs = chart.data[0];
+  let lo = Infinity, hi = -Infinity;
+  for (let s = 1; s < chart.data.length; s++) {
+    if (!chart.series[s].show) continue;
+    for (const v of chart.data[s]) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  }
   return {title: chart.root.querySelector('.u-title')?.textContent ?? '', n: xs.length, x_first: xs[0],
           x_last: xs[xs.length - 1], x_min: chart.scales.x.min, x_max: chart.scales.x.max,
-          y_min: chart.scales.y?.min, y_max: chart.scales.y?.max};
+          y_min: chart.scales.y?.min, y_max: chart.scales.y?.max, data_lo: lo, data_hi: hi};
 })"""
 
 TITLES_JS = "() => [...document.querySelectorAll('.u-title')].map(e => e.textContent)"
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="known open defect (issue 11): on some runs a plot's x window stops following its data (x range "
-    "54.5-57.0 s with data to 64.6 s on the clean-clone run at 0adcc9e, also seen once after a rebuild); cause not "
-    "found yet. Kept running so the failure stays visible in the report.",
-)
 def test_a_rebuilt_plot_shows_the_latest_window_and_a_flat_zero_has_soft_limits():
-    """Choosing other axes rebuilds the θ̂ chart: afterwards every live plot still shows its latest data
-    (not a stale time window), and the baseline's θ̂ (zero) is drawn on its soft limits ±0.5, not 0 to 100."""
+    """Every live plot's axes cover its data, the last 10 s (on a loaded browser viser's client used to
+    leave the x window on the first seconds for good, see `ui.plots`), also after choosing other axes
+    rebuilds the θ̂ chart; and the baseline's θ̂ (zero) is drawn on its soft limits ±0.5, not 0 to 100."""
 
     def charts(page) -> dict[str, dict]:
         return {c["title"]: c for c in page.evaluate(CHARTS_JS) if c["title"][:2] in ("η:", "θ̂", "u₂", "He")}
@@ -163,10 +164,12 @@ def test_a_rebuilt_plot_shows_the_latest_window_and_a_flat_zero_has_soft_limits(
         span = c["x_last"] - c["x_first"]
         return (
             c["n"] > 10
-            and c["x_min"] is not None
-            and c["x_max"] is not None
-            and c["x_min"] <= c["x_first"] + 0.1 * span
-            and c["x_max"] >= c["x_last"] - 0.1 * span
+            and span >= 0.99 * WINDOW_S
+            and None not in (c["x_min"], c["x_max"], c["y_min"], c["y_max"])
+            and c["x_min"] <= c["x_first"] + 0.01 * span
+            and c["x_max"] >= c["x_last"] - 0.01 * span
+            and c["y_min"] <= c["data_lo"]
+            and c["y_max"] >= c["data_hi"]
         )
 
     def all_latest() -> bool:

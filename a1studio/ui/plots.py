@@ -2,7 +2,18 @@
 
 Each plot reads named columns of the session's telemetry ring
 (`a1studio.telemetry.TELEMETRY_COLUMNS`), decimated to about `POINTS` points
-over `WINDOW_S`, and is re-sent whole (uPlot takes full arrays). Six-axis
+over `WINDOW_S`, and is re-sent whole (uPlot takes full arrays).
+
+The x axis is time before now, and every update spans exactly −WINDOW_S to 0
+(`window_data` holds the first value back to −WINDOW_S while a run is younger
+than the window).
+A constant x extent is what keeps the window on the data: viser's client keeps
+each chart's x range relative to its data's extent, re-deriving that ratio on
+every update from the chart's current scale; when several updates land in one
+frame (a loaded browser) it reads a scale that has not been applied yet, and
+the ratio drifts for good (seen: the window stuck on the first 2.5 s of a 10 s
+window, never showing the latest data). With a constant extent the ratio is
+never re-derived. Six-axis
 plots have an "axes" selector (all, linear x y z, angular roll pitch yaw)
 that hides series; the η plot can show the error e, its rate ė, or the
 predictor's η̂.
@@ -18,6 +29,7 @@ nothing once the clock had moved past it.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from contextlib import AbstractContextManager
 from dataclasses import dataclass
 
@@ -30,6 +42,7 @@ from a1studio.telemetry import AXES6
 from a1studio.ui.widgets import Guard
 
 WINDOW_S = 10.0
+X_LABEL = "t − now [s]"
 POINTS = 200
 COLORS = ("#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#42d4f4")
 AXIS_CHOICES = {"all": AXES6, "x y z": AXES6[:3], "roll pitch yaw": AXES6[3:]}
@@ -63,6 +76,20 @@ PLOTS = (
 )
 
 
+def window_data(times_s: np.ndarray, columns: Sequence[np.ndarray]) -> tuple[np.ndarray, ...]:
+    """uPlot data of the window ending at the last of `times_s` [s]: x = time before that sample (samples
+    before −WINDOW_S dropped), and where the data does not reach back to −WINDOW_S (the first seconds of a
+    run) a point at −WINDOW_S holding each column's first value, so that x always spans exactly −WINDOW_S
+    to 0 (see the module docstring; uPlot has no way to draw nothing there: a NaN breaks its y range);
+    `columns` are the y values at `times_s`."""
+    x = np.asarray(times_s, float) - float(times_s[-1])
+    keep = x >= -WINDOW_S
+    x, ys = x[keep], [np.asarray(c, float)[keep] for c in columns]
+    if x[0] > -WINDOW_S:
+        x, ys = np.concatenate(([-WINDOW_S], x)), [np.concatenate((y[:1], y)) for y in ys]
+    return (x, *ys)
+
+
 def plot_scales(spec: PlotSpec) -> dict:
     """uPlot scales of a plot: a numeric x (seconds), and the soft y limits ±`spec.soft_y` (uPlot's range
     config: mode 1 keeps the soft limit while the data lies within it, 10 % padding)."""
@@ -93,7 +120,7 @@ class Plot:
         if spec.six_axis:
             self.axes_choice = gui.add_dropdown(f"Axes ({spec.title.split(':')[0]})", tuple(AXIS_CHOICES))
             self.axes_choice.on_update(guard("plot axes", lambda e: self._set_axes(AXIS_CHOICES[e.target.value])))
-        self.handle = self._add_chart(tuple(np.zeros(2) for _ in range(len(spec.columns) + 1)))
+        self.handle = self._add_chart(window_data(np.zeros(1), [np.zeros(1)] * len(spec.columns)))
 
     def _add_chart(self, data: tuple[np.ndarray, ...], order: float | None = None) -> viser.GuiUplotHandle:
         return self.gui.add_uplot(
@@ -106,7 +133,7 @@ class Plot:
         )
 
     def _series(self) -> tuple[Series, ...]:
-        return (Series(label="t [s]"),) + tuple(
+        return (Series(label=X_LABEL),) + tuple(
             Series(label=label, stroke=COLORS[i % len(COLORS)], width=1.5, show=label in self.shown)
             for i, label in enumerate(self.spec.labels)
         )
@@ -124,7 +151,7 @@ class Plot:
 
     def update(self, rows: np.ndarray, index: dict[str, int]) -> None:
         """Redraw from telemetry `rows` (decimated), with `index` mapping column names to positions."""
-        self.handle.data = (rows[:, 0],) + tuple(rows[:, index[c]] for c in self.columns)
+        self.handle.data = window_data(rows[:, 0], [rows[:, index[c]] for c in self.columns])
 
 
 class Plots:

@@ -37,7 +37,7 @@ from a1studio.session_views import Frame
 from a1studio.sim.model_loader import load_scene
 from a1studio.sim_extras import Payload, Push
 from a1studio.telemetry import AXES6
-from a1studio.ui.plots import COLORS, PLOTS, POINTS, WINDOW_S, PlotSpec, plot_scales
+from a1studio.ui.plots import COLORS, PLOTS, POINTS, WINDOW_S, X_LABEL, PlotSpec, plot_scales, window_data
 from a1studio.ui.scene import CAMERA_OFFSET_M, StudioScene
 
 DISPLAY_HZ = 100.0
@@ -200,7 +200,7 @@ class ReplayPlot:
         self.spec = spec
         self.columns = spec.columns[:3] if spec.six_axis else spec.columns  # six-axis plots: the linear axes
         labels = spec.labels[:3] if spec.six_axis else spec.labels
-        series = [Series(label="t [s]")]
+        series = [Series(label=X_LABEL)]
         series += [
             Series(label=f"A {label}" if compare else label, stroke=COLORS[i % len(COLORS)], width=1.5)
             for i, label in enumerate(labels)
@@ -212,7 +212,7 @@ class ReplayPlot:
             ]
         self.compare = compare
         self.handle = gui.add_uplot(
-            data=tuple(np.zeros(2) for _ in series),
+            data=window_data(np.zeros(1), [np.zeros(1)] * (len(series) - 1)),
             series=tuple(series),
             title=spec.title,
             scales=plot_scales(spec),
@@ -220,22 +220,23 @@ class ReplayPlot:
         )
 
     def update(self, a: ReplayData, b: ReplayData | None, t_s: float) -> None:
-        """Redraw the window (WINDOW_S) ending at `t_s`."""
+        """Redraw the window (WINDOW_S) ending at `t_s`; x is time before the last sample shown
+        (`ui.plots.window_data`)."""
         lo, hi = np.searchsorted(a.t_s, [t_s - WINDOW_S, t_s + 1e-9])
         every = max((hi - lo) // POINTS, 1)
         times = a.t_s[lo:hi:every]
         if len(times) < 2:
             times = a.t_s[: min(2, len(a.t_s))]
             lo, hi, every = 0, len(times), 1
-        data = [times] + [a.plot_columns[c][lo:hi:every][: len(times)] for c in self.columns]
+        columns = [a.plot_columns[c][lo:hi:every][: len(times)] for c in self.columns]
         if self.compare:
             for c in self.columns:
-                data.append(
+                columns.append(
                     np.interp(times, b.t_s, b.plot_columns[c], left=np.nan, right=np.nan)
                     if b is not None and len(b.t_s)
                     else np.full(len(times), np.nan)
                 )
-        self.handle.data = tuple(np.asarray(d, float) for d in data)
+        self.handle.data = window_data(times, columns)
 
 
 class Replay:
