@@ -7,6 +7,7 @@ import csv
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -81,6 +82,18 @@ def test_info_lists_the_recording(recorded):
     assert info["events"][0]["mass_kg"] == 6.0 and info["resimulable"]
     text = a1studio("info", str(recorded)).stdout
     assert "/controller/l1" in text and "10000 messages" in text
+
+
+def test_info_into_a_closed_pipe_stops_quietly(recorded):
+    """`a1studio info FILE | head`: a reader that went away ends the command with SIGPIPE's status and no
+    traceback (the pipe's read end is closed before the command writes)."""
+    process = subprocess.Popen(
+        [sys.executable, "-m", "a1studio.cli", "info", str(recorded)], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    assert process.stdout is not None
+    process.stdout.close()
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 128 + signal.SIGPIPE and err == b"", err.decode()
 
 
 def test_resim_reproduces_the_trajectory_and_a_changed_gain_differs(recorded, tmp_path):

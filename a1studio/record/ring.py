@@ -38,6 +38,7 @@ class TickRing:
         self._written = 0
         if self.owner:
             self.header[:] = 0
+            self.rows.fill(0.0)  # touch every page now: a first write into a fresh page faults, on the loop thread
 
     @property
     def name(self) -> str:
