@@ -9,7 +9,7 @@ import sys
 
 from a1studio.control.gait import GAITS
 from a1studio.goal import Goal
-from a1studio.link.certs_cli import add_secure_flags, secure_tls
+from a1studio.link.flags import add_link_flags, zenoh_robot
 from a1studio.params import ParamError, spec
 from a1studio.progress import show_progress
 from a1studio.record.cli import add_record_flags
@@ -79,24 +79,7 @@ def add_robot_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--robot", choices=("sim", "zenoh"), default="sim", help="embedded MuJoCo simulation, or a bridge over zenoh"
     )
-    parser.add_argument(
-        "--connect",
-        action="append",
-        default=[],
-        metavar="ENDPOINT",
-        help="zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)",
-    )
-    parser.add_argument(
-        "--listen", action="append", default=[], metavar="ENDPOINT", help="zenoh endpoint to listen on (repeatable)"
-    )
-    parser.add_argument("--robot-id", default="a1", help="robot id in the zenoh key expressions")
-    parser.add_argument(
-        "--zenoh-mode",
-        choices=("peer", "client"),
-        default="peer",
-        help="peer to peer with the bridge, or client of a router (`a1studio router`)",
-    )
-    add_secure_flags(parser)
+    add_link_flags(parser)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -195,17 +178,13 @@ def run(args: argparse.Namespace) -> int:
     try:
         scenario.validate()
         if args.robot == "zenoh":
-            from a1studio.link.client import open_zenoh_robot
-
             if args.world is not None or args.randomize is not None:
                 raise ValueError(
                     "--world/--randomize: a robot over zenoh lives in the bridge's world "
                     "(a1studio bridge --sim --world ...)"
                 )
 
-            with open_zenoh_robot(
-                args.connect, args.listen, args.robot_id, auto_arm=True, mode=args.zenoh_mode, tls=secure_tls(args)
-            ) as robot:
+            with zenoh_robot(args, auto_arm=True) as robot:
                 result = run_scenario(scenario, progress=None if args.json else _progress, robot=robot, record=record)
         else:
             result = run_scenario(scenario, progress=None if args.json else _progress, record=record)

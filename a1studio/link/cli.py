@@ -41,6 +41,7 @@ from a1studio.link.acl import AccessControl
 from a1studio.link.bridge import LOCKSTEP_WAIT_S, PACES, Bridge, BridgeConfig
 from a1studio.link.certs_cli import add_secure_flags, secure_tls
 from a1studio.link.config import LinkConfig, open_session
+from a1studio.link.flags import add_link_flags, listen_endpoints
 from a1studio.link.hardware import HardwarePlant, UdpConfig
 from a1studio.link.limits import LimitConfig, roll_pitch_yaw_rad
 from a1studio.link.plant import Plant
@@ -54,38 +55,10 @@ DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 DEFAULT_TLS_ENDPOINT = "tls/127.0.0.1:7447"
 
 
-def _link_flags(
-    parser: argparse.ArgumentParser, listen_default: list[str] | None = None, default_as: str | None = None
-) -> None:
-    parser.add_argument(
-        "--connect",
-        action="append",
-        default=[],
-        metavar="ENDPOINT",
-        help="zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)",
-    )
-    parser.add_argument(
-        "--listen",
-        action="append",
-        default=None,
-        metavar="ENDPOINT",
-        help=f"zenoh endpoint to listen on (repeatable; default {listen_default or 'none'})",
-    )
-    parser.add_argument("--robot-id", default="a1", help="robot id in the key expressions a1studio/<id>/...")
-    parser.add_argument(
-        "--zenoh-mode",
-        choices=("peer", "client"),
-        default="peer",
-        help="peer to peer (two processes) or client of a zenohd router (more)",
-    )
-    add_secure_flags(parser, default_as)
-    parser.set_defaults(listen_default=listen_default or [])
-
-
 def _link_config(args: argparse.Namespace, accepting: bool = False) -> LinkConfig:
     """The session of the command line's flags; `accepting` (bridge, router): with --secure, enforce the ACL."""
     tls = secure_tls(args)
-    listen = args.listen if args.listen is not None else args.listen_default
+    listen = listen_endpoints(args)
     if tls is not None and args.listen is None:
         listen = [e.replace("tcp/", "tls/", 1) for e in listen]  # the default endpoint, over TLS
     return LinkConfig(
@@ -197,12 +170,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="with --hardware: allow plain (unauthenticated, unencrypted) endpoints beyond loopback",
     )
-    _link_flags(b, [DEFAULT_ENDPOINT], default_as="bridge")
+    add_link_flags(b, [DEFAULT_ENDPOINT], default_as="bridge")
     add_record_flags(b)
     b.set_defaults(func=run_bridge)
 
     s = subparsers.add_parser("status", help="print a bridge's status (mode, command age, trips, rejections)")
-    _link_flags(s)
+    add_link_flags(s)
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--timeout", type=float, default=3.0, help="wait this long for a status [s]")
     s.add_argument(
@@ -213,12 +186,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     s.set_defaults(func=run_status)
 
     e = subparsers.add_parser("estop", help="latch a bridge's e-stop (damping until re-armed)")
-    _link_flags(e)
+    add_link_flags(e)
     e.add_argument("--timeout", type=float, default=3.0, help="wait this long for the bridge to confirm [s]")
     e.set_defaults(func=run_estop)
 
     a = subparsers.add_parser("arm", help="arm a bridge (clears a latched e-stop), or --disarm it")
-    _link_flags(a)
+    add_link_flags(a)
     a.add_argument("--disarm", action="store_true", help="disarm instead: the bridge holds damping")
     a.add_argument("--timeout", type=float, default=3.0, help="wait this long for the bridge to answer [s]")
     a.set_defaults(func=run_arm)

@@ -10,6 +10,7 @@ import threading
 from collections.abc import Iterator
 from pathlib import Path
 
+from a1studio.link.flags import zenoh_robot
 from a1studio.params import ParamError, ParamStore, Value, load_preset
 from a1studio.record.recorder import RecordConfig, RecordError
 from a1studio.record.sessions import MIB, SessionsFolder, default_sessions_dir
@@ -113,13 +114,8 @@ def open_robot(args: argparse.Namespace, values: dict[str, Value]) -> Iterator[R
     """The robot the flags name: the embedded simulation (in the world of the `sim.*` entries of `values`) or a
     bridge over zenoh (never armed here)."""
     if args.robot == "zenoh":
-        from a1studio.link.certs_cli import secure_tls
-        from a1studio.link.client import open_zenoh_robot
-
         # The studio arms on an explicit click in the page, never on its own.
-        with open_zenoh_robot(
-            args.connect, args.listen, args.robot_id, auto_arm=False, mode=args.zenoh_mode, tls=secure_tls(args)
-        ) as robot:
+        with zenoh_robot(args, auto_arm=False) as robot:
             yield robot
     else:
         sim_robot = MujocoRobot(sim_config(args.terrain, args.seed, values, args.model))
