@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import time
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 
 from a1studio.params import ParamStore, load_preset
@@ -26,13 +27,14 @@ def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> N
 
 
 @contextlib.contextmanager
-def studio_on(robot: RobotBackend, presets_dir: Path | None = None) -> Iterator[Studio]:
-    """A running studio (session started) on `robot` with the paper's preset."""
+def studio_on(robot: RobotBackend, presets_dir: Path | None = None, passphrase: str | None = None) -> Iterator[Studio]:
+    """A running studio (session started) on `robot` with the paper's preset (`passphrase`: browsers must enter
+    it to operate, as beyond loopback)."""
     values = load_preset("iros2021")
     session = Session(robot, ParamStore(values))
-    config = StudioConfig(port=free_port(), preset="iros2021")
+    config = StudioConfig(port=free_port(), preset="iros2021", passphrase=passphrase)
     if presets_dir is not None:
-        config = StudioConfig(port=config.port, preset="iros2021", presets_dir=presets_dir)
+        config = replace(config, presets_dir=presets_dir)
     studio = None
     try:
         studio = Studio(session, load_scene().model, config, values)
@@ -44,6 +46,8 @@ def studio_on(robot: RobotBackend, presets_dir: Path | None = None) -> Iterator[
             studio.close()
 
 
-def running_studio(presets_dir: Path | None = None) -> contextlib.AbstractContextManager[Studio]:
+def running_studio(
+    presets_dir: Path | None = None, passphrase: str | None = None
+) -> contextlib.AbstractContextManager[Studio]:
     """A running studio on the embedded simulation."""
-    return studio_on(MujocoRobot(SimConfig()), presets_dir)
+    return studio_on(MujocoRobot(SimConfig()), presets_dir, passphrase)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -30,6 +31,7 @@ from a1studio.ui.actions import ACTIONS
 from a1studio.ui.drag_panel import DragBlock
 from a1studio.ui.drive import DriveInput, build_joystick
 from a1studio.ui.goal_panel import GoalBlock
+from a1studio.ui.operator import OperatorGate
 from a1studio.ui.page_loop import PageLoop
 from a1studio.ui.panel_spec import (
     PANELS_DIR,
@@ -53,6 +55,11 @@ from a1studio.ui.widgets import Guard, ParamBinder
 
 log = logging.getLogger(__name__)
 
+ROLE_TEXT = {
+    False: "👁 **Spectator**: you watch; enter the passphrase to operate",
+    True: "🎮 **Operator**: you drive this robot",
+}
+
 BLOCKS = {
     "status",
     "messages",
@@ -69,6 +76,11 @@ BLOCKS = {
     "goal",
     "drag",
 }
+
+
+def _attribute_setter(target: object, name: str) -> tuple[Callable[[viser.GuiEvent], None], Callable[[], object]]:
+    """A widget's callback setting `target.name` to the widget's value, and what the widget shows when refused."""
+    return (lambda e: setattr(target, name, e.target.value)), (lambda: getattr(target, name))
 
 
 class Updatable(Protocol):
@@ -94,6 +106,7 @@ class StudioConfig:
     user_presets_dir: Path | None = None  # where saved presets go; None: `params.user_presets_dir()`
     preset: str | None = None  # the loaded preset, the reference for "differences"
     recording: RecordingSettings | None = None  # the sessions folder of the Recording block; None: not offered
+    passphrase: str | None = None  # the operator passphrase (`ui.operator`); None: every browser operates
 
 
 class Studio:
@@ -111,7 +124,8 @@ class Studio:
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
         self.server.gui.configure_theme(control_width="large", show_share_button=False, dark_mode=False)
         self.page = PageLoop(self.server.get_event_loop())
-        self.guard = Guard(session, self.page)
+        self.gate = OperatorGate(config.passphrase)
+        self.guard = Guard(session, self.page, self.gate)
         self.binder = ParamBinder(session, self.guard)
         self.drive = DriveInput(session)
         self.binder.bounds = self.drive.bounds
@@ -192,7 +206,11 @@ class Studio:
                 initial_value=session.payload_on,
                 hint="Put the payload on or take it off; the controller is not told.",
             )
-            toggle.on_update(guard("payload on/off", lambda e: session.set_payload_on(e.target.value)))
+            toggle.on_update(
+                guard(
+                    "payload on/off", lambda e: session.set_payload_on(e.target.value), shown=lambda: session.payload_on
+                )
+            )
         elif block == "push_presets":
             self._status.append(PushPresetsBlock(gui, session, guard, list(panel.extra.get("push_presets", []))))
         elif block == "plots":
@@ -226,11 +244,11 @@ class Studio:
         elif block == "overlays":
             overlays = self.scene.overlays
             grf = gui.add_checkbox("Ground reaction forces", initial_value=overlays.grf)
-            grf.on_update(guard("overlay", lambda e: setattr(overlays, "grf", e.target.value)))
             desired = gui.add_checkbox("Desired trunk frame", initial_value=overlays.desired_frame)
-            desired.on_update(guard("overlay", lambda e: setattr(overlays, "desired_frame", e.target.value)))
             footholds = gui.add_checkbox("Footholds", initial_value=overlays.footholds)
-            footholds.on_update(guard("overlay", lambda e: setattr(overlays, "footholds", e.target.value)))
+            for box, field in ((grf, "grf"), (desired, "desired_frame"), (footholds, "footholds")):
+                apply, shown = _attribute_setter(overlays, field)
+                box.on_update(guard("overlay", apply, shown=shown))
 
     # -- browsers ---------------------------------------------------------------------------
     def _on_connect(self, client: viser.ClientHandle) -> None:
@@ -243,10 +261,54 @@ class Studio:
             follow = client.gui.add_checkbox(
                 "Follow robot", initial_value=True, hint="Move this browser's camera with the robot (off: free camera)"
             )
-        follow.on_update(self.guard("follow", lambda e: self.scene.follow(client, e.target.value)))
+            if self.gate.required:
+                self._add_operator_entry(client)
+        follow.on_update(self.guard("follow", lambda e: self.scene.follow(client, e.target.value), anyone=True))
+
+    def _add_operator_entry(self, client: viser.ClientHandle) -> None:
+        """This browser's role, the passphrase box and Take / Give up control (only this browser sees them)."""
+        role = client.gui.add_markdown(ROLE_TEXT[False])
+        phrase = client.gui.add_text("Operator passphrase", initial_value="", hint="Printed by `a1studio serve`")
+        take = client.gui.add_button("Take control", icon=viser.Icon.LOCK_OPEN)
+        give_up = client.gui.add_button("Give up control", icon=viser.Icon.LOCK, visible=False)
+
+        def show(operating: bool) -> None:
+            role.content = ROLE_TEXT[operating]
+            take.visible, give_up.visible, phrase.visible = not operating, operating, not operating
+
+        def claim(_event: viser.GuiEvent) -> None:
+            try:
+                text = self.gate.claim(client.client_id, phrase.value)
+            except PermissionError as err:
+                client.add_notification(title="Take control: refused", body=str(err), color="red")
+                return
+            self.session.messages.add("info", f"browser {client.client_id} operates the robot")
+            client.add_notification(title="Take control", body=text, color="green", auto_close_seconds=4.0)
+
+            def operating() -> None:
+                phrase.value = ""  # type: ignore[misc]  # viser's value setter is not next to its getter
+                show(True)
+
+            self.guard.on_page(operating)
+
+        def give(_event: viser.GuiEvent) -> None:
+            self._release_operator(client.client_id, "gave up control")
+            self.guard.on_page(lambda: show(False))
+
+        take.on_click(self.guard("take control", claim, anyone=True))
+        give_up.on_click(self.guard("give up control", give))
+
+    def _release_operator(self, client_id: int, why: str) -> None:
+        """The operator browser `client_id` stops operating: the robot is disarmed if it had armed it (the
+        deadman)."""
+        if self.gate.release(client_id):
+            self.session.client_left(client_id)
+            self.session.messages.add("info", f"browser {client_id} {why}: no browser operates the robot")
 
     def _on_disconnect(self, client: viser.ClientHandle) -> None:
-        self.guard("deadman", self.session.client_left)(client.client_id)
+        self.guard("deadman", self.session.client_left, anyone=True)(client.client_id)
+        if self.gate.release(client.client_id):
+            self.session.messages.add("info", f"browser {client.client_id} left: no browser operates the robot")
         self.scene.forget(client.client_id)
         self.session.clients = len(self.server.get_clients())
 

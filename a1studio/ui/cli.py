@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import copy
+import os
 import sys
 import threading
 from collections.abc import Iterator
@@ -23,6 +24,7 @@ from a1studio.sim.mujoco_robot import MujocoRobot
 from a1studio.sim.options import add_sim_flags, chosen_world, model_is_an_a1, sim_config
 from a1studio.sim.world import load_world, robot_calibration
 from a1studio.ui.app import Studio, StudioConfig
+from a1studio.ui.operator import is_loopback, new_passphrase
 from a1studio.ui.record_panel import RecordingSettings, start_session_recording
 
 
@@ -45,11 +47,33 @@ def speed_factor(text: str) -> float:
     return speed
 
 
+PASSPHRASE_ENV = "A1STUDIO_PASSPHRASE"
+
+
+def operator_passphrase(host: str, given: str | None) -> str | None:
+    """The operator passphrase for serving on `host` (`ui.operator`): None on loopback (every browser operates,
+    and a given one is refused as meaningless), else `given`, `$A1STUDIO_PASSPHRASE` or a new one."""
+    if is_loopback(host):
+        if given is not None:
+            raise ValueError(f"--passphrase: {host} is loopback, where every browser operates; serve beyond it")
+        return None
+    chosen = given if given is not None else os.environ.get(PASSPHRASE_ENV) or new_passphrase()
+    if not chosen.strip():
+        raise ValueError("--passphrase: give a non-empty passphrase")
+    return chosen
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add `a1studio serve` to the command line."""
     p = subparsers.add_parser("serve", help="start the browser studio")
     p.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1)")
     p.add_argument("--port", type=port_number, default=8080, help="port; a taken port moves on to the next")
+    p.add_argument(
+        "--passphrase",
+        default=None,
+        help="the operator passphrase a browser enters to operate when --host is beyond loopback (default: "
+        "$A1STUDIO_PASSPHRASE, else one generated and printed at start); other browsers only watch",
+    )
     p.add_argument("--terrain", choices=tuple(TERRAINS), default="flat")
     add_sim_flags(p, "; with --robot zenoh, what the controller drives and the page draws")
     p.add_argument("--preset", default="iros2021", help="preset name in presets/ or a path to a .toml file")
@@ -167,6 +191,11 @@ def run(args: argparse.Namespace) -> int:
     except ParamError as err:
         sys.stderr.write(f"a1studio serve: --preset: {err}\n")
         return 2
+    try:
+        passphrase = operator_passphrase(args.host, args.passphrase)
+    except ValueError as err:
+        sys.stderr.write(f"a1studio serve: {err}\n")
+        return 2
     if not model_is_an_a1("serve", args.model):  # before the warm-up
         return 2
     if args.robot == "zenoh" and args.world is not None:
@@ -195,13 +224,20 @@ def run(args: argparse.Namespace) -> int:
             studio = Studio(
                 session,
                 model,
-                StudioConfig(host=args.host, port=args.port, preset=args.preset, recording=recording),
+                StudioConfig(
+                    host=args.host, port=args.port, preset=args.preset, recording=recording, passphrase=passphrase
+                ),
                 start_values,
             )
             try:
                 start_recordings(session, recording, args)
                 session.start()
                 print(f"A1 Studio on {studio.url}  (robot: {robot.kind}; Ctrl-C to stop)", flush=True)
+                if passphrase is not None:
+                    print(
+                        f"Operator passphrase: {passphrase}  (browsers that have not entered it only watch)",
+                        flush=True,
+                    )
                 threading.Event().wait()
             finally:
                 session.stop()

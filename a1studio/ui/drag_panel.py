@@ -69,8 +69,9 @@ class DragBlock:
 
     async def _on_drag(self, event: viser.SceneNodeDragEvent[viser.BoxHandle]) -> None:
         self.guard(
-            "drag to push", lambda: self.handle(event.client_id, event.phase, event.start_position, event.end_position)
-        )()
+            "drag to push",
+            lambda e: self.handle(e.client_id, e.phase, e.start_position, e.end_position),
+        )(event)
 
     def handle(
         self, client_id: int, phase: str, grabbed_m: tuple[float, float, float], cursor_m: tuple[float, float, float]

@@ -191,4 +191,10 @@ def build_joystick(gui: viser.GuiApi, drive: DriveInput, guard: Guard) -> None:
             initial_value="Page",
             hint="Page: this pad and the keys; Remote: the robot's own wireless remote's sticks",
         )
-        source.on_update(guard("drive source", lambda e: setattr(remote, "source", SOURCES[e.target.value])))
+        source.on_update(
+            guard(
+                "drive source",
+                lambda e: setattr(remote, "source", SOURCES[e.target.value]),
+                shown=lambda: next(label for label, s in SOURCES.items() if s == remote.source),
+            )
+        )

@@ -74,7 +74,13 @@ class GoalBlock:
             origin_color=GOAL_RGB,
             visible=False,
         )
-        self.mode.on_update(guard("go to mode", lambda e: guard.on_page(lambda: self._set_mode(e.target.value))))
+        self.mode.on_update(
+            guard(
+                "go to mode",
+                lambda e: guard.on_page(lambda: self._set_mode(e.target.value)),
+                shown=lambda: self._clicks_on,
+            )
+        )
         self._clicks_on = False
         self._shown: tuple[Goal | None, str] | None = None
 
@@ -86,7 +92,7 @@ class GoalBlock:
         self._clicks_on = on
 
     def _on_click(self, event: viser.SceneClickEvent) -> None:
-        self.guard("go to click", lambda: self.click(event.ray_origin, event.ray_direction))()
+        self.guard("go to click", lambda e: self.click(e.ray_origin, e.ray_direction))(event)
 
     def click(self, ray_origin: tuple[float, float, float], ray_direction: tuple[float, float, float]) -> None:
         """A click in Go-to mode: the ray's ground point becomes the goal."""

@@ -19,8 +19,12 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import viser
+
+if TYPE_CHECKING:
+    from a1studio.ui.widgets import Guard
 
 NUMBER_RE = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
 SETTLE_S = 0.8  # a typed text is read once it has not changed for this long
@@ -72,6 +76,7 @@ class NumberField:
         refuse: Callable[[str], None],
         apply: Callable[[float], object] | None = None,
         hint: str | None = None,
+        guard: Guard | None = None,
     ):
         self.label = label
         self.accepts = accepts
@@ -86,7 +91,12 @@ class NumberField:
             initial_value=format_number(initial, accepts.integer),
             hint=f"{hint + ' ' if hint else ''}A number, {range_text}{', whole' if accepts.integer else ''}.",
         )
-        self.box.on_update(self._on_text)
+        # `guard`: the page's gate (a spectator's typing is refused and the box shows the kept value again)
+        self.box.on_update(
+            self._on_text
+            if guard is None
+            else guard(label, self._on_text, shown=lambda: format_number(self.value, self.accepts.integer))
+        )
 
     def _on_text(self, event: viser.GuiEvent) -> None:
         if event.client is None:  # the server showing a value

@@ -114,12 +114,22 @@ class Plot:
         self.shown = set(spec.labels)
         if spec.six_axis and spec.columns[0] == "eta_x":
             gui.add_dropdown("η signal", tuple(ETA_SIGNALS), hint="What the η plot shows").on_update(
-                guard("η signal", lambda e: self._set_columns(ETA_SIGNALS[e.target.value]))
+                guard(
+                    "η signal",
+                    lambda e: self._set_columns(ETA_SIGNALS[e.target.value]),
+                    shown=lambda: next(k for k, p in ETA_SIGNALS.items() if p.format(AXES6[0]) == self.columns[0]),
+                )
             )
         self.axes_choice: viser.GuiDropdownHandle | None = None
         if spec.six_axis:
             self.axes_choice = gui.add_dropdown(f"Axes ({spec.title.split(':')[0]})", tuple(AXIS_CHOICES))
-            self.axes_choice.on_update(guard("plot axes", lambda e: self._set_axes(AXIS_CHOICES[e.target.value])))
+            self.axes_choice.on_update(
+                guard(
+                    "plot axes",
+                    lambda e: self._set_axes(AXIS_CHOICES[e.target.value]),
+                    shown=lambda: next(k for k, axes in AXIS_CHOICES.items() if set(axes) == self.shown),
+                )
+            )
         self.handle = self._add_chart(window_data(np.zeros(1), [np.zeros(1)] * len(spec.columns)))
 
     def _add_chart(self, data: tuple[np.ndarray, ...], order: float | None = None) -> viser.GuiUplotHandle:

@@ -73,7 +73,7 @@ class RobotLinkBlock:
             color="red",
             icon=viser.Icon.ALERT_OCTAGON,
             hint="Emergency stop: damping at once, latched until Arm",
-        ).on_click(guard("E-STOP", lambda _e: session.estop("E-STOP pressed in the page")))
+        ).on_click(guard("E-STOP", lambda _e: session.estop("E-STOP pressed in the page"), anyone=True))
         self.arm_button = gui.add_button(
             "Arm",
             color="green",

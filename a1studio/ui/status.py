@@ -94,9 +94,15 @@ def build_simulation(gui: viser.GuiApi, session: Session, guard: Guard) -> None:
     speed = gui.add_dropdown(
         "Speed", tuple(SPEED_LABELS), initial_value=current, hint="Simulated seconds per wall-clock second"
     )
-    speed.on_update(guard("speed", lambda e: session.set_speed(SPEED_LABELS[e.target.value])))
+    speed.on_update(
+        guard(
+            "speed",
+            lambda e: session.set_speed(SPEED_LABELS[e.target.value]),
+            shown=lambda: next(label for label, s in SPEED_LABELS.items() if s == session.config.speed),
+        )
+    )
     pause = gui.add_checkbox("Pause", initial_value=session.paused)
-    pause.on_update(guard("pause", lambda e: session.pause(e.target.value)))
+    pause.on_update(guard("pause", lambda e: session.pause(e.target.value), shown=lambda: session.paused))
     gui.add_button(
         "Step 1 tick", icon=viser.Icon.PLAYER_TRACK_NEXT, hint="While paused: advance one control tick"
     ).on_click(guard("step", lambda _e: session.step(1)))

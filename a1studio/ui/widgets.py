@@ -10,6 +10,8 @@ widgets through `ParamBinder.sync`, called a few times per second.
 from __future__ import annotations
 
 import logging
+import math
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -18,6 +20,7 @@ import viser
 from a1studio.params import ParamSpec, spec
 from a1studio.session import Session
 from a1studio.ui.number_field import NumberField, NumberRange
+from a1studio.ui.operator import OperatorGate
 from a1studio.ui.page_loop import PageLoop
 
 log = logging.getLogger(__name__)
@@ -34,6 +37,7 @@ def slider_step(s: ParamSpec) -> float:
     return s.step if s.step > 0 else (s.hi - s.lo) / 100.0
 
 
+REFUSAL_REPEAT_S = 2.0  # a spectator is told of a refused `what` at most this often
 ACTIVE_MARK = "● "  # before the active choice of a button group
 
 
@@ -48,28 +52,55 @@ def unmarked_choice(label: str) -> str:
 
 
 class Guard:
-    """Wraps UI callbacks: an exception is logged and shown in the page, never raised. Callbacks run in viser's
-    thread pool; what they change in the page goes through `on_page` (see ui/page_loop.py)."""
+    """Wraps UI callbacks: an exception is logged and shown in the page, never raised; a change from a browser
+    that may not operate (a spectator, see `ui.operator`) is refused, said to that browser, and the widget put
+    back. Callbacks run in viser's thread pool; what they change in the page goes through `on_page` (see
+    ui/page_loop.py)."""
 
-    def __init__(self, session: Session, page: PageLoop | None = None):
+    def __init__(self, session: Session, page: PageLoop | None = None, gate: OperatorGate | None = None):
         self.session = session
         self.page = page
+        self.gate = gate or OperatorGate()
+        self._told: dict[tuple[int | None, str], float] = {}  # (browser, what) -> when it was last told [s]
 
     def on_page(self, func: Callable[[], Any]) -> Any:
         """Run the page change `func()` on viser's event loop and wait for it (at once without a `page`)."""
         return func() if self.page is None else self.page.run(func)
 
-    def __call__(self, what: str, func: Callable[..., Any]) -> Callable[..., None]:
-        """`func` wrapped: an exception is logged and shown in the page as `what: error`."""
+    def __call__(
+        self, what: str, func: Callable[..., Any], anyone: bool = False, shown: Callable[[], Any] | None = None
+    ) -> Callable[..., None]:
+        """`func` wrapped: an exception is logged and shown in the page as `what: error`. Unless `anyone` may do
+        it, a call whose event (the first argument) comes from a browser that may not operate is refused, and
+        the event's widget shows `shown()` again (the value the session holds)."""
 
         def guarded(*args: Any) -> None:
             try:
+                if not anyone and not self.gate.may_operate(getattr(args[0], "client_id", None) if args else None):
+                    self._refuse(what, args[0], shown)
+                    return
                 func(*args)
             except Exception as err:
                 log.exception("%s failed", what)
                 self.session.messages.add("error", f"{what}: {err}")
 
         return guarded
+
+    def _refuse(self, what: str, event: Any, shown: Callable[[], Any] | None) -> None:
+        client = getattr(event, "client", None)
+        now = time.monotonic()
+        key = (getattr(client, "client_id", None), what)
+        if client is not None and now - self._told.get(key, -math.inf) >= REFUSAL_REPEAT_S:  # a held pad: 20/s
+            self._told[key] = now
+            client.add_notification(
+                title=f"{what}: refused",
+                body="This browser is a spectator: enter the operator passphrase under 'This browser' to operate.",
+                color="yellow",
+                auto_close_seconds=4.0,
+            )
+        if shown is not None:
+            target, value = event.target, shown()
+            self.on_page(lambda: setattr(target, "value", value))
 
 
 class ParamBinder:
@@ -105,6 +136,7 @@ class ParamBinder:
                 self._refuse,
                 lambda v: self.session.set_param(name, v, "page"),
                 hint=hint,
+                guard=self.guard,
             )
             self.fields.setdefault(name, []).append(field)
             return field
@@ -123,7 +155,9 @@ class ParamBinder:
             return handle
         else:
             raise ValueError(f"unknown widget {widget!r}")
-        handle.on_update(self.guard(label, lambda event: self._from_browser(name, event)))
+        handle.on_update(
+            self.guard(label, lambda event: self._from_browser(name, event), shown=lambda: self._put_back(name, handle))
+        )
         self.handles.setdefault(name, []).append(handle)
         self._shown[id(handle)] = handle.value
         return handle
@@ -148,6 +182,12 @@ class ParamBinder:
                 value = accepted
                 self.guard.on_page(lambda: setattr(event.target, "value", accepted))
         self._shown[id(event.target)] = value
+
+    def _put_back(self, name: str, handle: Any) -> object:
+        """The store's value of `name`, which `handle` is about to show again (a refused change)."""
+        value = self.session.params[name]
+        self._shown[id(handle)] = value
+        return value
 
     def _refuse(self, text: str) -> None:
         self.session.messages.add("error", text)
