@@ -3,11 +3,15 @@ and a studio with a passphrase over real websocket clients: a spectator changes 
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import time
 
 import pytest
 from studio_fixture import running_studio, wait_until
 
+from a1studio.processes import free_port
 from a1studio.ui.cli import PASSPHRASE_ENV, operator_passphrase
 from a1studio.ui.headless import HeadlessClient
 from a1studio.ui.operator import OperatorGate, is_loopback
@@ -113,3 +117,45 @@ def test_a_spectator_changes_nothing_and_the_operator_drives():
             spectator.close()
             if operator is not None:
                 operator.close()
+
+
+def test_serve_beyond_loopback_prints_the_passphrase_and_loopback_refuses_one(tmp_path):
+    """The command line as a person runs it: `serve --host 0.0.0.0` prints a generated passphrase that a
+    browser's Take control accepts; `--passphrase` on loopback is one line and exit 2."""
+    refused = subprocess.run(
+        [sys.executable, "-m", "a1studio.cli", "serve", "--passphrase", "x"], capture_output=True, text=True, timeout=60
+    )
+    assert refused.returncode == 2 and "loopback" in refused.stderr and "Traceback" not in refused.stderr
+    port = free_port()
+    env = os.environ | {"A1STUDIO_PASSPHRASE": ""}  # generated, not taken from the environment
+    process = subprocess.Popen(
+        [sys.executable, "-m", "a1studio.cli", "serve", "--host", "0.0.0.0", "--port", str(port), "--no-record"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+        env=env,
+    )
+    try:
+        assert process.stdout is not None
+        passphrase = None
+        deadline = time.monotonic() + 180.0
+        while passphrase is None and time.monotonic() < deadline:
+            line = process.stdout.readline()
+            if not line:
+                break
+            if line.startswith("Operator passphrase: "):
+                passphrase = line.split()[2]
+        assert passphrase, "serve printed no passphrase"
+        client = HeadlessClient(f"http://127.0.0.1:{port}")
+        try:
+            client.wait_for_label("Operator passphrase", timeout_s=30.0)
+            wait_until(lambda: any("Spectator" in t for t in client.texts()), timeout_s=30.0, what="the role")
+            client.send_gui_value("Operator passphrase", passphrase)
+            time.sleep(0.2)
+            client.send_gui_value("Take control", True)
+            wait_until(lambda: any("Operator**" in t for t in client.texts()), timeout_s=30.0, what="operating")
+        finally:
+            client.close()
+    finally:
+        process.terminate()
+        process.wait(30)

@@ -55,6 +55,7 @@ from a1studio.ui.widgets import Guard, ParamBinder
 
 log = logging.getLogger(__name__)
 
+OPERATOR_FOLDER_ORDER = 1.0  # first in the page, above the Robot panel (web_panels/robot.toml: 5)
 ROLE_TEXT = {
     False: "👁 **Spectator**: you watch; enter the passphrase to operate",
     True: "🎮 **Operator**: you drive this robot",
@@ -261,7 +262,8 @@ class Studio:
             follow = client.gui.add_checkbox(
                 "Follow robot", initial_value=True, hint="Move this browser's camera with the robot (off: free camera)"
             )
-            if self.gate.required:
+        if self.gate.required:
+            with client.gui.add_folder("This browser: operator", order=OPERATOR_FOLDER_ORDER):
                 self._add_operator_entry(client)
         follow.on_update(self.guard("follow", lambda e: self.scene.follow(client, e.target.value), anyone=True))
 

@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import copy
 import os
+import socket
 import sys
 import threading
 from collections.abc import Iterator
@@ -233,6 +234,8 @@ def run(args: argparse.Namespace) -> int:
                 start_recordings(session, recording, args)
                 session.start()
                 print(f"A1 Studio on {studio.url}  (robot: {robot.kind}; Ctrl-C to stop)", flush=True)
+                if args.host in ("0.0.0.0", "::"):  # every interface: the address a browser elsewhere opens
+                    print(f"  from another machine: http://{socket.gethostname()}:{studio.port}", flush=True)
                 if passphrase is not None:
                     print(
                         f"Operator passphrase: {passphrase}  (browsers that have not entered it only watch)",

@@ -52,6 +52,7 @@ class HeadlessClient:
         self.counts: collections.Counter[str] = collections.Counter()
         self.scene_updates: collections.Counter[str] = collections.Counter()  # node name -> update messages
         self.gui_uuid: dict[str, str] = {}  # label -> uuid
+        self.gui_props: dict[str, dict[str, Any]] = {}  # uuid -> the GUI element's latest properties
         self._lock = threading.Lock()
         self._loop = asyncio.new_event_loop()
         self._ws: Any = None
@@ -94,13 +95,22 @@ class HeadlessClient:
                 if kind in ("SceneNodeUpdateMessage", "SetPositionMessage", "SetOrientationMessage"):
                     self.scene_updates[message.get("name", "?")] += 1
                 props = message.get("props")
-                if isinstance(props, dict) and isinstance(props.get("label"), str) and "uuid" in message:
-                    self.gui_uuid.setdefault(props["label"], message["uuid"])
+                if isinstance(props, dict) and "uuid" in message:
+                    self.gui_props[message["uuid"]] = dict(props)
+                    if isinstance(props.get("label"), str):
+                        self.gui_uuid.setdefault(props["label"], message["uuid"])
+                if kind == "GuiUpdateMessage" and isinstance(message.get("updates"), dict):
+                    self.gui_props.setdefault(message.get("uuid", "?"), {}).update(message["updates"])
 
     def pose_updates(self, prefix: str = "/bodies/") -> int:
         """Pose and property updates received for scene nodes whose name starts with `prefix`."""
         with self._lock:
             return sum(n for name, n in self.scene_updates.items() if name.startswith(prefix))
+
+    def texts(self) -> list[str]:
+        """The current content of every markdown element this client was sent."""
+        with self._lock:
+            return [str(p["_markdown"]) for p in self.gui_props.values() if isinstance(p.get("_markdown"), str)]
 
     def wait_for_label(self, label: str, timeout_s: float = 10.0) -> str:
         """Wait until a GUI element with `label` exists; returns its uuid (AssertionError after `timeout_s`)."""

@@ -94,7 +94,7 @@ class Guard:
             self._told[key] = now
             client.add_notification(
                 title=f"{what}: refused",
-                body="This browser is a spectator: enter the operator passphrase under 'This browser' to operate.",
+                body="This browser is a spectator: enter the operator passphrase at the top of the panel to operate.",
                 color="yellow",
                 auto_close_seconds=4.0,
             )
