@@ -95,6 +95,28 @@ def test_save_preset_validates_the_name_and_shows_differences(studio, client, us
     wait_until(lambda: "Same as **stiffer_z**" in studio.presets.diff.content, what="no differences after save")
 
 
+def test_a_changed_gain_goes_back_to_the_preset_value_one_at_a_time_or_all(studio, client):
+    session, presets = studio.session, studio.presets
+    kp_z, kd_z = session.params["pd.kp_z"], session.params["pd.kd_z"]
+    client.send_gui_value("K_P z [1/s^2]", kp_z + 15.0)
+    client.send_gui_value("K_D z [1/s]", kd_z + 3.0)
+    wait_until(lambda: len(presets.changed.options) == 2, what="both changed values listed")
+    assert set(presets.changed.options) == {"K_P z [1/s^2] · pd.kp_z", "K_D z [1/s] · pd.kd_z"}
+    client.send_gui_value("Changed value", "K_D z [1/s] · pd.kd_z")
+    wait_until(lambda: presets.changed.value == "K_D z [1/s] · pd.kd_z", what="the choice")
+    client.send_gui_value("Reset to preset value", True)
+    wait_until(lambda: session.params["pd.kd_z"] == kd_z, what="K_D z back to the preset's")
+    assert session.params["pd.kp_z"] == kp_z + 15.0  # only the chosen one
+    wait_until(lambda: tuple(presets.changed.options) == ("K_P z [1/s^2] · pd.kp_z",), what="the list to shrink")
+    client.send_gui_value("K_D z [1/s]", kd_z + 3.0)
+    wait_until(lambda: len(presets.changed.options) == 2, what="K_D z changed again")
+    client.send_gui_value("Reset all to preset", True)
+    wait_until(lambda: (session.params["pd.kp_z"], session.params["pd.kd_z"]) == (kp_z, kd_z), what="all back")
+    wait_until(lambda: "Same as" in presets.diff.content, what="no differences")
+    assert tuple(presets.changed.options) == ("(none changed)",)
+    wait_until(lambda: session.controller.config.kp[2] == kp_z, what="the controller on the preset's gain")
+
+
 def damping(command) -> bool:
     return not command.tau_ff_nm.any() and not command.kp_nm_per_rad.any() and command.kd_nms_per_rad.all()
 

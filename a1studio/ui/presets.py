@@ -1,4 +1,8 @@
-"""The Presets panel: list, load, save as a new name, and show what differs from the loaded one.
+"""The Presets panel: list, load, save as a new name, show what differs from the loaded one, and put values back.
+
+Every value that differs from the loaded preset is listed, and can be put
+back to the preset's value one at a time (choose it under `Changed value`,
+then `Reset to preset value`) or all at once (`Reset all to preset`).
 
 The list holds the package's presets and the user's (`params.user_presets_dir`,
 the platform's user-data folder, shown in the panel); a preset is saved into the
@@ -18,6 +22,12 @@ from a1studio.session import Session
 from a1studio.ui.widgets import Guard, widget_label
 
 MAX_DIFF_LINES = 12
+NONE_CHANGED = "(none changed)"
+
+
+def changed_label(name: str) -> str:
+    """A changed value's entry under `Changed value`: its widget label and key (labels repeat across gaits)."""
+    return f"{widget_label(spec(name))} · {name}"
 
 
 class PresetsBlock:
@@ -48,6 +58,15 @@ class PresetsBlock:
         )
         self.folder = gui.add_markdown(f"Saved presets go to `{user_dir}`")
         self.diff = gui.add_markdown(self._diff_text())
+        self.changed = gui.add_dropdown(
+            "Changed value", (NONE_CHANGED,), hint="A value that differs from the loaded preset"
+        )
+        gui.add_button("Reset to preset value", icon=viser.Icon.ARROW_BACK_UP).on_click(
+            guard("reset to preset value", lambda _e: self.reset(self._chosen_changed()))
+        )
+        gui.add_button("Reset all to preset", icon=viser.Icon.RESTORE).on_click(
+            guard("reset all to preset", lambda _e: self.reset(list(self._differences())))
+        )
         self._seen_version: tuple[int, str] | None = None
 
     def load(self, name: str | None = None) -> None:
@@ -80,6 +99,23 @@ class PresetsBlock:
         self.loaded, self.reference = name, self.session.base | load_preset(str(path))
         self.session.messages.add("info", f"preset saved as {path}")
 
+    def reset(self, names: list[str]) -> None:
+        """Put the values `names` back to the loaded preset's."""
+        if not names:
+            self.session.messages.add("info", f"nothing to reset: the values are {self.loaded}'s")
+            return
+        differences = self._differences()
+        self.session.update_params({n: differences[n][0] for n in names if n in differences}, "preset reset")
+        shown = ", ".join(widget_label(spec(n)) for n in names[:3]) + (" …" if len(names) > 3 else "")
+        self.session.messages.add("info", f"{len(names)} value(s) back to {self.loaded}'s: {shown}")
+
+    def _differences(self) -> dict[str, tuple[Value, Value]]:
+        return self.session.params.differences(self.reference)
+
+    def _chosen_changed(self) -> list[str]:
+        """The parameter chosen under `Changed value` (none when it no longer differs)."""
+        return [n for n in self._differences() if changed_label(n) == self.changed.value]
+
     def names(self) -> tuple[str, ...]:
         """The presets to choose from: the package's and the user's."""
         return preset_names(self.directory, self.user_dir)
@@ -89,7 +125,7 @@ class PresetsBlock:
         self.choice.value = name  # type: ignore[misc]  # viser's value setter is not next to its getter: mypy reads it read-only
 
     def _diff_text(self) -> str:
-        differences = self.session.params.differences(self.reference)
+        differences = self._differences()
         if not differences:
             return f"Same as **{self.loaded}**."
         lines = [f"{len(differences)} value(s) differ from **{self.loaded}**:"]
@@ -105,3 +141,8 @@ class PresetsBlock:
         if version != self._seen_version:
             self._seen_version = version
             self.diff.content = self._diff_text()
+            options = tuple(changed_label(n) for n in self._differences()) or (NONE_CHANGED,)
+            if tuple(self.changed.options) != options:
+                keep = self.changed.value if self.changed.value in options else options[0]
+                self.changed.options = options
+                self.changed.value = keep  # type: ignore[misc]  # viser's value setter is not next to its getter
