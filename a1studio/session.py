@@ -87,7 +87,7 @@ class SessionConfig:
 
     speed: float = 1.0
     paced: bool = True
-    telemetry_s: float = 12.0
+    telemetry_s: float = 62.0  # the longest plot window (ui.plots.WINDOW_RANGE_S) and a little more
     telemetry_every_ticks: int = 5
     frame_every_ticks: int = 5
     max_lag_s: float = 0.05  # further behind real time than this: count an overrun, drop the lag

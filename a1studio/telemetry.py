@@ -100,11 +100,12 @@ class Telemetry:
         with self._lock:
             self._count = 0
 
-    def latest(self, rows: int | None = None) -> np.ndarray:
-        """The newest `rows` rows (all kept rows by default), oldest first."""
+    def latest(self, rows: int | None = None, every: int = 1) -> np.ndarray:
+        """The newest `rows` rows (all kept rows by default), oldest first; with `every` > 1 only every
+        `every`-th of them, ending on the newest (copied: a plot's window without copying what it skips)."""
         with self._lock:
             kept = min(self._count, self.capacity)
             n = kept if rows is None else min(rows, kept)
             end = self._count % self.capacity
-            idx = (np.arange(end - n, end)) % self.capacity
-            return self._rows[idx].copy()
+            idx = (np.arange(end - n, end)[::-1][:: max(int(every), 1)][::-1]) % self.capacity
+            return self._rows[idx]

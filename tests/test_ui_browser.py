@@ -155,7 +155,8 @@ TITLES_JS = "() => [...document.querySelectorAll('.u-title')].map(e => e.textCon
 def test_a_rebuilt_plot_shows_the_latest_window_and_a_flat_zero_has_soft_limits():
     """Every live plot's axes cover its data, the last 10 s (on a loaded browser viser's client used to
     leave the x window on the first seconds for good, see `ui.plots`), also after choosing other axes
-    rebuilds the θ̂ chart; and the baseline's θ̂ (zero) is drawn on its soft limits ±0.5, not 0 to 100."""
+    rebuilds the θ̂ chart and after a 3 s window is chosen; and the baseline's θ̂ (zero) is drawn on its soft
+    limits ±0.5, not 0 to 100."""
 
     def charts(page) -> dict[str, dict]:
         return {c["title"]: c for c in page.evaluate(CHARTS_JS) if c["title"][:2] in ("η:", "θ̂", "u₂", "He")}
@@ -201,3 +202,19 @@ def test_a_rebuilt_plot_shows_the_latest_window_and_a_flat_zero_has_soft_limits(
         except AssertionError as err:
             raise AssertionError(f"{err}: {charts(page)}") from None
         assert page.evaluate(TITLES_JS) == titles  # the new chart took the old one's place
+
+        studio.plots.window_slider.value = 3.0  # type: ignore[misc]  # as the page's slider does
+        try:
+            wait_until(
+                lambda: (
+                    all(
+                        (c["x_first"], c["x_min"], c["x_max"]) == (-3.0, -3.0, 0.0) and c["y_min"] <= c["data_lo"]
+                        for c in charts(page).values()
+                    )
+                    and len(charts(page)) == 4
+                ),
+                timeout_s=30.0,
+                what="every plot on the 3 s window",
+            )
+        except AssertionError as err:
+            raise AssertionError(f"{err}: {charts(page)}") from None

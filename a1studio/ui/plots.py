@@ -2,29 +2,31 @@
 
 Each plot reads named columns of the session's telemetry ring
 (`a1studio.telemetry.TELEMETRY_COLUMNS`), decimated to about `POINTS` points
-over `WINDOW_S`, and is re-sent whole (uPlot takes full arrays).
+over the window (`WINDOW_S` at start, 2 to 60 s on the `Plot window`
+slider), and is re-sent whole (uPlot takes full arrays). `Pause plots`
+holds them still; `Download the window (CSV)` sends the shown window's rows
+at the telemetry rate (200 Hz), every plotted column, to that browser.
 
-The x axis is time before now, and every update spans exactly −WINDOW_S to 0
-(`window_data` holds the first value back to −WINDOW_S while a run is younger
-than the window).
-A constant x extent is what keeps the window on the data: viser's client keeps
-each chart's x range relative to its data's extent, re-deriving that ratio on
-every update from the chart's current scale; when several updates land in one
-frame (a loaded browser) it reads a scale that has not been applied yet, and
-the ratio drifts for good (seen: the window stuck on the first 2.5 s of a 10 s
-window, never showing the latest data). With a constant extent the ratio is
-never re-derived. Six-axis
-plots have an "axes" selector (all, linear x y z, angular roll pitch yaw)
-that hides series; the η plot can show the error e, its rate ė, or the
+The x axis is time before now: every update spans exactly −window to 0
+(`window_data` holds the first value back to −window while a run is younger
+than the window), and the chart's x range is fixed there (`plot_scales`).
+Both keep the window on the data. Viser's client otherwise keeps each
+chart's x range relative to its data's extent, re-deriving that ratio on
+every update from the chart's current scale; when several updates land in
+one frame (a loaded browser) it reads a scale not yet applied, and the ratio
+drifts for good (seen: the window stuck on the first 2.5 s of a 10 s window,
+never showing the latest data); and with a constant extent alone, a chart
+whose first scale was lost (seen once: x range null) never got one. A fixed
+x range is set when the chart is made and left alone after. Six-axis plots
+have an "axes" selector (all, linear x y z, angular roll pitch yaw) that
+hides series; the η plot can show the error e, its rate ė, or the
 predictor's η̂.
 
 Signals around zero have soft y limits (`PlotSpec.soft_y`): the axis spans at
 least ±soft_y, wider when the data is, so a flat zero (θ̂ under the baseline)
 reads as zero on a sensible scale rather than uPlot's 0 to 100. A chart whose
-series change (the axes selector) is rebuilt as a new element in the same
-place: the page's chart keeps its x range relative to the previous chart's, so a
-chart updated in place after a series change kept a stale time window and drew
-nothing once the clock had moved past it.
+series or window change is rebuilt as a new element in the same place (a
+chart updated in place after a series change kept a stale time window).
 """
 
 from __future__ import annotations
@@ -41,7 +43,8 @@ from a1studio.session import Session
 from a1studio.telemetry import AXES6
 from a1studio.ui.widgets import Guard
 
-WINDOW_S = 10.0
+WINDOW_S = 10.0  # the plots' window at start [s]
+WINDOW_RANGE_S = (2.0, 60.0)  # what the Window slider offers [s]
 X_LABEL = "t − now [s]"
 POINTS = 200
 COLORS = ("#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#42d4f4")
@@ -76,24 +79,28 @@ PLOTS = (
 )
 
 
-def window_data(times_s: np.ndarray, columns: Sequence[np.ndarray]) -> tuple[np.ndarray, ...]:
-    """uPlot data of the window ending at the last of `times_s` [s]: x = time before that sample (samples
-    before −WINDOW_S dropped), and where the data does not reach back to −WINDOW_S (the first seconds of a
-    run) a point at −WINDOW_S holding each column's first value, so that x always spans exactly −WINDOW_S
+def window_data(
+    times_s: np.ndarray, columns: Sequence[np.ndarray], window_s: float = WINDOW_S
+) -> tuple[np.ndarray, ...]:
+    """uPlot data of the `window_s` [s] ending at the last of `times_s` [s]: x = time before that sample
+    (samples before −window_s dropped), and where the data does not reach back to −window_s (the first seconds
+    of a run) a point at −window_s holding each column's first value, so that x always spans exactly −window_s
     to 0 (see the module docstring; uPlot has no way to draw nothing there: a NaN breaks its y range);
     `columns` are the y values at `times_s`."""
     x = np.asarray(times_s, float) - float(times_s[-1])
-    keep = x >= -WINDOW_S
+    keep = x >= -window_s
     x, ys = x[keep], [np.asarray(c, float)[keep] for c in columns]
-    if x[0] > -WINDOW_S:
-        x, ys = np.concatenate(([-WINDOW_S], x)), [np.concatenate((y[:1], y)) for y in ys]
+    if x[0] > -window_s:
+        x, ys = np.concatenate(([-window_s], x)), [np.concatenate((y[:1], y)) for y in ys]
     return (x, *ys)
 
 
-def plot_scales(spec: PlotSpec) -> dict:
-    """uPlot scales of a plot: a numeric x (seconds), and the soft y limits ±`spec.soft_y` (uPlot's range
-    config: mode 1 keeps the soft limit while the data lies within it, 10 % padding)."""
-    scales: dict = {"x": {"time": False}}
+def plot_scales(spec: PlotSpec, window_s: float = WINDOW_S) -> dict:
+    """uPlot scales of a plot: a numeric x (seconds) fixed at −`window_s` to 0 (viser's client keeps a fixed x
+    range as the chart's own from its creation, and double-click returns to it), and the soft y limits
+    ±`spec.soft_y` (uPlot's range config: mode 1 keeps the soft limit while the data lies within it, 10 %
+    padding)."""
+    scales: dict = {"x": {"time": False, "range": (-float(window_s), 0.0)}}
     if spec.soft_y is not None:
         scales["y"] = {
             "range": {
@@ -109,7 +116,8 @@ class Plot:
     puts the new chart there)."""
 
     def __init__(self, gui: viser.GuiApi, spec: PlotSpec, guard: Guard, container: AbstractContextManager):
-        self.gui, self.spec, self.container = gui, spec, container
+        self.gui, self.spec, self.container, self.guard = gui, spec, container, guard
+        self.window_s = WINDOW_S  # the x range [s] the chart is built with (`rebuild` after a change)
         self.columns = spec.columns
         self.shown = set(spec.labels)
         if spec.six_axis and spec.columns[0] == "eta_x":
@@ -137,7 +145,7 @@ class Plot:
             data=data,
             series=self._series(),
             title=self.spec.title,
-            scales=plot_scales(self.spec),
+            scales=plot_scales(self.spec, self.window_s),
             aspect=1.8,
             order=order,
         )
@@ -151,6 +159,10 @@ class Plot:
     def _set_axes(self, axes: tuple[str, ...]) -> None:
         """Show `axes` only: a new chart in the old one's place (see module docstring)."""
         self.shown = set(axes)
+        self.guard.on_page(self.rebuild)
+
+    def rebuild(self) -> None:
+        """A new chart in the old one's place (a series change, or a new x extent: see module docstring)."""
         old = self.handle
         with self.container:
             self.handle = self._add_chart(old.data, order=old.order)
@@ -160,30 +172,89 @@ class Plot:
         self.columns = tuple(pattern.format(a) for a in AXES6)
 
     def update(self, rows: np.ndarray, index: dict[str, int]) -> None:
-        """Redraw from telemetry `rows` (decimated), with `index` mapping column names to positions."""
-        self.handle.data = window_data(rows[:, 0], [rows[:, index[c]] for c in self.columns])
+        """Redraw the window from telemetry `rows` (decimated), with `index` mapping column names to positions."""
+        self.handle.data = window_data(rows[:, 0], [rows[:, index[c]] for c in self.columns], self.window_s)
 
 
 class Plots:
-    """All plots of the Plots panel; `update` re-sends the window when telemetry moved on."""
+    """All plots of the Plots panel, with the window length, a pause and a CSV download of the shown window;
+    `update` re-sends the window when telemetry moved on (and the plots are not paused)."""
 
     def __init__(self, gui: viser.GuiApi, session: Session, guard: Guard, container: AbstractContextManager):
         """`container`: the folder the plots are built in."""
-        self.session = session
+        self.session, self.guard = session, guard
+        self.row_dt_s = session.dt_s * session.config.telemetry_every_ticks  # telemetry's period [s]
+        self.window_s = WINDOW_S
+        self.paused = False
+        self.window_slider = gui.add_slider(
+            "Plot window [s]", min=WINDOW_RANGE_S[0], max=WINDOW_RANGE_S[1], step=1.0, initial_value=WINDOW_S
+        )
+        self.window_slider.on_update(
+            guard("plot window", lambda e: self.set_window(e.target.value), shown=lambda: self.window_s)
+        )
+        self.pause_box = gui.add_checkbox("Pause plots", initial_value=False, hint="Hold the plots still to read them")
+        self.pause_box.on_update(
+            guard("pause plots", lambda e: self.set_paused(e.target.value), shown=lambda: self.paused)
+        )
+        gui.add_button("Download the window (CSV)", icon=viser.Icon.DOWNLOAD, hint="Every plotted column").on_click(
+            guard("download plots", self._download, anyone=True)
+        )
         self.plots = [Plot(gui, spec, guard, container) for spec in PLOTS]
-        rows_in_window = int(WINDOW_S / (session.dt_s * session.config.telemetry_every_ticks))
-        self._rows = rows_in_window
-        self._every = max(rows_in_window // POINTS, 1)
         self._seen = -1
+        self._held: np.ndarray | None = None  # the window's rows (full rate) when paused
+
+    def set_window(self, window_s: float) -> None:
+        """Show the last `window_s` [s] (within `WINDOW_RANGE_S`); the charts are rebuilt for the new extent."""
+        lo, hi = WINDOW_RANGE_S
+        self.window_s = min(max(float(window_s), lo), hi)
+
+        def rebuild() -> None:
+            for plot in self.plots:
+                plot.window_s = self.window_s
+                plot.rebuild()
+            self._seen = -1
+
+        self.guard.on_page(rebuild)
+
+    def set_paused(self, paused: bool) -> None:
+        """Hold the plots (and the rows a download writes) still, or let them run."""
+        self.paused = bool(paused)
+        self._held = self.window_rows() if self.paused else None
+        self._seen = -1
+
+    def window_rows(self) -> np.ndarray:
+        """The shown window's telemetry rows at full rate (held while paused)."""
+        if self._held is not None:
+            return self._held
+        return self.session.telemetry.latest(self._rows_in_window())
+
+    def csv(self) -> str:
+        """The shown window as CSV: time [s] and every plotted column, one telemetry row per line."""
+        index = self.session.telemetry.index
+        columns = list(dict.fromkeys(c for spec in PLOTS for c in spec.columns))
+        rows = self.window_rows()
+        lines = [",".join(["t_s", *columns])]
+        lines += [",".join(f"{v:.9g}" for v in (row[0], *(row[index[c]] for c in columns))) for row in rows]
+        return "\n".join(lines) + "\n"
+
+    def _download(self, event: viser.GuiEvent) -> None:
+        if event.client is not None:
+            event.client.send_file_download("a1studio-plots.csv", self.csv().encode())
+
+    def _rows_in_window(self) -> int:
+        return int(round(self.window_s / self.row_dt_s)) + 1
 
     def update(self) -> None:
         """Redraw every plot from the latest telemetry window."""
         telemetry = self.session.telemetry
+        if self.paused and self._seen != -1:
+            return
         if telemetry.count == self._seen:
             return
         self._seen = telemetry.count
-        rows = telemetry.latest(self._rows)
-        rows = rows[(len(rows) - 1) % self._every :: self._every] if len(rows) else rows
+        rows_in_window = self._rows_in_window()
+        every = max(rows_in_window // POINTS, 1)
+        rows = self._held[::-every][::-1] if self._held is not None else telemetry.latest(rows_in_window, every)
         if len(rows) < 2:
             return
         for plot in self.plots:
