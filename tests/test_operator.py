@@ -82,7 +82,7 @@ def test_a_spectator_changes_nothing_and_the_operator_drives():
         operator = None
         try:
             wait_until(lambda: session.clients == 1, what="the spectator")
-            kp_z, payload_on = session.params["pd.kp_z"], session.payload_on
+            kp_z, payload_on = float(session.params["pd.kp_z"]), session.payload_on
             spectator.send_gui_value("K_P z [1/s^2]", kp_z + 20.0)
             spectator.send_gui_value("Arm", True)
             spectator.send_gui_value("Forward (W)", True)

@@ -97,7 +97,7 @@ def test_save_preset_validates_the_name_and_shows_differences(studio, client, us
 
 def test_a_changed_gain_goes_back_to_the_preset_value_one_at_a_time_or_all(studio, client):
     session, presets = studio.session, studio.presets
-    kp_z, kd_z = session.params["pd.kp_z"], session.params["pd.kd_z"]
+    kp_z, kd_z = float(session.params["pd.kp_z"]), float(session.params["pd.kd_z"])
     client.send_gui_value("K_P z [1/s^2]", kp_z + 15.0)
     client.send_gui_value("K_D z [1/s]", kd_z + 3.0)
     wait_until(lambda: len(presets.changed.options) == 2, what="both changed values listed")

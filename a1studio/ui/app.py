@@ -311,6 +311,7 @@ class Studio:
         self.guard("deadman", self.session.client_left, anyone=True)(client.client_id)
         if self.gate.release(client.client_id):
             self.session.messages.add("info", f"browser {client.client_id} left: no browser operates the robot")
+        self.guard.forget(client.client_id)
         self.scene.forget(client.client_id)
         self.session.clients = len(self.server.get_clients())
 

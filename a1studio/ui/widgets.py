@@ -86,6 +86,10 @@ class Guard:
 
         return guarded
 
+    def forget(self, client_id: int) -> None:
+        """A browser left: drop when it was last told of a refusal."""
+        self._told = {key: t for key, t in self._told.items() if key[0] != client_id}
+
     def _refuse(self, what: str, event: Any, shown: Callable[[], Any] | None) -> None:
         client = getattr(event, "client", None)
         now = time.monotonic()
