@@ -37,10 +37,11 @@ def _pixel(studio, page, point_m: np.ndarray) -> tuple[float, float]:
 
 
 def _click_checkbox(page, label: str) -> None:
-    """Click the checkbox labelled exactly `label` through the DOM."""
-    page.evaluate(
-        "label => [...document.querySelectorAll('label')].find(e => e.textContent === label).control.click()", label
-    )
+    """Click the checkbox labelled exactly `label` through the DOM, once the page has it (a browser's own folder,
+    "Follow robot", is sent after the page connects: on a loaded machine after the robot is drawn)."""
+    find = "label => [...document.querySelectorAll('label')].find(e => e.textContent === label && e.control)"
+    page.wait_for_function(find, arg=label, timeout=60_000)
+    page.evaluate(f"label => ({find})(label).control.click()", label)
 
 
 def _freeze_camera(studio, page) -> None:
