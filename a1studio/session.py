@@ -66,7 +66,7 @@ from a1studio.loop import ClosedLoop, Pacer
 from a1studio.messages import MessageLog
 from a1studio.params import REGISTRY, ParamStore, Value, defaults, validate
 from a1studio.record.session_log import SessionLog
-from a1studio.robot import RobotBackend
+from a1studio.robot import RobotBackend, RobotUnavailable
 from a1studio.session_views import Frame, SessionStats, make_frame, robot_capabilities, telemetry_values
 from a1studio.sim_controls import SimControls, heading_to_world, push_settings
 from a1studio.sim_extras import Drag, Draggable, Payload, Push
@@ -545,7 +545,10 @@ class Session:
         try:
             action()
         except Exception as err:  # reported, never fatal to the loop
-            log.exception("%s failed", label)
+            if isinstance(err, RobotUnavailable):  # the robot's link is down or refused it: not a defect here
+                log.warning("%s failed: %s", label, err)
+            else:
+                log.exception("%s failed", label)
             self.messages.add("error", f"{label} failed: {err}")
 
     def _arm_if_requested(self) -> None:

@@ -182,6 +182,21 @@ def test_info_status_and_sim_extras():
         assert {"cmd_age_ms", "watchdog_trips"} <= set(view)
 
 
+def test_a_reset_while_the_controller_drives_waits_at_tick_0_for_its_next_command():
+    """The studio's Reset robot while walking: the command in force before the reset must not run the reset sim
+    on (it did, and the client never saw the tick-0 state it waits for)."""
+    with bridge("reset-driving") as (endpoint, _), robot(endpoint, "reset-driving") as r:
+        for _ in range(3):
+            for _ in range(100):
+                r.exchange(stand_command())
+            assert r.link_status()["mode"] == "active"
+            state = r.reset(at=(0.3, 0.1, 0.0))
+            assert state.tick == 0
+            time.sleep(0.1)  # the bridge's ticks go on with the old command still fresh: the sim must not move
+            assert r.read_state().tick == 0 and r.true_pose().pos_m[0] == pytest.approx(0.3)
+            assert r.exchange(stand_command()).tick > 0
+
+
 def test_bad_commands_are_rejected_and_counted_while_the_robot_stands():
     rid = "badcmd"
     with (

@@ -101,6 +101,7 @@ class Bridge:
                 "--hardware --live against fake-a1 --pace lockstep)"
             )
         self.plant = plant
+        self._sim = plant if isinstance(plant, SimulatedPlant) else None
         self.config = config
         self.keys = p.keys(config.robot_id)
         self.gate = SafetyGate(config.safety)
@@ -119,7 +120,8 @@ class Bridge:
     def _on_cmd(self, sample: zenoh.Sample) -> None:
         data = sample.payload.to_bytes()
         with self.lock:
-            self.gate.submit(data, self._now())
+            if self.gate.submit(data, self._now()) and self._sim is not None:
+                self._sim.command_accepted()
             self.changed.notify_all()
 
     def _on_estop(self, sample: zenoh.Sample) -> None:
@@ -220,7 +222,7 @@ class Bridge:
 
     def _serve(self, session: zenoh.Session, stop: threading.Event, on_ready: Callable[[], None] | None) -> None:
         k = self.keys
-        sim = self.plant if isinstance(self.plant, SimulatedPlant) else None
+        sim = self._sim
         drop = zenoh.CongestionControl.DROP
 
         def fast_publisher(key: str) -> zenoh.Publisher:

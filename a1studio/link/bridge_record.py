@@ -150,6 +150,10 @@ class RecordingSimPlant(RecordingPlant):
         """As the plant."""
         return self.sim.truth()
 
+    def command_accepted(self) -> None:
+        """As the plant."""
+        self.sim.command_accepted()
+
     def sim_actions(self) -> dict[str, Callable[[dict], dict]]:
         """The plant's actions, each recorded once it succeeded."""
         return {name: self._recorded(name, action) for name, action in self.sim.sim_actions().items()}

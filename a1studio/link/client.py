@@ -131,6 +131,8 @@ class ZenohRobot:
         except p.ProtocolError:
             return  # not from a bridge of this protocol version: ignore
         with self._cond:
+            if self._state is not None and msg.seq < self._state.seq:  # a new bridge: its states count from 1 again
+                self._returned_state_seq = 0
             self._state, self._state_rx_s = msg, time.monotonic()
             self._cond.notify_all()
 

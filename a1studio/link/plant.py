@@ -101,3 +101,7 @@ class SimulatedPlant(Protocol):
     def sim_actions(self) -> dict[str, Callable[[dict], dict]]:
         """The ``sim/<name>`` queryables: name -> JSON request -> JSON reply."""
         ...
+
+    def command_accepted(self) -> None:
+        """The gate accepted a new command (a reset simulation waits for the first one after the reset)."""
+        ...

@@ -1,7 +1,9 @@
 """The MuJoCo A1 as a bridge plant, with the sim-only extras (payload, push, reset, ground, truth).
 
-A reset pauses the sim clock until the next active command, so a scenario
-starts from the same state as an in-process run; pushes are windows in the
+A reset pauses the sim clock until the gate accepts a command sent after it
+(not the one it was driving with before: the robot stands still at tick 0
+until the controller has seen the reset state), so a scenario starts from
+the same state as an in-process run; pushes are windows in the
 sim's time (seconds since the last reset).
 """
 
@@ -11,7 +13,6 @@ from collections.abc import Callable
 
 import numpy as np
 
-from a1studio.link import protocol as p
 from a1studio.link.plant import LinkCounters, Sensed
 from a1studio.params import spec
 from a1studio.robot import JointCommand
@@ -49,10 +50,9 @@ class SimPlant:
         return LinkCounters()
 
     def step(self, cmd: JointCommand, mode: int) -> None:
-        """One physics tick under `cmd` (a reset sim waits for the first active command)."""
-        if self.paused and mode != p.MODE_ACTIVE:
+        """One physics tick under `cmd` (a reset sim waits for the first command after the reset)."""
+        if self.paused:
             return
-        self.paused = False
         self.robot.command = cmd
         self.robot.step_physics()
 
@@ -61,6 +61,10 @@ class SimPlant:
         self.robot.close()
 
     # -- the sim-only channel -----------------------------------------------------------
+    def command_accepted(self) -> None:
+        """A new command: a reset sim's clock runs again."""
+        self.paused = False
+
     def truth(self) -> tuple:
         """The trunk's true pose and the terrain height below it (see `SimulatedPlant`)."""
         pose = self.robot.true_pose()
