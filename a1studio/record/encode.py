@@ -9,7 +9,8 @@ reads back to the same double, so a recording round-trips exactly.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import operator
+from collections.abc import Callable, Sequence
 
 import msgspec
 
@@ -61,7 +62,9 @@ class TickEncoder:
     def __init__(self, channels: tuple[TickChannel, ...] = TICK_CHANNELS):
         self.channels = channels
         self.strings: dict[int, str] = {}
-        self._index = [[COLUMN_INDEX[c] for c in ch.columns] for ch in channels]
+        self._pick: list[Callable[[Sequence[float]], tuple]] = [
+            _picker([COLUMN_INDEX[c] for c in ch.columns]) for ch in channels
+        ]
         self._strings_at = [[i for i, c in enumerate(ch.columns) if c in STRING_COLUMNS] for ch in channels]
         self._structs = [
             msgspec.defstruct("a1studio" + ch.topic.replace("/", "_"), list(ch.columns)) for ch in channels
@@ -71,10 +74,10 @@ class TickEncoder:
         """One message per channel, in `channels` order."""
         out = []
         stamp = _stamp(log_time_ns)
-        for channel, index, strings_at, struct in zip(
-            self.channels, self._index, self._strings_at, self._structs, strict=True
+        for channel, pick, strings_at, struct in zip(
+            self.channels, self._pick, self._strings_at, self._structs, strict=True
         ):
-            values: list = [row[i] for i in index]
+            values = pick(row)
             if channel.schema == POSE_IN_FRAME:
                 out.append(_ENCODER.encode({"timestamp": stamp, "frame_id": "world", "pose": _pose(values, 0)}))
                 continue
@@ -93,10 +96,21 @@ class TickEncoder:
                     )
                 )
                 continue
-            for i in strings_at:
-                values[i] = self.strings.get(int(values[i]), "")
+            if strings_at:
+                texts = list(values)
+                for i in strings_at:
+                    texts[i] = self.strings.get(int(texts[i]), "")
+                values = tuple(texts)
             out.append(_ENCODER.encode(struct(*values)))
         return out
+
+
+def _picker(index: list[int]) -> Callable[[Sequence[float]], tuple]:
+    """The values of a row at `index`, as a tuple (one C call; `itemgetter` of one index gives no tuple)."""
+    if len(index) == 1:
+        at = index[0]
+        return lambda row: (row[at],)
+    return operator.itemgetter(*index)
 
 
 def encode_event(data: dict) -> bytes:

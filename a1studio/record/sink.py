@@ -106,6 +106,8 @@ class _Writer:
             )
             for ch in TICK_CHANNELS
         ]
+        # a row logs a dozen messages: the SDK's own log, without its wrapper's checks (the messages are bytes)
+        self.tick_logs = [channel.base.log for channel in self.tick_channels]
         self.event_channels = {
             topic: foxglove.Channel(
                 topic,
@@ -168,8 +170,8 @@ class _Writer:
 
     def log_row(self, row: list[float]) -> None:
         log_time_ns = int(round(row[TICK_COLUMN])) * self.config.dt_ns
-        for channel, message in zip(self.tick_channels, self.encoder.encode(row, log_time_ns), strict=True):
-            channel.log(message, log_time=log_time_ns)
+        for log, message in zip(self.tick_logs, self.encoder.encode(row, log_time_ns), strict=True):
+            log(message, log_time_ns, None)
         self.counts.ticks += 1
         self.last_log_time_ns = log_time_ns
 
