@@ -101,6 +101,12 @@ class ArmingControl:
         """Why the robot is not driven ("" while armed)."""
         return self._state.reason
 
+    @property
+    def arm_requested(self) -> bool:
+        """Whether an arm request waits for the loop."""
+        with self._lock:
+            return self._request is not None
+
     # -- any thread -----------------------------------------------------------------------
     def request_arm(self, holder: Hashable | None = None) -> bool:
         """Ask the loop to arm at its next tick boundary; `holder` then holds the deadman.

@@ -60,7 +60,7 @@ from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Controller
 from a1studio.control.model_facts import RobotFacts
 from a1studio.control.rotation import quat_to_rot, yaw_of
-from a1studio.fall_watch import FallLimits, FallWatch
+from a1studio.fall_watch import FallLimits, FallWatch, is_fallen
 from a1studio.live_params import LiveParams, command_from
 from a1studio.loop import ClosedLoop, Pacer
 from a1studio.messages import MessageLog
@@ -556,10 +556,21 @@ class Session:
             if self.arming.drop_request():
                 self.messages.add("warning", "robot fell: put it up and click Recover before arming")
             return
+        self._stand_up_before_arming()
         if self.arming.arm_if_requested():  # the link is armed now: the first command follows at once
             self.log.input(self.tick, "arm", {})
             self.controller.reset()
             self._pacer.rebase(self.loop.state.time_s)
+
+    def _stand_up_before_arming(self) -> None:
+        """An embedded simulation that sat down in damping while disarmed (an E-STOP, a studio waiting for its
+        operator) stands again where it is before it is armed, instead of latching a fall at the first tick.
+        A real or linked robot is put up by hand; a fall while driving still latches."""
+        if self._link is not None or self.sim is None or not self.arming.arm_requested:
+            return
+        height_m, rpy_rad = self.fall_watch.trunk_height_and_rpy(self.loop.state, self.controller.estimator, self.tick)
+        if is_fallen(height_m, rpy_rad, self.fall_limits):
+            self._recover()
 
     def _apply_values(self, values: dict[str, Value], sources: dict[str, str] | None = None) -> None:
         old, adaptive, payload = self.live.applied, self.controller.adaptive, self.sim_controls.payload_sent

@@ -90,6 +90,23 @@ def test_recover_stands_the_robot_up_where_it_fell_and_clears_the_latch_and_coun
     assert sim_of(session).command.tau_ff_nm.any()  # the controller drives again
 
 
+def test_arming_a_simulation_that_sat_down_while_disarmed_stands_it_up_first():
+    """E-STOP for a few seconds, or a studio waiting for its operator: the simulated robot sits down in damping;
+    arming it then drives a standing robot, not a fall latched at the first tick."""
+    session = sim_session()
+    run(session, 300)
+    session.estop("test")
+    run(session, 3000)
+    sat_at = sim_of(session).true_pose().pos_m.copy()
+    assert sat_at[2] < 0.1 and not session.fallen  # down, but no fall: the controller was not driving
+    session.arm()
+    run(session, 1500)
+    assert session.arming.armed and not session.fallen
+    pose = sim_of(session).true_pose()
+    assert abs(pose.pos_m[2] - NOMINAL_HEIGHT_M) < 0.03 and np.allclose(pose.pos_m[:2], sat_at[:2], atol=0.02)
+    assert any(m.text.startswith("recovered") for m in session.messages.latest())
+
+
 @pytest.mark.parametrize("adaptive", [False, True])
 def test_a_healthy_walk_with_6_kg_never_trips_the_watch(adaptive):
     session = sim_session(**{"l1.adaptive": adaptive, "payload.mass_kg": 6.0})

@@ -77,7 +77,8 @@ def _operator(url: str) -> HeadlessClient:
 def test_a_spectator_changes_nothing_and_the_operator_drives():
     with running_studio(passphrase=PASSPHRASE) as studio:
         session, gate = studio.session, studio.gate
-        session.disarm("test start")
+        assert not session.arming.armed  # the embedded sim waits for an operator: no deadman holds it yet
+        assert "operator" in session.arming.state.reason
         spectator = HeadlessClient(studio.url)
         operator = None
         try:

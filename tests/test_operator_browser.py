@@ -15,7 +15,6 @@ PASSPHRASE = "correct horse"
 def test_a_spectator_in_chromium_changes_nothing_until_it_enters_the_passphrase():
     with running_studio(passphrase=PASSPHRASE) as studio, studio_page(studio.url) as page:
         session, gate = studio.session, studio.gate
-        session.disarm("test start")
         session.pause(True)  # held still: a robot left in damping for long sits down, and a fallen one takes no drive
         kp_z = session.params["pd.kp_z"]
         page.get_by_text("Spectator").first.wait_for()

@@ -126,6 +126,8 @@ class Studio:
         self.server.gui.configure_theme(control_width="large", show_share_button=False, dark_mode=False)
         self.page = PageLoop(self.server.get_event_loop())
         self.gate = OperatorGate(config.passphrase)
+        if config.passphrase is not None and session.arming.armed:  # the embedded sim starts armed on loopback
+            session.disarm("waiting for the operator: enter the passphrase, take control, click Arm")
         self.guard = Guard(session, self.page, self.gate)
         self.binder = ParamBinder(session, self.guard)
         self.drive = DriveInput(session)
