@@ -269,20 +269,25 @@ class Fuzzer:
         return False
 
     def recover(self) -> bool:
-        """The operator's recovery through the page: preset, stop, reset, arm; True once it stands upright."""
+        """The operator's recovery through the page: preset, stop, reset, arm; True once it stands upright.
+        While it is down (it fell again before the preset applied) or not armed (the link refused the arm, the
+        bridge tripped), the operator presses Reset robot and Arm again, once per `ARM_RETRY_S`."""
         self._load_preset()
         self.operator.send_gui_value("Gait", "stand")
         self.operator.send_gui_value("Stop (Space)", True)
         self.operator.send_gui_value("Reset robot", True)
         self.operator.send_gui_value("Arm", True)
-        deadline, upright_since = time.monotonic() + RECOVERY_TIMEOUT_S, None
+        pressed_s = time.monotonic()
+        deadline, upright_since = pressed_s + RECOVERY_TIMEOUT_S, None
         while time.monotonic() < deadline:
-            now = time.monotonic()
-            if fallen(self.session) or not self.session.arming.armed:
+            now, down = time.monotonic(), fallen(self.session)
+            if down or not self.session.arming.armed:
                 upright_since = None
-                if fallen(self.session) and now > deadline - RECOVERY_TIMEOUT_S + 1.0:
-                    self.operator.send_gui_value("Reset robot", True)  # it fell again before the preset applied
+                if now - pressed_s >= ARM_RETRY_S:
+                    if down:
+                        self.operator.send_gui_value("Reset robot", True)
                     self.operator.send_gui_value("Arm", True)
+                    pressed_s = now
             elif upright_since is None:
                 upright_since = now
             elif now - upright_since >= UPRIGHT_S:
