@@ -241,7 +241,7 @@ class Fuzzer:
             self.report.failed_link_recoveries += 1
 
     def recover_link(self) -> bool:
-        """Wait for the link, put a fallen robot back up, arm; True once the bridge has taken commands for
+        """Wait for the link, put a fallen robot back up, reset and arm; True once the bridge has taken commands for
         `UPRIGHT_S` (also how the soak over zenoh starts: the studio starts disarmed over a link)."""
         session = self.session
         deadline, flowing_since, armed_at = time.monotonic() + LINK_RECOVERY_TIMEOUT_S, None, -ARM_RETRY_S
@@ -258,6 +258,9 @@ class Fuzzer:
                 flowing_since = None
             elif not (session.arming.armed and status.get("armed")) or session.link_error:
                 if not session.arming.armed and now - armed_at >= ARM_RETRY_S:
+                    # the robot may lie tilted after the pause (the bridge trips on its tilt limit before the fall
+                    # rule calls it down): the operator puts it back up, then arms
+                    self.operator.send_gui_value("Reset robot", True)
                     self.operator.send_gui_value("Arm", True)
                     armed_at = now
                 flowing_since = None
