@@ -352,7 +352,7 @@ class Session:
             raise RuntimeError(f"already recording ({name}): stop that recording first")
         if self.config.paced:  # a real-time loop: its writer yields the CPU, a full ring drops rows
             config = replace(config, real_time=True)
-        inputs_before = list(self.log.inputs)
+        inputs_before = self.log.inputs()
         tick = self.tick
         sim_config = session_sim_config(self.robot, self._link is None)
         recorder = Recorder(

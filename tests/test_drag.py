@@ -48,7 +48,7 @@ def test_a_held_drag_pulls_the_simulated_trunk_and_letting_go_ends_it():
         _advance(session, 10)
         assert session.frame.drag is None
         assert not session.robot.data.xfrc_applied.any()
-        assert [e["kind"] for e in session.log.inputs if e["kind"] == "drag"] == ["drag", "drag", "drag"]
+        assert [e["kind"] for e in session.log.inputs() if e["kind"] == "drag"] == ["drag", "drag", "drag"]
     finally:
         session.stop()
 

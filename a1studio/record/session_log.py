@@ -3,9 +3,11 @@
 Every input the control loop takes at a tick boundary (a parameter change,
 a push, the payload on or off, a reset, a reset of the adaptation, an arm,
 the loop seeing it is disarmed or e-stopped) is kept here as
-{tick, seq, kind, data}: a few hundred bytes each, so a recording started in
-the middle of a session still holds everything needed to re-run the session
-from its start (`header.inputs_before`). A session can have a few
+{tick, seq, kind, data}, packed (msgpack, which keeps every float exactly:
+a few hundred bytes each, a fourth of the same dicts; an hour of tuning or of
+`a1studio soak` keeps thousands), so a recording started in the middle of a
+session still holds everything needed to re-run the session from its start
+(`header.inputs_before`). A session can have a few
 recordings at once, by name: "file" (the MCAP recording) and "live" (the
 Foxglove websocket). `tick` fans the loop's tick out to each. Only the
 control loop thread calls `input` and `tick`; `event` may come from any
@@ -17,24 +19,33 @@ from __future__ import annotations
 import threading
 from typing import TYPE_CHECKING
 
+import msgspec
+
 from a1studio.record.recorder import Recorder
 
 if TYPE_CHECKING:
     from a1studio.loop import ClosedLoop
+
+_PACK = msgspec.msgpack.Encoder().encode
+_UNPACK = msgspec.msgpack.Decoder().decode
 
 
 class SessionLog:
     """The inputs so far and the attached recorders (see module docstring)."""
 
     def __init__(self) -> None:
-        self.inputs: list[dict] = []
+        self._packed: list[bytes] = []
         self.recorders: dict[str, Recorder] = {}
         self._lock = threading.Lock()
 
+    def inputs(self, first: int = 0) -> list[dict]:
+        """The inputs from the `first` on (0: since the start), as {tick, seq, kind, data}."""
+        return [_UNPACK(entry) for entry in self._packed[first:]]
+
     def input(self, tick: int, kind: str, data: dict) -> None:
         """Keep one input (and record it)."""
-        seq = len(self.inputs) + 1
-        self.inputs.append({"tick": int(tick), "seq": seq, "kind": kind, "data": data})
+        seq = len(self._packed) + 1
+        self._packed.append(_PACK({"tick": int(tick), "seq": seq, "kind": kind, "data": data}))
         for recorder in list(self.recorders.values()):
             recorder.input(int(tick), kind, data, seq)
 
@@ -56,7 +67,7 @@ class SessionLog:
 
     def attach(self, name: str, recorder: Recorder, inputs_in_header: int) -> None:
         """Start recording into `recorder`, whose header holds the first `inputs_in_header` inputs."""
-        for entry in self.inputs[inputs_in_header:]:
+        for entry in self.inputs(inputs_in_header):
             recorder.input(entry["tick"], entry["kind"], entry["data"], entry["seq"])
         with self._lock:
             self.recorders = self.recorders | {name: recorder}
