@@ -244,29 +244,26 @@ class Fuzzer:
         """Wait for the link, put a fallen robot back up, reset and arm; True once the bridge has taken commands for
         `UPRIGHT_S` (also how the soak over zenoh starts: the studio starts disarmed over a link)."""
         session = self.session
-        deadline, flowing_since, armed_at = time.monotonic() + LINK_RECOVERY_TIMEOUT_S, None, -ARM_RETRY_S
+        deadline, armed_at, driving = time.monotonic() + LINK_RECOVERY_TIMEOUT_S, -ARM_RETRY_S, Holds(UPRIGHT_S)
         while time.monotonic() < deadline:
             now, status = time.monotonic(), session.link_status() or {}
-            if status.get("state") != "connected":
-                flowing_since = None
-            elif fallen(session) or session.fall_watch.fallen:
+            connected = status.get("state") == "connected"
+            if connected and (fallen(session) or session.fall_watch.fallen):
                 self.report.falls += 1
                 if self.recover():
                     self.report.recoveries += 1
                 else:
                     self.report.failed_recoveries += 1
-                flowing_since = None
-            elif not (session.arming.armed and status.get("armed")) or session.link_error:
-                if not session.arming.armed and now - armed_at >= ARM_RETRY_S:
-                    # the robot may lie tilted after the pause (the bridge trips on its tilt limit before the fall
-                    # rule calls it down): the operator puts it back up, then arms
-                    self.operator.send_gui_value("Reset robot", True)
-                    self.operator.send_gui_value("Arm", True)
-                    armed_at = now
-                flowing_since = None
-            elif flowing_since is None:
-                flowing_since = now
-            elif now - flowing_since >= UPRIGHT_S:
+                driving.update(False, now)
+                continue
+            if connected and not session.arming.armed and now - armed_at >= ARM_RETRY_S:
+                # the robot may lie tilted after the pause (the bridge trips on its tilt limit before the fall
+                # rule calls it down): the operator puts it back up, then arms
+                self.operator.send_gui_value("Reset robot", True)
+                self.operator.send_gui_value("Arm", True)
+                armed_at = now
+            flowing = connected and session.arming.armed and bool(status.get("armed")) and not session.link_error
+            if driving.update(flowing, now):
                 return True
             time.sleep(0.05)
         return False
@@ -281,22 +278,36 @@ class Fuzzer:
         self.operator.send_gui_value("Reset robot", True)
         self.operator.send_gui_value("Arm", True)
         pressed_s = time.monotonic()
-        deadline, upright_since = pressed_s + RECOVERY_TIMEOUT_S, None
+        deadline, upright = pressed_s + RECOVERY_TIMEOUT_S, Holds(UPRIGHT_S)
         while time.monotonic() < deadline:
             now, down = time.monotonic(), fallen(self.session)
-            if down or not self.session.arming.armed:
-                upright_since = None
-                if now - pressed_s >= ARM_RETRY_S:
-                    if down:
-                        self.operator.send_gui_value("Reset robot", True)
-                    self.operator.send_gui_value("Arm", True)
-                    pressed_s = now
-            elif upright_since is None:
-                upright_since = now
-            elif now - upright_since >= UPRIGHT_S:
+            standing = not down and self.session.arming.armed
+            if not standing and now - pressed_s >= ARM_RETRY_S:
+                if down:
+                    self.operator.send_gui_value("Reset robot", True)
+                self.operator.send_gui_value("Arm", True)
+                pressed_s = now
+            if upright.update(standing, now):
                 return True
             time.sleep(0.05)
         return False
+
+
+class Holds:
+    """Whether a condition has held for `seconds` [s, wall clock] without a break."""
+
+    def __init__(self, seconds: float):
+        self.seconds = seconds
+        self.since: float | None = None
+
+    def update(self, holding: bool, now: float) -> bool:
+        """The condition's value at `now` [s, monotonic]; True once it has held for `seconds`."""
+        if not holding:
+            self.since = None
+            return False
+        if self.since is None:
+            self.since = now
+        return now - self.since >= self.seconds
 
 
 @contextlib.contextmanager
