@@ -101,6 +101,8 @@ class HeadlessClient:
                         self.gui_uuid.setdefault(props["label"], message["uuid"])
                 if kind == "GuiUpdateMessage" and isinstance(message.get("updates"), dict):
                     self.gui_props.setdefault(message.get("uuid", "?"), {}).update(message["updates"])
+                if kind == "GuiRemoveMessage":  # a rebuilt plot, a closed folder: forget it (a soak runs for hours)
+                    self.gui_props.pop(message.get("uuid", "?"), None)
 
     def pose_updates(self, prefix: str = "/bodies/") -> int:
         """Pose and property updates received for scene nodes whose name starts with `prefix`."""
