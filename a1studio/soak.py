@@ -52,6 +52,7 @@ import mujoco
 from a1studio.control.model_facts import RobotFacts
 from a1studio.control.rotation import quat_to_rot, rpy_from_rot
 from a1studio.fall_watch import is_fallen
+from a1studio.heap import limit_arenas, rss_mb
 from a1studio.params import DEFAULT_WORLD, ParamStore, load_preset, spec
 from a1studio.processes import free_port
 from a1studio.robot import RobotBackend
@@ -136,13 +137,6 @@ class SoakReport:
             and self.recoveries == self.falls
             and self.link_recoveries == self.link_flaps
         )
-
-
-def rss_mb() -> float:
-    """This process's resident set size [MiB]."""
-    with open("/proc/self/statm") as f:
-        pages = int(f.read().split()[1])
-    return pages * 4096 / 2**20
 
 
 def fallen(session: Session) -> bool:
@@ -427,6 +421,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run `a1studio soak`; exit code 1 when the loop died, an exception happened, or a fall or a link flap
     was not recovered."""
+    limit_arenas()  # as `a1studio serve` does
     warm_up()
     report = run_soak(args.minutes, args.seed, args.zenoh, lambda line: print(line, file=sys.stderr, flush=True))
     figures = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in report.__dict__.items()}

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import zenoh
 
+from a1studio.heap import limit_arenas
 from a1studio.link import protocol as p
 from a1studio.link.acl import AccessControl
 from a1studio.link.bridge import LOCKSTEP_WAIT_S, PACES, Bridge, BridgeConfig
@@ -293,6 +294,7 @@ def _plant(args: argparse.Namespace, safety: SafetyConfig) -> Plant:
 
 def run_bridge(args: argparse.Namespace) -> int:
     """`a1studio bridge`: serve a simulated or real A1 until SIGINT / SIGTERM."""
+    limit_arenas()  # it runs for hours beside a robot
     try:
         safety = _safety_config(args)
         link = _link_config(args, accepting=True)

@@ -25,6 +25,7 @@ from typing import Protocol
 import mujoco
 import viser
 
+from a1studio.heap import release_free_heap
 from a1studio.params import PRESETS_DIR, Value, user_presets_dir
 from a1studio.session import Session
 from a1studio.ui.actions import ACTIONS
@@ -55,6 +56,7 @@ from a1studio.ui.widgets import Guard, ParamBinder
 
 log = logging.getLogger(__name__)
 
+HEAP_RELEASE_DELAY_S = 2.0  # after a browser left, once its connection's buffers are freed
 OPERATOR_FOLDER_ORDER = 1.0  # first in the page, above the Robot panel (web_panels/robot.toml: 5)
 ROLE_TEXT = {
     False: "👁 **Spectator**: you watch; enter the passphrase to operate",
@@ -148,6 +150,7 @@ class Studio:
             self._build_panel(panel)
         self.server.on_client_connect(self._on_connect)
         self.server.on_client_disconnect(self._on_disconnect)
+        self._release_heap_at_s: float | None = None  # a while after a browser left [monotonic s]
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._stream, name="a1studio-streamer", daemon=True)
         self._thread.start()
@@ -260,6 +263,8 @@ class Studio:
         self.scene.follow(client, True)
 
     def _add_browser_folder(self, client: viser.ClientHandle) -> None:
+        if client.client_id not in self.server.get_clients():  # it left before the page loop got here
+            return
         with client.gui.add_folder("This browser", order=1000.0):
             follow = client.gui.add_checkbox(
                 "Follow robot", initial_value=True, hint="Move this browser's camera with the robot (off: free camera)"
@@ -316,6 +321,7 @@ class Studio:
         self.guard.forget(client.client_id)
         self.scene.forget(client.client_id)
         self.session.clients = len(self.server.get_clients())
+        self._release_heap_at_s = time.monotonic() + HEAP_RELEASE_DELAY_S
 
     # -- streaming ----------------------------------------------------------------------------
     def _update_scene(self) -> int:
@@ -357,6 +363,9 @@ class Studio:
                 if now >= due["status"]:
                     due["status"] = max(due["status"] + periods["status"], now)
                     self.page.run(self._update_status)
+                if self._release_heap_at_s is not None and now >= self._release_heap_at_s:
+                    self._release_heap_at_s = None
+                    release_free_heap()
             except Exception as err:  # shown in the page; the stream goes on
                 log.exception("streamer")
                 self.session.messages.add("error", f"display update failed: {err}")

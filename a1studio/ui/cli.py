@@ -12,6 +12,7 @@ import threading
 from collections.abc import Iterator
 from pathlib import Path
 
+from a1studio.heap import limit_arenas
 from a1studio.link.flags import zenoh_robot
 from a1studio.params import ParamError, ParamStore, Value, load_preset
 from a1studio.record.recorder import RecordConfig, RecordError
@@ -187,6 +188,7 @@ def start_recordings(session: Session, recording: RecordingSettings | None, args
 
 def run(args: argparse.Namespace) -> int:
     """Run `a1studio serve` until Ctrl-C."""
+    limit_arenas()  # a studio runs for hours while browsers come and go
     try:
         preset_values = load_preset(args.preset)
     except ParamError as err:
