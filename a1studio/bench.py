@@ -21,6 +21,7 @@ import numpy as np
 from a1studio.control.config import ControllerConfig
 from a1studio.control.controller import Command, Controller
 from a1studio.control.qp import BalanceQP
+from a1studio.heap import limit_arenas
 from a1studio.loop import ClosedLoop
 from a1studio.params import load_preset
 from a1studio.scenarios import warm_up
@@ -130,6 +131,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run `a1studio bench`: figures as JSON, a table, or BENCHMARKS.md (`--markdown`)."""
     sections = tuple(args.only) if args.only else SECTIONS
+    limit_arenas()  # measured with the allocator `serve` and `bridge` run with
 
     def log(text: str) -> None:
         sys.stderr.write(f"bench: {text}\n")
