@@ -47,6 +47,7 @@ def arm(obs: Observer, on: bool = True) -> p.StatusMsg:
     raise AssertionError("the bridge did not answer the arm query")
 
 
+FRAMES_TO_SEE_THE_COOLING = 20  # robot frames [1 ms] after a changed reading before the bridge is sure to have it
 HOLD_DAMPING = ("--passive-after-ms", "60000")  # armed without a controller: stay in damping for the test
 
 
@@ -248,6 +249,8 @@ def test_motor_temperature_and_tilt_trip_with_their_causes():
         assert JOINT_NAMES[hot.last_trip_joint] == "RL_thigh"
         assert not hot.armed and hot.mode == p.MODE_DAMPING
         fake.control.query("temperature", celsius=40)
+        cooled_from = obs.wait_status(lambda s: True).robot_tick  # frames in flight may still read 82 C
+        obs.wait_status(lambda s: s.robot_tick > cooled_from + FRAMES_TO_SEE_THE_COOLING * 1000)
         assert arm(obs).armed
         fake.control.query("hang", height_m=0.6, roll_deg=70.0)
         tilted = obs.wait_status(lambda s: s.trips["tilt"] > 0)
